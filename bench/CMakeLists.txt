@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+get_filename_component(PM_SHARED_MODELS "${PROJECT_SOURCE_DIR}/../shared/models" ABSOLUTE)
+add_executable(pm_bench build_bench.cpp)
+target_link_libraries(pm_bench PRIVATE pm pm_eval benchmark::benchmark)
+target_compile_definitions(pm_bench PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_SHARED_MODELS="${PM_SHARED_MODELS}")

@@ -1,0 +1,11 @@
+# Evaluation: the paper's error metric over animated poses, and the baselines users would pick.
+find_package(meshoptimizer REQUIRED)
+add_library(pm_eval
+  metric.cpp
+  posing.cpp
+  baselines.cpp
+)
+target_include_directories(pm_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pm_eval PUBLIC pm PRIVATE meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools)
+target_compile_options(pm_eval PRIVATE -Wall -Wextra)
+target_compile_definitions(pm_eval PRIVATE _USE_MATH_DEFINES)

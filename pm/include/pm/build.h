@@ -1,0 +1,56 @@
+// The builder: multi-pose quadric-error edge collapses, recorded as a progressive mesh per domain.
+#pragma once
+#include <cstddef>
+#include <functional>
+#include <limits>
+#include <vector>
+
+#include "pm/error.h"
+#include "pm/poses.h"
+#include "pm/progressive_mesh.h"
+#include "pm/scene.h"
+
+namespace pm {
+
+// Where the vertex that replaces a collapsed edge goes.
+enum class Placement {
+  kJoint,    // one optimum of the error summed over all poses (DESIGN.md, Math)
+  kPerPose,  // the paper: solve Eq. 1 per pose, keep the best pose's point, map it to bind space
+};
+enum class PoseCombine { kSum, kMax };  // cost of a collapse across poses
+enum class WeightRule {
+  kBarycentric,  // w' = (w1 d2 + w2 d1) / (d1 + d2): lands on v1 with v1's weights (default)
+  kPrinted,      // the paper's Eq. 2 as printed: distances swapped
+};
+
+struct BuildOptions {
+  PoseOptions poses;
+  Placement placement = Placement::kJoint;
+  PoseCombine combine = PoseCombine::kSum;
+  WeightRule weights = WeightRule::kBarycentric;
+  // Stop after this many collapses per domain (tests compare the builder's own mesh at that
+  // point with the stream's level); the stream then starts from that mesh.
+  std::size_t max_collapses = std::numeric_limits<std::size_t>::max();
+  // Called now and then with (collapses done, collapses possible at most); may be empty.
+  std::function<void(std::size_t, std::size_t)> progress;
+};
+
+struct DomainStats {
+  std::size_t triangles_in = 0;     // after dropping degenerate faces
+  std::size_t triangles_base = 0;   // coarsest level
+  std::size_t degenerate_dropped = 0;
+  std::size_t locked_vertices = 0;
+  std::size_t non_manifold_faces = 0;  // faces kept but never collapsed
+};
+
+struct BuildResult {
+  std::vector<ProgressiveMesh> domains;   // primitives sharing a skin, or one static mesh
+  std::vector<PoseSpec> poses;            // training poses of the skinned domains
+  std::vector<DomainStats> stats;         // per domain
+  double milliseconds = 0.0;
+};
+
+// Builds the whole progressive mesh of every domain of `scene`.
+Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOptions& options);
+
+}  // namespace pm

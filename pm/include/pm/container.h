@@ -1,0 +1,43 @@
+// The .glb container: the input scene with each simplified primitive's vertices holding every PM
+// wedge, its indices the finest level, and the SKELPM_progressive_mesh extension (docs/format.md).
+#pragma once
+#include <string>
+#include <vector>
+
+#include "pm/build.h"
+#include "pm/error.h"
+#include "pm/scene.h"
+
+namespace pm {
+
+constexpr const char* kExtensionName = "SKELPM_progressive_mesh";
+constexpr int kFormatMajor = 1;
+constexpr int kFormatMinor = 0;
+
+struct WriteOptions {
+  // Extra discrete levels as fractions of the finest triangle count, written as MSFT_lod chains.
+  std::vector<float> lods;
+};
+
+// Writes the container atomically (temporary file in the same folder, then rename): on error no
+// file is left at `path`.
+Expected<bool> write_container(const Scene& scene, const BuildResult& result, const std::string& path,
+                               const WriteOptions& options = {});
+
+// Writes a plain skinned glTF at one level per domain (levels[i] for result.domains[i]): same
+// skeleton, skins, clips and materials, no extension needed to view it. Atomic as above.
+Expected<bool> write_single_level(const Scene& scene, const BuildResult& result,
+                                  const std::vector<std::size_t>& levels, const std::string& path);
+
+struct Container {
+  Scene scene;                            // as load_scene() gives it (PM primitives hold all wedges)
+  std::vector<ProgressiveMesh> domains;   // validated
+  std::vector<PoseSpec> training_poses;
+};
+
+// Loads a container written by write_container(). Rejects unknown major versions and every
+// out-of-range count or index with an error naming the field.
+Expected<Container> load_container(const std::string& path);
+Expected<Container> load_container_from_memory(const void* data, std::size_t size, const std::string& name);
+
+}  // namespace pm

@@ -1,0 +1,75 @@
+// The static progressive mesh of one domain (the primitives that share one skin): a base mesh and
+// a stream of vertex splits, coarse to fine. Immutable once built or loaded; LodState walks it.
+//
+// Indices: wedges (glTF vertices) are numbered across the domain, primitive by primitive
+// (primitive p owns [wedge_begin, wedge_begin + wedge_count)); within a primitive, base wedges come
+// first, then the wedges vertex splits activate, in split order. Faces are numbered the same way:
+// primitive p owns face slots [face_begin, face_begin + face_count); its first base_faces slots are
+// the base mesh, the rest are filled in split order. Corner c of face slot f is 3 * f + c.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pm/error.h"
+#include "pm/scene.h"
+
+namespace pm {
+
+constexpr uint32_t kNoParent = 0xffffffffu;
+
+struct PmPrimitive {
+  int mesh = -1;            // glTF mesh index
+  int primitive = -1;       // primitive index within it
+  int material = -1;
+  uint32_t wedge_begin = 0, wedge_count = 0, base_wedges = 0;
+  uint32_t face_begin = 0, face_count = 0, base_faces = 0;
+};
+
+// One corner whose wedge differs between the coarse and the fine side of a split.
+struct CornerChange {
+  uint32_t corner;  // 3 * face slot + k
+  uint32_t coarse;  // wedge before the split (after the collapse)
+  uint32_t fine;    // wedge after the split
+};
+
+struct ProgressiveMesh {
+  int skin = -1;  // -1: static mesh
+  std::vector<PmPrimitive> primitives;
+
+  // Every wedge that is ever active, in the order above.
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec3> normals;  // empty if the source had none
+  std::vector<glm::vec2> uvs;      // empty if the source had none
+  int influence_sets = 0;          // 0, 1 or 2 (4 influences each)
+  std::vector<JointSet> joints;    // per wedge (empty if static)
+  std::vector<WeightSet> weights;  // per wedge, sum 1, at most 4 * influence_sets non-zero
+  std::vector<uint32_t> parent;    // per wedge: the wedge it splits from, kNoParent for base wedges
+
+  std::vector<uint32_t> base_indices;  // 3 per base face, primitive by primitive
+
+  // Split i (0 = first split applied to the base mesh) changes corners
+  // corners[corner_offsets[i] .. corner_offsets[i+1]) and adds faces
+  // face_wedges[3*face_offsets[i] .. 3*face_offsets[i+1]), each appended to the primitive that
+  // owns its wedges.
+  std::vector<uint32_t> corner_offsets;  // vsplit_count() + 1
+  std::vector<CornerChange> corners;
+  std::vector<uint32_t> face_offsets;    // vsplit_count() + 1
+  std::vector<uint32_t> face_wedges;
+  // Geometric error (model units) of the level just before split i, non-increasing in i:
+  // the error that is omitted while split i is not applied.
+  std::vector<float> errors;
+
+  std::size_t vsplit_count() const { return errors.size(); }
+  std::size_t wedge_count() const { return positions.size(); }
+  std::size_t face_count() const;        // all slots (finest level)
+  std::size_t base_face_count() const;
+  int primitive_of_wedge(uint32_t w) const;  // -1 if out of range
+};
+
+// Checks every count, offset and index (wedges in range, faces' wedges in one primitive, corners
+// in live slots at their split, slots never overflowing a primitive, errors finite). Untrusted
+// streams go through this before a LodState may walk them.
+Expected<bool> validate(const ProgressiveMesh& pm);
+
+}  // namespace pm

@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Real models: ../shared/models beside the checkout (CI has it too) and assimp-testmodels.
+get_filename_component(PM_SHARED_MODELS "${PROJECT_SOURCE_DIR}/../shared/models" ABSOLUTE)
+set(PM_ASSIMP_MODELS /usr/share/assimp/models)
+
+add_executable(pm_tests
+  test_main.cpp
+  test_data.cpp
+  import_test.cpp
+  skeleton_test.cpp
+  build_test.cpp
+  container_test.cpp
+  lod_state_test.cpp
+  quality_test.cpp
+  cli_test.cpp
+)
+target_link_libraries(pm_tests PRIVATE pm pm_eval GTest::gtest)
+target_compile_options(pm_tests PRIVATE -Wall -Wextra)
+target_compile_definitions(pm_tests PRIVATE
+  PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PM_SHARED_MODELS="${PM_SHARED_MODELS}"
+  PM_ASSIMP_MODELS="${PM_ASSIMP_MODELS}"
+  PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  PM_PMBUILD="$<TARGET_FILE:pmbuild>")
+add_dependencies(pm_tests pmbuild)
+gtest_discover_tests(pm_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
