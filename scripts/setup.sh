@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs everything skelpm's build, tests, benchmarks and demo need on Debian 12 (run as root).
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+export DEBIAN_FRONTEND=noninteractive
+packages=(
+  build-essential cmake ninja-build pkg-config git python3
+  libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenmesh-dev libcli11-dev
+  libgtest-dev libbenchmark-dev libmeshoptimizer-dev gltfpack
+  assimp-utils assimp-testmodels
+  libglfw3-dev libosmesa6-dev libimgui-dev
+)
+# Node.js and npm for the validator: use the machine's own if it has one (a nodesource build
+# conflicts with Debian's npm package).
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
+missing=()
+for p in "${packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ ${#missing[@]} -gt 0 ]; then
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+# Khronos glTF-Validator (an npm library) for the output checks, kept inside the checkout.
+if [ ! -d "$here/.tools/gltf-validator/node_modules/gltf-validator" ]; then
+  mkdir -p "$here/.tools/gltf-validator"
+  npm install --silent --no-audit --no-fund --prefix "$here/.tools/gltf-validator" gltf-validator >/dev/null
+fi
