@@ -2,6 +2,7 @@ add_library(pm
   src/gltf_import.cpp
   src/skeleton.cpp
   src/poses.cpp
+  src/build.cpp
   src/domain.cpp
   src/quadric.cpp
   src/collapse.cpp
@@ -23,6 +24,7 @@ target_compile_definitions(pm PRIVATE _USE_MATH_DEFINES)
 if(PM_BUILD_TOOLS)
   find_package(CLI11 REQUIRED)
   add_executable(pmbuild tools/pmbuild.cpp)
-  target_link_libraries(pmbuild PRIVATE pm CLI11::CLI11)
+  find_package(nlohmann_json REQUIRED)
+  target_link_libraries(pmbuild PRIVATE pm CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(pmbuild PRIVATE -Wall -Wextra)
 endif()

@@ -1,1 +1,133 @@
-// placeholder
+// Domains: the primitives that share a skin, welded by position (and skin weights) so their
+// connectivity is one surface, with every distinct corner attribute set kept as a wedge.
+#include <algorithm>
+#include <cstring>
+#include <map>
+#include <string>
+#include <unordered_map>
+
+#include "build_internal.h"
+
+namespace pm::detail {
+namespace {
+
+template <class T>
+void append_bytes(std::string& key, const T& value) {
+  key.append(reinterpret_cast<const char*>(&value), sizeof(T));
+}
+
+}  // namespace
+
+void prune_influences(JointSet& joints, WeightSet& weights, int limit) {
+  std::array<std::pair<float, uint16_t>, kMaxInfluences> pairs{};
+  int n = 0;
+  for (int i = 0; i < kMaxInfluences; ++i) {
+    if (!(weights[i] > 0.0f)) continue;
+    int found = -1;
+    for (int k = 0; k < n; ++k)
+      if (pairs[k].second == joints[i]) found = k;
+    if (found >= 0)
+      pairs[found].first += weights[i];  // the same joint listed twice counts once
+    else
+      pairs[n++] = {weights[i], joints[i]};
+  }
+  std::sort(pairs.begin(), pairs.begin() + n, [](const auto& x, const auto& y) {
+    return x.first != y.first ? x.first > y.first : x.second < y.second;
+  });
+  n = std::min(n, limit);
+  double sum = 0.0;
+  for (int k = 0; k < n; ++k) sum += pairs[k].first;
+  joints.fill(0);
+  weights.fill(0.0f);
+  if (n == 0 || !(sum > 0.0)) {
+    weights[0] = 1.0f;
+    return;
+  }
+  float rest = 0.0f;
+  for (int k = 1; k < n; ++k) {
+    joints[k] = pairs[k].second;
+    weights[k] = float(pairs[k].first / sum);
+    rest += weights[k];
+  }
+  // The largest weight takes the remainder so the float sum is 1 as exactly as floats allow.
+  joints[0] = pairs[0].second;
+  weights[0] = 1.0f - rest;
+}
+
+std::vector<Domain> make_domains(const Scene& scene) {
+  // Skinned primitives group by skin; static ones by mesh.
+  std::map<std::pair<int, int>, std::vector<int>> groups;
+  for (int i = 0; i < int(scene.primitives.size()); ++i) {
+    const Primitive& p = scene.primitives[i];
+    if (p.indices.empty() || p.positions.empty()) continue;
+    groups[p.skin >= 0 ? std::make_pair(p.skin, -1) : std::make_pair(-1, p.mesh)].push_back(i);
+  }
+
+  std::vector<Domain> domains;
+  for (auto& [key, prims] : groups) {
+    Domain d;
+    d.skin = key.first;
+    d.primitives = prims;
+    if (prims.size() > 0xffff) throw Failure("too many primitives in one skin (more than 65535)");
+    for (int pi : prims) {
+      const Primitive& p = scene.primitives[pi];
+      d.has_normals = d.has_normals || !p.normals.empty();
+      d.has_uvs = d.has_uvs || !p.uvs.empty();
+      d.influence_sets = std::max(d.influence_sets, p.influence_sets);
+    }
+    if (d.skin >= 0) d.influence_sets = std::max(d.influence_sets, 1);
+    // Static meshes use one implicit joint whose matrix is the identity in every pose.
+    d.influence_limit = d.skin >= 0 ? 4 * d.influence_sets : 1;
+
+    std::unordered_map<std::string, uint32_t> vertex_of, wedge_of;
+    for (std::size_t slot = 0; slot < prims.size(); ++slot) {
+      const Primitive& p = scene.primitives[prims[slot]];
+      std::vector<uint32_t> local(p.positions.size());
+      for (std::size_t v = 0; v < p.positions.size(); ++v) {
+        JointSet joints{};
+        WeightSet weights{};
+        weights[0] = 1.0f;
+        if (d.skin >= 0 && v < p.joints.size() && v < p.weights.size()) {
+          joints = p.joints[v];
+          weights = p.weights[v];
+        }
+        prune_influences(joints, weights, d.influence_limit);
+        std::string vkey;
+        append_bytes(vkey, p.positions[v]);
+        append_bytes(vkey, joints);
+        append_bytes(vkey, weights);
+        auto [vit, vnew] = vertex_of.try_emplace(vkey, uint32_t(d.positions.size()));
+        if (vnew) {
+          d.positions.push_back(glm::dvec3(p.positions[v]));
+          d.joints.push_back(joints);
+          d.weights.push_back(weights);
+        }
+        DomainWedge w;
+        w.vertex = vit->second;
+        w.primitive = uint16_t(slot);
+        if (!p.normals.empty()) w.normal = p.normals[v];
+        if (!p.uvs.empty()) w.uv = p.uvs[v];
+        std::string wkey = vkey;
+        append_bytes(wkey, w.primitive);
+        append_bytes(wkey, w.normal);
+        append_bytes(wkey, w.uv);
+        auto [wit, wnew] = wedge_of.try_emplace(wkey, uint32_t(d.wedges.size()));
+        if (wnew) d.wedges.push_back(w);
+        local[v] = wit->second;
+      }
+      for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+        std::array<uint32_t, 3> f{local[p.indices[t]], local[p.indices[t + 1]], local[p.indices[t + 2]]};
+        uint32_t a = d.wedges[f[0]].vertex, b = d.wedges[f[1]].vertex, c = d.wedges[f[2]].vertex;
+        if (a == b || b == c || a == c) {
+          ++d.degenerate_dropped;  // no area in any pose: nothing to draw or simplify
+          continue;
+        }
+        d.face_wedges.push_back(f);
+      }
+    }
+    if (!d.face_wedges.empty()) domains.push_back(std::move(d));
+  }
+  return domains;
+}
+
+}  // namespace pm::detail

@@ -1,1 +1,174 @@
-int main(){return 0;}
+// pmbuild: skinned glTF in, multi-pose progressive mesh (or one fixed level) out.
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "pm/build.h"
+#include "pm/container.h"
+#include "pm/gltf_import.h"
+
+namespace {
+
+// Smallest level of `pm` with at least `ratio` of its finest triangle count.
+std::size_t level_for_ratio(const pm::ProgressiveMesh& pm, double ratio) {
+  const double target = ratio * double(pm.face_count());
+  const std::size_t base = pm.base_face_count();
+  for (std::size_t k = 0; k <= pm.vsplit_count(); ++k)
+    if (double(base + pm.face_offsets[k]) >= target) return k;
+  return pm.vsplit_count();
+}
+
+std::vector<float> parse_fractions(const std::string& text) {
+  std::vector<float> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    float f = std::stof(item, &used);
+    if (used != item.size() || !(f > 0.0f && f < 1.0f)) throw std::invalid_argument(item);
+    out.push_back(f);
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pmbuild: multi-pose progressive meshes for skinned glTF 2.0 models"};
+  app.set_help_flag("-h,--help", "Print this help and exit");
+  std::string input, output, report, lods, extremes = "all", placement = "joint", combine = "sum",
+                                            weights = "barycentric";
+  pm::BuildOptions opt;
+  double ratio = 0.0;
+  long target_tris = -1;
+  bool bind_only = false, no_bind = false, quiet = false;
+  app.add_option("-i,--input", input, "Input .glb/.gltf (skinned or static)")->required();
+  app.add_option("-o,--output", output, "Output .glb (progressive mesh container) or .gltf")->required();
+  app.add_option("--frames", opt.poses.frames_per_clip, "Training frames per animation clip")->capture_default_str()->check(CLI::Range(0, 10000));
+  app.add_option("--extremes", extremes, "Extreme joint poses: all (6 poses, every joint at once), per-joint (6 per joint), none")->capture_default_str()->check(CLI::IsMember({"all", "per-joint", "none"}));
+  app.add_option("--extreme-deg", opt.poses.extreme_degrees, "Rotation of the extreme poses, degrees")->capture_default_str()->check(CLI::Range(0.0f, 180.0f));
+  app.add_option("--max-poses", opt.poses.max_poses, "Cap on the number of poses (frames thinned to fit), 0 = none")->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_flag("--no-bind", no_bind, "Leave the bind pose out of the training poses");
+  app.add_flag("--bind-only", bind_only, "Train on the bind pose alone (the single-pose setting of Houle and Poulin)");
+  app.add_option("--placement", placement, "New vertex position: joint (one optimum over all poses) or paper (best single pose, Eq. 1)")->capture_default_str()->check(CLI::IsMember({"joint", "paper"}));
+  app.add_option("--combine", combine, "Cost across poses: sum or max")->capture_default_str()->check(CLI::IsMember({"sum", "max"}));
+  app.add_option("--weights", weights, "Weight interpolation: barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"barycentric", "printed"}));
+  app.add_option("--lods", lods, "Also write discrete MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1");
+  auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead")->check(CLI::Range(0.0, 1.0));
+  app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
+  app.add_option("--report", report, "Write triangles and error per level as JSON");
+  app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    std::cout << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "pmbuild: " << e.what() << " (pmbuild -h lists the options)\n";
+    return 1;
+  }
+
+  std::vector<float> lod_fractions;
+  try {
+    if (!lods.empty()) lod_fractions = parse_fractions(lods);
+  } catch (const std::exception&) {
+    std::cerr << "pmbuild: --lods wants fractions in (0, 1) separated by commas, got '" << lods << "'\n";
+    return 1;
+  }
+  opt.poses.bind = !no_bind;
+  opt.poses.extremes = extremes == "all" ? 6 : extremes == "per-joint" ? -1 : 0;
+  if (bind_only) {
+    opt.poses.bind = true;
+    opt.poses.frames_per_clip = 0;
+    opt.poses.extremes = 0;
+  }
+  opt.placement = placement == "joint" ? pm::Placement::kJoint : pm::Placement::kPerPose;
+  opt.combine = combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;
+  opt.weights = weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
+  const bool tty = !quiet && isatty(fileno(stderr));
+  if (tty)
+    opt.progress = [](std::size_t done, std::size_t most) {
+      std::fprintf(stderr, "\rpmbuild: %zu collapses (of at most %zu)", done, most);
+    };
+
+  auto scene = pm::load_scene(input);
+  if (!scene) {
+    std::cerr << "pmbuild: " << scene.error().message << "\n";
+    return 1;
+  }
+  auto result = pm::build_progressive_meshes(*scene, opt);
+  if (tty) std::fprintf(stderr, "\r\033[K");
+  if (!result) {
+    std::cerr << "pmbuild: " << input << ": " << result.error().message << "\n";
+    return 1;
+  }
+
+  std::size_t tris_in = 0, tris_base = 0, levels = 0, tris_out = 0;
+  for (const pm::ProgressiveMesh& d : result->domains) {
+    tris_in += d.face_count();
+    tris_base += d.base_face_count();
+    levels += d.vsplit_count();
+  }
+  pm::Expected<bool> written = true;
+  if (ratio > 0.0 || target_tris >= 0) {
+    double r = ratio > 0.0 ? ratio : double(target_tris) / double(std::max<std::size_t>(tris_in, 1));
+    std::vector<std::size_t> chosen;
+    for (const pm::ProgressiveMesh& d : result->domains) {
+      chosen.push_back(level_for_ratio(d, r));
+      tris_out += d.base_face_count() + d.face_offsets[chosen.back()];
+    }
+    written = pm::write_single_level(*scene, *result, chosen, output);
+  } else {
+    pm::WriteOptions wo;
+    wo.lods = lod_fractions;
+    written = pm::write_container(*scene, *result, output, wo);
+    tris_out = tris_in;
+  }
+  if (!written) {
+    std::cerr << "pmbuild: " << output << ": " << written.error().message << "\n";
+    return 1;
+  }
+
+  if (!report.empty()) {
+    nlohmann::json j;
+    j["input"] = input;
+    j["output"] = output;
+    j["poses"] = pm::describe_poses(*scene, result->poses);
+    j["milliseconds"] = result->milliseconds;
+    for (const pm::ProgressiveMesh& d : result->domains) {
+      nlohmann::json dj;
+      dj["skin"] = d.skin;
+      dj["triangles_finest"] = d.face_count();
+      dj["triangles_base"] = d.base_face_count();
+      nlohmann::json levels_j = nlohmann::json::array();
+      for (std::size_t k = 0; k <= d.vsplit_count(); ++k)
+        levels_j.push_back({{"level", k},
+                            {"triangles", d.base_face_count() + d.face_offsets[k]},
+                            {"error", k < d.vsplit_count() ? d.errors[k] : 0.0f}});
+      dj["levels"] = levels_j;
+      j["domains"].push_back(dj);
+    }
+    std::string tmp = report + ".tmp";
+    {
+      std::ofstream f(tmp);
+      f << j.dump(1) << "\n";
+      if (!f) {
+        std::cerr << "pmbuild: cannot write report " << report << "\n";
+        std::remove(tmp.c_str());
+        return 1;
+      }
+    }
+    std::rename(tmp.c_str(), report.c_str());
+  }
+  if (!quiet)
+    std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %zu poses (%s), %.0f ms\n",
+                input.c_str(), output.c_str(), tris_in, tris_out, tris_base, result->domains.size(), levels,
+                result->poses.size(), pm::describe_poses(*scene, result->poses).c_str(), result->milliseconds);
+  return 0;
+}
