@@ -512,7 +512,8 @@ def main(out_path):
     for f in range(len(FINGERS)):
         children[jfinger(f, 0)] = [jfinger(f, 1)]
         children[jfinger(f, 1)] = [jfinger(f, 2)]
-    nodes = [{'name': 'HandRoot', 'children': [1, 2]},
+    # The skinned mesh node sits at the scene root: its own transform is ignored when skinned.
+    nodes = [{'name': 'HandRoot', 'children': [2]},
              {'name': 'HandMesh', 'mesh': 0, 'skin': 0}]
     for j in range(NUM_JOINTS):
         R, t = local[j]
@@ -529,7 +530,7 @@ def main(out_path):
     gltf = {
         'asset': {'version': '2.0', 'generator': 'skelpm scripts/make_hand.py'},
         'scene': 0,
-        'scenes': [{'name': 'Hand', 'nodes': [0]}],
+        'scenes': [{'name': 'Hand', 'nodes': [0, 1]}],
         'nodes': nodes,
         'meshes': [{'name': 'Hand', 'primitives': [{
             'attributes': {'POSITION': a_pos, 'NORMAL': a_nrm, 'TEXCOORD_0': a_uv, 'JOINTS_0': a_jnt,
