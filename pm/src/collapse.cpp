@@ -353,6 +353,12 @@ double Simplifier::attr_t(uint32_t a, uint32_t b, const glm::dvec3& x) const {
 // w = (1-t) w_a + t w_b pruned to the output's influence limit. `exact` tells whether no
 // influence was pruned, so that S(w) is exactly the blend of the endpoints' skinning matrices.
 void Simplifier::blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) const {
+  if (t <= 0.0 || t >= 1.0) {  // an endpoint's weights, bit for bit
+    *j = t <= 0.0 ? joints_[a] : joints_[b];
+    *w = t <= 0.0 ? weights_[a] : weights_[b];
+    *exact = true;
+    return;
+  }
   JointSet jj{};
   WeightSet ww{};
   std::array<uint16_t, 2 * kMaxInfluences> uj{};
