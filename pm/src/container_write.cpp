@@ -1,1 +1,714 @@
-// placeholder
+// Writing the .glb/.gltf container (docs/format.md) and plain single-level glTFs.
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <tiny_gltf.h>
+
+#include "pm/container.h"
+#include "source_document.h"
+
+namespace pm {
+namespace {
+
+namespace fs = std::filesystem;
+static_assert(std::endian::native == std::endian::little, "the container's binary arrays are written as in memory");
+
+using Value = tinygltf::Value;
+using Key = std::pair<int, int>;  // (glTF mesh, primitive)
+
+template <class... Args>
+[[noreturn]] void fail(const Args&... parts) {
+  std::ostringstream s;
+  (s << ... << parts);
+  throw Failure(s.str());
+}
+
+// One glTF primitive as written: its wedges (local ids) and triangles.
+struct PrimitiveOut {
+  std::vector<glm::vec3> positions, normals;
+  std::vector<glm::vec2> uvs;
+  int influence_sets = 0;
+  std::vector<JointSet> joints;
+  std::vector<WeightSet> weights;
+  std::vector<uint32_t> indices;
+};
+
+// Primitive p of `pm` at the level `lm`: every wedge of the primitive (`compact` false, the
+// container) or only the wedges its live faces use, renumbered in PM order (discrete levels).
+PrimitiveOut primitive_out(const ProgressiveMesh& pm, std::size_t p, const LevelMesh& lm, bool compact) {
+  const PmPrimitive& prim = pm.primitives[p];
+  const uint32_t* tri = lm.indices.data() + 3 * std::size_t(prim.face_begin);
+  const std::size_t corners = 3 * std::size_t(lm.active_faces[p]);
+  std::vector<uint32_t> local(prim.wedge_count, kNoParent);
+  std::vector<uint32_t> wedges;  // global ids, in output order
+  if (compact) {
+    for (std::size_t c = 0; c < corners; ++c) local[tri[c] - prim.wedge_begin] = 0;
+    for (uint32_t w = 0; w < prim.wedge_count; ++w)
+      if (local[w] == 0) {
+        local[w] = uint32_t(wedges.size());
+        wedges.push_back(prim.wedge_begin + w);
+      }
+  } else {
+    for (uint32_t w = 0; w < prim.wedge_count; ++w) {
+      local[w] = w;
+      wedges.push_back(prim.wedge_begin + w);
+    }
+  }
+  PrimitiveOut out;
+  out.influence_sets = pm.influence_sets;
+  for (uint32_t w : wedges) {
+    out.positions.push_back(pm.positions[w]);
+    if (!pm.normals.empty()) out.normals.push_back(pm.normals[w]);
+    if (!pm.uvs.empty()) out.uvs.push_back(pm.uvs[w]);
+    if (pm.influence_sets > 0) {
+      out.joints.push_back(pm.joints[w]);
+      out.weights.push_back(pm.weights[w]);
+    }
+  }
+  out.indices.resize(corners);
+  for (std::size_t c = 0; c < corners; ++c) out.indices[c] = local[tri[c] - prim.wedge_begin];
+  return out;
+}
+
+// The glTF-Validator wants unit normals, weights summing to 1 within float precision, no joint
+// listed twice with a weight and joint 0 in unused slots.
+glm::vec3 unit_normal(glm::vec3 n) {
+  double x = n.x, y = n.y, z = n.z, len = std::sqrt(x * x + y * y + z * z);
+  if (!std::isfinite(len) || len < 1e-20) return {0.0f, 0.0f, 1.0f};
+  return {float(x / len), float(y / len), float(z / len)};
+}
+
+void normalise_influences(JointSet& joints, WeightSet& weights, int sets) {
+  const int used = 4 * sets;
+  for (int k = 0; k < used; ++k)
+    for (int l = 0; l < k; ++l)
+      if (weights[k] > 0.0f && weights[l] > 0.0f && joints[l] == joints[k]) {
+        weights[l] += weights[k];
+        weights[k] = 0.0f;
+      }
+  double sum = 0.0;
+  for (int k = 0; k < used; ++k) sum += std::max(0.0f, weights[k]);
+  if (!(sum > 0.0) || !std::isfinite(sum)) {
+    weights.fill(0.0f);
+    weights[0] = 1.0f;
+  } else {
+    for (int k = 0; k < used; ++k) weights[k] = float(std::max(0.0f, weights[k]) / sum);
+    int largest = 0;
+    for (int k = 1; k < used; ++k)
+      if (weights[k] > weights[largest]) largest = k;
+    double others = 0.0;
+    for (int k = 0; k < used; ++k)
+      if (k != largest) others += weights[k];
+    weights[largest] = float(1.0 - others);
+  }
+  for (int k = 0; k < kMaxInfluences; ++k)
+    if (k >= used || weights[k] == 0.0f) {
+      weights[k] = 0.0f;
+      joints[k] = 0;
+    }
+}
+
+// Custom image writer that keeps every image's uri as it is (the default one re-encodes decoded
+// pixels and breaks on images it did not decode).
+bool keep_image_uri(const std::string*, const std::string*, const tinygltf::Image*, bool, std::string*, void*) {
+  return false;
+}
+
+class DocumentWriter {
+ public:
+  enum class Mode { kContainer, kSingleLevel };
+
+  DocumentWriter(const Scene& scene, const BuildResult& result, Mode mode, const std::vector<std::size_t>& levels,
+                 const WriteOptions& options)
+      : scene_(scene), result_(result), mode_(mode), levels_(levels), options_(options) {}
+
+  tinygltf::Model build() {
+    check_inputs();
+    m_ = scene_.source->model;
+    erase_extension(kExtensionName);
+    plan_primitives();
+    strip_rewritten();
+    add_lod_meshes();
+    compact_accessors();
+    rebuild_buffer();
+    write_primitives();
+    if (mode_ == Mode::kContainer) write_extension();
+    add_lod_nodes();
+    drop_unused_primitive_extensions();
+    while (bin_.size() % 4) bin_.push_back(0);
+    tinygltf::Buffer buffer;
+    buffer.data = std::move(bin_);
+    m_.buffers = {std::move(buffer)};
+    return std::move(m_);
+  }
+
+ private:
+  void check_inputs() {
+    if (!scene_.source) fail("scene has no source document (load it with load_scene)");
+    const tinygltf::Model& src = scene_.source->model;
+    if (mode_ == Mode::kSingleLevel && levels_.size() != result_.domains.size())
+      fail("levels: ", levels_.size(), " levels for ", result_.domains.size(), " domains");
+    std::set<Key> seen;
+    for (std::size_t d = 0; d < result_.domains.size(); ++d) {
+      const ProgressiveMesh& pm = result_.domains[d];
+      auto valid = validate(pm);
+      if (!valid) fail("domains[", d, "]: ", valid.error().message);
+      if (mode_ == Mode::kSingleLevel && levels_[d] > pm.vsplit_count())
+        fail("levels[", d, "]: ", levels_[d], " > vsplit count ", pm.vsplit_count());
+      for (std::size_t p = 0; p < pm.primitives.size(); ++p) {
+        const PmPrimitive& prim = pm.primitives[p];
+        if (prim.mesh < 0 || std::size_t(prim.mesh) >= src.meshes.size() || prim.primitive < 0 ||
+            std::size_t(prim.primitive) >= src.meshes[prim.mesh].primitives.size())
+          fail("domains[", d, "].primitives[", p, "]: mesh ", prim.mesh, " primitive ", prim.primitive,
+               " not in the source document");
+        if (!seen.insert({prim.mesh, prim.primitive}).second)
+          fail("domains[", d, "].primitives[", p, "]: mesh ", prim.mesh, " primitive ", prim.primitive,
+               " belongs to two domains");
+        if (prim.face_count == 0) fail("domains[", d, "].primitives[", p, "]: no faces");
+      }
+    }
+    for (float f : options_.lods)
+      if (!(f > 0.0f && f <= 1.0f)) fail("lods: fraction ", f, " not in (0, 1]");
+  }
+
+  void erase_extension(const std::string& name) {
+    m_.extensions.erase(name);
+    for (auto* list : {&m_.extensionsUsed, &m_.extensionsRequired})
+      list->erase(std::remove(list->begin(), list->end(), name), list->end());
+  }
+
+  void use_extension(const std::string& name) {
+    if (std::find(m_.extensionsUsed.begin(), m_.extensionsUsed.end(), name) == m_.extensionsUsed.end())
+      m_.extensionsUsed.push_back(name);
+  }
+
+  // The smallest level with at least f * finest triangles.
+  static std::size_t level_for_fraction(const ProgressiveMesh& pm, float f) {
+    const double target = double(f) * double(pm.face_count());
+    const std::size_t base = pm.base_face_count();
+    for (std::size_t l = 0; l < pm.vsplit_count(); ++l)
+      if (double(base + pm.face_offsets[l]) >= target) return l;
+    return pm.vsplit_count();
+  }
+
+  void plan_primitives() {
+    fractions_ = options_.lods;
+    std::sort(fractions_.begin(), fractions_.end(), std::greater<float>());
+    lod_out_.resize(fractions_.size());
+    for (std::size_t d = 0; d < result_.domains.size(); ++d) {
+      const ProgressiveMesh& pm = result_.domains[d];
+      const bool container = mode_ == Mode::kContainer;
+      LevelMesh lm = level_mesh(pm, container ? pm.vsplit_count() : levels_[d]);
+      for (std::size_t p = 0; p < pm.primitives.size(); ++p) {
+        Key key{pm.primitives[p].mesh, pm.primitives[p].primitive};
+        out_[key] = primitive_out(pm, p, lm, !container);
+        touched_meshes_.insert(key.first);
+      }
+      for (std::size_t k = 0; k < fractions_.size(); ++k) {
+        LevelMesh lod = level_mesh(pm, level_for_fraction(pm, fractions_[k]));
+        for (std::size_t p = 0; p < pm.primitives.size(); ++p)
+          lod_out_[k][{pm.primitives[p].mesh, pm.primitives[p].primitive}] = primitive_out(pm, p, lod, true);
+      }
+    }
+  }
+
+  // Clears the accessors of every rewritten primitive (remembering them as candidates to drop)
+  // and the morph targets of the meshes they belong to: the PM carries no targets, and glTF wants
+  // every primitive of a mesh to have as many targets as mesh.weights has entries.
+  void strip_rewritten() {
+    replaced_.assign(m_.accessors.size(), false);
+    auto mark = [&](int a) {
+      if (a >= 0 && std::size_t(a) < replaced_.size()) replaced_[a] = true;
+    };
+    std::set<int> morphed;
+    for (int mi : touched_meshes_) {
+      tinygltf::Mesh& mesh = m_.meshes[mi];
+      for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
+        tinygltf::Primitive& prim = mesh.primitives[pi];
+        if (!prim.targets.empty()) morphed.insert(mi);
+        for (auto& target : prim.targets)
+          for (auto& [name, a] : target) mark(a);
+        prim.targets.clear();
+        if (!out_.count({mi, int(pi)})) continue;
+        for (auto& [name, a] : prim.attributes) mark(a);
+        mark(prim.indices);
+        prim.attributes.clear();
+        prim.indices = -1;
+        prim.mode = TINYGLTF_MODE_TRIANGLES;
+        // The new indices are neither Draco-compressed nor fans of the source's n-gons.
+        prim.extensions.erase("KHR_draco_mesh_compression");
+        prim.extensions.erase("FB_ngon_encoding");
+      }
+      mesh.weights.clear();
+    }
+    if (morphed.empty()) return;
+    // Morph weights of the meshes that lost their targets: node defaults and animation channels.
+    std::set<int> morph_nodes;
+    for (std::size_t n = 0; n < m_.nodes.size(); ++n)
+      if (morphed.count(m_.nodes[n].mesh)) {
+        m_.nodes[n].weights.clear();
+        morph_nodes.insert(int(n));
+      }
+    std::vector<tinygltf::Animation> kept;
+    for (std::size_t a = 0; a < m_.animations.size(); ++a) {
+      tinygltf::Animation anim = m_.animations[a];
+      std::erase_if(anim.channels, [&](const tinygltf::AnimationChannel& c) {
+        return c.target_path == "weights" && morph_nodes.count(c.target_node);
+      });
+      if (anim.channels.empty() && !m_.animations[a].channels.empty()) {
+        removed_animations_.push_back(int(a));  // an animation needs at least one channel
+        continue;
+      }
+      // Samplers only the removed channels used go too.
+      std::vector<int> remap(anim.samplers.size(), -1);
+      std::vector<tinygltf::AnimationSampler> samplers;
+      for (auto& c : anim.channels)
+        if (c.sampler >= 0 && std::size_t(c.sampler) < remap.size() && remap[c.sampler] < 0) {
+          remap[c.sampler] = int(samplers.size());
+          samplers.push_back(anim.samplers[c.sampler]);
+        }
+      for (auto& c : anim.channels)
+        if (c.sampler >= 0 && std::size_t(c.sampler) < remap.size()) c.sampler = remap[c.sampler];
+      anim.samplers = std::move(samplers);
+      kept.push_back(std::move(anim));
+    }
+    m_.animations = std::move(kept);
+  }
+
+  void add_lod_meshes() {
+    for (std::size_t k = 0; k < fractions_.size(); ++k)
+      for (int mi : touched_meshes_) {
+        tinygltf::Mesh mesh = m_.meshes[mi];
+        mesh.name = (mesh.name.empty() ? "mesh" + std::to_string(mi) : mesh.name) + "_LOD" + std::to_string(k + 1);
+        lod_mesh_[{int(k), mi}] = int(m_.meshes.size());
+        m_.meshes.push_back(std::move(mesh));
+      }
+  }
+
+  // Drops the accessors only the rewritten primitives used, keeps every other one (also ones
+  // nothing visible references: an extension this writer does not know may), re-indexes the rest.
+  void compact_accessors() {
+    const std::size_t n = m_.accessors.size();
+    std::vector<bool> referenced(n, false);
+    auto ref = [&](int a) {
+      if (a >= 0 && std::size_t(a) < n) referenced[a] = true;
+    };
+    for (auto& mesh : m_.meshes)
+      for (auto& prim : mesh.primitives) {
+        for (auto& [name, a] : prim.attributes) ref(a);
+        ref(prim.indices);
+        for (auto& target : prim.targets)
+          for (auto& [name, a] : target) ref(a);
+      }
+    for (auto& skin : m_.skins) ref(skin.inverseBindMatrices);
+    for (auto& anim : m_.animations)
+      for (auto& s : anim.samplers) {
+        ref(s.input);
+        ref(s.output);
+      }
+    std::vector<int> remap(n, -1);
+    std::vector<tinygltf::Accessor> kept;
+    for (std::size_t a = 0; a < n; ++a)
+      if (referenced[a] || !replaced_[a]) {
+        remap[a] = int(kept.size());
+        kept.push_back(std::move(m_.accessors[a]));
+      }
+    m_.accessors = std::move(kept);
+    auto map = [&](int& a) {
+      if (a >= 0) a = std::size_t(a) < n ? remap[a] : -1;
+    };
+    for (auto& mesh : m_.meshes)
+      for (auto& prim : mesh.primitives) {
+        for (auto& [name, a] : prim.attributes) map(a);
+        map(prim.indices);
+        for (auto& target : prim.targets)
+          for (auto& [name, a] : target) map(a);
+      }
+    for (auto& skin : m_.skins) map(skin.inverseBindMatrices);
+    for (auto& anim : m_.animations)
+      for (auto& s : anim.samplers) {
+        map(s.input);
+        map(s.output);
+      }
+  }
+
+  // Copies every buffer view still referenced into one new buffer, keeping each view's offset
+  // modulo 4 so accessor alignment inside it is unchanged.
+  void rebuild_buffer() {
+    const std::size_t n = m_.bufferViews.size();
+    std::vector<bool> used(n, false);
+    auto use = [&](int v) {
+      if (v >= 0 && std::size_t(v) < n) used[v] = true;
+    };
+    for (auto& a : m_.accessors) {
+      use(a.bufferView);
+      if (a.sparse.isSparse) {
+        use(a.sparse.indices.bufferView);
+        use(a.sparse.values.bufferView);
+      }
+    }
+    for (auto& image : m_.images) use(image.bufferView);
+    std::vector<int> remap(n, -1);
+    std::vector<tinygltf::BufferView> kept;
+    for (std::size_t v = 0; v < n; ++v) {
+      if (!used[v]) continue;
+      tinygltf::BufferView view = m_.bufferViews[v];
+      if (view.buffer < 0 || std::size_t(view.buffer) >= m_.buffers.size())
+        fail("bufferViews[", v, "]: buffer ", view.buffer, " out of range");
+      const auto& data = m_.buffers[view.buffer].data;
+      if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
+        fail("bufferViews[", v, "]: bytes [", view.byteOffset, ", ", view.byteOffset + view.byteLength,
+             ") past the end of buffer ", view.buffer, " (", data.size(), " bytes)");
+      while (bin_.size() % 4 != view.byteOffset % 4) bin_.push_back(0);
+      std::size_t offset = bin_.size();
+      bin_.insert(bin_.end(), data.begin() + view.byteOffset, data.begin() + view.byteOffset + view.byteLength);
+      view.buffer = 0;
+      view.byteOffset = offset;
+      remap[v] = int(kept.size());
+      kept.push_back(std::move(view));
+    }
+    m_.bufferViews = std::move(kept);
+    auto map = [&](int& v) {
+      if (v >= 0) v = std::size_t(v) < n ? remap[v] : -1;
+    };
+    for (auto& a : m_.accessors) {
+      map(a.bufferView);
+      if (a.sparse.isSparse) {
+        map(a.sparse.indices.bufferView);
+        map(a.sparse.values.bufferView);
+      }
+    }
+    for (auto& image : m_.images) map(image.bufferView);
+  }
+
+  int add_view(const void* bytes, std::size_t size, int target) {
+    while (bin_.size() % 4) bin_.push_back(0);
+    tinygltf::BufferView view;
+    view.buffer = 0;
+    view.byteOffset = bin_.size();
+    view.byteLength = size;
+    view.target = target;
+    const auto* p = static_cast<const unsigned char*>(bytes);
+    bin_.insert(bin_.end(), p, p + size);
+    m_.bufferViews.push_back(std::move(view));
+    return int(m_.bufferViews.size() - 1);
+  }
+
+  template <class T>
+  int add_accessor(const std::vector<T>& items, int component, int type, int target) {
+    tinygltf::Accessor a;
+    a.bufferView = add_view(items.data(), items.size() * sizeof(T), target);
+    a.componentType = component;
+    a.type = type;
+    // Flat arrays (4 joints per wedge) hold several values per element.
+    a.count = items.size() * sizeof(T) /
+              (tinygltf::GetComponentSizeInBytes(uint32_t(component)) * tinygltf::GetNumComponentsInType(uint32_t(type)));
+    m_.accessors.push_back(std::move(a));
+    return int(m_.accessors.size() - 1);
+  }
+
+  // Empty arrays have no buffer view (glTF forbids zero-length views): -1, see docs/format.md.
+  template <class T>
+  Value array_view(const std::vector<T>& items) {
+    if (items.empty()) return Value(-1);
+    return Value(add_view(items.data(), items.size() * sizeof(T), 0));
+  }
+
+  void write_primitive(tinygltf::Primitive& prim, const PrimitiveOut& out) {
+    auto& attrs = prim.attributes;
+    int pos = add_accessor(out.positions, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, TINYGLTF_TARGET_ARRAY_BUFFER);
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+    for (const glm::vec3& p : out.positions) {
+      lo = glm::min(lo, p);
+      hi = glm::max(hi, p);
+    }
+    m_.accessors[pos].minValues = {lo.x, lo.y, lo.z};
+    m_.accessors[pos].maxValues = {hi.x, hi.y, hi.z};
+    attrs["POSITION"] = pos;
+    if (!out.normals.empty()) {
+      std::vector<glm::vec3> normals(out.normals.size());
+      std::transform(out.normals.begin(), out.normals.end(), normals.begin(), unit_normal);
+      attrs["NORMAL"] = add_accessor(normals, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, TINYGLTF_TARGET_ARRAY_BUFFER);
+    }
+    if (!out.uvs.empty())
+      attrs["TEXCOORD_0"] = add_accessor(out.uvs, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, TINYGLTF_TARGET_ARRAY_BUFFER);
+    if (out.influence_sets > 0) {
+      std::vector<JointSet> joints = out.joints;
+      std::vector<WeightSet> weights = out.weights;
+      uint16_t max_joint = 0;
+      for (std::size_t w = 0; w < joints.size(); ++w) {
+        normalise_influences(joints[w], weights[w], out.influence_sets);
+        for (uint16_t j : joints[w]) max_joint = std::max(max_joint, j);
+      }
+      for (int set = 0; set < out.influence_sets; ++set) {
+        std::vector<float> wv;
+        std::vector<uint8_t> j8;
+        std::vector<uint16_t> j16;
+        for (std::size_t w = 0; w < joints.size(); ++w)
+          for (int k = 4 * set; k < 4 * set + 4; ++k) {
+            wv.push_back(weights[w][k]);
+            j8.push_back(uint8_t(joints[w][k]));
+            j16.push_back(joints[w][k]);
+          }
+        const std::string suffix = std::to_string(set);
+        attrs["JOINTS_" + suffix] =
+            max_joint < 256
+                ? add_accessor(j8, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER)
+                : add_accessor(j16, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
+        attrs["WEIGHTS_" + suffix] =
+            add_accessor(wv, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
+      }
+    }
+    // 16-bit indices where they fit (65535 is the primitive-restart value, never an index).
+    if (out.positions.size() <= 0xffff) {
+      std::vector<uint16_t> i16(out.indices.begin(), out.indices.end());
+      prim.indices = add_accessor(i16, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR,
+                                  TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+    } else {
+      prim.indices = add_accessor(out.indices, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
+                                  TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+    }
+    prim.mode = TINYGLTF_MODE_TRIANGLES;
+  }
+
+  // Writes the planned wedges into the original meshes and their LOD copies. A discrete level may
+  // leave a primitive without faces: it is dropped from that mesh (no accessor may be empty).
+  void write_mesh(int mesh_index, const std::map<Key, PrimitiveOut>& outs, int source_mesh) {
+    tinygltf::Mesh& mesh = m_.meshes[mesh_index];
+    std::vector<tinygltf::Primitive> prims;
+    for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
+      auto it = outs.find({source_mesh, int(pi)});
+      if (it == outs.end()) {
+        prims.push_back(std::move(mesh.primitives[pi]));
+        continue;
+      }
+      if (it->second.indices.empty()) {
+        if (mode_ == Mode::kContainer && mesh_index == source_mesh) fail("mesh ", source_mesh, " primitive ", pi, ": no faces");
+        continue;
+      }
+      tinygltf::Primitive prim = std::move(mesh.primitives[pi]);
+      write_primitive(prim, it->second);
+      prims.push_back(std::move(prim));
+    }
+    if (prims.empty()) fail("mesh ", source_mesh, ": no triangles left at the chosen level");
+    m_.meshes[mesh_index].primitives = std::move(prims);
+  }
+
+  void write_primitives() {
+    for (int mi : touched_meshes_) write_mesh(mi, out_, mi);
+    for (std::size_t k = 0; k < fractions_.size(); ++k)
+      for (int mi : touched_meshes_) write_mesh(lod_mesh_.at({int(k), mi}), lod_out_[k], mi);
+  }
+
+  static Value u32(uint64_t x, const char* what) {
+    if (x > uint64_t(std::numeric_limits<int>::max())) fail(what, ": ", x, " does not fit the JSON reader's ints");
+    return Value(int(x));
+  }
+
+  void write_extension() {
+    Value::Object ext;
+    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(kFormatMinor));
+    Value::Array poses;
+    for (const PoseSpec& pose : result_.poses) {
+      Value::Object o;
+      switch (pose.kind) {
+        case PoseSpec::Kind::kBind:
+          o["kind"] = Value(std::string("bind"));
+          break;
+        case PoseSpec::Kind::kFrame: {
+          int clip = pose.clip;
+          for (int removed : removed_animations_)
+            if (removed < pose.clip) --clip;
+          o["kind"] = Value(std::string("frame"));
+          o["clip"] = Value(clip);
+          o["time"] = Value(double(pose.time));
+        } break;
+        case PoseSpec::Kind::kExtreme:
+          o["kind"] = Value(std::string("extreme"));
+          o["joint"] = Value(pose.joint);
+          o["axis"] = Value(pose.axis);
+          o["angle"] = Value(double(pose.angle));
+          break;
+      }
+      poses.push_back(Value(std::move(o)));
+    }
+    ext["poses"] = Value(std::move(poses));
+    Value::Array domains;
+    for (std::size_t d = 0; d < result_.domains.size(); ++d) {
+      const ProgressiveMesh& pm = result_.domains[d];
+      Value::Object o;
+      o["skin"] = Value(pm.skin);
+      o["vsplitCount"] = u32(pm.vsplit_count(), "vsplitCount");
+      o["influenceSets"] = Value(pm.influence_sets);
+      Value::Array prims;
+      for (const PmPrimitive& p : pm.primitives) {
+        Value::Object po;
+        po["mesh"] = Value(p.mesh);
+        po["primitive"] = Value(p.primitive);
+        po["baseWedges"] = u32(p.base_wedges, "baseWedges");
+        po["baseFaces"] = u32(p.base_faces, "baseFaces");
+        prims.push_back(Value(std::move(po)));
+      }
+      o["primitives"] = Value(std::move(prims));
+      std::vector<uint32_t> corners;
+      corners.reserve(3 * pm.corners.size());
+      for (const CornerChange& c : pm.corners) corners.insert(corners.end(), {c.corner, c.coarse, c.fine});
+      o["baseIndices"] = array_view(pm.base_indices);
+      o["cornerOffsets"] = array_view(pm.corner_offsets);
+      o["corners"] = array_view(corners);
+      o["faceOffsets"] = array_view(pm.face_offsets);
+      o["faces"] = array_view(pm.face_wedges);
+      o["errors"] = array_view(pm.errors);
+      o["parents"] = array_view(pm.parent);
+      domains.push_back(Value(std::move(o)));
+    }
+    ext["domains"] = Value(std::move(domains));
+    m_.extensions[kExtensionName] = Value(std::move(ext));
+    use_extension(kExtensionName);
+  }
+
+  // MSFT_lod: every original node that instances a rewritten mesh gets one orphan node per level,
+  // with the same transform and skin. Coverage halves the fraction: an engine's default guess.
+  void add_lod_nodes() {
+    if (fractions_.empty()) return;
+    const std::size_t original_nodes = m_.nodes.size();
+    for (std::size_t n = 0; n < original_nodes; ++n) {
+      if (!touched_meshes_.count(m_.nodes[n].mesh)) continue;
+      Value::Array ids;
+      for (std::size_t k = 0; k < fractions_.size(); ++k) {
+        tinygltf::Node lod;
+        const tinygltf::Node& base = m_.nodes[n];
+        lod.name = (base.name.empty() ? "node" + std::to_string(n) : base.name) + "_LOD" + std::to_string(k + 1);
+        lod.mesh = lod_mesh_.at({int(k), base.mesh});
+        lod.skin = base.skin;
+        lod.matrix = base.matrix;
+        lod.translation = base.translation;
+        lod.rotation = base.rotation;
+        lod.scale = base.scale;
+        ids.push_back(Value(int(m_.nodes.size())));
+        m_.nodes.push_back(std::move(lod));
+      }
+      tinygltf::Node& node = m_.nodes[n];
+      Value::Object lod_ext;
+      lod_ext["ids"] = Value(std::move(ids));
+      node.extensions["MSFT_lod"] = Value(std::move(lod_ext));
+      Value::Array coverage;
+      for (std::size_t k = 0; k < fractions_.size(); ++k) coverage.push_back(Value(0.5 * fractions_[k]));
+      coverage.push_back(Value(0.0));
+      Value::Object extras = node.extras.IsObject() ? node.extras.Get<Value::Object>() : Value::Object{};
+      extras["MSFT_screencoverage"] = Value(std::move(coverage));
+      node.extras = Value(std::move(extras));
+    }
+    use_extension("MSFT_lod");
+  }
+
+  void drop_unused_primitive_extensions() {
+    for (const char* name : {"KHR_draco_mesh_compression", "FB_ngon_encoding"}) {
+      bool used = false;
+      for (const auto& mesh : m_.meshes)
+        for (const auto& prim : mesh.primitives) used = used || prim.extensions.count(name);
+      if (!used) erase_extension(name);
+    }
+  }
+
+  const Scene& scene_;
+  const BuildResult& result_;
+  Mode mode_;
+  const std::vector<std::size_t>& levels_;
+  const WriteOptions& options_;
+
+  tinygltf::Model m_;
+  std::vector<unsigned char> bin_;
+  std::map<Key, PrimitiveOut> out_;
+  std::vector<std::map<Key, PrimitiveOut>> lod_out_;  // per fraction
+  std::vector<float> fractions_;                       // descending
+  std::set<int> touched_meshes_;
+  std::map<std::pair<int, int>, int> lod_mesh_;        // (fraction, source mesh) -> LOD mesh
+  std::vector<bool> replaced_;
+  std::vector<int> removed_animations_;
+};
+
+bool ends_with_glb(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext == ".glb";
+}
+
+// Serialises to a temporary file beside `path`, then renames it over `path`.
+void write_atomically(const tinygltf::Model& model, const std::string& path) {
+  std::string tmp = path + ".tmp-XXXXXX";
+  int fd = mkstemp(tmp.data());
+  if (fd < 0) fail("cannot create a temporary file beside it: ", std::strerror(errno));
+  close(fd);
+  try {
+    {
+      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+      if (!out) fail(tmp, ": cannot open for writing");
+      tinygltf::TinyGLTF gltf;
+      gltf.SetImageWriter(keep_image_uri, nullptr);
+      const bool binary = ends_with_glb(path);
+      if (!gltf.WriteGltfSceneToStream(&model, out, !binary, binary)) fail(tmp, ": tinygltf could not serialise");
+      out.flush();
+      if (!out) fail(tmp, ": write failed (disk full?)");
+    }
+    // mkstemp makes the file private; give it the permissions a plain create would (or keep
+    // those of the file it replaces).
+    std::error_code ec;
+    fs::perms perms;
+    if (fs::exists(path, ec)) {
+      perms = fs::status(path, ec).permissions();
+    } else {
+      mode_t mask = umask(0);
+      umask(mask);
+      perms = fs::perms(0666 & ~mask);
+    }
+    fs::permissions(tmp, perms, ec);
+    fs::rename(tmp, path, ec);
+    if (ec) fail("cannot rename the temporary file into place: ", ec.message());
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw;
+  }
+}
+
+Expected<bool> write_document(const Scene& scene, const BuildResult& result, DocumentWriter::Mode mode,
+                              const std::vector<std::size_t>& levels, const WriteOptions& options,
+                              const std::string& path) {
+  try {
+    DocumentWriter writer(scene, result, mode, levels, options);
+    write_atomically(writer.build(), path);
+  } catch (const Failure& f) {
+    return Error{path + ": " + f.what()};
+  } catch (const std::exception& e) {
+    return Error{path + ": " + e.what()};
+  }
+  return true;
+}
+
+}  // namespace
+
+Expected<bool> write_container(const Scene& scene, const BuildResult& result, const std::string& path,
+                               const WriteOptions& options) {
+  return write_document(scene, result, DocumentWriter::Mode::kContainer, {}, options, path);
+}
+
+Expected<bool> write_single_level(const Scene& scene, const BuildResult& result,
+                                  const std::vector<std::size_t>& levels, const std::string& path) {
+  return write_document(scene, result, DocumentWriter::Mode::kSingleLevel, levels, {}, path);
+}
+
+}  // namespace pm

@@ -72,4 +72,14 @@ struct ProgressiveMesh {
 // streams go through this before a LodState may walk them.
 Expected<bool> validate(const ProgressiveMesh& pm);
 
+// The mesh at `level` splits (0 .. vsplit_count()), computed from scratch in O(stream size), as a
+// LodState at that level would hold it: indices has face_count() slots (global wedge ids, unused
+// slots 0); primitive p draws indices[3*face_begin .. 3*(face_begin + active_faces[p])).
+// `pm` must have passed validate().
+struct LevelMesh {
+  std::vector<uint32_t> indices;
+  std::vector<uint32_t> active_faces;  // per primitive
+};
+LevelMesh level_mesh(const ProgressiveMesh& pm, std::size_t level);
+
 }  // namespace pm
