@@ -4,6 +4,7 @@ add_library(pm_eval
   metric.cpp
   posing.cpp
   baselines.cpp
+  quality.cpp
 )
 target_include_directories(pm_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pm_eval PUBLIC pm PRIVATE meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools)

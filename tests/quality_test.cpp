@@ -1,1 +1,199 @@
-// placeholder
+// The quality bar of issue 2: on every real model, at 25% and 10% of the triangles, skelpm's
+// default settings must have a lower mean RMS/B than bind-pose-only training, the printed Eq. 2,
+// meshopt_simplify and OpenMesh's Decimater, over held-out animation frames and, separately, over
+// random poses (every joint rotated up to 30 degrees). Plus the issue's absolute targets.
+//
+// The figures are printed as a table (and recorded as test properties) so they can be quoted:
+//   build-quality/tests/pm_tests --gtest_filter='*Quality*'
+#include <gtest/gtest.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "eval/quality.h"
+#include "pm/gltf_import.h"
+#include "pm/poses.h"
+#include "test_data.h"
+
+namespace pm::eval {
+namespace {
+
+constexpr int kSamples = 10000;    // per side and pose
+constexpr int kFramesPerClip = 5;  // 5 never meets the training midpoints (i + 0.5) / 8
+constexpr int kRandomPoses = 8;
+const std::vector<double> kFractions = {0.25, 0.10};
+// The methods the default must beat (paper placement and meshopt on the index buffer as stored are
+// measured and printed, not required).
+const std::vector<Method> kMustBeat = {Method::kSkelpmBindOnly, Method::kSkelpmPrinted, Method::kMeshopt,
+                                       Method::kOpenMesh};
+
+struct Row {
+  std::size_t triangles = 0;
+  double animated = 0.0, animated_max = 0.0, random = 0.0, random_max = 0.0, bind = 0.0;
+};
+
+struct ModelResult {
+  std::size_t triangles = 0;
+  std::size_t frames = 0;
+  std::map<Method, std::vector<Row>> rows;  // per fraction
+};
+
+// Every method on one model, scored over held-out frames, random poses and the bind pose.
+ModelResult measure(const std::string& name, const std::string& path) {
+  auto scene = load_scene(path);
+  if (!scene) throw Failure(scene.error().message);
+  const int skin = main_skin(*scene);
+  if (skin < 0) throw Failure(name + ": no skinned primitive");
+  const SkinnedMesh original = domain_mesh(*scene, skin);
+  // Held out from the default training poses, whatever their grid: listed ones are dropped too.
+  const auto exclude = training_frames(choose_poses(*scene, skin, PoseOptions{}));
+  const std::vector<EvalPose> frames = held_out_frames(*scene, skin, kFramesPerClip, 0.25, exclude);
+  const std::vector<EvalPose> randoms = random_poses(*scene, skin, kRandomPoses);
+  const std::vector<EvalPose> bind = {bind_pose(*scene, skin)};
+  if (frames.empty()) throw Failure(name + ": no animation frames to evaluate");
+
+  ModelResult result;
+  result.triangles = triangle_count(original);
+  result.frames = frames.size();
+  for (Method m : all_methods()) {
+    const MethodMeshes made = simplify_with(*scene, skin, m, kFractions);
+    for (const SkinnedMesh& mesh : made.meshes) {
+      Row row;
+      row.triangles = triangle_count(mesh);
+      const ErrorSummary a = pose_error(original, mesh, frames, kSamples);
+      const ErrorSummary r = pose_error(original, mesh, randoms, kSamples);
+      row.animated = a.mean_rms;
+      row.animated_max = a.max_rms;
+      row.random = r.mean_rms;
+      row.random_max = r.max_rms;
+      row.bind = pose_error(original, mesh, bind, kSamples).mean_rms;
+      result.rows[m].push_back(row);
+    }
+  }
+  return result;
+}
+
+std::string table(const std::string& name, const ModelResult& r) {
+  std::ostringstream s;
+  char line[256];
+  std::snprintf(line, sizeof line, "%s: %zu triangles, %zu held-out frames, %d random poses, %d samples a side\n",
+                name.c_str(), r.triangles, r.frames, kRandomPoses, kSamples);
+  s << line;
+  std::snprintf(line, sizeof line, "  %-5s %-16s %6s %12s %12s %12s %12s %12s\n", "frac", "method", "tris",
+                "anim RMS/B", "anim max", "random RMS/B", "random max", "bind RMS/B");
+  s << line;
+  for (std::size_t f = 0; f < kFractions.size(); ++f)
+    for (Method m : all_methods()) {
+      const Row& row = r.rows.at(m)[f];
+      std::snprintf(line, sizeof line, "  %4.0f%% %-16s %6zu %12.3e %12.3e %12.3e %12.3e %12.3e\n",
+                    100.0 * kFractions[f], method_name(m), row.triangles, row.animated, row.animated_max,
+                    row.random, row.random_max, row.bind);
+      s << line;
+    }
+  return s.str();
+}
+
+class Quality : public ::testing::TestWithParam<const char*> {};
+
+std::string model_path(const std::string& name) {
+  return name == "hand.glb" ? pm::test::asset(name) : pm::test::shared_model(name);
+}
+
+TEST_P(Quality, DefaultBeatsTheAlternatives) {
+  const std::string name = GetParam();
+  const ModelResult r = measure(name, model_path(name));
+  std::cout << table(name, r) << std::flush;
+  for (std::size_t f = 0; f < kFractions.size(); ++f) {
+    const Row& ours = r.rows.at(Method::kSkelpm)[f];
+    const std::string pct = std::to_string(int(100.0 * kFractions[f] + 0.5)) + "%";
+    for (Method m : all_methods()) {
+      const Row& row = r.rows.at(m)[f];
+      RecordProperty(pct + "_" + method_name(m) + "_anim_rms", std::to_string(row.animated));
+      RecordProperty(pct + "_" + method_name(m) + "_random_rms", std::to_string(row.random));
+    }
+    for (Method m : kMustBeat) {
+      const Row& theirs = r.rows.at(m)[f];
+      EXPECT_LT(ours.animated, theirs.animated)
+          << name << " at " << pct << ": skelpm's mean held-out animated RMS/B " << ours.animated << " ("
+          << ours.triangles << " tris) is not below " << method_name(m) << "'s " << theirs.animated << " ("
+          << theirs.triangles << " tris)";
+      EXPECT_LT(ours.random, theirs.random)
+          << name << " at " << pct << ": skelpm's mean random-pose RMS/B " << ours.random << " (" << ours.triangles
+          << " tris) is not below " << method_name(m) << "'s " << theirs.random << " (" << theirs.triangles
+          << " tris)";
+    }
+  }
+  // Issue 2's absolute targets at 10% (Blender's Decimate: 3.6e-3 and 4.4e-3).
+  const std::map<std::string, double> targets = {{"BCN_Epileptic.glb", 2.5e-3}, {"Testwuson.glb", 3.1e-3}};
+  if (auto it = targets.find(name); it != targets.end()) {
+    const Row& ours = r.rows.at(Method::kSkelpm)[1];
+    EXPECT_LE(ours.animated, it->second) << name << " at 10% (" << ours.triangles
+                                         << " tris): mean held-out animated RMS/B " << ours.animated
+                                         << " misses the target " << it->second;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(RealModels, Quality,
+                         ::testing::Values("hand.glb", "Fox.glb", "BCN_Epileptic.glb", "Testwuson.glb"),
+                         [](const ::testing::TestParamInfo<const char*>& info) {
+                           std::string n = info.param;
+                           n = n.substr(0, n.find('.'));
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
+
+// The harness itself: held-out frames avoid the training frames, random poses are reproducible,
+// and an unsimplified mesh scores zero in every pose.
+TEST(QualityHarness, HeldOutFramesAvoidTrainingAndIdenticalMeshScoresZero) {
+  auto scene = load_scene(pm::test::asset("hand.glb"));
+  ASSERT_TRUE(scene) << scene.error().message;
+  const int skin = main_skin(*scene);
+  ASSERT_GE(skin, 0);
+  const auto training = training_frames(choose_poses(*scene, skin, PoseOptions{}));
+  ASSERT_FALSE(training.empty());
+  const auto frames = held_out_frames(*scene, skin, 10);
+  EXPECT_EQ(frames.size(), 10 * animated_clips(*scene, skin).size());
+  for (const EvalPose& p : frames)
+    for (const ClipTime& t : training)
+      if (t.clip == p.clip) EXPECT_GT(std::abs(t.time - p.time), 1e-4f) << p.label;
+  // A grid that meets the training frames loses exactly those.
+  const auto grid4 = held_out_frames(*scene, skin, 4, 0.25, training);
+  EXPECT_LT(grid4.size(), 4 * animated_clips(*scene, skin).size());
+
+  const auto a = random_poses(*scene, skin, 3), b = random_poses(*scene, skin, 3);
+  ASSERT_EQ(a.size(), 3u);
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].joints, b[i].joints);
+  EXPECT_NE(a[0].joints, a[1].joints);
+
+  const SkinnedMesh original = domain_mesh(*scene, skin);
+  std::vector<EvalPose> poses = frames;
+  poses.insert(poses.end(), a.begin(), a.end());
+  const ErrorSummary same = pose_error(original, original, poses, 2000);
+  EXPECT_EQ(same.per_pose.size(), poses.size());
+  // Zero up to the rounding of the closest-point computation.
+  EXPECT_LT(same.max_rms, 1e-12);
+  EXPECT_LT(same.max_hausdorff, 1e-12);
+  EXPECT_LT(same.max_eq3, 1e-20);
+}
+
+TEST(QualityHarness, WeldByPositionJoinsSeparateTriangles) {
+  SkinnedMesh m;
+  // Two triangles of a quad, each on its own three vertices (as Fox.glb stores them).
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  m.joints.assign(6, JointSet{});
+  m.weights.assign(6, WeightSet{1.0f});
+  m.indices = {0, 1, 2, 3, 4, 5};
+  const SkinnedMesh w = weld_by_position(m);
+  EXPECT_EQ(w.positions.size(), 4u);
+  EXPECT_EQ(w.indices, (std::vector<uint32_t>{0, 1, 2, 0, 2, 3}));
+}
+
+}  // namespace
+}  // namespace pm::eval

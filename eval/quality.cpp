@@ -1,0 +1,300 @@
+#include "eval/quality.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <numbers>
+#include <random>
+#include <thread>
+#include <tuple>
+
+#include "eval/baselines.h"
+#include "pm/lod_state.h"
+#include "pm/skeleton.h"
+
+namespace pm::eval {
+namespace {
+
+// Uniform double in [0, 1) from two 32-bit draws (the same mapping as metric.cpp's sampler).
+double uniform01(std::mt19937& rng) {
+  const uint64_t a = rng() >> 5;
+  const uint64_t b = rng() >> 6;
+  return double((a << 26) | b) * (1.0 / 9007199254740992.0);
+}
+
+// Nodes whose motion moves the skin: its joints and their ancestors.
+std::vector<char> skin_drivers(const Scene& scene, int skin) {
+  std::vector<char> drives(scene.nodes.size(), 0);
+  if (skin < 0 || std::size_t(skin) >= scene.skins.size()) return drives;
+  for (int j : scene.skins[std::size_t(skin)].joints)
+    for (int v = j; v >= 0 && std::size_t(v) < scene.nodes.size() && !drives[std::size_t(v)];
+         v = scene.nodes[std::size_t(v)].parent)
+      drives[std::size_t(v)] = 1;
+  return drives;
+}
+
+std::string frame_label(const Scene& scene, int clip, float time) {
+  const Clip& c = scene.clips[std::size_t(clip)];
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "@%.4g", double(time));
+  return (c.name.empty() ? "clip" + std::to_string(clip) : c.name) + buffer;
+}
+
+double elapsed_ms(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+std::vector<int> animated_clips(const Scene& scene, int skin) {
+  std::vector<int> out;
+  const std::vector<char> drives = skin_drivers(scene, skin);
+  for (std::size_t c = 0; c < scene.clips.size(); ++c) {
+    const Clip& clip = scene.clips[c];
+    if (!(clip.end > clip.start)) continue;  // one instant: the builder trains on it
+    const bool moves = std::any_of(clip.channels.begin(), clip.channels.end(), [&](const Channel& ch) {
+      return ch.node >= 0 && std::size_t(ch.node) < drives.size() && drives[std::size_t(ch.node)];
+    });
+    if (moves) out.push_back(int(c));
+  }
+  return out;
+}
+
+std::vector<ClipTime> training_frames(const std::vector<PoseSpec>& poses) {
+  std::vector<ClipTime> out;
+  for (const PoseSpec& p : poses)
+    if (p.kind == PoseSpec::Kind::kFrame) out.push_back({p.clip, p.time});
+  return out;
+}
+
+std::vector<EvalPose> held_out_frames(const Scene& scene, int skin, int per_clip, double offset,
+                                      const std::vector<ClipTime>& exclude) {
+  std::vector<EvalPose> out;
+  if (skin < 0 || std::size_t(skin) >= scene.skins.size() || per_clip <= 0) return out;
+  for (int c : animated_clips(scene, skin)) {
+    const Clip& clip = scene.clips[std::size_t(c)];
+    const double length = double(clip.end) - double(clip.start);
+    for (int i = 0; i < per_clip; ++i) {
+      const float t = float(double(clip.start) + (double(i) + offset) * length / double(per_clip));
+      const bool trained = std::any_of(exclude.begin(), exclude.end(), [&](const ClipTime& e) {
+        return e.clip == c && std::abs(double(e.time) - double(t)) <= 1e-5 * length;
+      });
+      if (trained) continue;
+      EvalPose p;
+      p.label = frame_label(scene, c, t);
+      p.clip = c;
+      p.time = t;
+      p.joints = joint_matrices(scene, skin, global_transforms(scene, sample_clip(scene, c, t)));
+      out.push_back(std::move(p));
+    }
+  }
+  return out;
+}
+
+std::vector<EvalPose> random_poses(const Scene& scene, int skin, int count, float max_degrees, uint32_t seed) {
+  std::vector<EvalPose> out;
+  if (skin < 0 || std::size_t(skin) >= scene.skins.size()) return out;
+  const Skin& s = scene.skins[std::size_t(skin)];
+  // Each joint node once, even if a skin lists it twice.
+  std::vector<int> nodes;
+  for (int j : s.joints)
+    if (j >= 0 && std::size_t(j) < scene.nodes.size() && std::find(nodes.begin(), nodes.end(), j) == nodes.end())
+      nodes.push_back(j);
+  std::mt19937 rng(seed);
+  const double max_radians = double(max_degrees) * std::numbers::pi / 180.0;
+  for (int k = 0; k < count; ++k) {
+    Scene skeleton;  // nodes only: a matrix node gets the rotation in its matrix
+    skeleton.nodes = scene.nodes;
+    LocalPose local = rest_pose(scene);
+    for (int n : nodes) {
+      const double z = 2.0 * uniform01(rng) - 1.0, phi = 2.0 * std::numbers::pi * uniform01(rng);
+      const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+      const glm::vec3 axis(float(r * std::cos(phi)), float(r * std::sin(phi)), float(z));
+      const float angle = float(uniform01(rng) * max_radians);
+      const glm::quat turn = glm::angleAxis(angle, axis);
+      Node& node = skeleton.nodes[std::size_t(n)];
+      if (node.has_matrix)
+        node.matrix = node.matrix * glm::mat4_cast(turn);
+      else
+        local.rotation[std::size_t(n)] = local.rotation[std::size_t(n)] * turn;
+    }
+    EvalPose p;
+    p.label = "random#" + std::to_string(k);
+    p.joints = joint_matrices(scene, skin, global_transforms(skeleton, local));
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+EvalPose bind_pose(const Scene& scene, int skin) {
+  EvalPose p;
+  p.label = "bind";
+  if (skin >= 0 && std::size_t(skin) < scene.skins.size())
+    p.joints.assign(scene.skins[std::size_t(skin)].joints.size(), glm::mat4(1.0f));
+  return p;
+}
+
+ErrorSummary summarize(std::vector<SurfaceError> per_pose) {
+  ErrorSummary s;
+  s.per_pose = std::move(per_pose);
+  if (s.per_pose.empty()) return s;
+  for (const SurfaceError& e : s.per_pose) {
+    s.mean_eq3 += e.eq3;
+    s.mean_rms += e.rms;
+    s.mean_hausdorff += e.hausdorff;
+    s.max_eq3 = std::max(s.max_eq3, e.eq3);
+    s.max_rms = std::max(s.max_rms, e.rms);
+    s.max_hausdorff = std::max(s.max_hausdorff, e.hausdorff);
+  }
+  const double n = double(s.per_pose.size());
+  s.mean_eq3 /= n;
+  s.mean_rms /= n;
+  s.mean_hausdorff /= n;
+  return s;
+}
+
+ErrorSummary pose_error(const SkinnedMesh& original, const SkinnedMesh& simplified, const std::vector<EvalPose>& poses,
+                        int samples, int threads) {
+  std::vector<SurfaceError> per_pose(poses.size());
+  std::size_t workers = threads > 0 ? std::size_t(threads) : std::max(1u, std::thread::hardware_concurrency());
+  workers = std::min(workers, poses.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i; (i = next.fetch_add(1)) < poses.size();)
+      per_pose[i] = surface_error(pose(original, poses[i].joints), pose(simplified, poses[i].joints), samples);
+  };
+  if (workers <= 1) {
+    work();
+  } else {
+    std::vector<std::thread> pool;
+    for (std::size_t t = 0; t < workers; ++t) pool.emplace_back(work);
+    for (std::thread& t : pool) t.join();
+  }
+  return summarize(std::move(per_pose));
+}
+
+const std::vector<Method>& all_methods() {
+  static const std::vector<Method> methods = {Method::kSkelpm, Method::kSkelpmBindOnly, Method::kSkelpmPrinted,
+                                              Method::kSkelpmPaper, Method::kMeshopt, Method::kMeshoptIndexed,
+                                              Method::kOpenMesh};
+  return methods;
+}
+
+const char* method_name(Method method) {
+  switch (method) {
+    case Method::kSkelpm: return "skelpm";
+    case Method::kSkelpmBindOnly: return "bind-only";
+    case Method::kSkelpmPrinted: return "printed-eq2";
+    case Method::kSkelpmPaper: return "paper-placement";
+    case Method::kMeshopt: return "meshopt";
+    case Method::kMeshoptIndexed: return "meshopt-indexed";
+    case Method::kOpenMesh: return "openmesh";
+  }
+  return "?";
+}
+
+bool is_skelpm(Method method) {
+  return method != Method::kMeshopt && method != Method::kMeshoptIndexed && method != Method::kOpenMesh;
+}
+
+BuildOptions method_options(Method method) {
+  BuildOptions o;
+  switch (method) {
+    case Method::kSkelpmBindOnly:
+      o.poses.bind = true;
+      o.poses.frames_per_clip = 0;
+      o.poses.extremes = 0;
+      break;
+    case Method::kSkelpmPrinted: o.weights = WeightRule::kPrinted; break;
+    case Method::kSkelpmPaper: o.placement = Placement::kPerPose; break;
+    default: break;
+  }
+  return o;
+}
+
+int main_skin(const Scene& scene) {
+  std::map<int, std::size_t> triangles;
+  for (const Primitive& p : scene.primitives)
+    if (p.skin >= 0) triangles[p.skin] += p.indices.size() / 3;
+  int best = -1;
+  std::size_t most = 0;
+  for (const auto& [skin, count] : triangles)
+    if (best < 0 || count > most) best = skin, most = count;
+  return best;
+}
+
+std::size_t level_for_fraction(const ProgressiveMesh& pm, double fraction) {
+  const double target = fraction * double(pm.face_count());
+  const std::size_t base = pm.base_face_count();
+  for (std::size_t k = 0; k <= pm.vsplit_count(); ++k)
+    if (double(base + pm.face_offsets[k]) >= target) return k;
+  return pm.vsplit_count();
+}
+
+SkinnedMesh weld_by_position(const SkinnedMesh& mesh) {
+  SkinnedMesh out;
+  out.influences = mesh.influences;
+  std::map<std::tuple<float, float, float>, uint32_t> first;
+  std::vector<uint32_t> remap(mesh.positions.size());
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    const glm::vec3 p = mesh.positions[v] + glm::vec3(0.0f);  // -0 + 0 = +0: signed zeros weld
+    auto [it, inserted] = first.try_emplace(std::make_tuple(p.x, p.y, p.z), uint32_t(out.positions.size()));
+    if (inserted) {
+      out.positions.push_back(mesh.positions[v]);
+      out.joints.push_back(v < mesh.joints.size() ? mesh.joints[v] : JointSet{});
+      out.weights.push_back(v < mesh.weights.size() ? mesh.weights[v] : WeightSet{});
+    }
+    remap[v] = it->second;
+  }
+  for (std::size_t t = 0; t + 2 < mesh.indices.size(); t += 3) {
+    const uint32_t a = mesh.indices[t], b = mesh.indices[t + 1], c = mesh.indices[t + 2];
+    if (a >= remap.size() || b >= remap.size() || c >= remap.size()) continue;
+    const uint32_t ra = remap[a], rb = remap[b], rc = remap[c];
+    if (ra == rb || rb == rc || ra == rc) continue;
+    out.indices.insert(out.indices.end(), {ra, rb, rc});
+  }
+  return out;
+}
+
+MethodMeshes simplify_with(const Scene& scene, int skin, Method method, const std::vector<double>& fractions) {
+  MethodMeshes out;
+  out.method = method;
+  const auto start = std::chrono::steady_clock::now();
+  if (is_skelpm(method)) {
+    auto built = build_progressive_meshes(scene, method_options(method));
+    if (!built) throw Failure(std::string(method_name(method)) + ": " + built.error().message);
+    out.build_ms = elapsed_ms(start);
+    const ProgressiveMesh* domain = nullptr;
+    for (const ProgressiveMesh& d : built->domains)
+      if (d.skin == skin) domain = &d;
+    if (!domain) throw Failure(std::string(method_name(method)) + ": no domain for skin " + std::to_string(skin));
+    LodState state(*domain);
+    for (double f : fractions) {
+      state.set_level(level_for_fraction(*domain, f));
+      out.meshes.push_back(level_mesh(*domain, state));
+    }
+    return out;
+  }
+  const SkinnedMesh original = domain_mesh(scene, skin);
+  // meshopt_simplify only collapses edges between vertices that share an index: a mesh whose
+  // triangles do not share vertices (Fox.glb stores every triangle on its own three) cannot be
+  // simplified at all as it is, so, as a user would, weld by position first (the equivalent of
+  // meshopt_generateShadowIndexBuffer over positions). Every model gets the same treatment; it
+  // gives meshopt the freedom to collapse across UV seams, which only helps it on this metric.
+  // kMeshoptIndexed keeps the index buffer as stored, for comparison. OpenMesh's baseline welds by
+  // position itself.
+  const SkinnedMesh input = method == Method::kMeshopt ? weld_by_position(original) : original;
+  const double triangles = double(triangle_count(original));
+  for (double f : fractions) {
+    const auto target = std::size_t(std::llround(f * triangles));
+    out.meshes.push_back(method == Method::kOpenMesh ? simplify_openmesh(input, target)
+                                                     : simplify_meshopt(input, target));
+  }
+  out.build_ms = elapsed_ms(start);
+  return out;
+}
+
+}  // namespace pm::eval
