@@ -1,1 +1,740 @@
-// placeholder
+// glTF 2.0 -> Scene. tinygltf checks the document's structure but not its ranges, so every index,
+// offset, stride and count is checked here before it is used: the input is untrusted.
+#include "pm/gltf_import.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <new>
+#include <set>
+#include <sstream>
+
+#include <glm/gtc/type_ptr.hpp>
+#include <nlohmann/json.hpp>
+
+#include "source_document.h"
+
+namespace pm {
+namespace {
+
+[[noreturn]] void fail(const std::string& message) { throw Failure(message); }
+
+// A component type with its normalized flag: the unit of what an attribute may be stored as.
+struct Format {
+  int component;
+  bool normalized;
+};
+
+constexpr Format kFloat{TINYGLTF_COMPONENT_TYPE_FLOAT, false};
+constexpr Format kByteN{TINYGLTF_COMPONENT_TYPE_BYTE, true};
+constexpr Format kUByteN{TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, true};
+constexpr Format kShortN{TINYGLTF_COMPONENT_TYPE_SHORT, true};
+constexpr Format kUShortN{TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, true};
+constexpr Format kUByte{TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, false};
+constexpr Format kUShort{TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, false};
+constexpr Format kUInt{TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, false};
+
+int component_size(int component) {
+  switch (component) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+    case TINYGLTF_COMPONENT_TYPE_SHORT:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+    default: return 0;
+  }
+}
+
+int type_components(int type) {
+  switch (type) {
+    case TINYGLTF_TYPE_SCALAR: return 1;
+    case TINYGLTF_TYPE_VEC2: return 2;
+    case TINYGLTF_TYPE_VEC3: return 3;
+    case TINYGLTF_TYPE_VEC4: return 4;
+    case TINYGLTF_TYPE_MAT4: return 16;
+    default: return 0;  // MAT2/MAT3 are never read here (and would need column padding)
+  }
+}
+
+std::string type_name(int type) {
+  switch (type) {
+    case TINYGLTF_TYPE_SCALAR: return "SCALAR";
+    case TINYGLTF_TYPE_VEC2: return "VEC2";
+    case TINYGLTF_TYPE_VEC3: return "VEC3";
+    case TINYGLTF_TYPE_VEC4: return "VEC4";
+    case TINYGLTF_TYPE_MAT2: return "MAT2";
+    case TINYGLTF_TYPE_MAT3: return "MAT3";
+    case TINYGLTF_TYPE_MAT4: return "MAT4";
+    default: return "type " + std::to_string(type);
+  }
+}
+
+std::string format_name(Format f) {
+  std::string base;
+  switch (f.component) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE: base = "BYTE"; break;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: base = "UNSIGNED_BYTE"; break;
+    case TINYGLTF_COMPONENT_TYPE_SHORT: base = "SHORT"; break;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: base = "UNSIGNED_SHORT"; break;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: base = "UNSIGNED_INT"; break;
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: base = "FLOAT"; break;
+    default: base = "component type " + std::to_string(f.component);
+  }
+  return f.normalized ? "normalized " + base : base;
+}
+
+// One component as a double, with the glTF normalisation rules (signed: max(c / max, -1)).
+double load_component(const unsigned char* p, int component, bool normalized) {
+  switch (component) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+      int8_t v;
+      std::memcpy(&v, p, 1);
+      return normalized ? std::max(v / 127.0, -1.0) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? *p / 255.0 : *p;
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+      int16_t v;
+      std::memcpy(&v, p, 2);
+      return normalized ? std::max(v / 32767.0, -1.0) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      uint16_t v;
+      std::memcpy(&v, p, 2);
+      return normalized ? v / 65535.0 : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+      uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+    default: {
+      float v;
+      std::memcpy(&v, p, 4);
+      return v;
+    }
+  }
+}
+
+// a + b <= limit without overflow.
+bool fits(uint64_t a, uint64_t b, uint64_t limit) { return a <= limit && b <= limit - a; }
+
+bool supported_required_extension(const std::string& name) {
+  // These only change how materials look; the geometry and skin are readable without them.
+  return name.rfind("KHR_materials_", 0) == 0 || name == "KHR_texture_transform";
+}
+
+void check_required_extensions(const std::vector<std::string>& required) {
+  for (const std::string& ext : required)
+    if (!supported_required_extension(ext)) fail("extensionsRequired lists " + ext + ", which is not supported");
+}
+
+// extensionsRequired read straight from the JSON, for when tinygltf rejects the document: an
+// unsupported extension (Draco leaves accessors without bufferViews) is the cause worth naming.
+std::vector<std::string> declared_required_extensions(const unsigned char* data, std::size_t size, bool binary) {
+  const unsigned char* begin = data;
+  const unsigned char* end = data + size;
+  if (binary) {
+    uint32_t json_length = 0;
+    if (size < 20) return {};
+    std::memcpy(&json_length, data + 12, 4);
+    if (json_length > size - 20) return {};
+    begin = data + 20;
+    end = begin + json_length;
+  }
+  const nlohmann::json doc = nlohmann::json::parse(begin, end, nullptr, /*allow_exceptions=*/false);
+  std::vector<std::string> out;
+  if (!doc.is_object()) return out;
+  const auto it = doc.find("extensionsRequired");
+  if (it == doc.end() || !it->is_array()) return out;
+  for (const nlohmann::json& e : *it)
+    if (e.is_string()) out.push_back(e.get<std::string>());
+  return out;
+}
+
+class Importer {
+ public:
+  Importer(const tinygltf::Model& model, uint64_t budget) : m_(model), budget_left_(budget) {}
+
+  Scene run() {
+    check_required_extensions(m_.extensionsRequired);
+    Scene scene;
+    import_nodes(scene);
+    import_roots(scene);
+    import_skins(scene);
+    import_primitives(scene);
+    import_clips(scene);
+    return scene;
+  }
+
+ private:
+  void charge(uint64_t bytes, const std::string& what) {
+    if (bytes > budget_left_)
+      fail(what + " needs " + std::to_string(bytes) + " bytes, over the memory budget (" +
+           std::to_string(budget_left_) + " bytes left)");
+    budget_left_ -= bytes;
+  }
+
+  // Reads accessor `index` as `type` in one of `formats`, every element's components in a row,
+  // applying sparse substitution; float data must be finite.
+  template <class T>
+  std::vector<T> read(int index, int type, std::initializer_list<Format> formats, const std::string& what) {
+    if (index < 0 || size_t(index) >= m_.accessors.size())
+      fail(what + ": accessor " + std::to_string(index) + " does not exist");
+    const tinygltf::Accessor& a = m_.accessors[size_t(index)];
+    const std::string label = "accessor " + std::to_string(index) + " (" + what + ")";
+    if (a.type != type) fail(label + ": type is " + type_name(a.type) + ", expected " + type_name(type));
+    const Format format{a.componentType, a.normalized};
+    bool allowed = false;
+    std::string expected;
+    for (Format f : formats) {
+      allowed |= f.component == format.component && f.normalized == format.normalized;
+      expected += (expected.empty() ? "" : " or ") + format_name(f);
+    }
+    if (!allowed) fail(label + ": stored as " + format_name(format) + ", expected " + expected);
+
+    const uint64_t components = uint64_t(type_components(type));
+    const uint64_t csize = uint64_t(component_size(format.component));
+    const uint64_t elem = components * csize;
+    if (a.count > budget_left_ / (components * sizeof(T)))
+      fail(label + ": count " + std::to_string(a.count) + " is over the memory budget");
+    charge(a.count * components * sizeof(T), label);
+    std::vector<T> out(size_t(a.count * components), T(0));
+
+    auto store = [&](size_t element, const unsigned char* p) {
+      for (uint64_t c = 0; c < components; ++c) {
+        const double v = load_component(p + c * csize, format.component, format.normalized);
+        if (!std::isfinite(v)) fail(label + ": non-finite value at element " + std::to_string(element));
+        out[size_t(element * components + c)] = T(v);
+      }
+    };
+
+    if (a.bufferView >= 0 && a.count > 0) {
+      const unsigned char* base = view_bytes(a.bufferView, label);
+      const tinygltf::BufferView& view = m_.bufferViews[size_t(a.bufferView)];
+      const uint64_t stride = view.byteStride ? uint64_t(view.byteStride) : elem;
+      if (stride < elem)
+        fail(label + ": byteStride " + std::to_string(stride) + " is smaller than an element (" +
+             std::to_string(elem) + " bytes)");
+      const uint64_t span = (a.count - 1) * stride;  // count is budget-bounded: no overflow
+      if (!fits(a.byteOffset, span, view.byteLength) || !fits(a.byteOffset + span, elem, view.byteLength))
+        fail(label + ": byteOffset " + std::to_string(a.byteOffset) + " + " + std::to_string(a.count) +
+             " elements of stride " + std::to_string(stride) + " run past bufferView " +
+             std::to_string(a.bufferView) + " (" + std::to_string(view.byteLength) + " bytes)");
+      for (size_t i = 0; i < a.count; ++i) store(i, base + a.byteOffset + i * stride);
+    } else if (a.bufferView < -1) {
+      fail(label + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
+    }
+    // No bufferView: the base is zeros (glTF), usually replaced by sparse values.
+
+    if (a.sparse.isSparse) {
+      const auto& s = a.sparse;
+      if (s.count < 1 || uint64_t(s.count) > a.count)
+        fail(label + ": sparse count " + std::to_string(s.count) + " is not in 1.." + std::to_string(a.count));
+      const Format index_format{s.indices.componentType, false};
+      if (index_format.component != kUByte.component && index_format.component != kUShort.component &&
+          index_format.component != kUInt.component)
+        fail(label + ": sparse indices stored as " + format_name(index_format) +
+             ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+      const uint64_t isize = uint64_t(component_size(index_format.component));
+      const unsigned char* indices =
+          sparse_bytes(s.indices.bufferView, s.indices.byteOffset, uint64_t(s.count) * isize,
+                       label + " sparse indices");
+      const unsigned char* values =
+          sparse_bytes(s.values.bufferView, s.values.byteOffset, uint64_t(s.count) * elem, label + " sparse values");
+      for (uint64_t k = 0; k < uint64_t(s.count); ++k) {
+        const auto target = uint64_t(load_component(indices + k * isize, index_format.component, false));
+        if (target >= a.count)
+          fail(label + ": sparse index " + std::to_string(target) + " is past the accessor count " +
+               std::to_string(a.count));
+        store(size_t(target), values + k * elem);
+      }
+    }
+    return out;
+  }
+
+  // Start of bufferView `index`, checked to lie inside its buffer.
+  const unsigned char* view_bytes(int index, const std::string& label) const {
+    if (index < 0 || size_t(index) >= m_.bufferViews.size())
+      fail(label + ": bufferView " + std::to_string(index) + " does not exist");
+    const tinygltf::BufferView& view = m_.bufferViews[size_t(index)];
+    if (view.buffer < 0 || size_t(view.buffer) >= m_.buffers.size())
+      fail(label + ": bufferView " + std::to_string(index) + " names buffer " + std::to_string(view.buffer) +
+           ", which does not exist");
+    const tinygltf::Buffer& buffer = m_.buffers[size_t(view.buffer)];
+    if (!fits(view.byteOffset, view.byteLength, buffer.data.size()))
+      fail(label + ": bufferView " + std::to_string(index) + " (offset " + std::to_string(view.byteOffset) +
+           ", length " + std::to_string(view.byteLength) + ") runs past buffer " + std::to_string(view.buffer) +
+           " (" + std::to_string(buffer.data.size()) + " bytes)");
+    return buffer.data.data() + view.byteOffset;
+  }
+
+  const unsigned char* sparse_bytes(int view_index, int offset, uint64_t bytes, const std::string& label) const {
+    const unsigned char* base = view_bytes(view_index, label);
+    const tinygltf::BufferView& view = m_.bufferViews[size_t(view_index)];
+    if (offset < 0 || !fits(uint64_t(offset), bytes, view.byteLength))
+      fail(label + ": byteOffset " + std::to_string(offset) + " + " + std::to_string(bytes) +
+           " bytes run past bufferView " + std::to_string(view_index));
+    return base + offset;
+  }
+
+  static void check_finite(const std::vector<double>& values, const std::string& what) {
+    for (double v : values)
+      if (!std::isfinite(v)) fail(what + " has a non-finite value");
+  }
+
+  void import_nodes(Scene& scene) {
+    const size_t n = m_.nodes.size();
+    scene.nodes.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      const tinygltf::Node& src = m_.nodes[i];
+      Node& node = scene.nodes[i];
+      const std::string label = "node " + std::to_string(i);
+      node.name = src.name;
+      if (src.mesh < -1 || src.mesh >= int(m_.meshes.size()))
+        fail(label + ": mesh " + std::to_string(src.mesh) + " does not exist");
+      if (src.skin < -1 || src.skin >= int(m_.skins.size()))
+        fail(label + ": skin " + std::to_string(src.skin) + " does not exist");
+      node.mesh = src.mesh;
+      node.skin = src.skin;
+      if (!src.matrix.empty()) {
+        if (src.matrix.size() != 16) fail(label + ": matrix has " + std::to_string(src.matrix.size()) + " values");
+        check_finite(src.matrix, label + " matrix");
+        node.has_matrix = true;
+        float m[16];
+        std::copy(src.matrix.begin(), src.matrix.end(), m);
+        node.matrix = glm::make_mat4(m);  // both column-major
+      }
+      if (!src.translation.empty()) {
+        if (src.translation.size() != 3) fail(label + ": translation needs 3 values");
+        check_finite(src.translation, label + " translation");
+        node.translation = glm::vec3(src.translation[0], src.translation[1], src.translation[2]);
+      }
+      if (!src.scale.empty()) {
+        if (src.scale.size() != 3) fail(label + ": scale needs 3 values");
+        check_finite(src.scale, label + " scale");
+        node.scale = glm::vec3(src.scale[0], src.scale[1], src.scale[2]);
+      }
+      if (!src.rotation.empty()) {
+        if (src.rotation.size() != 4) fail(label + ": rotation needs 4 values");
+        check_finite(src.rotation, label + " rotation");
+        const glm::quat q(float(src.rotation[3]), float(src.rotation[0]), float(src.rotation[1]),
+                          float(src.rotation[2]));
+        if (!(glm::length(q) > 1e-6f)) fail(label + ": rotation is not a unit quaternion");
+        node.rotation = glm::normalize(q);  // exporters round to a few digits
+      }
+      for (int child : src.children) {
+        if (child < 0 || size_t(child) >= n) fail(label + ": child " + std::to_string(child) + " does not exist");
+        if (size_t(child) == i) fail(label + " is its own child");
+        if (scene.nodes[size_t(child)].parent >= 0)
+          fail("node " + std::to_string(child) + " has two parents (" +
+               std::to_string(scene.nodes[size_t(child)].parent) + " and " + std::to_string(i) + ")");
+        scene.nodes[size_t(child)].parent = int(i);
+        node.children.push_back(child);
+      }
+    }
+    // With one parent each, a node that no parentless node reaches lies on a cycle.
+    std::vector<char> reached(n, 0);
+    std::vector<int> stack;
+    for (size_t i = 0; i < n; ++i)
+      if (scene.nodes[i].parent < 0) stack.push_back(int(i));
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      reached[size_t(v)] = 1;
+      for (int c : scene.nodes[size_t(v)].children) stack.push_back(c);
+    }
+    for (size_t i = 0; i < n; ++i)
+      if (!reached[i]) fail("node " + std::to_string(i) + " is part of a cycle in the node hierarchy");
+  }
+
+  void import_roots(Scene& scene) const {
+    if (m_.scenes.empty()) {
+      for (size_t i = 0; i < scene.nodes.size(); ++i)
+        if (scene.nodes[i].parent < 0) scene.roots.push_back(int(i));
+      return;
+    }
+    if (m_.defaultScene < -1 || m_.defaultScene >= int(m_.scenes.size()))
+      fail("default scene " + std::to_string(m_.defaultScene) + " does not exist");
+    const int chosen = std::max(m_.defaultScene, 0);
+    for (int root : m_.scenes[size_t(chosen)].nodes) {
+      if (root < 0 || size_t(root) >= scene.nodes.size())
+        fail("scene " + std::to_string(chosen) + ": node " + std::to_string(root) + " does not exist");
+      if (scene.nodes[size_t(root)].parent >= 0)
+        fail("scene " + std::to_string(chosen) + ": node " + std::to_string(root) + " is not a root");
+      scene.roots.push_back(root);
+    }
+  }
+
+  void import_skins(Scene& scene) {
+    for (size_t s = 0; s < m_.skins.size(); ++s) {
+      const tinygltf::Skin& src = m_.skins[s];
+      const std::string label = "skin " + std::to_string(s);
+      Skin skin;
+      skin.name = src.name;
+      if (src.joints.empty()) fail(label + " has no joints");
+      if (src.joints.size() > 65536) fail(label + " has more joints than JOINTS_n can address");
+      for (int j : src.joints) {
+        if (j < 0 || size_t(j) >= scene.nodes.size())
+          fail(label + ": joint node " + std::to_string(j) + " does not exist");
+        skin.joints.push_back(j);
+      }
+      if (src.inverseBindMatrices >= 0) {
+        std::vector<float> m = read<float>(src.inverseBindMatrices, TINYGLTF_TYPE_MAT4, {kFloat},
+                                           label + " inverseBindMatrices");
+        if (m.size() != 16 * skin.joints.size())
+          fail(label + ": inverseBindMatrices has " + std::to_string(m.size() / 16) + " matrices for " +
+               std::to_string(skin.joints.size()) + " joints");
+        for (size_t j = 0; j < skin.joints.size(); ++j) skin.inverse_bind.push_back(glm::make_mat4(&m[16 * j]));
+      } else {
+        skin.inverse_bind.assign(skin.joints.size(), glm::mat4(1.0f));
+      }
+      scene.skins.push_back(std::move(skin));
+    }
+  }
+
+  void import_primitives(Scene& scene) {
+    for (size_t mesh = 0; mesh < m_.meshes.size(); ++mesh) {
+      // The first instancing node decides; a skinned instance wins over an unskinned one.
+      int node = -1, skinned_node = -1;
+      std::set<int> skins;
+      for (size_t i = 0; i < scene.nodes.size(); ++i) {
+        if (scene.nodes[i].mesh != int(mesh)) continue;
+        if (node < 0) node = int(i);
+        if (scene.nodes[i].skin >= 0) {
+          if (skinned_node < 0) skinned_node = int(i);
+          skins.insert(scene.nodes[i].skin);
+        }
+      }
+      if (node < 0) continue;  // not instanced: not part of what is drawn
+      if (skinned_node >= 0) node = skinned_node;
+      const int skin = skinned_node >= 0 ? scene.nodes[size_t(skinned_node)].skin : -1;
+      if (skins.size() > 1)
+        scene.warnings.push_back("mesh " + std::to_string(mesh) + " is instanced with " +
+                                 std::to_string(skins.size()) + " skins; using skin " + std::to_string(skin) +
+                                 " of node " + std::to_string(node));
+      for (size_t p = 0; p < m_.meshes[mesh].primitives.size(); ++p)
+        import_primitive(scene, int(mesh), int(p), node, skin);
+    }
+  }
+
+  void import_primitive(Scene& scene, int mesh, int index, int node, int skin) {
+    const tinygltf::Primitive& src = m_.meshes[size_t(mesh)].primitives[size_t(index)];
+    const std::string label = "mesh " + std::to_string(mesh) + " primitive " + std::to_string(index);
+    const int mode = src.mode < 0 ? TINYGLTF_MODE_TRIANGLES : src.mode;
+    if (mode >= TINYGLTF_MODE_POINTS && mode <= TINYGLTF_MODE_LINE_STRIP) {
+      scene.warnings.push_back(label + ": " + (mode == TINYGLTF_MODE_POINTS ? "points" : "lines") + " skipped");
+      return;
+    }
+    if (mode > TINYGLTF_MODE_TRIANGLE_FAN) fail(label + ": unknown mode " + std::to_string(mode));
+    auto attribute = [&](const std::string& name) {
+      auto it = src.attributes.find(name);
+      return it == src.attributes.end() ? -1 : it->second;
+    };
+    if (attribute("POSITION") < 0) {
+      scene.warnings.push_back(label + ": no POSITION, skipped");
+      return;
+    }
+    if (src.material < -1 || src.material >= int(m_.materials.size()))
+      fail(label + ": material " + std::to_string(src.material) + " does not exist");
+
+    Primitive prim;
+    prim.mesh = mesh;
+    prim.index = index;
+    prim.material = src.material;
+    prim.skin = skin;
+    prim.node = node;
+
+    const std::vector<float> pos =
+        read<float>(attribute("POSITION"), TINYGLTF_TYPE_VEC3, {kFloat}, label + " POSITION");
+    const size_t n = pos.size() / 3;
+    auto read_vertex = [&](const std::string& name, int type, std::initializer_list<Format> formats) {
+      const int accessor = attribute(name);
+      std::vector<float> values = read<float>(accessor, type, formats, label + " " + name);
+      if (values.size() != n * size_t(type_components(type)))
+        fail("accessor " + std::to_string(accessor) + " (" + label + " " + name + "): count " +
+             std::to_string(values.size() / size_t(type_components(type))) + " differs from POSITION count " +
+             std::to_string(n));
+      return values;
+    };
+    charge(n * (sizeof(glm::vec3) * 2 + sizeof(glm::vec2)), label + " vertices");
+    prim.positions.resize(n);
+    std::memcpy(prim.positions.data(), pos.data(), n * sizeof(glm::vec3));
+    if (attribute("NORMAL") >= 0) {
+      const std::vector<float> v = read_vertex("NORMAL", TINYGLTF_TYPE_VEC3, {kFloat});
+      prim.normals.resize(n);
+      std::memcpy(prim.normals.data(), v.data(), n * sizeof(glm::vec3));
+    }
+    if (attribute("TEXCOORD_0") >= 0) {
+      const std::vector<float> v = read_vertex("TEXCOORD_0", TINYGLTF_TYPE_VEC2, {kFloat, kUByteN, kUShortN});
+      prim.uvs.resize(n);
+      std::memcpy(prim.uvs.data(), v.data(), n * sizeof(glm::vec2));
+    }
+
+    std::set<std::string> carried = {"POSITION", "NORMAL", "TEXCOORD_0"};
+    if (skin >= 0) {
+      const size_t joint_count = scene.skins[size_t(skin)].joints.size();
+      if (attribute("JOINTS_0") < 0 || attribute("WEIGHTS_0") < 0)
+        fail(label + " is skinned by node " + std::to_string(node) + " but has no JOINTS_0/WEIGHTS_0");
+      prim.influence_sets = 1;
+      if (attribute("JOINTS_1") >= 0 || attribute("WEIGHTS_1") >= 0) {
+        if (attribute("JOINTS_1") < 0 || attribute("WEIGHTS_1") < 0)
+          fail(label + ": JOINTS_1 and WEIGHTS_1 must come together");
+        prim.influence_sets = 2;
+      }
+      charge(n * (sizeof(JointSet) + sizeof(WeightSet)), label + " skin data");
+      prim.joints.assign(n, JointSet{});
+      prim.weights.assign(n, WeightSet{});
+      for (int set = 0; set < prim.influence_sets; ++set) {
+        const std::string jname = "JOINTS_" + std::to_string(set), wname = "WEIGHTS_" + std::to_string(set);
+        carried.insert(jname);
+        carried.insert(wname);
+        const std::vector<float> j = read_vertex(jname, TINYGLTF_TYPE_VEC4, {kUByte, kUShort});
+        const std::vector<float> w = read_vertex(wname, TINYGLTF_TYPE_VEC4, {kFloat, kUByteN, kUShortN});
+        for (size_t v = 0; v < n; ++v)
+          for (int k = 0; k < 4; ++k) {
+            if (j[4 * v + k] >= float(joint_count))
+              fail(label + " " + jname + " vertex " + std::to_string(v) + ": joint " +
+                   std::to_string(int(j[4 * v + k])) + " is past skin " + std::to_string(skin) + "'s " +
+                   std::to_string(joint_count) + " joints");
+            prim.joints[v][size_t(4 * set + k)] = uint16_t(j[4 * v + k]);
+            prim.weights[v][size_t(4 * set + k)] = w[4 * v + k];
+          }
+      }
+      for (size_t v = 0; v < n; ++v) {
+        float sum = 0.0f;
+        for (float w : prim.weights[v]) {
+          if (w < 0.0f) fail(label + " vertex " + std::to_string(v) + ": negative weight " + std::to_string(w));
+          sum += w;
+        }
+        if (!(sum > 0.0f)) fail(label + " vertex " + std::to_string(v) + ": weights sum to 0");
+      }
+    }
+    for (const auto& [name, accessor] : src.attributes)
+      if (!carried.count(name)) prim.dropped.push_back(name);
+    if (!src.targets.empty()) prim.dropped.push_back("morph targets");
+
+    std::vector<uint32_t> corners;
+    if (src.indices >= 0) {
+      corners = read<uint32_t>(src.indices, TINYGLTF_TYPE_SCALAR, {kUByte, kUShort, kUInt}, label + " indices");
+      for (size_t k = 0; k < corners.size(); ++k)
+        if (corners[k] >= n)
+          fail("accessor " + std::to_string(src.indices) + " (" + label + " indices): index " +
+               std::to_string(corners[k]) + " at " + std::to_string(k) + " is past the vertex count " +
+               std::to_string(n));
+    } else {
+      charge(n * sizeof(uint32_t), label + " indices");
+      corners.resize(n);
+      for (size_t k = 0; k < n; ++k) corners[k] = uint32_t(k);
+    }
+    prim.indices = triangulate(corners, mode, label);
+    scene.primitives.push_back(std::move(prim));
+  }
+
+  std::vector<uint32_t> triangulate(std::vector<uint32_t>& corners, int mode, const std::string& label) {
+    if (mode == TINYGLTF_MODE_TRIANGLES) {
+      if (corners.size() % 3 != 0)
+        fail(label + ": " + std::to_string(corners.size()) + " indices is not a whole number of triangles");
+      return std::move(corners);
+    }
+    std::vector<uint32_t> out;
+    if (corners.size() < 3) return out;
+    charge(3 * (corners.size() - 2) * sizeof(uint32_t), label + " triangulation");
+    out.reserve(3 * (corners.size() - 2));
+    for (size_t i = 0; i + 2 < corners.size(); ++i) {
+      uint32_t a, b, c;
+      if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {  // glTF: {v_i, v_i+(1+i%2), v_i+(2-i%2)}
+        a = corners[i];
+        b = corners[i + 1 + i % 2];
+        c = corners[i + 2 - i % 2];
+      } else {
+        a = corners[i + 1];
+        b = corners[i + 2];
+        c = corners[0];
+      }
+      // Repeated indices in strips and fans are restarts, not geometry.
+      if (a == b || b == c || a == c) continue;
+      out.insert(out.end(), {a, b, c});
+    }
+    return out;
+  }
+
+  void import_clips(Scene& scene) {
+    for (size_t a = 0; a < m_.animations.size(); ++a) {
+      const tinygltf::Animation& src = m_.animations[a];
+      const std::string label = "animation " + std::to_string(a);
+      Clip clip;
+      clip.name = src.name;
+      int morph_channels = 0;
+      bool any = false;
+      for (size_t c = 0; c < src.channels.size(); ++c) {
+        const tinygltf::AnimationChannel& ch = src.channels[c];
+        const std::string clabel = label + " channel " + std::to_string(c);
+        if (ch.sampler < 0 || size_t(ch.sampler) >= src.samplers.size())
+          fail(clabel + ": sampler " + std::to_string(ch.sampler) + " does not exist");
+        if (ch.target_node == -1) continue;  // glTF: a channel without a node is ignored
+        if (ch.target_node < 0 || size_t(ch.target_node) >= scene.nodes.size())
+          fail(clabel + ": target node " + std::to_string(ch.target_node) + " does not exist");
+        Channel out;
+        out.node = ch.target_node;
+        int type = TINYGLTF_TYPE_VEC3;
+        if (ch.target_path == "translation") {
+          out.path = AnimPath::kTranslation;
+        } else if (ch.target_path == "rotation") {
+          out.path = AnimPath::kRotation;
+          type = TINYGLTF_TYPE_VEC4;
+        } else if (ch.target_path == "scale") {
+          out.path = AnimPath::kScale;
+        } else if (ch.target_path == "weights") {
+          ++morph_channels;
+          continue;
+        } else {
+          scene.warnings.push_back(clabel + ": target path '" + ch.target_path + "' dropped");
+          continue;
+        }
+        if (scene.nodes[size_t(ch.target_node)].has_matrix) {
+          scene.warnings.push_back(clabel + " animates node " + std::to_string(ch.target_node) +
+                                   ", which has a matrix (glTF forbids it): dropped");
+          continue;
+        }
+        const tinygltf::AnimationSampler& sampler = src.samplers[size_t(ch.sampler)];
+        const std::string slabel = label + " sampler " + std::to_string(ch.sampler);
+        if (sampler.interpolation == "LINEAR" || sampler.interpolation.empty()) {
+          out.interpolation = Interpolation::kLinear;
+        } else if (sampler.interpolation == "STEP") {
+          out.interpolation = Interpolation::kStep;
+        } else if (sampler.interpolation == "CUBICSPLINE") {
+          out.interpolation = Interpolation::kCubicSpline;
+        } else {
+          fail(slabel + ": unknown interpolation '" + sampler.interpolation + "'");
+        }
+        out.times = read<float>(sampler.input, TINYGLTF_TYPE_SCALAR, {kFloat}, slabel + " input");
+        if (out.times.empty()) fail(slabel + ": input has no keys");
+        for (size_t k = 1; k < out.times.size(); ++k)
+          if (out.times[k] < out.times[k - 1])
+            fail(slabel + ": key times decrease at key " + std::to_string(k));
+        if (out.path == AnimPath::kRotation)
+          out.values =
+              read<float>(sampler.output, type, {kFloat, kByteN, kUByteN, kShortN, kUShortN}, slabel + " output");
+        else
+          out.values = read<float>(sampler.output, type, {kFloat}, slabel + " output");
+        const bool cubic = out.interpolation == Interpolation::kCubicSpline;
+        const size_t per_key = size_t(type_components(type)) * (cubic ? 3 : 1);
+        if (out.values.size() != out.times.size() * per_key)
+          fail(slabel + ": output has " + std::to_string(out.values.size() / size_t(type_components(type))) +
+               " values for " + std::to_string(out.times.size()) + " keys");
+        clip.start = any ? std::min(clip.start, out.times.front()) : out.times.front();
+        clip.end = any ? std::max(clip.end, out.times.back()) : out.times.back();
+        any = true;
+        clip.channels.push_back(std::move(out));
+      }
+      if (morph_channels > 0)
+        scene.warnings.push_back(label + ": " + std::to_string(morph_channels) + " morph weight channel(s) dropped");
+      scene.clips.push_back(std::move(clip));
+    }
+  }
+
+  const tinygltf::Model& m_;
+  uint64_t budget_left_;
+};
+
+// Keeps external and data-URI images as their encoded bytes: the simplifier never needs pixels,
+// and decoding untrusted images is risk without benefit. Images in a bufferView are left in the
+// buffer untouched (tinygltf hands us a pointer it has not range-checked).
+bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
+  if (image->bufferView >= 0) return true;
+  image->image.assign(bytes, bytes + std::max(size, 0));
+  image->as_is = true;
+  return true;
+}
+
+// In-memory input has no folder: refuse external buffers and images instead of reading paths
+// chosen by the document.
+bool no_file_exists(const std::string&, void*) { return false; }
+std::string same_path(const std::string& path, void*) { return path; }
+bool no_file_read(std::vector<unsigned char>*, std::string* err, const std::string& path, void*) {
+  if (err) *err += "external file '" + path + "' is not read for in-memory input\n";
+  return false;
+}
+bool no_file_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) out.push_back(line);
+  return out;
+}
+
+Expected<Scene> load(const unsigned char* data, std::size_t size, const std::string& name,
+                     const std::string& base_dir, bool allow_files, const LoadOptions& options) {
+  try {
+    if (size == 0) fail("empty file");
+    if (size > options.memory_budget) fail("file size " + std::to_string(size) + " is over the memory budget");
+    if (size > std::numeric_limits<uint32_t>::max()) fail("files of 4 GiB or more are not supported");
+    auto doc = std::make_shared<SourceDocument>();
+    doc->path = name;
+    tinygltf::TinyGLTF loader;
+    loader.SetImageLoader(&keep_image_bytes, nullptr);
+    if (!allow_files) loader.SetFsCallbacks({&no_file_exists, &same_path, &no_file_read, &no_file_write, nullptr});
+    std::string err, warn;
+    const bool binary = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
+    const bool ok = binary ? loader.LoadBinaryFromMemory(&doc->model, &err, &warn, data, unsigned(size), base_dir)
+                           : loader.LoadASCIIFromString(&doc->model, &err, &warn, reinterpret_cast<const char*>(data),
+                                                        unsigned(size), base_dir);
+    if (!ok) {
+      check_required_extensions(declared_required_extensions(data, size, binary));
+      std::string message;
+      for (const std::string& line : lines(err)) message += (message.empty() ? "" : "; ") + line;
+      fail(message.empty() ? "not a readable glTF document" : message);
+    }
+    // The document is held whole (the container writer copies it): charge its buffers.
+    uint64_t held = size;
+    for (const tinygltf::Buffer& b : doc->model.buffers) held += b.data.size();
+    if (held > options.memory_budget) fail("buffers are over the memory budget");
+    Scene scene = Importer(doc->model, options.memory_budget - held).run();
+    for (std::string& line : lines(warn)) scene.warnings.push_back(std::move(line));
+    for (std::string& line : lines(err)) scene.warnings.push_back(std::move(line));
+    scene.source = std::move(doc);
+    return scene;
+  } catch (const std::bad_alloc&) {
+    return Error{name + ": out of memory"};
+  } catch (const std::exception& e) {
+    return Error{name + ": " + e.what()};
+  }
+}
+
+}  // namespace
+
+Expected<Scene> load_scene(const std::string& path, const LoadOptions& options) {
+  std::vector<unsigned char> bytes;
+  try {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return Error{path + ": cannot open file"};
+    in.seekg(0, std::ios::end);
+    const std::streamoff size = in.tellg();
+    if (size < 0) return Error{path + ": cannot read file"};
+    if (uint64_t(size) > options.memory_budget)
+      return Error{path + ": file size " + std::to_string(size) + " is over the memory budget"};
+    bytes.resize(size_t(size));
+    in.seekg(0);
+    if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) return Error{path + ": cannot read file"};
+  } catch (const std::exception& e) {
+    return Error{path + ": " + e.what()};
+  }
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  return load(bytes.data(), bytes.size(), path, dir.empty() ? "." : dir, true, options);
+}
+
+Expected<Scene> load_scene_from_memory(const void* data, std::size_t size, const std::string& name,
+                                       const LoadOptions& options) {
+  return load(static_cast<const unsigned char*>(data), size, name, "", false, options);
+}
+
+}  // namespace pm
