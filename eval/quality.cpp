@@ -87,7 +87,8 @@ std::vector<EvalPose> held_out_frames(const Scene& scene, int skin, int per_clip
       p.label = frame_label(scene, c, t);
       p.clip = c;
       p.time = t;
-      p.joints = joint_matrices(scene, skin, global_transforms(scene, sample_clip(scene, c, t)));
+      p.globals = global_transforms(scene, sample_clip(scene, c, t));
+      p.joints = joint_matrices(scene, skin, p.globals);
       out.push_back(std::move(p));
     }
   }
@@ -123,7 +124,8 @@ std::vector<EvalPose> random_poses(const Scene& scene, int skin, int count, floa
     }
     EvalPose p;
     p.label = "random#" + std::to_string(k);
-    p.joints = joint_matrices(scene, skin, global_transforms(skeleton, local));
+    p.globals = global_transforms(skeleton, local);
+    p.joints = joint_matrices(scene, skin, p.globals);
     out.push_back(std::move(p));
   }
   return out;

@@ -15,6 +15,7 @@ add_executable(pm_tests
   lod_state_test.cpp
   quality_test.cpp
   cli_test.cpp
+  pmeval_test.cpp
   eval_test.cpp
 )
 target_link_libraries(pm_tests PRIVATE pm pm_eval GTest::gtest)

@@ -162,7 +162,9 @@ TEST(QualityHarness, HeldOutFramesAvoidTrainingAndIdenticalMeshScoresZero) {
   EXPECT_EQ(frames.size(), 10 * animated_clips(*scene, skin).size());
   for (const EvalPose& p : frames)
     for (const ClipTime& t : training)
-      if (t.clip == p.clip) EXPECT_GT(std::abs(t.time - p.time), 1e-4f) << p.label;
+      if (t.clip == p.clip) {
+        EXPECT_GT(std::abs(t.time - p.time), 1e-4f) << p.label;
+      }
   // A grid that meets the training frames loses exactly those.
   const auto grid4 = held_out_frames(*scene, skin, 4, 0.25, training);
   EXPECT_LT(grid4.size(), 4 * animated_clips(*scene, skin).size());

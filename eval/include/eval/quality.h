@@ -22,6 +22,9 @@ struct EvalPose {
   int clip = -1;      // animation frames: the clip; else -1
   float time = 0.0f;  // animation frames: seconds
   std::vector<glm::mat4> joints;
+  // World matrix of every node of the scene the pose was made for (empty for the bind pose), so
+  // another skin on the same skeleton (matched by node name, as pmeval does) can be posed alike.
+  std::vector<glm::mat4> globals;
 };
 
 // The clips of `scene` that move `skin` (a channel targets one of its joints or their ancestors)

@@ -1,0 +1,459 @@
+// pmeval: how far a simplified skinned model strays from the original while it animates.
+//
+//   pmeval ORIGINAL.glb RESULT.glb [--levels a,b | --tris N,M | --ratios f,g] [--frames N]
+//          [--random N] [--samples N] [--bind] [--threads N] [--json out.json]
+//
+// RESULT's geometry is posed with ORIGINAL's skeleton and clips (RESULT's skin joints matched to
+// ORIGINAL's nodes by name, RESULT's own inverse bind matrices), so a tool that rewrites the
+// animation cannot hide error. Per pose: Eq. 3 as printed, RMS/B and Hausdorff/B (B: bounding-box
+// diagonal of the posed original), then mean and max over the poses. Poses: held-out animation
+// frames (for a progressive-mesh container, its recorded training frames are left out), the bind
+// pose separately, and optionally random poses.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "eval/metric.h"
+#include "eval/posing.h"
+#include "eval/quality.h"
+#include "pm/container.h"
+#include "pm/gltf_import.h"
+#include "pm/lod_state.h"
+#include "pm/skeleton.h"
+
+namespace {
+
+using namespace pm;
+using namespace pm::eval;
+
+struct Fail {
+  std::string message;
+};
+
+// Whether the glTF at `path` (.glb or .gltf) lists the progressive-mesh extension as used.
+bool is_container(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::string text = bytes;
+  if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
+    uint32_t length = 0;
+    std::memcpy(&length, bytes.data() + 12, 4);
+    if (bytes.compare(16, 4, "JSON") != 0 || length > bytes.size() - 20) return false;
+    text = bytes.substr(20, length);
+  }
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("extensionsUsed") || !j["extensionsUsed"].is_array())
+    return false;
+  for (const auto& e : j["extensionsUsed"])
+    if (e.is_string() && e.get<std::string>() == kExtensionName) return true;
+  return false;
+}
+
+template <class T>
+std::vector<T> parse_list(const std::string& text, const std::string& option) {
+  std::vector<T> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::istringstream is(item);
+    T v{};
+    if (!(is >> v) || !is.eof()) throw Fail{option + " wants a comma-separated list of numbers, got '" + text + "'"};
+    out.push_back(v);
+  }
+  if (out.empty()) throw Fail{option + " is empty"};
+  return out;
+}
+
+// RESULT's skin joints as ORIGINAL node indices, by node name.
+std::vector<int> match_joints(const Scene& original, int original_skin, const Scene& result, int result_skin,
+                              const std::string& original_path, const std::string& result_path) {
+  std::multimap<std::string, int> by_name;
+  for (std::size_t n = 0; n < original.nodes.size(); ++n) by_name.emplace(original.nodes[n].name, int(n));
+  const std::vector<int>& original_joints = original.skins[std::size_t(original_skin)].joints;
+  std::vector<int> out;
+  const Skin& skin = result.skins[std::size_t(result_skin)];
+  for (std::size_t j = 0; j < skin.joints.size(); ++j) {
+    const int node = skin.joints[j];
+    const std::string name =
+        node >= 0 && std::size_t(node) < result.nodes.size() ? result.nodes[std::size_t(node)].name : std::string();
+    std::ostringstream where;
+    where << "joint " << j << " of skin " << result_skin << " of " << result_path << " (node " << node << ", '" << name
+          << "')";
+    if (name.empty()) throw Fail{where.str() + " has no name, so it cannot be matched to a node of " + original_path};
+    auto [lo, hi] = by_name.equal_range(name);
+    if (lo == hi) throw Fail{where.str() + ": " + original_path + " has no node named '" + name + "'"};
+    std::vector<int> candidates;
+    for (auto it = lo; it != hi; ++it) candidates.push_back(it->second);
+    if (candidates.size() > 1) {
+      // Several nodes of that name: the one that is a joint of ORIGINAL's skin, if unique.
+      std::vector<int> joints;
+      for (int c : candidates)
+        if (std::find(original_joints.begin(), original_joints.end(), c) != original_joints.end()) joints.push_back(c);
+      if (joints.size() != 1)
+        throw Fail{where.str() + ": " + original_path + " has " + std::to_string(candidates.size()) +
+                   " nodes named '" + name + "'; the match is ambiguous"};
+      candidates = joints;
+    }
+    out.push_back(candidates[0]);
+  }
+  return out;
+}
+
+// One pose for both meshes.
+struct PosePair {
+  std::string label;
+  std::string kind;  // "frame", "random", "bind"
+  int clip = -1;
+  float time = 0.0f;
+  std::vector<glm::mat4> original, result;
+};
+
+// RESULT's skinning matrices from ORIGINAL's node world matrices.
+std::vector<glm::mat4> result_matrices(const Skin& result_skin, const std::vector<int>& matched,
+                                       const std::vector<glm::mat4>& globals) {
+  std::vector<glm::mat4> out(matched.size());
+  for (std::size_t j = 0; j < matched.size(); ++j)
+    out[j] = globals[std::size_t(matched[j])] * result_skin.inverse_bind[j];
+  return out;
+}
+
+// The bind pose of ORIGINAL's skin (its joints where its inverse bind matrices put them) for
+// both: identity for ORIGINAL; for RESULT inverse(IBM_original) * IBM_result, exactly identity where
+// the two matrices are equal. A RESULT joint that is not an ORIGINAL skin joint stays at its rest
+// world transform.
+std::vector<glm::mat4> result_bind(const Scene& original, int original_skin, const Skin& result_skin,
+                                   const std::vector<int>& matched) {
+  const Skin& os = original.skins[std::size_t(original_skin)];
+  const std::vector<glm::mat4> rest = global_transforms(original, rest_pose(original));
+  std::vector<glm::mat4> out(matched.size());
+  for (std::size_t j = 0; j < matched.size(); ++j) {
+    const auto it = std::find(os.joints.begin(), os.joints.end(), matched[j]);
+    if (it == os.joints.end()) {
+      out[j] = rest[std::size_t(matched[j])] * result_skin.inverse_bind[j];
+      continue;
+    }
+    const glm::mat4& ibm = os.inverse_bind[std::size_t(it - os.joints.begin())];
+    out[j] = ibm == result_skin.inverse_bind[j] ? glm::mat4(1.0f) : glm::inverse(ibm) * result_skin.inverse_bind[j];
+  }
+  return out;
+}
+
+// The skinned domain of a scene with the most triangles.
+int skinned_domain(const std::vector<ProgressiveMesh>& domains) {
+  int best = -1;
+  for (std::size_t d = 0; d < domains.size(); ++d)
+    if (domains[d].skin >= 0 && (best < 0 || domains[d].face_count() > domains[std::size_t(best)].face_count()))
+      best = int(d);
+  return best;
+}
+
+nlohmann::json error_json(const SurfaceError& e) {
+  return {{"eq3", e.eq3}, {"rms", e.rms}, {"hausdorff", e.hausdorff}, {"diagonal", e.diagonal}};
+}
+
+nlohmann::json summary_json(const ErrorSummary& s, const std::vector<PosePair>& poses, std::size_t first) {
+  nlohmann::json per = nlohmann::json::array();
+  for (std::size_t i = 0; i < s.per_pose.size(); ++i) {
+    nlohmann::json e = error_json(s.per_pose[i]);
+    const PosePair& p = poses[first + i];
+    e["pose"] = p.label;
+    if (p.clip >= 0) {
+      e["clip"] = p.clip;
+      e["time"] = p.time;
+    }
+    per.push_back(e);
+  }
+  return {{"count", s.per_pose.size()},
+          {"mean", {{"eq3", s.mean_eq3}, {"rms", s.mean_rms}, {"hausdorff", s.mean_hausdorff}}},
+          {"max", {{"eq3", s.max_eq3}, {"rms", s.max_rms}, {"hausdorff", s.max_hausdorff}}},
+          {"per_pose", per}};
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{"pmeval: error of a simplified skinned glTF against its original, over animation frames it was "
+               "not built from (Eq. 3, RMS/B, Hausdorff/B)"};
+  app.set_help_flag("-h,--help", "Print this help and exit");
+  std::string original_path, result_path, levels_text, tris_text, ratios_text, json_path;
+  int frames = 10, random = 0, samples = 20000, threads = 0;
+  bool bind_only = false, quiet = false;
+  app.add_option("ORIGINAL", original_path, "The original skinned .glb/.gltf (skeleton and clips are taken from it)")
+      ->required();
+  app.add_option("RESULT", result_path, "A simplified model: a skelpm container (.glb) or any skinned glTF")->required();
+  auto* levels_opt =
+      app.add_option("--levels", levels_text, "Container levels (splits applied, 0 = coarsest), e.g. 0,100,500");
+  auto* tris_opt = app.add_option("--tris", tris_text, "Container levels with at least N triangles, e.g. 500,1000")
+                       ->excludes(levels_opt);
+  app.add_option("--ratios", ratios_text, "Container levels with at least this fraction of the triangles, e.g. 0.5,0.1")
+      ->excludes(levels_opt)
+      ->excludes(tris_opt);
+  app.add_option("--frames", frames, "Frames per animation clip (a regular grid at (i + 1/4) / N of each clip)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--random", random, "Also score this many random poses (every joint turned up to 30 degrees)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--samples", samples, "Surface samples per mesh and pose")->capture_default_str()->check(CLI::Range(1, 100000000));
+  app.add_flag("--bind", bind_only, "Score the bind pose only");
+  app.add_option("--threads", threads, "Threads (0 = every core)")->capture_default_str()->check(CLI::Range(0, 1024));
+  app.add_option("--json", json_path, "Also write every figure, per pose, as JSON");
+  app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "pmeval: " << e.what() << " (pmeval -h lists the options)\n";
+    return 1;
+  }
+
+  // ORIGINAL: its largest skinned domain, skeleton and clips.
+  auto original = load_scene(original_path);
+  if (!original) throw Fail{original.error().message};
+  const int skin = main_skin(*original);
+  if (skin < 0) throw Fail{original_path + ": no skinned primitive to evaluate against"};
+  const SkinnedMesh original_mesh = domain_mesh(*original, skin);
+
+  // RESULT: a container (every requested level) or a plain glTF (one mesh).
+  const bool container = is_container(result_path);
+  Scene result_scene;
+  std::vector<ProgressiveMesh> domains;
+  std::vector<ClipTime> exclude;
+  if (container) {
+    auto c = load_container(result_path);
+    if (!c) throw Fail{c.error().message};
+    result_scene = std::move(c->scene);
+    domains = std::move(c->domains);
+    // Training frames name the container's clips; ORIGINAL's are matched by name, else by index.
+    for (const ClipTime& t : training_frames(c->training_poses)) {
+      int clip = -1;
+      if (t.clip >= 0 && std::size_t(t.clip) < result_scene.clips.size()) {
+        const std::string& name = result_scene.clips[std::size_t(t.clip)].name;
+        int matches = 0;
+        for (std::size_t k = 0; k < original->clips.size(); ++k)
+          if (original->clips[k].name == name) clip = int(k), ++matches;
+        if (matches != 1) clip = std::size_t(t.clip) < original->clips.size() ? t.clip : -1;
+      }
+      if (clip >= 0) exclude.push_back({clip, t.time});
+    }
+  } else {
+    if (!levels_text.empty() || !tris_text.empty() || !ratios_text.empty())
+      throw Fail{result_path + " is not a progressive-mesh container: --levels, --tris and --ratios do not apply"};
+    auto s = load_scene(result_path);
+    if (!s) throw Fail{s.error().message};
+    result_scene = std::move(*s);
+  }
+  const int domain = container ? skinned_domain(domains) : -1;
+  const int result_skin = container ? (domain >= 0 ? domains[std::size_t(domain)].skin : -1) : main_skin(result_scene);
+  if (result_skin < 0 || std::size_t(result_skin) >= result_scene.skins.size())
+    throw Fail{result_path + ": no skinned mesh to evaluate"};
+  const Skin& rskin = result_scene.skins[std::size_t(result_skin)];
+  if (rskin.inverse_bind.size() != rskin.joints.size())
+    throw Fail{result_path + ": skin " + std::to_string(result_skin) + " has " +
+               std::to_string(rskin.inverse_bind.size()) + " inverse bind matrices for " +
+               std::to_string(rskin.joints.size()) + " joints"};
+  const std::vector<int> matched =
+      match_joints(*original, skin, result_scene, result_skin, original_path, result_path);
+
+  // The meshes to score: one per requested level, or RESULT's skinned domain.
+  struct Candidate {
+    std::size_t level = 0;  // containers
+    SkinnedMesh mesh;
+  };
+  std::vector<Candidate> candidates;
+  if (container) {
+    const ProgressiveMesh& pm = domains[std::size_t(domain)];
+    std::vector<std::size_t> levels;
+    auto level_with_tris = [&](double tris) {
+      const std::size_t base = pm.base_face_count();
+      for (std::size_t k = 0; k <= pm.vsplit_count(); ++k)
+        if (double(base + pm.face_offsets[k]) >= tris) return k;
+      return pm.vsplit_count();
+    };
+    if (!levels_text.empty()) {
+      for (long l : parse_list<long>(levels_text, "--levels")) {
+        if (l < 0 || std::size_t(l) > pm.vsplit_count())
+          throw Fail{"--levels: " + std::to_string(l) + " is not a level of " + result_path + " (0 .. " +
+                     std::to_string(pm.vsplit_count()) + ")"};
+        levels.push_back(std::size_t(l));
+      }
+    } else if (!tris_text.empty()) {
+      for (double t : parse_list<double>(tris_text, "--tris")) levels.push_back(level_with_tris(t));
+    } else {
+      const std::vector<double> ratios =
+          ratios_text.empty() ? std::vector<double>{1.0, 0.5, 0.25, 0.1, 0.05} : parse_list<double>(ratios_text, "--ratios");
+      for (double r : ratios) {
+        if (!(r > 0.0 && r <= 1.0)) throw Fail{"--ratios wants fractions in (0, 1]"};
+        levels.push_back(level_for_fraction(pm, r));
+      }
+    }
+    LodState state(pm);
+    for (std::size_t l : levels) {
+      state.set_level(l);
+      candidates.push_back({l, level_mesh(pm, state)});
+    }
+  } else {
+    candidates.push_back({0, domain_mesh(result_scene, result_skin)});
+  }
+  for (const Candidate& c : candidates)
+    for (std::size_t v = 0; v < c.mesh.joints.size(); ++v)
+      for (int k = 0; k < c.mesh.influences; ++k)
+        if (c.mesh.weights[v][std::size_t(k)] != 0.0f && c.mesh.joints[v][std::size_t(k)] >= matched.size())
+          throw Fail{result_path + ": a vertex uses joint " + std::to_string(c.mesh.joints[v][std::size_t(k)]) +
+                     " of a skin with " + std::to_string(matched.size()) + " joints"};
+
+  // Poses: bind first, then held-out frames, then random poses.
+  std::vector<PosePair> poses;
+  {
+    PosePair bind;
+    bind.label = "bind";
+    bind.kind = "bind";
+    bind.original.assign(original->skins[std::size_t(skin)].joints.size(), glm::mat4(1.0f));
+    bind.result = result_bind(*original, skin, rskin, matched);
+    poses.push_back(std::move(bind));
+  }
+  std::size_t frame_count = 0, random_count = 0;
+  if (!bind_only) {
+    std::vector<EvalPose> made = held_out_frames(*original, skin, frames, 0.25, exclude);
+    frame_count = made.size();
+    std::vector<EvalPose> randoms = random_poses(*original, skin, random);
+    random_count = randoms.size();
+    made.insert(made.end(), randoms.begin(), randoms.end());
+    for (EvalPose& e : made) {
+      PosePair p;
+      p.label = e.label;
+      p.kind = e.clip >= 0 ? "frame" : "random";
+      p.clip = e.clip;
+      p.time = e.time;
+      p.original = std::move(e.joints);
+      p.result = result_matrices(rskin, matched, e.globals);
+      poses.push_back(std::move(p));
+    }
+  }
+
+  // Score every (candidate, pose) pair, spread over the cores. Each original pose is posed once.
+  std::vector<TriangleMesh> posed_original(poses.size());
+  for (std::size_t p = 0; p < poses.size(); ++p) posed_original[p] = pose(original_mesh, poses[p].original);
+  std::vector<std::vector<SurfaceError>> errors(candidates.size(), std::vector<SurfaceError>(poses.size()));
+  const std::size_t jobs = candidates.size() * poses.size();
+  std::size_t workers = threads > 0 ? std::size_t(threads) : std::max(1u, std::thread::hardware_concurrency());
+  workers = std::max<std::size_t>(1, std::min(workers, jobs));
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i; (i = next.fetch_add(1)) < jobs;) {
+      const std::size_t c = i / poses.size(), p = i % poses.size();
+      errors[c][p] = surface_error(posed_original[p], pose(candidates[c].mesh, poses[p].result), samples);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < workers; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+
+  // Report.
+  const std::size_t original_tris = triangle_count(original_mesh);
+  std::size_t clips = animated_clips(*original, skin).size();
+  if (!quiet) {
+    std::printf("pmeval: %s (%zu triangles, %zu joints) vs %s (%s, %zu joints matched by name)\n",
+                original_path.c_str(), original_tris, original->skins[std::size_t(skin)].joints.size(),
+                result_path.c_str(), container ? "progressive-mesh container" : "glTF", matched.size());
+    if (bind_only)
+      std::printf("poses: bind only; %d samples a side\n", samples);
+    else
+      std::printf("poses: bind + %zu held-out frames (%d per clip x %zu clips, %zu coinciding with training frames left out)%s; %d samples a side\n",
+                  frame_count, frames, clips, std::size_t(frames) * clips - frame_count,
+                  random_count ? (" + " + std::to_string(random_count) + " random poses").c_str() : "", samples);
+    std::printf("%s | %-29s", container ? "              " : "       ", "bind pose");
+    if (!bind_only) std::printf(" | %-29s | %-29s", "held-out frames: mean", "held-out frames: max");
+    if (random_count) std::printf(" | %-29s | %-29s", "random poses: mean", "random poses: max");
+    std::printf("\n");
+    std::string cols = " |      Eq.3     RMS/B    Haus/B";
+    std::printf("%s%7s%s%s%s\n", container ? "  level" : "", "tris", cols.c_str(),
+                bind_only ? "" : (cols + cols).c_str(), random_count ? (cols + cols).c_str() : "");
+  }
+  nlohmann::json out;
+  out["original"] = original_path;
+  out["result"] = result_path;
+  out["container"] = container;
+  out["samples"] = samples;
+  out["original_triangles"] = original_tris;
+  out["joints_matched"] = matched.size();
+  nlohmann::json exclude_j = nlohmann::json::array();
+  for (const ClipTime& t : exclude) exclude_j.push_back({{"clip", t.clip}, {"time", t.time}});
+  out["training_frames"] = exclude_j;
+  const std::size_t first_frame = 1, first_random = 1 + frame_count;
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const std::vector<SurfaceError>& e = errors[c];
+    const SurfaceError& bind = e[0];
+    const ErrorSummary fr = summarize({e.begin() + std::ptrdiff_t(first_frame), e.begin() + std::ptrdiff_t(first_random)});
+    const ErrorSummary rnd = summarize({e.begin() + std::ptrdiff_t(first_random), e.end()});
+    const std::size_t tris = triangle_count(candidates[c].mesh);
+    if (!quiet) {
+      if (container) std::printf("%7zu", candidates[c].level);
+      std::printf("%7zu | %9.3e %9.3e %9.3e", tris, bind.eq3, bind.rms, bind.hausdorff);
+      auto group = [](const ErrorSummary& g, bool max) {
+        if (g.per_pose.empty()) return std::printf(" | %-29s", "(no poses)");
+        return max ? std::printf(" | %9.3e %9.3e %9.3e", g.max_eq3, g.max_rms, g.max_hausdorff)
+                   : std::printf(" | %9.3e %9.3e %9.3e", g.mean_eq3, g.mean_rms, g.mean_hausdorff);
+      };
+      if (!bind_only) {
+        group(fr, false);
+        group(fr, true);
+      }
+      if (random_count) {
+        group(rnd, false);
+        group(rnd, true);
+      }
+      std::printf("\n");
+    }
+    nlohmann::json lj;
+    if (container) lj["level"] = candidates[c].level;
+    lj["triangles"] = tris;
+    lj["bind"] = error_json(bind);
+    lj["frames"] = summary_json(fr, poses, first_frame);
+    if (!rnd.per_pose.empty()) lj["random"] = summary_json(rnd, poses, first_random);
+    out["levels"].push_back(lj);
+  }
+  if (!json_path.empty()) {
+    const std::string tmp = json_path + ".tmp";
+    {
+      std::ofstream f(tmp);
+      f << out.dump(1) << "\n";
+      if (!f) {
+        std::remove(tmp.c_str());
+        throw Fail{"cannot write " + json_path};
+      }
+    }
+    if (std::rename(tmp.c_str(), json_path.c_str()) != 0) {
+      std::remove(tmp.c_str());
+      throw Fail{"cannot write " + json_path};
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const Fail& f) {
+    std::cerr << "pmeval: " << f.message << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "pmeval: " << e.what() << "\n";
+  }
+  return 1;
+}
