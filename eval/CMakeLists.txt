@@ -5,8 +5,11 @@ add_library(pm_eval
   posing.cpp
   baselines.cpp
   quality.cpp
+  plot.cpp
 )
-target_include_directories(pm_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Debian's libstb-dev puts the single-header libraries under include/stb/.
+find_path(PM_STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
+target_include_directories(pm_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${PM_STB_INCLUDE_DIR})
 target_link_libraries(pm_eval PUBLIC pm PRIVATE meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools)
 target_compile_options(pm_eval PRIVATE -Wall -Wextra)
 target_compile_definitions(pm_eval PRIVATE _USE_MATH_DEFINES)
@@ -14,7 +17,7 @@ target_compile_definitions(pm_eval PRIVATE _USE_MATH_DEFINES)
 if(PM_BUILD_TOOLS)
   find_package(CLI11 REQUIRED)
   find_package(nlohmann_json REQUIRED)
-  add_executable(pmeval pmeval.cpp)
+  add_executable(pmeval pmeval.cpp pmeval_compare.cpp)
   target_link_libraries(pmeval PRIVATE pm_eval CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(pmeval PRIVATE -Wall -Wextra)
 endif()

@@ -2,6 +2,7 @@
 //
 //   pmeval ORIGINAL.glb RESULT.glb [--levels a,b | --tris N,M | --ratios f,g] [--frames N]
 //          [--random N] [--samples N] [--bind] [--threads N] [--json out.json]
+//   pmeval --compare MODEL.glb... [--fractions 0.5,0.25,0.1,0.05] [--out-dir docs] [--no-gltfpack]
 //
 // RESULT's geometry is posed with ORIGINAL's skeleton and clips (RESULT's skin joints matched to
 // ORIGINAL's nodes by name, RESULT's own inverse bind matrices), so a tool that rewrites the
@@ -33,6 +34,7 @@
 #include "pm/gltf_import.h"
 #include "pm/lod_state.h"
 #include "pm/skeleton.h"
+#include "pmeval_compare.h"
 
 namespace {
 
@@ -77,41 +79,6 @@ std::vector<T> parse_list(const std::string& text, const std::string& option) {
   return out;
 }
 
-// RESULT's skin joints as ORIGINAL node indices, by node name.
-std::vector<int> match_joints(const Scene& original, int original_skin, const Scene& result, int result_skin,
-                              const std::string& original_path, const std::string& result_path) {
-  std::multimap<std::string, int> by_name;
-  for (std::size_t n = 0; n < original.nodes.size(); ++n) by_name.emplace(original.nodes[n].name, int(n));
-  const std::vector<int>& original_joints = original.skins[std::size_t(original_skin)].joints;
-  std::vector<int> out;
-  const Skin& skin = result.skins[std::size_t(result_skin)];
-  for (std::size_t j = 0; j < skin.joints.size(); ++j) {
-    const int node = skin.joints[j];
-    const std::string name =
-        node >= 0 && std::size_t(node) < result.nodes.size() ? result.nodes[std::size_t(node)].name : std::string();
-    std::ostringstream where;
-    where << "joint " << j << " of skin " << result_skin << " of " << result_path << " (node " << node << ", '" << name
-          << "')";
-    if (name.empty()) throw Fail{where.str() + " has no name, so it cannot be matched to a node of " + original_path};
-    auto [lo, hi] = by_name.equal_range(name);
-    if (lo == hi) throw Fail{where.str() + ": " + original_path + " has no node named '" + name + "'"};
-    std::vector<int> candidates;
-    for (auto it = lo; it != hi; ++it) candidates.push_back(it->second);
-    if (candidates.size() > 1) {
-      // Several nodes of that name: the one that is a joint of ORIGINAL's skin, if unique.
-      std::vector<int> joints;
-      for (int c : candidates)
-        if (std::find(original_joints.begin(), original_joints.end(), c) != original_joints.end()) joints.push_back(c);
-      if (joints.size() != 1)
-        throw Fail{where.str() + ": " + original_path + " has " + std::to_string(candidates.size()) +
-                   " nodes named '" + name + "'; the match is ambiguous"};
-      candidates = joints;
-    }
-    out.push_back(candidates[0]);
-  }
-  return out;
-}
-
 // One pose for both meshes.
 struct PosePair {
   std::string label;
@@ -120,36 +87,6 @@ struct PosePair {
   float time = 0.0f;
   std::vector<glm::mat4> original, result;
 };
-
-// RESULT's skinning matrices from ORIGINAL's node world matrices.
-std::vector<glm::mat4> result_matrices(const Skin& result_skin, const std::vector<int>& matched,
-                                       const std::vector<glm::mat4>& globals) {
-  std::vector<glm::mat4> out(matched.size());
-  for (std::size_t j = 0; j < matched.size(); ++j)
-    out[j] = globals[std::size_t(matched[j])] * result_skin.inverse_bind[j];
-  return out;
-}
-
-// The bind pose of ORIGINAL's skin (its joints where its inverse bind matrices put them) for
-// both: identity for ORIGINAL; for RESULT inverse(IBM_original) * IBM_result, exactly identity where
-// the two matrices are equal. A RESULT joint that is not an ORIGINAL skin joint stays at its rest
-// world transform.
-std::vector<glm::mat4> result_bind(const Scene& original, int original_skin, const Skin& result_skin,
-                                   const std::vector<int>& matched) {
-  const Skin& os = original.skins[std::size_t(original_skin)];
-  const std::vector<glm::mat4> rest = global_transforms(original, rest_pose(original));
-  std::vector<glm::mat4> out(matched.size());
-  for (std::size_t j = 0; j < matched.size(); ++j) {
-    const auto it = std::find(os.joints.begin(), os.joints.end(), matched[j]);
-    if (it == os.joints.end()) {
-      out[j] = rest[std::size_t(matched[j])] * result_skin.inverse_bind[j];
-      continue;
-    }
-    const glm::mat4& ibm = os.inverse_bind[std::size_t(it - os.joints.begin())];
-    out[j] = ibm == result_skin.inverse_bind[j] ? glm::mat4(1.0f) : glm::inverse(ibm) * result_skin.inverse_bind[j];
-  }
-  return out;
-}
 
 // The skinned domain of a scene with the most triangles.
 int skinned_domain(const std::vector<ProgressiveMesh>& domains) {
@@ -186,12 +123,21 @@ int run(int argc, char** argv) {
   CLI::App app{"pmeval: error of a simplified skinned glTF against its original, over animation frames it was "
                "not built from (Eq. 3, RMS/B, Hausdorff/B)"};
   app.set_help_flag("-h,--help", "Print this help and exit");
-  std::string original_path, result_path, levels_text, tris_text, ratios_text, json_path;
+  std::string original_path, result_path, levels_text, tris_text, ratios_text, json_path, fractions_text,
+      out_dir = "docs", gltfpack = "gltfpack";
   int frames = 10, random = 0, samples = 20000, threads = 0;
-  bool bind_only = false, quiet = false;
-  app.add_option("ORIGINAL", original_path, "The original skinned .glb/.gltf (skeleton and clips are taken from it)")
-      ->required();
-  app.add_option("RESULT", result_path, "A simplified model: a skelpm container (.glb) or any skinned glTF")->required();
+  bool bind_only = false, quiet = false, compare = false, no_gltfpack = false;
+  std::vector<std::string> files;
+  app.add_option("FILES", files,
+                 "ORIGINAL RESULT: the original skinned .glb/.gltf (skeleton and clips are taken from it) and a "
+                 "simplified model (a skelpm container or any skinned glTF); with --compare: the models");
+  app.add_flag("--compare", compare,
+               "Run every method (skelpm settings, meshoptimizer, OpenMesh, gltfpack) on each model given at "
+               "--fractions and write compare.md, compare.json, compare.png and compare_random.png to --out-dir");
+  app.add_option("--fractions", fractions_text, "--compare: triangle fractions (default 0.5,0.25,0.1,0.05)");
+  app.add_option("--out-dir", out_dir, "--compare: folder for the table and charts")->capture_default_str();
+  app.add_option("--gltfpack", gltfpack, "--compare: the gltfpack executable")->capture_default_str();
+  app.add_flag("--no-gltfpack", no_gltfpack, "--compare: leave gltfpack out");
   auto* levels_opt =
       app.add_option("--levels", levels_text, "Container levels (splits applied, 0 = coarsest), e.g. 0,100,500");
   auto* tris_opt = app.add_option("--tris", tris_text, "Container levels with at least N triangles, e.g. 500,1000")
@@ -202,10 +148,12 @@ int run(int argc, char** argv) {
   app.add_option("--frames", frames, "Frames per animation clip (a regular grid at (i + 1/4) / N of each clip)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
-  app.add_option("--random", random, "Also score this many random poses (every joint turned up to 30 degrees)")
+  auto* random_opt = app.add_option("--random", random, "Also score this many random poses (every joint turned up to 30 degrees; --compare: default 8)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
-  app.add_option("--samples", samples, "Surface samples per mesh and pose")->capture_default_str()->check(CLI::Range(1, 100000000));
+  auto* samples_opt = app.add_option("--samples", samples, "Surface samples per mesh and pose (--compare: default 10000)")
+                          ->capture_default_str()
+                          ->check(CLI::Range(1, 100000000));
   app.add_flag("--bind", bind_only, "Score the bind pose only");
   app.add_option("--threads", threads, "Threads (0 = every core)")->capture_default_str()->check(CLI::Range(0, 1024));
   app.add_option("--json", json_path, "Also write every figure, per pose, as JSON");
@@ -219,6 +167,28 @@ int run(int argc, char** argv) {
     std::cerr << "pmeval: " << e.what() << " (pmeval -h lists the options)\n";
     return 1;
   }
+  if (compare) {
+    CompareOptions co;
+    co.models = files;
+    if (!fractions_text.empty()) co.fractions = parse_list<double>(fractions_text, "--fractions");
+    for (double f : co.fractions)
+      if (!(f > 0.0 && f <= 1.0)) throw Fail{"--fractions wants fractions in (0, 1]"};
+    co.frames = frames;
+    co.random = random_opt->count() ? random : 8;
+    co.samples = samples_opt->count() ? samples : 10000;
+    co.threads = threads;
+    co.out_dir = out_dir;
+    co.gltfpack = no_gltfpack ? "" : gltfpack;
+    co.quiet = quiet;
+    co.command = "pmeval";
+    for (int i = 1; i < argc; ++i) co.command += std::string(" ") + argv[i];
+    if (co.models.empty()) throw Fail{"--compare needs the models to compare, e.g. pmeval --compare assets/hand.glb"};
+    return run_compare(co);
+  }
+  if (files.size() != 2)
+    throw Fail{"wants ORIGINAL and RESULT (got " + std::to_string(files.size()) + " files; pmeval -h lists the options)"};
+  original_path = files[0];
+  result_path = files[1];
 
   // ORIGINAL: its largest skinned domain, skeleton and clips.
   auto original = load_scene(original_path);
@@ -261,12 +231,8 @@ int run(int argc, char** argv) {
   if (result_skin < 0 || std::size_t(result_skin) >= result_scene.skins.size())
     throw Fail{result_path + ": no skinned mesh to evaluate"};
   const Skin& rskin = result_scene.skins[std::size_t(result_skin)];
-  if (rskin.inverse_bind.size() != rskin.joints.size())
-    throw Fail{result_path + ": skin " + std::to_string(result_skin) + " has " +
-               std::to_string(rskin.inverse_bind.size()) + " inverse bind matrices for " +
-               std::to_string(rskin.joints.size()) + " joints"};
   const std::vector<int> matched =
-      match_joints(*original, skin, result_scene, result_skin, original_path, result_path);
+      match_joints_by_name(*original, skin, result_scene, result_skin, original_path, result_path);
 
   // The meshes to score: one per requested level, or RESULT's skinned domain.
   struct Candidate {
@@ -322,7 +288,7 @@ int run(int argc, char** argv) {
     bind.label = "bind";
     bind.kind = "bind";
     bind.original.assign(original->skins[std::size_t(skin)].joints.size(), glm::mat4(1.0f));
-    bind.result = result_bind(*original, skin, rskin, matched);
+    bind.result = matched_bind_matrices(*original, skin, rskin, matched);
     poses.push_back(std::move(bind));
   }
   std::size_t frame_count = 0, random_count = 0;
@@ -339,7 +305,7 @@ int run(int argc, char** argv) {
       p.clip = e.clip;
       p.time = e.time;
       p.original = std::move(e.joints);
-      p.result = result_matrices(rskin, matched, e.globals);
+      p.result = matched_joint_matrices(rskin, matched, e.globals);
       poses.push_back(std::move(p));
     }
   }

@@ -160,13 +160,20 @@ ErrorSummary summarize(std::vector<SurfaceError> per_pose) {
 
 ErrorSummary pose_error(const SkinnedMesh& original, const SkinnedMesh& simplified, const std::vector<EvalPose>& poses,
                         int samples, int threads) {
+  return pose_error(original, simplified, poses, {}, samples, threads);
+}
+
+ErrorSummary pose_error(const SkinnedMesh& original, const SkinnedMesh& simplified, const std::vector<EvalPose>& poses,
+                        const std::vector<std::vector<glm::mat4>>& simplified_joints, int samples, int threads) {
   std::vector<SurfaceError> per_pose(poses.size());
   std::size_t workers = threads > 0 ? std::size_t(threads) : std::max(1u, std::thread::hardware_concurrency());
   workers = std::min(workers, poses.size());
   std::atomic<std::size_t> next{0};
   auto work = [&] {
     for (std::size_t i; (i = next.fetch_add(1)) < poses.size();)
-      per_pose[i] = surface_error(pose(original, poses[i].joints), pose(simplified, poses[i].joints), samples);
+      per_pose[i] = surface_error(pose(original, poses[i].joints),
+                                  pose(simplified, i < simplified_joints.size() ? simplified_joints[i] : poses[i].joints),
+                                  samples);
   };
   if (workers <= 1) {
     work();
@@ -236,6 +243,73 @@ std::size_t level_for_fraction(const ProgressiveMesh& pm, double fraction) {
   return pm.vsplit_count();
 }
 
+std::vector<int> match_joints_by_name(const Scene& original, int original_skin, const Scene& result, int result_skin,
+                                      const std::string& original_name, const std::string& result_name) {
+  if (original_skin < 0 || std::size_t(original_skin) >= original.skins.size())
+    throw Failure(original_name + ": no skin " + std::to_string(original_skin));
+  if (result_skin < 0 || std::size_t(result_skin) >= result.skins.size())
+    throw Failure(result_name + ": no skin " + std::to_string(result_skin));
+  std::multimap<std::string, int> by_name;
+  for (std::size_t n = 0; n < original.nodes.size(); ++n) by_name.emplace(original.nodes[n].name, int(n));
+  const std::vector<int>& original_joints = original.skins[std::size_t(original_skin)].joints;
+  const Skin& skin = result.skins[std::size_t(result_skin)];
+  if (skin.inverse_bind.size() != skin.joints.size())
+    throw Failure(result_name + ": skin " + std::to_string(result_skin) + " has " +
+                  std::to_string(skin.inverse_bind.size()) + " inverse bind matrices for " +
+                  std::to_string(skin.joints.size()) + " joints");
+  std::vector<int> out;
+  for (std::size_t j = 0; j < skin.joints.size(); ++j) {
+    const int node = skin.joints[j];
+    const std::string name =
+        node >= 0 && std::size_t(node) < result.nodes.size() ? result.nodes[std::size_t(node)].name : std::string();
+    const std::string where = "joint " + std::to_string(j) + " of skin " + std::to_string(result_skin) + " of " +
+                              result_name + " (node " + std::to_string(node) + ", '" + name + "')";
+    if (name.empty()) throw Failure(where + " has no name, so it cannot be matched to a node of " + original_name);
+    auto [lo, hi] = by_name.equal_range(name);
+    if (lo == hi) throw Failure(where + ": " + original_name + " has no node named '" + name + "'");
+    std::vector<int> candidates;
+    for (auto it = lo; it != hi; ++it) candidates.push_back(it->second);
+    if (candidates.size() > 1) {
+      std::vector<int> joints;
+      for (int c : candidates)
+        if (std::find(original_joints.begin(), original_joints.end(), c) != original_joints.end()) joints.push_back(c);
+      if (joints.size() != 1)
+        throw Failure(where + ": " + original_name + " has " + std::to_string(candidates.size()) + " nodes named '" +
+                      name + "'; the match is ambiguous");
+      candidates = joints;
+    }
+    out.push_back(candidates[0]);
+  }
+  return out;
+}
+
+std::vector<glm::mat4> matched_joint_matrices(const Skin& result_skin, const std::vector<int>& matched,
+                                              const std::vector<glm::mat4>& original_globals) {
+  std::vector<glm::mat4> out(matched.size(), glm::mat4(1.0f));
+  for (std::size_t j = 0; j < matched.size() && j < result_skin.inverse_bind.size(); ++j)
+    if (matched[j] >= 0 && std::size_t(matched[j]) < original_globals.size())
+      out[j] = original_globals[std::size_t(matched[j])] * result_skin.inverse_bind[j];
+  return out;
+}
+
+std::vector<glm::mat4> matched_bind_matrices(const Scene& original, int original_skin, const Skin& result_skin,
+                                             const std::vector<int>& matched) {
+  const Skin& os = original.skins.at(std::size_t(original_skin));
+  const std::vector<glm::mat4> rest = global_transforms(original, rest_pose(original));
+  std::vector<glm::mat4> out(matched.size(), glm::mat4(1.0f));
+  for (std::size_t j = 0; j < matched.size() && j < result_skin.inverse_bind.size(); ++j) {
+    const auto it = std::find(os.joints.begin(), os.joints.end(), matched[j]);
+    if (it == os.joints.end() || std::size_t(it - os.joints.begin()) >= os.inverse_bind.size()) {
+      if (matched[j] >= 0 && std::size_t(matched[j]) < rest.size())
+        out[j] = rest[std::size_t(matched[j])] * result_skin.inverse_bind[j];
+      continue;
+    }
+    const glm::mat4& ibm = os.inverse_bind[std::size_t(it - os.joints.begin())];
+    out[j] = ibm == result_skin.inverse_bind[j] ? glm::mat4(1.0f) : glm::inverse(ibm) * result_skin.inverse_bind[j];
+  }
+  return out;
+}
+
 SkinnedMesh weld_by_position(const SkinnedMesh& mesh) {
   SkinnedMesh out;
   out.influences = mesh.influences;
@@ -275,8 +349,10 @@ MethodMeshes simplify_with(const Scene& scene, int skin, Method method, const st
     if (!domain) throw Failure(std::string(method_name(method)) + ": no domain for skin " + std::to_string(skin));
     LodState state(*domain);
     for (double f : fractions) {
+      const auto t0 = std::chrono::steady_clock::now();
       state.set_level(level_for_fraction(*domain, f));
       out.meshes.push_back(level_mesh(*domain, state));
+      out.ms.push_back(out.build_ms + elapsed_ms(t0));
     }
     return out;
   }
@@ -291,9 +367,11 @@ MethodMeshes simplify_with(const Scene& scene, int skin, Method method, const st
   const SkinnedMesh input = method == Method::kMeshopt ? weld_by_position(original) : original;
   const double triangles = double(triangle_count(original));
   for (double f : fractions) {
+    const auto t0 = std::chrono::steady_clock::now();
     const auto target = std::size_t(std::llround(f * triangles));
     out.meshes.push_back(method == Method::kOpenMesh ? simplify_openmesh(input, target)
                                                      : simplify_meshopt(input, target));
+    out.ms.push_back(elapsed_ms(t0));
   }
   out.build_ms = elapsed_ms(start);
   return out;

@@ -68,6 +68,11 @@ struct ErrorSummary {
 };
 ErrorSummary pose_error(const SkinnedMesh& original, const SkinnedMesh& simplified, const std::vector<EvalPose>& poses,
                         int samples = 10000, int threads = 0);
+// The same with `simplified` posed by its own skinning matrices, simplified_joints[i] in poses[i]
+// (a foreign skin matched by name, see matched_joint_matrices); empty: poses[i].joints for both.
+ErrorSummary pose_error(const SkinnedMesh& original, const SkinnedMesh& simplified, const std::vector<EvalPose>& poses,
+                        const std::vector<std::vector<glm::mat4>>& simplified_joints, int samples = 10000,
+                        int threads = 0);
 // Mean and max of per-pose errors.
 ErrorSummary summarize(std::vector<SurfaceError> per_pose);
 
@@ -101,6 +106,8 @@ struct MethodMeshes {
   Method method = Method::kSkelpm;
   std::vector<SkinnedMesh> meshes;  // one per fraction
   double build_ms = 0.0;            // skelpm: the whole progressive mesh; baselines: all fractions
+  std::vector<double> ms;           // per fraction: skelpm: build_ms (one build serves every level,
+                                    // plus the level's extraction); baselines: that fraction's run
 };
 MethodMeshes simplify_with(const Scene& scene, int skin, Method method, const std::vector<double>& fractions);
 
@@ -112,6 +119,23 @@ inline std::size_t triangle_count(const SkinnedMesh& mesh) { return mesh.indices
 // simplifier does with a mesh whose triangles do not share vertices (Fox.glb), and harmless
 // otherwise: the metric looks at positions only.
 SkinnedMesh weld_by_position(const SkinnedMesh& mesh);
+
+// Posing another file's skinned mesh (a simplifier's output) with ORIGINAL's skeleton and clips,
+// so a tool that rewrote the animation cannot hide error. RESULT's skin joints are matched to
+// ORIGINAL's nodes by name (of several equally named nodes, the one that is a joint of ORIGINAL's
+// skin); a joint without a name, or whose name ORIGINAL lacks, throws pm::Failure naming it.
+std::vector<int> match_joints_by_name(const Scene& original, int original_skin, const Scene& result, int result_skin,
+                                      const std::string& original_name = "ORIGINAL",
+                                      const std::string& result_name = "RESULT");
+// RESULT's skinning matrices from ORIGINAL's node world matrices (EvalPose::globals), with
+// RESULT's own inverse bind matrices: J_j = G_original(matched_j) * IBM_result_j.
+std::vector<glm::mat4> matched_joint_matrices(const Skin& result_skin, const std::vector<int>& matched,
+                                              const std::vector<glm::mat4>& original_globals);
+// RESULT's skinning matrices in ORIGINAL's bind pose (where ORIGINAL's inverse bind matrices put
+// its joints): inverse(IBM_original) * IBM_result, exactly identity where the two are equal; a
+// matched node that is no joint of ORIGINAL's skin stays at its rest transform.
+std::vector<glm::mat4> matched_bind_matrices(const Scene& original, int original_skin, const Skin& result_skin,
+                                             const std::vector<int>& matched);
 
 // Smallest level of `pm` with at least `fraction` of its finest triangle count.
 std::size_t level_for_fraction(const ProgressiveMesh& pm, double fraction);
