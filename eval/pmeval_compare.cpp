@@ -178,17 +178,23 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
          "RMS/B | bind RMS/B | time (ms) |\n";
     s << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (double f : o.fractions) {
-      // Best animated mean at this fraction, in bold.
+      // Best animated mean at this fraction, in bold, among the rows that reached about the target
+      // (a row stuck far above it has more triangles to spend and is marked instead).
+      const double target = f * double(r.triangles);
+      auto near_target = [&](const Entry& e) { return e.triangles > 0 && double(e.triangles) <= 1.1 * target + 2.0; };
       double best = std::numeric_limits<double>::infinity();
       for (const Entry& e : r.entries)
-        if (e.fraction == f) best = std::min(best, e.frames.mean_rms);
+        if (e.fraction == f && near_target(e)) best = std::min(best, e.frames.mean_rms);
       for (const Entry& e : r.entries) {
         if (e.fraction != f) continue;
-        const bool top = e.frames.mean_rms == best;
+        const bool top = near_target(e) && e.frames.mean_rms == best;
         char ms[32];
         std::snprintf(ms, sizeof ms, "%.1f", e.ms);
-        s << "| " << std::lround(100 * f) << "% | " << (top ? "**" + e.method + "**" : e.method) << " | "
-          << e.triangles << " | " << (top ? "**" + sci(e.frames.mean_rms) + "**" : sci(e.frames.mean_rms)) << " | "
+        const std::string tris = std::to_string(e.triangles) + (e.triangles >= r.triangles ? " (not simplified)"
+                                                                : !near_target(e) && e.triangles > 0 ? " (above target)"
+                                                                                                     : "");
+        s << "| " << std::lround(100 * f) << "% | " << (top ? "**" + e.method + "**" : e.method) << " | " << tris
+          << " | " << (top ? "**" + sci(e.frames.mean_rms) + "**" : sci(e.frames.mean_rms)) << " | "
           << sci(e.frames.max_rms) << " | " << sci(e.frames.mean_eq3) << " | " << sci(e.frames.mean_hausdorff)
           << " | " << sci(e.random.mean_rms) << " | " << sci(e.bind.rms) << " | " << ms
           << (e.note.rfind("gltfpack failed", 0) == 0 ? " (" + e.note + ")" : "") << " |\n";
@@ -198,7 +204,9 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
   }
   // Where skelpm's default stands.
   s << "## Summary: skelpm default against each alternative (animated / random mean RMS/B)\n\n";
-  s << "Ratio of skelpm's error to the alternative's: below 1 means skelpm is better.\n\n";
+  s << "Ratio of skelpm's error to the alternative's: below 1 means skelpm is better. \"not simplified\": the "
+       "alternative left every triangle; a triangle count in brackets: it stopped more than 10% away from "
+       "skelpm's count, so the two are not at the same budget.\n\n";
   s << "| model | target |";
   std::vector<std::string> others;
   for (const Entry& e : reports.empty() ? std::vector<Entry>{} : reports[0].entries)
@@ -219,10 +227,16 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
         const Entry* theirs = nullptr;
         for (const Entry& e : r.entries)
           if (e.fraction == f && e.method == m) theirs = &e;
-        char cell[64] = "-";
-        if (theirs)
-          std::snprintf(cell, sizeof cell, "%.2f / %.2f", ours->frames.mean_rms / theirs->frames.mean_rms,
-                        ours->random.mean_rms / theirs->random.mean_rms);
+        char cell[96] = "-";
+        if (theirs && theirs->triangles >= r.triangles) {
+          std::snprintf(cell, sizeof cell, "not simplified");
+        } else if (theirs && theirs->triangles > 0) {
+          const int n = std::snprintf(cell, sizeof cell, "%.2f / %.2f", ours->frames.mean_rms / theirs->frames.mean_rms,
+                                      ours->random.mean_rms / theirs->random.mean_rms);
+          const double a = double(theirs->triangles), b = double(ours->triangles);
+          if (std::abs(a - b) > 0.1 * b && n > 0)
+            std::snprintf(cell + n, sizeof cell - std::size_t(n), " (%zu tris)", theirs->triangles);
+        }
         s << " " << cell << " |";
       }
       s << "\n";

@@ -174,6 +174,34 @@ TEST(Pmeval, RenamedJointIsAClearError) {
   EXPECT_NE(log.find("no node named '" + old_name + "'"), std::string::npos) << log;
 }
 
+TEST(Pmeval, CompareWritesTableJsonAndCharts) {
+  const std::string hand = asset("hand.glb");
+  const std::string dir = temp_path("pmeval_compare");
+  std::string log;
+  ASSERT_EQ(run_command(pmeval() + " --compare '" + hand + "' --fractions 0.25 --frames 1 --random 1 --samples 500 " +
+                            "--out-dir '" + dir + "' -q",
+                        &log),
+            0)
+      << log;
+  const json j = read_json(dir + "/compare.json");
+  ASSERT_EQ(j["models"].size(), 1u);
+  // skelpm x 4 settings, meshopt x 2, OpenMesh, gltfpack: one row each at the one fraction.
+  EXPECT_EQ(j["models"][0]["results"].size(), 8u);
+  for (const json& r : j["models"][0]["results"]) {
+    EXPECT_GT(r["triangles"].get<int>(), 0) << r["method"];
+    EXPECT_LT(r["triangles"].get<int>(), 5520) << r["method"];
+    EXPECT_GT(r["frames"]["mean"]["rms"].get<double>(), 0.0) << r["method"];
+  }
+  const std::string md = read_file(dir + "/compare.md");
+  EXPECT_NE(md.find("| 25% | "), std::string::npos) << md;
+  for (const char* png : {"/compare.png", "/compare_random.png"}) {
+    const std::string bytes = read_file(dir + png);
+    ASSERT_GT(bytes.size(), 1000u) << png;
+    EXPECT_EQ(bytes.substr(1, 3), "PNG") << png;
+  }
+  EXPECT_EQ(run_command(pmeval() + " --compare", &log), 1);
+}
+
 TEST(Pmeval, BadOptionAndMissingFileExitOne) {
   std::string log;
   EXPECT_EQ(run_command(pmeval() + " --no-such-option", &log), 1);

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The comparison of issue 4: every method on each real model at 50/25/10/5% of the triangles,
+# scored over held-out animation frames, random poses and the bind pose; writes docs/compare.md,
+# docs/compare.json, docs/compare.png and docs/compare_random.png. Extra arguments go to pmeval.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+cd "$here"
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build --target pmeval
+./build/eval/pmeval --compare assets/hand.glb ../shared/models/Fox.glb ../shared/models/BCN_Epileptic.glb \
+  ../shared/models/Testwuson.glb --out-dir docs "$@"
