@@ -37,6 +37,7 @@ struct Entry {
 struct ModelReport {
   std::string name, path;
   std::size_t triangles = 0, joints = 0, clips = 0, frames = 0, randoms = 0;
+  std::string training;  // skelpm's default training poses
   std::vector<Entry> entries;
 };
 
@@ -76,7 +77,9 @@ ModelReport measure_model(const std::string& path, const CompareOptions& o, cons
   const int skin = main_skin(*scene);
   if (skin < 0) throw Failure(path + ": no skinned primitive");
   const SkinnedMesh original = domain_mesh(*scene, skin);
-  const auto exclude = training_frames(choose_poses(*scene, skin, PoseOptions{}));
+  const std::vector<PoseSpec> trained = choose_poses(*scene, skin, PoseOptions{});
+  r.training = describe_poses(*scene, trained);
+  const auto exclude = training_frames(trained);
   const std::vector<EvalPose> frames = held_out_frames(*scene, skin, o.frames, 0.25, exclude);
   const std::vector<EvalPose> randoms = random_poses(*scene, skin, o.random);
   const std::vector<EvalPose> bind = {bind_pose(*scene, skin)};
@@ -155,11 +158,11 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
        "skeleton and sampled area-uniformly (" << o.samples << " points a side, fixed seed, exact point-to-triangle "
        "distances), divided by the bounding-box diagonal B of the posed original. **Animated**: mean (and max) over "
     << o.frames << " frames per clip at (i + 1/4) / " << o.frames
-    << " of each clip, none of them a skelpm training frame (those sit at (i + 1/2) / 8). **Random**: mean over "
+    << " of each clip, none of them a skelpm training frame (those sit at (i + 1/2) / K; any that coincided would be left out). **Random**: mean over "
     << o.random << " random poses (every joint turned by up to 30 degrees about a random axis). **Bind**: the bind "
        "pose. Eq. 3 is the paper's formula as printed (mean over the animated frames); Haus/B the Hausdorff distance "
        "over B.\n\n";
-  s << "Methods: **skelpm** default (bind pose + 8 frames per clip + 6 extreme poses, joint placement, barycentric "
+  s << "Methods: **skelpm** default (its training poses are listed per model; joint placement, barycentric "
        "weights); **bind-only** skelpm trained on the bind pose alone (Houle and Poulin); **printed-eq2** the "
        "paper's Eq. 2 as printed; **paper-placement** the paper's per-pose placement; **meshopt** "
        "`meshopt_simplify` on the bind pose after welding by position (kept vertices' weights); "
@@ -173,7 +176,8 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
   s << "![held-out animated RMS/B against triangles](compare.png)\n\n";
   for (const ModelReport& r : reports) {
     s << "## " << r.name << "\n\n" << r.triangles << " triangles, " << r.joints << " joints, " << r.clips
-      << " animated clip(s): " << r.frames << " held-out frames, " << r.randoms << " random poses.\n\n";
+      << " animated clip(s): " << r.frames << " held-out frames, " << r.randoms
+      << " random poses. skelpm's default training poses: " << r.training << ".\n\n";
     s << "| target | method | triangles | animated RMS/B | animated max | animated Eq.3 | animated Haus/B | random "
          "RMS/B | bind RMS/B | time (ms) |\n";
     s << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
@@ -296,7 +300,8 @@ int run_compare(const CompareOptions& o) {
   j["random_poses"] = o.random;
   for (const ModelReport& r : reports) {
     nlohmann::json mj{{"model", r.name},   {"path", r.path},       {"triangles", r.triangles},
-                      {"joints", r.joints}, {"frames", r.frames}, {"random_poses", r.randoms}};
+                      {"joints", r.joints}, {"frames", r.frames}, {"random_poses", r.randoms},
+                      {"skelpm_training_poses", r.training}};
     for (const Entry& e : r.entries)
       mj["results"].push_back({{"method", e.method},
                                {"fraction", e.fraction},

@@ -41,6 +41,7 @@ struct Row {
 struct ModelResult {
   std::size_t triangles = 0;
   std::size_t frames = 0;
+  std::string training;  // skelpm's default training poses
   std::map<Method, std::vector<Row>> rows;  // per fraction
 };
 
@@ -52,7 +53,8 @@ ModelResult measure(const std::string& name, const std::string& path) {
   if (skin < 0) throw Failure(name + ": no skinned primitive");
   const SkinnedMesh original = domain_mesh(*scene, skin);
   // Held out from the default training poses, whatever their grid: listed ones are dropped too.
-  const auto exclude = training_frames(choose_poses(*scene, skin, PoseOptions{}));
+  const std::vector<PoseSpec> trained = choose_poses(*scene, skin, PoseOptions{});
+  const auto exclude = training_frames(trained);
   const std::vector<EvalPose> frames = held_out_frames(*scene, skin, kFramesPerClip, 0.25, exclude);
   const std::vector<EvalPose> randoms = random_poses(*scene, skin, kRandomPoses);
   const std::vector<EvalPose> bind = {bind_pose(*scene, skin)};
@@ -61,6 +63,7 @@ ModelResult measure(const std::string& name, const std::string& path) {
   ModelResult result;
   result.triangles = triangle_count(original);
   result.frames = frames.size();
+  result.training = describe_poses(*scene, trained);
   for (Method m : all_methods()) {
     const MethodMeshes made = simplify_with(*scene, skin, m, kFractions);
     for (const SkinnedMesh& mesh : made.meshes) {
@@ -84,7 +87,7 @@ std::string table(const std::string& name, const ModelResult& r) {
   char line[256];
   std::snprintf(line, sizeof line, "%s: %zu triangles, %zu held-out frames, %d random poses, %d samples a side\n",
                 name.c_str(), r.triangles, r.frames, kRandomPoses, kSamples);
-  s << line;
+  s << line << "  skelpm default trains on " << r.training << "\n";
   std::snprintf(line, sizeof line, "  %-5s %-16s %6s %12s %12s %12s %12s %12s\n", "frac", "method", "tris",
                 "anim RMS/B", "anim max", "random RMS/B", "random max", "bind RMS/B");
   s << line;
