@@ -256,7 +256,7 @@ TEST(SkeletonPoses, DefaultPoseSet) {
   for (int i = 9; i < 15; ++i) {
     ASSERT_EQ(poses[size_t(i)].kind, PoseSpec::Kind::kExtreme);
     EXPECT_EQ(poses[size_t(i)].joint, -1);
-    EXPECT_NEAR(std::abs(poses[size_t(i)].angle), 30.0f * kPi / 180.0f, 1e-6f);
+    EXPECT_NEAR(std::abs(poses[size_t(i)].angle), PoseOptions{}.extreme_degrees * kPi / 180.0f, 1e-6f);
   }
   EXPECT_EQ(poses[9].axis, 0);
   EXPECT_GT(poses[9].angle, 0.0f);
@@ -264,7 +264,7 @@ TEST(SkeletonPoses, DefaultPoseSet) {
   EXPECT_EQ(poses[14].axis, 2);
   const std::string line = describe_poses(s, poses);
   EXPECT_EQ(line.rfind("bind + 8 frames x 1 clip", 0), 0u) << line;
-  EXPECT_NE(line.find("+ 6 extremes (30 deg) = 15 poses"), std::string::npos) << line;
+  EXPECT_NE(line.find("+ 6 extremes (15 deg) = 15 poses"), std::string::npos) << line;
 
   // Each pose keeps the mesh finite and about its size.
   const Box bind = bind_box(s, 0);
@@ -290,7 +290,7 @@ TEST(SkeletonPoses, OptionsPerJointAndCap) {
   ASSERT_EQ(s.clips[2].start, s.clips[2].end);
   EXPECT_EQ(poses.size(), 1u + 4u + 4u + 1u + 6u * 37u);
   EXPECT_EQ(poses.back().joint, 36);
-  EXPECT_EQ(describe_poses(s, poses), "bind + 9 frames over 3 clips + 222 extremes (30 deg, per joint) = 232 poses");
+  EXPECT_EQ(describe_poses(s, poses), "bind + 9 frames over 3 clips + 222 extremes (15 deg, per joint) = 232 poses");
 
   options.extremes = 6;
   options.frames_per_clip = 10;

@@ -9,8 +9,6 @@
 #include <cstring>
 #include <queue>
 #include <unordered_map>
-#include <cstdio>
-#include <cstdlib>
 
 #include "build_internal.h"
 
@@ -23,6 +21,12 @@ enum class Mode : uint8_t { kIllegal, kFree, kFixed, kSegment };
 constexpr double kBoundaryWeight = 2.0;   // weight of the planes that hold borders and seams
 constexpr double kMinNormalCos = 0.05;    // a face may turn by up to ~87 degrees in one collapse
 constexpr double kMinQuality = 0.02;      // 4 sqrt(3) area / sum of squared edges (1 = equilateral)
+// A collapse that breaks a uv seam pays as if it moved the surface around it by sqrt of this
+// fraction of the edge's length in every pose (3%), so it waits for the collapses that keep
+// every seam at that scale of error.
+constexpr double kSeamPenalty = 0.001;
+
+const double kRuleT = std::numeric_limits<double>::quiet_NaN();  // t from the weight rule
 
 // y = S [x; 1]
 glm::dvec3 apply(const Affine& s, const glm::dvec3& x) {
@@ -37,12 +41,13 @@ Affine blend(const Affine& a, const Affine& b, double t) {
   return r;
 }
 
-double quality(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, glm::dvec3* normal) {
+// Squared shape quality: (4 sqrt(3) area / sum of squared edges)^2, 1 for equilateral.
+double quality2(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, glm::dvec3* normal) {
   glm::dvec3 n = glm::cross(p1 - p0, p2 - p0);
-  if (normal) *normal = n;
+  *normal = n;
   double edges = glm::dot(p1 - p0, p1 - p0) + glm::dot(p2 - p1, p2 - p1) + glm::dot(p0 - p2, p0 - p2);
   if (!(edges > 0.0)) return 0.0;
-  return 2.0 * std::sqrt(3.0) * glm::length(n) / edges;  // 4 sqrt(3) * (|n| / 2) / edges
+  return 12.0 * glm::dot(n, n) / (edges * edges);  // (2 sqrt(3) |n| / edges)^2
 }
 
 // Solves H x = -g; false when H is too ill-conditioned for the answer to mean anything.
@@ -65,12 +70,17 @@ struct Place {
   glm::dvec3 x{0.0};
   double t_attr = 0.0;  // interpolation of uv/normal: where x lies between a and b
   double t_weight = 0.0;
-  float error = 0.0f;
+  bool breaks_seam = false;  // legal only with uv seams ignored
 };
 
+// Candidates live in a side array so the heap moves 16-byte entries only.
+struct Candidate {
+  Place place;  // kept so the winner is not evaluated twice
+  uint32_t a, b, va, vb;
+};
 struct HeapEntry {
   double cost;
-  uint32_t a, b, va, vb;
+  uint32_t candidate;
   bool operator<(const HeapEntry& o) const { return cost > o.cost; }  // min-heap
 };
 
@@ -88,24 +98,37 @@ class Simplifier {
   Affine skin_matrix(int p, const JointSet& j, const WeightSet& w) const;
   void blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) const;
   double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
+  double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const;
   double attr_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
-  Mode mode(uint32_t a, uint32_t b, uint32_t* fixed) const;
+  Mode mode(uint32_t a, uint32_t b, uint32_t* fixed, bool uv) const;
   void edge_faces(uint32_t a, uint32_t b, std::vector<uint32_t>* out) const;
   bool evaluate(uint32_t a, uint32_t b, Place* best);
-  void try_point(uint32_t a, uint32_t b, const glm::dvec3& x, Place* best);
+  void place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best);
+  void try_point(uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
+  void probe(uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
+  void build_form(uint32_t a, uint32_t b);
+  void form_at(double t, double k[10]) const;
   bool solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) const;
   void solve_per_pose(uint32_t a, uint32_t b, Place* best);
   void search_segment(uint32_t a, uint32_t b, Place* best);
   bool legal(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w);
+  bool legal_alternative(uint32_t a, uint32_t b, const Place& refused, Place* out);
+  double seam_penalty(uint32_t a, uint32_t b) const;
   void collapse(uint32_t a, uint32_t b, const Place& place);
   void push_edges(uint32_t v);
+  void push(const Place& place, uint32_t a, uint32_t b) {
+    candidates_.push_back({place, a, b, version_[a], version_[b]});
+    heap_.push({place.cost, uint32_t(candidates_.size() - 1)});
+  }
   void neighbours(uint32_t v, std::vector<uint32_t>* out) const;
 
-  // A texture or material discontinuity (a seam constrains movement); normals alone may differ
-  // across an edge (flat shading, creases) without constraining it.
-  bool seam_between(uint32_t w1, uint32_t w2) const {
-    return w1 != w2 && (wedges_[w1].primitive != wedges_[w2].primitive || wedges_[w1].uv != wedges_[w2].uv);
+  // A discontinuity across which a vertex may not move freely: another primitive (material)
+  // always, another uv chart in strict mode (uv = true). Normals alone may differ across an edge
+  // (flat shading, creases) without constraining it.
+  bool seam_between(uint32_t w1, uint32_t w2, bool uv) const {
+    return w1 != w2 && (wedges_[w1].primitive != wedges_[w2].primitive || (uv && wedges_[w1].uv != wedges_[w2].uv));
   }
+  Kind classify_vertex(uint32_t v, bool uv) const;
 
   const Domain& d_;
   const PoseJoints& poses_;
@@ -115,7 +138,11 @@ class Simplifier {
   std::vector<std::array<uint32_t, 3>> fv_, fw_;
   std::vector<uint8_t> face_alive_;
   std::vector<std::vector<uint32_t>> vf_;
-  std::vector<Kind> kind_;
+  // Kinds with uv seams (strict) and without (geometric). A collapse that only the geometric
+  // kinds allow breaks a uv seam: it costs a penalty, so such collapses wait until the cheap
+  // seam-keeping ones are done.
+  std::vector<Kind> kind_, gkind_;
+  std::vector<uint8_t> topo_locked_;  // non-manifold, inconsistently oriented or bow-tie
   std::vector<uint32_t> version_;
   std::vector<uint8_t> alive_;
   std::vector<glm::dvec3> x_;
@@ -127,14 +154,23 @@ class Simplifier {
   std::vector<FullWedge> wedges_;
   std::vector<uint32_t> wedge_vertex_;
   std::priority_queue<HeapEntry> heap_;
+  std::vector<Candidate> candidates_;
+  bool pair_exact_ = true;  // the current pair's union of influences fits the output limit
+  // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
+  // E(x, t) = [x;1]^T ((1-t)^2 Kaa + 2t(1-t) Kab + t^2 Kbb) [x;1], exact while no influence is
+  // pruned. Entries 00 01 02 03 11 12 13 22 23 33 of symmetric 4x4 matrices.
+  bool use_form_ = false;
+  double kaa_[10], kab_[10], kbb_[10];
   std::vector<Ecol> ecols_;
   std::size_t non_manifold_faces_ = 0;
-  std::size_t dbg_[8] = {};
 
   // scratch
   std::vector<Quadric> qsum_;
   std::vector<Affine> sa_;
-  std::vector<uint32_t> tmp_faces_, tmp_verts_;
+  std::vector<uint32_t> tmp_faces_, tmp_verts_, na_, nb_;
+  mutable std::vector<uint32_t> mode_faces_;
+  std::vector<uint32_t> rekinded_;  // neighbours whose kind the last collapse changed
+  std::vector<glm::dvec3> yc_;  // the new vertex in every pose, from legal() for collapse()
 };
 
 Affine Simplifier::skin_matrix(int p, const JointSet& j, const WeightSet& w) const {
@@ -186,62 +222,29 @@ void Simplifier::init_mesh() {
 
 void Simplifier::classify() {
   const std::size_t V = x_.size();
-  struct EdgeInfo {
-    uint32_t faces = 0;
-    uint32_t f0 = 0;
-    bool seam = false, bad = false;
-  };
-  std::unordered_map<uint64_t, EdgeInfo> edges;
+  // Non-manifold or inconsistently oriented edges lock their vertices for good.
+  std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> edges;  // faces, face of the first
   edges.reserve(fv_.size() * 2);
-  std::vector<uint32_t> border(V, 0), seam(V, 0);
-  std::vector<uint8_t> locked(V, 0);
-  auto wedge_at = [&](uint32_t f, uint32_t v) {
-    for (int k = 0; k < 3; ++k)
-      if (fv_[f][k] == v) return fw_[f][k];
-    return ~0u;
-  };
+  topo_locked_.assign(V, 0);
   for (uint32_t f = 0; f < fv_.size(); ++f)
     for (int k = 0; k < 3; ++k) {
       uint32_t u = fv_[f][k], v = fv_[f][(k + 1) % 3];
-      uint64_t key = (uint64_t(std::min(u, v)) << 32) | std::max(u, v);
-      EdgeInfo& e = edges[key];
-      if (e.faces == 1) {
-        uint32_t g = e.f0;
-        // Consistent orientation: the other face runs the edge the other way.
-        bool same_direction = false;
+      auto& e = edges[(uint64_t(std::min(u, v)) << 32) | std::max(u, v)];
+      if (e.first == 1) {
+        const auto& g = fv_[e.second];
         for (int m = 0; m < 3; ++m)
-          if (fv_[g][m] == u && fv_[g][(m + 1) % 3] == v) same_direction = true;
-        if (same_direction) e.bad = true;
-        if (seam_between(wedge_at(f, u), wedge_at(g, u)) || seam_between(wedge_at(f, v), wedge_at(g, v))) e.seam = true;
+          if (g[m] == u && g[(m + 1) % 3] == v) topo_locked_[u] = topo_locked_[v] = 1;  // same direction
       }
-      if (e.faces == 0) e.f0 = f;
-      ++e.faces;
+      if (e.first == 0) e.second = f;
+      ++e.first;
     }
-  std::vector<uint8_t> face_bad(fv_.size(), 0);
-  for (auto& [key, e] : edges) {
-    uint32_t u = uint32_t(key >> 32), v = uint32_t(key & 0xffffffffu);
-    if (e.faces == 1) {
-      ++border[u];
-      ++border[v];
-    } else if (e.faces == 2 && !e.bad) {
-      if (e.seam) {
-        ++seam[u];
-        ++seam[v];
-      }
-    } else {
-      locked[u] = locked[v] = 1;  // non-manifold or inconsistently oriented: keep as is
-    }
-  }
-  for (uint32_t f = 0; f < fv_.size(); ++f)
-    for (int k = 0; k < 3; ++k)
-      if (locked[fv_[f][k]]) face_bad[f] = 1;
-
-  kind_.assign(V, Kind::kLocked);
+  for (auto& [key, e] : edges)
+    if (e.first > 2) topo_locked_[key >> 32] = topo_locked_[key & 0xffffffffu] = 1;
+  // One fan only: faces around v connected through edges at v (a bow-tie vertex is locked).
   std::vector<uint32_t> stack;
   for (uint32_t v = 0; v < V; ++v) {
     const std::vector<uint32_t>& faces = vf_[v];
-    if (faces.empty() || locked[v]) continue;
-    // One fan only: faces around v connected through edges at v (a bow-tie vertex is locked).
+    if (faces.empty() || topo_locked_[v]) continue;
     std::vector<uint8_t> seen(faces.size(), 0);
     stack.assign(1, 0);
     seen[0] = 1;
@@ -251,26 +254,60 @@ void Simplifier::classify() {
       stack.pop_back();
       for (uint32_t j = 0; j < faces.size(); ++j) {
         if (seen[j]) continue;
-        int shared = 0;
+        bool shared = false;
         for (int m = 0; m < 3; ++m)
           for (int n = 0; n < 3; ++n)
-            if (fv_[faces[i]][m] == fv_[faces[j]][n] && fv_[faces[i]][m] != v) ++shared;
-        if (shared > 0) {
+            shared = shared || (fv_[faces[i]][m] == fv_[faces[j]][n] && fv_[faces[i]][m] != v);
+        if (shared) {
           seen[j] = 1;
           ++reached;
           stack.push_back(j);
         }
       }
     }
-    if (reached != faces.size()) continue;
-    if (border[v] == 0 && seam[v] == 0)
-      kind_[v] = Kind::kManifold;
-    else if (border[v] == 2 && seam[v] == 0)
-      kind_[v] = Kind::kBorder;
-    else if (border[v] == 0 && seam[v] == 2)
-      kind_[v] = Kind::kSeam;
+    if (reached != faces.size()) topo_locked_[v] = 1;
   }
-  for (uint8_t b : face_bad) non_manifold_faces_ += b;
+  kind_.resize(V);
+  gkind_.resize(V);
+  for (uint32_t v = 0; v < V; ++v) {
+    kind_[v] = classify_vertex(v, true);
+    gkind_[v] = classify_vertex(v, false);
+  }
+  for (uint32_t f = 0; f < fv_.size(); ++f)
+    non_manifold_faces_ += topo_locked_[fv_[f][0]] || topo_locked_[fv_[f][1]] || topo_locked_[fv_[f][2]];
+}
+
+// Manifold: interior, no seam; Border: on one border chain; Seam: on one seam chain; else Locked.
+Kind Simplifier::classify_vertex(uint32_t v, bool uv) const {
+  if (topo_locked_[v] || vf_[v].empty()) return Kind::kLocked;
+  // (neighbour, face, wedge at v, wedge at the neighbour) for both edges of each face at v
+  std::array<std::array<uint32_t, 4>, 64> edges;
+  std::size_t n = 0;
+  for (uint32_t f : vf_[v]) {
+    int k = fv_[f][0] == v ? 0 : fv_[f][1] == v ? 1 : 2;
+    for (int d : {1, 2}) {
+      if (n == edges.size()) return Kind::kLocked;  // a vertex of degree > 32 stays as it is
+      int o = (k + d) % 3;
+      edges[n++] = {fv_[f][o], f, fw_[f][k], fw_[f][o]};
+    }
+  }
+  std::sort(edges.begin(), edges.begin() + n);
+  int border = 0, seam = 0;
+  for (std::size_t i = 0; i < n;) {
+    std::size_t j = i;
+    while (j < n && edges[j][0] == edges[i][0]) ++j;
+    if (j - i == 1)
+      ++border;
+    else if (j - i == 2)
+      seam += seam_between(edges[i][2], edges[i + 1][2], uv) || seam_between(edges[i][3], edges[i + 1][3], uv);
+    else
+      return Kind::kLocked;
+    i = j;
+  }
+  if (border == 0 && seam == 0) return Kind::kManifold;
+  if (border == 2 && seam == 0) return Kind::kBorder;
+  if (border == 0 && seam == 2) return Kind::kSeam;
+  return Kind::kLocked;
 }
 
 void Simplifier::init_quadrics() {
@@ -302,8 +339,8 @@ void Simplifier::init_quadrics() {
       for (int m = 0; m < 3; ++m) has_v = has_v || fv_[g][m] == v;
       if (!has_v) continue;
       for (int m = 0; m < 3; ++m) {
-        if (fv_[g][m] == u && seam_between(fw_[g][m], fw_[f][k])) return true;
-        if (fv_[g][m] == v && seam_between(fw_[g][m], fw_[f][(k + 1) % 3])) return true;
+        if (fv_[g][m] == u && seam_between(fw_[g][m], fw_[f][k], false)) return true;
+        if (fv_[g][m] == v && seam_between(fw_[g][m], fw_[f][(k + 1) % 3], false)) return true;
       }
     }
     return false;
@@ -339,10 +376,16 @@ void Simplifier::init_quadrics() {
 }
 
 // Weight of b in the new vertex's skin weights (DESIGN.md: Eq. 2 corrected, or as printed).
-double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const {
+// Weight of b in the new vertex's skin weights from where it lands (DESIGN.md: Eq. 2 corrected,
+// or as printed). kOptimal picks t itself where it can and falls back to the corrected rule.
+double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const {
   double d1 = glm::length(x - x_[a]), d2 = glm::length(x - x_[b]);
   if (!(d1 + d2 > 0.0)) return 0.5;
-  return opt_.weights == WeightRule::kBarycentric ? d1 / (d1 + d2) : d2 / (d1 + d2);
+  return rule == WeightRule::kPrinted ? d2 / (d1 + d2) : d1 / (d1 + d2);
+}
+
+double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const {
+  return weight_t(a, b, x, opt_.weights);
 }
 
 double Simplifier::attr_t(uint32_t a, uint32_t b, const glm::dvec3& x) const {
@@ -393,14 +436,14 @@ void Simplifier::blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, We
   *w = ww;
 }
 
-Mode Simplifier::mode(uint32_t a, uint32_t b, uint32_t* fixed) const {
-  Kind ka = kind_[a], kb = kind_[b];
+Mode Simplifier::mode(uint32_t a, uint32_t b, uint32_t* fixed, bool uv) const {
+  Kind ka = uv ? kind_[a] : gkind_[a], kb = uv ? kind_[b] : gkind_[b];
   if (ka == Kind::kLocked && kb == Kind::kLocked) return Mode::kIllegal;
   if (ka == Kind::kManifold && kb == Kind::kManifold) return Mode::kFree;
   if (ka == Kind::kManifold) { *fixed = b; return Mode::kFixed; }
   if (kb == Kind::kManifold) { *fixed = a; return Mode::kFixed; }
   // Both constrained: only along a border or seam edge of the matching kind.
-  std::vector<uint32_t> faces;
+  std::vector<uint32_t>& faces = mode_faces_;
   edge_faces(a, b, &faces);
   bool border_edge = faces.size() == 1;
   bool seam_edge = false;
@@ -408,7 +451,7 @@ Mode Simplifier::mode(uint32_t a, uint32_t b, uint32_t* fixed) const {
     for (int k = 0; k < 3; ++k)
       for (int m = 0; m < 3; ++m)
         if (fv_[faces[0]][k] == fv_[faces[1]][m] && (fv_[faces[0]][k] == a || fv_[faces[0]][k] == b) &&
-            seam_between(fw_[faces[0]][k], fw_[faces[1]][m]))
+            seam_between(fw_[faces[0]][k], fw_[faces[1]][m], uv))
           seam_edge = true;
   }
   auto along = [&](Kind k) { return (k == Kind::kBorder && border_edge) || (k == Kind::kSeam && seam_edge); };
@@ -425,26 +468,108 @@ void Simplifier::edge_faces(uint32_t a, uint32_t b, std::vector<uint32_t>* out) 
 }
 
 // Cost of putting the new vertex at x (weights and skinning follow from x).
-void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best) {
+void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
   glm::dvec3 x = glm::dvec3(glm::vec3(x_in));  // the stream stores floats: measure what it stores
-  double tw = weight_t(a, b, x);
+  double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
   JointSet j;
   WeightSet w;
-  bool exact;
-  blend_weights(a, b, tw, &j, &w, &exact);
-  double total = 0.0, worst_mean = 0.0;
+  bool exact = pair_exact_ || tw <= 0.0 || tw >= 1.0;
+  if (!exact) blend_weights(a, b, tw, &j, &w, &exact);
+  double total = 0.0;
   for (int p = 0; p < P_; ++p) {
     Affine s = exact ? blend(s_[a * P_ + p], s_[b * P_ + p], tw) : skin_matrix(p, j, w);
     double e = std::max(0.0, qsum_[p].eval(apply(s, x)));
     total = opt_.combine == PoseCombine::kSum ? total + e : std::max(total, e);
-    if (qsum_[p].area > 0.0) worst_mean = std::max(worst_mean, e / qsum_[p].area);
   }
   if (total < best->cost) {
     best->cost = total;
     best->x = x;
     best->t_weight = tw;
     best->t_attr = attr_t(a, b, x);
-    best->error = float(std::sqrt(worst_mean));
+  }
+}
+
+// With T = [[A, t], [0, 1]] (bind space to pose p) and Q = [[M, m], [m^T, c]]:
+// T^T Q T = [[A^T M A, A^T v], [v^T A, t.v + m.t + c]] with v = M t + m, and the cross term
+// T_a^T Q T_b symmetrised the same way.
+void Simplifier::build_form(uint32_t a, uint32_t b) {
+  double aa[10] = {}, ab[10] = {}, bb[10] = {};
+  for (int p = 0; p < P_; ++p) {
+    const Quadric& q = qsum_[p];
+    const double M[3][3] = {{q.a00, q.a01, q.a02}, {q.a01, q.a11, q.a12}, {q.a02, q.a12, q.a22}};
+    const double m[3] = {q.b0, q.b1, q.b2};
+    const double* sa = s_[a * P_ + p].m;
+    const double* sb = s_[b * P_ + p].m;
+    double Aa[3][3], Ab[3][3], ta[3], tb[3];
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        Aa[r][c] = sa[4 * r + c];
+        Ab[r][c] = sb[4 * r + c];
+      }
+      ta[r] = sa[4 * r + 3];
+      tb[r] = sb[4 * r + 3];
+    }
+    double MAa[3][3], MAb[3][3], va[3], vb[3];
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        MAa[r][c] = M[r][0] * Aa[0][c] + M[r][1] * Aa[1][c] + M[r][2] * Aa[2][c];
+        MAb[r][c] = M[r][0] * Ab[0][c] + M[r][1] * Ab[1][c] + M[r][2] * Ab[2][c];
+      }
+      va[r] = M[r][0] * ta[0] + M[r][1] * ta[1] + M[r][2] * ta[2] + m[r];
+      vb[r] = M[r][0] * tb[0] + M[r][1] * tb[1] + M[r][2] * tb[2] + m[r];
+    }
+    auto colcol = [](const double X[3][3], int i, const double Y[3][3], int j) {
+      return X[0][i] * Y[0][j] + X[1][i] * Y[1][j] + X[2][i] * Y[2][j];
+    };
+    auto colvec = [](const double X[3][3], int i, const double* v) { return X[0][i] * v[0] + X[1][i] * v[1] + X[2][i] * v[2]; };
+    static const int kSym3[6][3] = {{0, 0, 0}, {0, 1, 1}, {0, 2, 2}, {1, 1, 4}, {1, 2, 5}, {2, 2, 7}};
+    for (const auto& e : kSym3) {
+      int i = e[0], j = e[1], k = e[2];
+      aa[k] += colcol(Aa, i, MAa, j);
+      bb[k] += colcol(Ab, i, MAb, j);
+      ab[k] += 0.5 * (colcol(Aa, i, MAb, j) + colcol(Aa, j, MAb, i));
+    }
+    static const int kLast[3] = {3, 6, 8};
+    for (int i = 0; i < 3; ++i) {
+      aa[kLast[i]] += colvec(Aa, i, va);
+      bb[kLast[i]] += colvec(Ab, i, vb);
+      ab[kLast[i]] += 0.5 * (colvec(Aa, i, vb) + colvec(Ab, i, va));
+    }
+    const double mta = m[0] * ta[0] + m[1] * ta[1] + m[2] * ta[2];
+    const double mtb = m[0] * tb[0] + m[1] * tb[1] + m[2] * tb[2];
+    aa[9] += ta[0] * va[0] + ta[1] * va[1] + ta[2] * va[2] + mta + q.c;
+    bb[9] += tb[0] * vb[0] + tb[1] * vb[1] + tb[2] * vb[2] + mtb + q.c;
+    ab[9] += ta[0] * vb[0] + ta[1] * vb[1] + ta[2] * vb[2] + mtb + q.c;
+  }
+  std::copy(aa, aa + 10, kaa_);
+  std::copy(ab, ab + 10, kab_);
+  std::copy(bb, bb + 10, kbb_);
+}
+
+void Simplifier::form_at(double t, double k[10]) const {
+  const double u = 1.0 - t, caa = u * u, cab = 2.0 * t * u, cbb = t * t;
+  for (int i = 0; i < 10; ++i) k[i] = caa * kaa_[i] + cab * kab_[i] + cbb * kbb_[i];
+}
+
+// A candidate's cost: from the pair's form when it is valid (the winner is measured exactly
+// afterwards), else exactly.
+void Simplifier::probe(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+  if (!use_form_) {
+    try_point(a, b, x_in, best, tw_in);
+    return;
+  }
+  glm::dvec3 x = glm::dvec3(glm::vec3(x_in));
+  double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
+  double k[10];
+  form_at(tw, k);
+  double cost = k[0] * x.x * x.x + k[4] * x.y * x.y + k[7] * x.z * x.z + k[9] +
+                2.0 * (k[1] * x.x * x.y + k[2] * x.x * x.z + k[5] * x.y * x.z + k[3] * x.x + k[6] * x.y + k[8] * x.z);
+  cost = std::max(0.0, cost);
+  if (cost < best->cost) {
+    best->cost = cost;
+    best->x = x;
+    best->t_weight = tw;
+    best->t_attr = attr_t(a, b, x);
   }
 }
 
@@ -452,6 +577,12 @@ void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place
 // g = sum A^T (M b + m). The blend of the endpoints' skinning matrices is exact unless pruning
 // drops an influence; the cost of the answer is then measured exactly by try_point.
 bool Simplifier::solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) const {
+  if (use_form_) {
+    double k[10];
+    form_at(t, k);
+    const double h[6] = {k[0], k[1], k[2], k[4], k[5], k[7]};
+    return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
+  }
   double h[6] = {0, 0, 0, 0, 0, 0};
   glm::dvec3 g(0.0);
   static const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
@@ -519,7 +650,7 @@ void Simplifier::search_segment(uint32_t a, uint32_t b, Place* best) {
   double costs[kSteps + 1];
   for (int i = 0; i <= kSteps; ++i) {
     Place p;
-    try_point(a, b, glm::mix(x_[a], x_[b], double(i) / kSteps), &p);
+    probe(a, b, glm::mix(x_[a], x_[b], double(i) / kSteps), &p);
     costs[i] = p.cost;
     if (p.cost < best->cost) *best = p;
   }
@@ -530,41 +661,147 @@ void Simplifier::search_segment(uint32_t a, uint32_t b, Place* best) {
   double denom = c0 - 2 * c1 + c2;
   if (!(denom > 0.0)) return;
   double offset = 0.5 * (c0 - c2) / denom;  // in steps, within [-0.5, 0.5]
-  try_point(a, b, glm::mix(x_[a], x_[b], (i + offset) / kSteps), best);
+  probe(a, b, glm::mix(x_[a], x_[b], (i + offset) / kSteps), best);
 }
 
 bool Simplifier::evaluate(uint32_t a, uint32_t b, Place* best) {
-  uint32_t fixed = 0;
-  Mode m = mode(a, b, &fixed);
-  if (m == Mode::kIllegal) return false;
+  uint32_t fixed_strict = 0, fixed_geom = 0;
+  const Mode strict = mode(a, b, &fixed_strict, true);
+  const Mode geom = mode(a, b, &fixed_geom, false);  // never more constrained than strict
+  if (geom == Mode::kIllegal) return false;
+  {
+    int n = 0;
+    std::array<uint16_t, 2 * kMaxInfluences> u{};
+    for (uint32_t v : {a, b})
+      for (int k = 0; k < kMaxInfluences; ++k) {
+        if (!(weights_[v][k] > 0.0f)) continue;
+        int m = 0;
+        while (m < n && u[m] != joints_[v][k]) ++m;
+        if (m == n) u[n++] = joints_[v][k];
+      }
+    pair_exact_ = n <= d_.influence_limit;
+  }
   qsum_.resize(P_);
   for (int p = 0; p < P_; ++p) {
     qsum_[p] = q_[a * P_ + p];
     qsum_[p].add(q_[b * P_ + p]);
   }
+  place(a, b, geom, fixed_geom, best);
+  if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) return std::isfinite(best->cost);
+  // The seam-keeping placement, if there is one, against the seam-breaking one plus its penalty.
+  if (std::isfinite(best->cost)) {
+    best->cost += seam_penalty(a, b);
+    best->breaks_seam = true;
+  }
+  if (strict != Mode::kIllegal) {
+    Place keep;
+    place(a, b, strict, fixed_strict, &keep);
+    if (keep.cost <= best->cost) *best = keep;
+  }
+  return std::isfinite(best->cost);
+}
+
+// Needs qsum_ of the pair.
+double Simplifier::seam_penalty(uint32_t a, uint32_t b) const {
+  double area = 0.0;
+  for (int p = 0; p < P_; ++p) area += qsum_[p].area;
+  glm::dvec3 e = x_[b] - x_[a];
+  return kSeamPenalty * area * glm::dot(e, e);
+}
+
+// When the best placement of a free or sliding collapse is refused (a face would flip or turn
+// into a needle in some pose), the cheapest legal one among the endpoints, the midpoint and points
+// along the edge, costed exactly.
+bool Simplifier::legal_alternative(uint32_t a, uint32_t b, const Place& refused, Place* out) {
+  uint32_t fixed = 0;
+  const Mode m = mode(a, b, &fixed, !refused.breaks_seam);
+  if (m != Mode::kFree && m != Mode::kSegment) return false;
+  qsum_.resize(P_);
+  for (int p = 0; p < P_; ++p) {
+    qsum_[p] = q_[a * P_ + p];
+    qsum_[p].add(q_[b * P_ + p]);
+  }
+  const double penalty = refused.breaks_seam ? seam_penalty(a, b) : 0.0;
+  std::vector<Place> options;
+  for (int i = 0; i <= 8; ++i) {
+    Place p;
+    try_point(a, b, glm::mix(x_[a], x_[b], i / 8.0), &p);
+    if (!std::isfinite(p.cost) || p.x == refused.x) continue;
+    p.cost += penalty;
+    p.breaks_seam = refused.breaks_seam;
+    options.push_back(p);
+  }
+  std::sort(options.begin(), options.end(), [](const Place& x, const Place& y) { return x.cost < y.cost; });
+  for (const Place& p : options) {
+    JointSet j;
+    WeightSet w;
+    bool exact;
+    blend_weights(a, b, p.t_weight, &j, &w, &exact);
+    if (legal(a, b, p, j, w)) {
+      *out = p;
+      return true;
+    }
+  }
+  return false;
+}
+
+void Simplifier::place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best) {
   *best = Place{};
   if (m == Mode::kFixed) {
     try_point(a, b, x_[fixed], best);
-  } else if (m == Mode::kSegment) {
+    return;
+  }
+  use_form_ = opt_.combine == PoseCombine::kSum;
+  if (use_form_) build_form(a, b);
+  if (m == Mode::kSegment) {
     search_segment(a, b, best);
   } else {
     if (opt_.placement == Placement::kJoint) {
       glm::dvec3 x;
-      if (solve_joint(a, b, 0.5, &x)) {
-        try_point(a, b, x, best);
-        glm::dvec3 x2;
-        if (solve_joint(a, b, weight_t(a, b, glm::dvec3(glm::vec3(x))), &x2)) try_point(a, b, x2, best);
+      bool solved = false;
+      // Fixed point of t -> x(t) -> t(x) for a distance rule: the weights follow the position.
+      auto fixed_points = [&](WeightRule rule) {
+        for (double t0 : {0.5, 0.0, 1.0}) {
+          double t = t0;
+          for (int iter = 0; iter < 3 && solve_joint(a, b, t, &x); ++iter) {
+            solved = true;
+            t = weight_t(a, b, glm::dvec3(glm::vec3(x)), rule);
+            probe(a, b, x, best, t);
+          }
+          if (!use_form_) break;  // the exact path is too dear for more starts
+        }
+      };
+      if (opt_.weights == WeightRule::kOptimal && use_form_) {
+        // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
+        for (int i = 0; i <= 8; ++i) {
+          double t = i / 8.0;
+          if (solve_joint(a, b, t, &x)) {
+            solved = true;
+            probe(a, b, x, best, t);
+          }
+        }
+        fixed_points(WeightRule::kBarycentric);
+        fixed_points(WeightRule::kPrinted);
       } else {
-        search_segment(a, b, best);
+        fixed_points(opt_.weights);
       }
+      if (!solved || use_form_) search_segment(a, b, best);
     } else {
       solve_per_pose(a, b, best);
     }
-    try_point(a, b, x_[a], best);
-    try_point(a, b, x_[b], best);
-    try_point(a, b, 0.5 * (x_[a] + x_[b]), best);
+    probe(a, b, x_[a], best);
+    probe(a, b, x_[b], best);
+    probe(a, b, 0.5 * (x_[a] + x_[b]), best);
   }
-  return std::isfinite(best->cost);
+  if (use_form_ && !pair_exact_ && std::isfinite(best->cost)) {
+    // Pruning made the form approximate: measure the winner exactly.
+    glm::dvec3 x = best->x;
+    double tw = best->t_weight;
+    *best = Place{};
+    use_form_ = false;
+    try_point(a, b, x, best, tw);
+  }
+  use_form_ = false;
 }
 
 void Simplifier::neighbours(uint32_t v, std::vector<uint32_t>* out) const {
@@ -580,7 +817,8 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
   // Link condition: the common neighbours of a and b are exactly the apexes of the faces on ab.
   edge_faces(a, b, &tmp_faces_);
   if (tmp_faces_.empty() || tmp_faces_.size() > 2) return false;
-  std::vector<uint32_t> na, nb;
+  std::vector<uint32_t>& na = na_;
+  std::vector<uint32_t>& nb = nb_;
   neighbours(a, &na);
   neighbours(b, &nb);
   std::size_t common = 0;
@@ -589,7 +827,7 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
     else if (na[i] > nb[k]) ++k;
     else { ++common; ++i; ++k; }
   }
-  if (common != tmp_faces_.size()) { ++dbg_[0]; return false; }
+  if (common != tmp_faces_.size()) return false;
   // No two faces of the result may share all three vertices (a tetrahedron would fold flat).
   for (uint32_t f : vf_[a]) {
     if (std::find(tmp_faces_.begin(), tmp_faces_.end(), f) != tmp_faces_.end()) continue;
@@ -599,12 +837,13 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
     for (uint32_t g : vf_[b]) {
       std::array<uint32_t, 3> gb = fv_[g];
       std::sort(gb.begin(), gb.end());
-      if (fa == gb) { ++dbg_[1]; return false; }
+      if (fa == gb) return false;
     }
   }
 
   // Geometry in every pose: no surviving face flips or turns into a needle.
-  std::vector<glm::dvec3> yc(P_);
+  std::vector<glm::dvec3>& yc = yc_;
+  yc.resize(P_);
   for (int p = 0; p < P_; ++p) yc[p] = apply(skin_matrix(p, j, w), place.x);
   for (uint32_t v : {a, b})
     for (uint32_t f : vf_[v]) {
@@ -620,26 +859,32 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
           after[k] = (fv_[f][k] == a || fv_[f][k] == b) ? yc[p] : before[k];
         }
         glm::dvec3 n0, n1;
-        double q0 = quality(before[0], before[1], before[2], &n0);
-        double q1 = quality(after[0], after[1], after[2], &n1);
-        if (!(glm::dot(n0, n1) > kMinNormalCos * glm::length(n0) * glm::length(n1))) { ++dbg_[2]; return false; }
-        if (q1 < std::min(kMinQuality, q0)) { ++dbg_[3]; return false; }
+        double q0 = quality2(before[0], before[1], before[2], &n0);
+        double q1 = quality2(after[0], after[1], after[2], &n1);
+        double d = glm::dot(n0, n1);
+        if (!(d > 0.0 && d * d > kMinNormalCos * kMinNormalCos * glm::dot(n0, n0) * glm::dot(n1, n1))) return false;
+        if (q1 < std::min(kMinQuality * kMinQuality, q0)) return false;
       }
     }
   return true;
 }
 
+// Precondition: legal(a, b, place, ...) just passed (it leaves the new vertex's poses in yc_).
 void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
   Ecol ecol;
-  ecol.error = place.error;
+  // Recorded error: the worst pose's mean squared distance to the planes, as a distance.
+  double worst = 0.0;
+  for (int p = 0; p < P_; ++p) {
+    Quadric q = q_[a * P_ + p];
+    q.add(q_[b * P_ + p]);
+    if (q.area > 0.0) worst = std::max(worst, std::max(0.0, q.eval(yc_[p])) / q.area);
+  }
+  ecol.error = float(std::sqrt(worst));
   JointSet j;
   WeightSet w;
   bool exact;
   blend_weights(a, b, place.t_weight, &j, &w, &exact);
   (void)exact;
-  uint32_t fixed = b;
-  const Mode m = mode(a, b, &fixed);
-  const Kind kind = m == Mode::kFree ? Kind::kManifold : kind_[m == Mode::kFixed ? fixed : b];
   edge_faces(a, b, &tmp_faces_);
   ecol.removed_faces = tmp_faces_;
 
@@ -719,18 +964,30 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
     la.clear();
   }
 
-  kind_[b] = kind;
   for (int p = 0; p < P_; ++p) q_[b * P_ + p].add(q_[a * P_ + p]);
   x_[b] = glm::dvec3(xf);
   joints_[b] = j;
   weights_[b] = w;
   for (int p = 0; p < P_; ++p) {
     s_[b * P_ + p] = skin_matrix(p, j, w);
-    y_[b * P_ + p] = apply(s_[b * P_ + p], x_[b]);
+    y_[b * P_ + p] = yc_[p];
   }
   alive_[a] = 0;
   ++version_[b];
   ++version_[a];
+  // Kinds around the new vertex can change (a seam broken, a border shortened): classify again.
+  neighbours(b, &tmp_verts_);
+  tmp_verts_.push_back(b);
+  rekinded_.clear();
+  for (uint32_t v : tmp_verts_) {
+    Kind k = classify_vertex(v, true), g = classify_vertex(v, false);
+    if (v != b && (k != kind_[v] || g != gkind_[v])) {
+      ++version_[v];  // its queued edges were costed under the old kind
+      rekinded_.push_back(v);
+    }
+    kind_[v] = k;
+    gkind_[v] = g;
+  }
   ecols_.push_back(std::move(ecol));
 }
 
@@ -739,7 +996,7 @@ void Simplifier::push_edges(uint32_t v) {
   std::vector<uint32_t> ns = tmp_verts_;
   for (uint32_t n : ns) {
     Place place;
-    if (evaluate(v, n, &place)) heap_.push({place.cost, v, n, version_[v], version_[n]});
+    if (evaluate(v, n, &place)) push(place, v, n);
   }
 }
 
@@ -754,6 +1011,7 @@ Simplified Simplifier::run() {
   // when the heap runs dry every edge is tried again until a pass collapses nothing.
   for (int pass = 0; pass < 16 && done < limit; ++pass) {
     heap_ = {};
+    candidates_.clear();
     std::vector<uint32_t> ns;
     for (uint32_t v = 0; v < V; ++v) {
       if (!alive_[v] || vf_[v].empty()) continue;
@@ -761,18 +1019,17 @@ Simplified Simplifier::run() {
       for (uint32_t n : ns) {
         if (n < v) continue;
         Place place;
-        if (evaluate(v, n, &place)) heap_.push({place.cost, v, n, version_[v], version_[n]});
+        if (evaluate(v, n, &place)) push(place, v, n);
       }
     }
     std::size_t before = done;
     while (!heap_.empty() && done < limit) {
-      HeapEntry e = heap_.top();
+      const Candidate e = candidates_[heap_.top().candidate];
       heap_.pop();
       if (!alive_[e.a] || !alive_[e.b] || version_[e.a] != e.va || version_[e.b] != e.vb) continue;
-      Place place;
-      if (!evaluate(e.a, e.b, &place)) continue;
+      Place place = e.place;
       uint32_t a = e.a, b = e.b, fixed = b;
-      if (mode(a, b, &fixed) == Mode::kFixed && fixed == a) std::swap(a, b);
+      if (mode(a, b, &fixed, !place.breaks_seam) == Mode::kFixed && fixed == a) std::swap(a, b);
       if (a != e.a) {  // keep t relative to the (a, b) order used below
         place.t_attr = 1.0 - place.t_attr;
         place.t_weight = 1.0 - place.t_weight;
@@ -781,16 +1038,16 @@ Simplified Simplifier::run() {
       WeightSet w;
       bool exact;
       blend_weights(a, b, place.t_weight, &j, &w, &exact);
-      if (!legal(a, b, place, j, w)) continue;
+      if (!legal(a, b, place, j, w)) {
+        Place alt;
+        if (a == e.a && legal_alternative(a, b, place, &alt)) push(alt, a, b);
+        continue;
+      }
       collapse(a, b, place);
       ++done;
       if (opt_.progress && done % 1024 == 0) opt_.progress(done, possible);
       push_edges(b);
-    }
-    if (getenv("PM_DEBUG")) {
-      std::size_t kinds[4] = {};
-      for (uint32_t v = 0; v < V; ++v) if (alive_[v] && !vf_[v].empty()) ++kinds[int(kind_[v])];
-      fprintf(stderr, "pass %d: done %zu, link %zu dup %zu flip %zu needle %zu; kinds M %zu B %zu S %zu L %zu\n", pass, done, dbg_[0], dbg_[1], dbg_[2], dbg_[3], kinds[0], kinds[1], kinds[2], kinds[3]);
+      for (uint32_t v : std::vector<uint32_t>(rekinded_)) push_edges(v);
     }
     if (done == before) break;
   }

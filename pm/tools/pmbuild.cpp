@@ -43,7 +43,7 @@ int main(int argc, char** argv) {
   CLI::App app{"pmbuild: multi-pose progressive meshes for skinned glTF 2.0 models"};
   app.set_help_flag("-h,--help", "Print this help and exit");
   std::string input, output, report, lods, extremes = "all", placement = "joint", combine = "sum",
-                                            weights = "barycentric";
+                                            weights = "optimal";
   pm::BuildOptions opt;
   double ratio = 0.0;
   long target_tris = -1;
@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   app.add_flag("--bind-only", bind_only, "Train on the bind pose alone (the single-pose setting of Houle and Poulin)");
   app.add_option("--placement", placement, "New vertex position: joint (one optimum over all poses) or paper (best single pose, Eq. 1)")->capture_default_str()->check(CLI::IsMember({"joint", "paper"}));
   app.add_option("--combine", combine, "Cost across poses: sum or max")->capture_default_str()->check(CLI::IsMember({"sum", "max"}));
-  app.add_option("--weights", weights, "Weight interpolation: barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"barycentric", "printed"}));
+  app.add_option("--weights", weights, "Weight interpolation t: optimal (chosen with the position), barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"optimal", "barycentric", "printed"}));
   app.add_option("--lods", lods, "Also write discrete MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1");
   auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead")->check(CLI::Range(0.0, 1.0));
   app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
@@ -90,7 +90,8 @@ int main(int argc, char** argv) {
   }
   opt.placement = placement == "joint" ? pm::Placement::kJoint : pm::Placement::kPerPose;
   opt.combine = combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;
-  opt.weights = weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
+  opt.weights = weights == "optimal" ? pm::WeightRule::kOptimal
+                : weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
   const bool tty = !quiet && isatty(fileno(stderr));
   if (tty)
     opt.progress = [](std::size_t done, std::size_t most) {

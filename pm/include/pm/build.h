@@ -18,16 +18,20 @@ enum class Placement {
   kPerPose,  // the paper: solve Eq. 1 per pose, keep the best pose's point, map it to bind space
 };
 enum class PoseCombine { kSum, kMax };  // cost of a collapse across poses
+// The new vertex's weights are always w' = (1 - t) w1 + t w2 (pruned, renormalised); the rule
+// says where t comes from.
 enum class WeightRule {
-  kBarycentric,  // w' = (w1 d2 + w2 d1) / (d1 + d2): lands on v1 with v1's weights (default)
-  kPrinted,      // the paper's Eq. 2 as printed: distances swapped
+  kOptimal,      // t chosen with the position to minimise the multi-pose error (default; with
+                 // PoseCombine::kMax or the paper's placement it falls back to kBarycentric)
+  kBarycentric,  // Eq. 2 corrected: t = d1 / (d1 + d2), a vertex on v1 gets v1's weights
+  kPrinted,      // the paper's Eq. 2 as printed: t = d2 / (d1 + d2), distances swapped
 };
 
 struct BuildOptions {
   PoseOptions poses;
   Placement placement = Placement::kJoint;
   PoseCombine combine = PoseCombine::kSum;
-  WeightRule weights = WeightRule::kBarycentric;
+  WeightRule weights = WeightRule::kOptimal;
   // Stop after this many collapses per domain (tests compare the builder's own mesh at that
   // point with the stream's level); the stream then starts from that mesh.
   std::size_t max_collapses = std::numeric_limits<std::size_t>::max();

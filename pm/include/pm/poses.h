@@ -23,7 +23,7 @@ struct PoseOptions {
   int frames_per_clip = 8;    // K frames per clip, evenly spread over [start, end]
   int extremes = 6;           // extreme poses: 6 = +-x, +-y, +-z applied to every joint at once;
                               // -1 = per joint, 6 per joint
-  float extreme_degrees = 30.0f;
+  float extreme_degrees = 15.0f;
   int max_poses = 0;          // 0 = no cap; else frames are thinned to fit
 };
 
