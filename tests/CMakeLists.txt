@@ -26,5 +26,5 @@ target_compile_definitions(pm_tests PRIVATE
   PM_ASSIMP_MODELS="${PM_ASSIMP_MODELS}"
   PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   PM_PMBUILD="$<TARGET_FILE:pmbuild>")
-add_dependencies(pm_tests pmbuild)
+add_dependencies(pm_tests pmbuild pmeval)
 gtest_discover_tests(pm_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

@@ -25,6 +25,7 @@ constexpr double kMinQuality = 0.02;      // 4 sqrt(3) area / sum of squared edg
 // fraction of the edge's length in every pose (3%), so it waits for the collapses that keep
 // every seam at that scale of error.
 constexpr double kSeamPenalty = 0.001;
+constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
 
 const double kRuleT = std::numeric_limits<double>::quiet_NaN();  // t from the weight rule
 
@@ -160,6 +161,7 @@ class Simplifier {
   // E(x, t) = [x;1]^T ((1-t)^2 Kaa + 2t(1-t) Kab + t^2 Kbb) [x;1], exact while no influence is
   // pruned. Entries 00 01 02 03 11 12 13 22 23 33 of symmetric 4x4 matrices.
   bool use_form_ = false;
+  bool form_ready_ = false;  // kaa_/kab_/kbb_ hold the current pair's form
   double kaa_[10], kab_[10], kbb_[10];
   std::vector<Ecol> ecols_;
   std::size_t non_manifold_faces_ = 0;
@@ -485,7 +487,6 @@ void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place
     best->cost = total;
     best->x = x;
     best->t_weight = tw;
-    best->t_attr = attr_t(a, b, x);
   }
 }
 
@@ -569,7 +570,6 @@ void Simplifier::probe(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* be
     best->cost = cost;
     best->x = x;
     best->t_weight = tw;
-    best->t_attr = attr_t(a, b, x);
   }
 }
 
@@ -686,8 +686,12 @@ bool Simplifier::evaluate(uint32_t a, uint32_t b, Place* best) {
     qsum_[p] = q_[a * P_ + p];
     qsum_[p].add(q_[b * P_ + p]);
   }
+  form_ready_ = false;  // built by the first placement that needs it
   place(a, b, geom, fixed_geom, best);
-  if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) return std::isfinite(best->cost);
+  if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {
+    best->t_attr = attr_t(a, b, best->x);
+    return std::isfinite(best->cost);
+  }
   // The seam-keeping placement, if there is one, against the seam-breaking one plus its penalty.
   if (std::isfinite(best->cost)) {
     best->cost += seam_penalty(a, b);
@@ -698,6 +702,7 @@ bool Simplifier::evaluate(uint32_t a, uint32_t b, Place* best) {
     place(a, b, strict, fixed_strict, &keep);
     if (keep.cost <= best->cost) *best = keep;
   }
+  best->t_attr = attr_t(a, b, best->x);
   return std::isfinite(best->cost);
 }
 
@@ -727,6 +732,7 @@ bool Simplifier::legal_alternative(uint32_t a, uint32_t b, const Place& refused,
     Place p;
     try_point(a, b, glm::mix(x_[a], x_[b], i / 8.0), &p);
     if (!std::isfinite(p.cost) || p.x == refused.x) continue;
+    p.t_attr = attr_t(a, b, p.x);
     p.cost += penalty;
     p.breaks_seam = refused.breaks_seam;
     options.push_back(p);
@@ -752,7 +758,10 @@ void Simplifier::place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* be
     return;
   }
   use_form_ = opt_.combine == PoseCombine::kSum;
-  if (use_form_) build_form(a, b);
+  if (use_form_ && !form_ready_) {
+    build_form(a, b);
+    form_ready_ = true;
+  }
   if (m == Mode::kSegment) {
     search_segment(a, b, best);
   } else {
@@ -761,20 +770,17 @@ void Simplifier::place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* be
       bool solved = false;
       // Fixed point of t -> x(t) -> t(x) for a distance rule: the weights follow the position.
       auto fixed_points = [&](WeightRule rule) {
-        for (double t0 : {0.5, 0.0, 1.0}) {
-          double t = t0;
-          for (int iter = 0; iter < 3 && solve_joint(a, b, t, &x); ++iter) {
-            solved = true;
-            t = weight_t(a, b, glm::dvec3(glm::vec3(x)), rule);
-            probe(a, b, x, best, t);
-          }
-          if (!use_form_) break;  // the exact path is too dear for more starts
+        double t = 0.5;
+        for (int iter = 0; iter < 3 && solve_joint(a, b, t, &x); ++iter) {
+          solved = true;
+          t = weight_t(a, b, glm::dvec3(glm::vec3(x)), rule);
+          probe(a, b, x, best, t);
         }
       };
       if (opt_.weights == WeightRule::kOptimal && use_form_) {
         // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
-        for (int i = 0; i <= 8; ++i) {
-          double t = i / 8.0;
+        for (int i = 0; i <= kWeightSteps; ++i) {
+          double t = double(i) / kWeightSteps;
           if (solve_joint(a, b, t, &x)) {
             solved = true;
             probe(a, b, x, best, t);
