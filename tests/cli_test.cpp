@@ -1,1 +1,138 @@
-// placeholder
+// pmbuild as a user runs it: every real model in, outputs the Khronos validator accepts with zero
+// errors, one summary line, a report, clear errors with exit status 1.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "test_data.h"
+
+namespace fs = std::filesystem;
+
+namespace pm {
+namespace {
+
+int pmbuild(const std::string& args, std::string* out) { return test::run_command(std::string("'") + PM_PMBUILD + "' " + args, out); }
+
+nlohmann::json validate(const std::string& path) {
+  std::string log;
+  test::run_command("'" PM_SOURCE_DIR "/scripts/validate_gltf.sh' '" + path + "'", &log);
+  auto j = nlohmann::json::parse(log.substr(log.find('{')), nullptr, false);
+  if (j.is_discarded()) ADD_FAILURE() << path << ": validator printed " << log;
+  return j;
+}
+
+void expect_validator_clean(const std::string& path) {
+  nlohmann::json j = validate(path);
+  EXPECT_EQ(j.value("numErrors", -1), 0) << path << ": " << j.dump();
+}
+
+// Zero errors, or only errors the input has itself that are not ours to fix (an image file the
+// input names but does not ship); weight sums are ours to fix.
+void expect_no_new_errors(const std::string& input, const std::string& output) {
+  nlohmann::json in = validate(input), out = validate(output);
+  if (out.value("numErrors", -1) == 0) return;
+  std::string in_errors = in["errors"].dump();
+  for (const auto& e : out["errors"]) {
+    std::string code = e.get<std::string>().substr(0, e.get<std::string>().find(' '));
+    EXPECT_TRUE(code == "IO_ERROR" && in_errors.find(code) != std::string::npos)
+        << output << " has an error its input " << input << " lacks: " << e;
+  }
+}
+
+std::vector<std::string> real_models() {
+  return {test::asset("hand.glb"), test::shared_model("Fox.glb"), test::shared_model("BCN_Epileptic.glb"),
+          test::shared_model("Testwuson.glb"), test::assimp_model("FBX/animation_with_skeleton.fbx"),
+          test::assimp_model("SMD/WusonSMD.smd")};
+}
+
+// BCN_Epileptic and Testwuson carry weight-sum errors of their own; the outputs have none.
+// WusonSMD names an image file (default.bmp) that assimp's conversion does not ship.
+TEST(Cli, EveryRealModelGivesValidatorCleanOutputs) {
+  for (const std::string& in : real_models()) {
+    SCOPED_TRACE(in);
+    const std::string stem = fs::path(in).stem().string();
+    const std::string pm_out = test::temp_path(stem + ".pm.glb"), lod_out = test::temp_path(stem + ".lods.glb"),
+                      one_out = test::temp_path(stem + ".r25.glb");
+    std::string log;
+    ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + pm_out + "'", &log), 0) << log;
+    expect_no_new_errors(in, pm_out);
+    ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + lod_out + "' --lods 0.5,0.25,0.1 -q", &log), 0) << log;
+    expect_no_new_errors(in, lod_out);
+    ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + one_out + "' --ratio 0.25 -q", &log), 0) << log;
+    expect_no_new_errors(in, one_out);
+    EXPECT_LT(fs::file_size(one_out), fs::file_size(pm_out));
+  }
+}
+
+TEST(Cli, SummaryLineAndReport) {
+  const std::string out = test::temp_path("hand_cli.glb"), report = test::temp_path("hand_cli.json");
+  std::string log;
+  ASSERT_EQ(pmbuild("-i '" + test::asset("hand.glb") + "' -o '" + out + "' --report '" + report + "'", &log), 0) << log;
+  // One line: triangles in and out, poses, levels, milliseconds.
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1) << log;
+  EXPECT_NE(log.find("5520 -> 5520 triangles"), std::string::npos) << log;
+  EXPECT_NE(log.find("poses (bind + 8 frames"), std::string::npos) << log;
+  EXPECT_NE(log.find(" ms"), std::string::npos) << log;
+  std::ifstream f(report);
+  nlohmann::json j = nlohmann::json::parse(f);
+  const auto& levels = j["domains"][0]["levels"];
+  ASSERT_GT(levels.size(), 1000u);
+  EXPECT_EQ(levels.back()["triangles"], 5520);
+  EXPECT_EQ(levels.back()["error"], 0.0);
+  for (std::size_t i = 1; i < levels.size(); ++i) {
+    ASSERT_GE(levels[i]["triangles"].get<int>(), levels[i - 1]["triangles"].get<int>());
+    ASSERT_LE(levels[i]["error"].get<double>(), levels[i - 1]["error"].get<double>());
+  }
+}
+
+TEST(Cli, TargetTrianglesWritesThatLevel) {
+  const std::string out = test::temp_path("hand_t1000.glb");
+  std::string log;
+  ASSERT_EQ(pmbuild("-i '" + test::asset("hand.glb") + "' -o '" + out + "' --target-tris 1000", &log), 0) << log;
+  EXPECT_NE(log.find("5520 -> 1000 triangles"), std::string::npos) << log;
+  expect_validator_clean(out);
+}
+
+TEST(Cli, HelpAndBadOptions) {
+  std::string log;
+  EXPECT_EQ(pmbuild("-h", &log), 0);
+  for (const char* flag : {"--weights", "--placement", "--combine", "--extremes", "--frames", "--lods", "--ratio",
+                           "--target-tris", "--report", "--bind-only"})
+    EXPECT_NE(log.find(flag), std::string::npos) << flag;
+
+  const std::string out = test::temp_path("never.glb");
+  const std::string in = "-i '" + test::asset("hand.glb") + "' -o '" + out + "' ";
+  struct Case {
+    std::string args, message;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"--frobnicate", "frobnicate"},
+           {"--weights sideways", "sideways"},
+           {"--ratio 2", "--ratio"},
+           {"--lods 0.5,abc", "--lods wants fractions"},
+           {"--ratio 0.5 --target-tris 10", "excludes"},
+       }) {
+    SCOPED_TRACE(c.args);
+    EXPECT_EQ(pmbuild(in + c.args, &log), 1) << log;
+    EXPECT_NE(log.find(c.message), std::string::npos) << log;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  EXPECT_EQ(pmbuild("-o '" + out + "'", &log), 1) << log;
+  EXPECT_NE(log.find("--input"), std::string::npos) << log;
+}
+
+TEST(Cli, MissingOrUnwritableFilesFailCleanly) {
+  std::string log;
+  const std::string out = test::temp_path("missing_in.glb");
+  EXPECT_EQ(pmbuild("-i /nonexistent/model.glb -o '" + out + "'", &log), 1) << log;
+  EXPECT_NE(log.find("/nonexistent/model.glb"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(pmbuild("-i '" + test::asset("hand.glb") + "' -o /nonexistent/dir/out.glb", &log), 1) << log;
+  EXPECT_NE(log.find("/nonexistent/dir/out.glb"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace pm
