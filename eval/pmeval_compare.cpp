@@ -42,7 +42,7 @@ struct ModelReport {
 };
 
 const std::vector<std::pair<std::string, uint32_t>> kColours = {
-    {"skelpm", 0xd62728},          {"bind-only", 0x1f77b4}, {"printed-eq2", 0xff7f0e}, {"paper-placement", 0x9467bd},
+    {"skelpm", 0xd62728},          {"bind-only", 0x1f77b4}, {"corrected-eq2", 0xe377c2}, {"printed-eq2", 0xff7f0e}, {"paper-placement", 0x9467bd},
     {"meshopt", 0x2ca02c},         {"meshopt-indexed", 0x8fd18f}, {"openmesh", 0x8c564b}, {"gltfpack", 0x17becf}};
 
 std::string sci(double v) {
@@ -162,9 +162,10 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
     << o.random << " random poses (every joint turned by up to 30 degrees about a random axis). **Bind**: the bind "
        "pose. Eq. 3 is the paper's formula as printed (mean over the animated frames); Haus/B the Hausdorff distance "
        "over B.\n\n";
-  s << "Methods: **skelpm** default (its training poses are listed per model; joint placement, barycentric "
-       "weights); **bind-only** skelpm trained on the bind pose alone (Houle and Poulin); **printed-eq2** the "
-       "paper's Eq. 2 as printed; **paper-placement** the paper's per-pose placement; **meshopt** "
+  s << "Methods: **skelpm** default (its training poses are listed per model; joint placement; weights "
+       "(1-t) w1 + t w2 with t chosen with the position to minimise the multi-pose error); **bind-only** skelpm "
+       "trained on the bind pose alone (Houle and Poulin); **corrected-eq2** t from the distances, the paper's "
+       "Eq. 2 corrected (t = d1 / (d1 + d2)); **printed-eq2** the paper's Eq. 2 as printed (distances swapped); **paper-placement** the paper's per-pose placement; **meshopt** "
        "`meshopt_simplify` on the bind pose after welding by position (kept vertices' weights); "
        "**meshopt-indexed** the same on the index buffer as stored (UV/normal seams kept; it cannot simplify a "
        "mesh whose triangles share no vertices, such as Fox); **openmesh** OpenMesh's Decimater with ModQuadric on "
@@ -260,7 +261,8 @@ std::vector<Panel> panels(const std::vector<ModelReport>& reports, bool random) 
       Series s;
       s.name = method;
       s.rgb = colour;
-      s.dashed = method == "meshopt-indexed" || method == "printed-eq2" || method == "paper-placement";
+      s.dashed = method == "meshopt-indexed" || method == "printed-eq2" || method == "corrected-eq2" ||
+                 method == "paper-placement";
       std::vector<std::pair<double, double>> pts;
       // Rows that did not simplify at all (meshopt on Fox's unshared vertices, gltfpack stopped by
       // its error limit) are in the table, not on the chart.

@@ -186,8 +186,8 @@ ErrorSummary pose_error(const SkinnedMesh& original, const SkinnedMesh& simplifi
 }
 
 const std::vector<Method>& all_methods() {
-  static const std::vector<Method> methods = {Method::kSkelpm, Method::kSkelpmBindOnly, Method::kSkelpmPrinted,
-                                              Method::kSkelpmPaper, Method::kMeshopt, Method::kMeshoptIndexed,
+  static const std::vector<Method> methods = {Method::kSkelpm, Method::kSkelpmBindOnly, Method::kSkelpmBarycentric,
+                                              Method::kSkelpmPrinted, Method::kSkelpmPaper, Method::kMeshopt, Method::kMeshoptIndexed,
                                               Method::kOpenMesh};
   return methods;
 }
@@ -196,6 +196,7 @@ const char* method_name(Method method) {
   switch (method) {
     case Method::kSkelpm: return "skelpm";
     case Method::kSkelpmBindOnly: return "bind-only";
+    case Method::kSkelpmBarycentric: return "corrected-eq2";
     case Method::kSkelpmPrinted: return "printed-eq2";
     case Method::kSkelpmPaper: return "paper-placement";
     case Method::kMeshopt: return "meshopt";
@@ -217,6 +218,7 @@ BuildOptions method_options(Method method) {
       o.poses.frames_per_clip = 0;
       o.poses.extremes = 0;
       break;
+    case Method::kSkelpmBarycentric: o.weights = WeightRule::kBarycentric; break;
     case Method::kSkelpmPrinted: o.weights = WeightRule::kPrinted; break;
     case Method::kSkelpmPaper: o.placement = Placement::kPerPose; break;
     default: break;

@@ -80,6 +80,7 @@ ErrorSummary summarize(std::vector<SurfaceError> per_pose);
 enum class Method {
   kSkelpm,           // default BuildOptions
   kSkelpmBindOnly,   // training on the bind pose alone (Houle and Poulin's single-pose setting)
+  kSkelpmBarycentric,  // Eq. 2 corrected: t from the distances (WeightRule::kBarycentric)
   kSkelpmPrinted,    // Eq. 2 exactly as printed (WeightRule::kPrinted)
   kSkelpmPaper,      // the paper's per-pose placement (Placement::kPerPose)
   kMeshopt,          // meshopt_simplify on the bind pose, welded by position first
