@@ -9,6 +9,8 @@ add_library(pm
   src/stream.cpp
   src/progressive_mesh.cpp
   src/lod_state.cpp
+  src/select.cpp
+  src/geomorph.cpp
   src/container_write.cpp
   src/container_read.cpp
 )

@@ -13,6 +13,7 @@ add_executable(pm_tests
   build_test.cpp
   container_test.cpp
   lod_state_test.cpp
+  runtime_test.cpp
   quality_test.cpp
   cli_test.cpp
   pmeval_test.cpp
