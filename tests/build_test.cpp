@@ -291,3 +291,30 @@ TEST(Build, PrintedEq2SwapsTheWeightsOfCollapsesOntoAnEndpoint) {
 
 }  // namespace
 }  // namespace pm
+
+namespace pm {
+namespace {
+
+// A model without skins (Khronos 2CylinderEngine from assimp-testmodels: 29 meshes): each mesh is
+// its own static domain, simplified in the bind pose alone, and stays a valid stream.
+TEST(Build, StaticMeshesAreSimplifiedAsStaticDomains) {
+  Scene scene = load(test::assimp_file("glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb"));
+  ASSERT_TRUE(scene.skins.empty());
+  BuildResult r = build(scene);
+  EXPECT_TRUE(r.poses.empty());
+  ASSERT_GT(r.domains.size(), 10u);
+  std::size_t finest = 0, base = 0;
+  for (const ProgressiveMesh& pm : r.domains) {
+    EXPECT_EQ(pm.skin, -1);
+    EXPECT_EQ(pm.influence_sets, 0);
+    EXPECT_TRUE(pm.joints.empty());
+    auto ok = validate(pm);
+    EXPECT_TRUE(ok) << (ok ? "" : ok.error().message);
+    finest += pm.face_count();
+    base += pm.base_face_count();
+  }
+  EXPECT_LT(base * 5, finest);
+}
+
+}  // namespace
+}  // namespace pm

@@ -50,6 +50,10 @@ int run_command(const std::string& command, std::string* output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+std::string assimp_file(const std::string& rel) {
+  return require_file(std::string(PM_ASSIMP_MODELS) + "/" + rel, "install Debian assimp-testmodels (scripts/setup.sh)");
+}
+
 std::string assimp_model(const std::string& rel) {
   std::string src = require_file(std::string(PM_ASSIMP_MODELS) + "/" + rel, "install Debian assimp-testmodels (scripts/setup.sh)");
   fs::create_directories(std::string(PM_TEST_TMP) + "/assimp");

@@ -12,6 +12,8 @@ std::string asset(const std::string& name);
 // /usr/share/assimp/models/REL (Debian assimp-testmodels) converted to .glb once per run with
 // `assimp export` (Debian assimp-utils); returns the converted file.
 std::string assimp_model(const std::string& rel);
+// /usr/share/assimp/models/REL as shipped (for files already in glTF).
+std::string assimp_file(const std::string& rel);
 // A fresh path under the test build's temporary folder (the folder exists, the file does not).
 std::string temp_path(const std::string& name);
 // Runs a shell command, returns its exit status; stdout+stderr go to *output when given.

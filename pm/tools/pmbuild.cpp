@@ -1,6 +1,8 @@
 // pmbuild: skinned glTF in, multi-pose progressive mesh (or one fixed level) out.
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -37,6 +39,42 @@ std::vector<float> parse_fractions(const std::string& text) {
   return out;
 }
 
+// True when some triangle has a non-zero area as stored (relative to its longest edge).
+bool has_area(const pm::Scene& scene) {
+  for (const pm::Primitive& p : scene.primitives)
+    for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+      const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
+      const double longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
+      if (glm::length(glm::cross(b - a, c - a)) > 1e-12 * longest * longest) return true;
+    }
+  return false;
+}
+
+// Ctrl-C (SIGINT), SIGTERM and SIGHUP keep their default action (exit by the signal) while
+// loading and building: nothing has been written then. Around the final writes they are held, so
+// an interrupt there either comes before any file is created (nothing is written) or after the
+// atomic rename (the output is complete); either way no partial or temporary file is left.
+class HoldSignals {
+ public:
+  HoldSignals() {
+    sigemptyset(&held_);
+    for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&held_, s);
+    sigprocmask(SIG_BLOCK, &held_, &old_);
+  }
+  ~HoldSignals() { sigprocmask(SIG_SETMASK, &old_, nullptr); }  // a pending signal lands here
+  // True when one of them arrived since construction.
+  bool interrupted() const {
+    sigset_t pending;
+    sigpending(&pending);
+    for (int s : {SIGINT, SIGTERM, SIGHUP})
+      if (sigismember(&pending, s)) return true;
+    return false;
+  }
+
+ private:
+  sigset_t held_, old_;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -48,6 +86,7 @@ int main(int argc, char** argv) {
   double ratio = 0.0;
   long target_tris = -1;
   bool bind_only = false, no_bind = false, quiet = false;
+  std::size_t budget_mb = 4096;
   app.add_option("-i,--input", input, "Input .glb/.gltf (skinned or static)")->required();
   app.add_option("-o,--output", output, "Output .glb (progressive mesh container) or .gltf")->required();
   app.add_option("--frames", opt.poses.frames_per_clip, "Training frames per animation clip")->capture_default_str()->check(CLI::Range(0, 10000));
@@ -63,6 +102,7 @@ int main(int argc, char** argv) {
   auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead")->check(CLI::Range(0.0, 1.0));
   app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
   app.add_option("--report", report, "Write triangles and error per level as JSON");
+  app.add_option("--memory-budget", budget_mb, "Refuse inputs whose declared sizes need more memory than this, MB")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
   app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
   try {
     app.parse(argc, argv);
@@ -98,15 +138,42 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "\rpmbuild: %zu collapses (of at most %zu)", done, most);
     };
 
-  auto scene = pm::load_scene(input);
+  pm::LoadOptions load_options;
+  load_options.memory_budget = budget_mb << 20;
+  auto scene = pm::load_scene(input, load_options);
   if (!scene) {
     std::cerr << "pmbuild: " << scene.error().message << "\n";
+    return 1;
+  }
+  // A container as input is rebuilt from its finest level, but only when its extension is sound:
+  // a damaged one is reported rather than silently replaced.
+  if (pm::has_container_extension(*scene)) {
+    auto container = pm::load_container(input, load_options);
+    if (!container) {
+      std::cerr << "pmbuild: " << container.error().message << "\n";
+      return 1;
+    }
+  }
+  std::size_t imported_tris = 0;
+  for (const pm::Primitive& p : scene->primitives) imported_tris += p.indices.size() / 3;
+  if (imported_tris == 0) {
+    std::cerr << "pmbuild: " << input << ": no triangles to simplify (the input has no triangle primitive that a node instances)\n";
+    return 1;
+  }
+  // A mesh with no area at all has no shape to keep: refused rather than written unsimplified.
+  if (!has_area(*scene)) {
+    std::cerr << "pmbuild: " << input << ": no triangles to simplify (all " << imported_tris
+              << " triangles have zero area)\n";
     return 1;
   }
   auto result = pm::build_progressive_meshes(*scene, opt);
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!result) {
-    std::cerr << "pmbuild: " << input << ": " << result.error().message << "\n";
+    std::cerr << "pmbuild: " << input << ": " << result.error().message;
+    // The builder drops faces without area in every pose; if that was all of them, say so.
+    if (result.error().message == "no triangles to simplify")
+      std::cerr << " (all " << imported_tris << " imported triangles have zero area in every training pose)";
+    std::cerr << "\n";
     return 1;
   }
 
@@ -116,6 +183,8 @@ int main(int argc, char** argv) {
     tris_base += d.base_face_count();
     levels += d.vsplit_count();
   }
+  HoldSignals hold;
+  if (hold.interrupted()) return 1;  // the destructor delivers the signal: exit by it, nothing written
   pm::Expected<bool> written = true;
   if (ratio > 0.0 || target_tris >= 0) {
     double r = ratio > 0.0 ? ratio : double(target_tris) / double(std::max<std::size_t>(tris_in, 1));
@@ -167,9 +236,13 @@ int main(int argc, char** argv) {
     }
     std::rename(tmp.c_str(), report.c_str());
   }
+  const std::string poses = result->poses.empty()
+                                ? std::string("static meshes, bind pose only")
+                                : std::to_string(result->poses.size()) + " poses (" +
+                                      pm::describe_poses(*scene, result->poses) + ")";
   if (!quiet)
-    std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %zu poses (%s), %.0f ms\n",
+    std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %s, %.0f ms\n",
                 input.c_str(), output.c_str(), tris_in, tris_out, tris_base, result->domains.size(), levels,
-                result->poses.size(), pm::describe_poses(*scene, result->poses).c_str(), result->milliseconds);
+                poses.c_str(), result->milliseconds);
   return 0;
 }
