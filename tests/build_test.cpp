@@ -9,6 +9,7 @@
 #include <set>
 
 #include "pm/build.h"
+#include "pm/container.h"
 #include "pm/gltf_import.h"
 #include "pm/lod_state.h"
 #include "pm/poses.h"
@@ -314,6 +315,60 @@ TEST(Build, StaticMeshesAreSimplifiedAsStaticDomains) {
     base += pm.base_face_count();
   }
   EXPECT_LT(base * 5, finest);
+}
+
+}  // namespace
+}  // namespace pm
+
+namespace pm {
+namespace {
+
+// JOINTS_1/WEIGHTS_1 in, JOINTS_1/WEIGHTS_1 out: the hand with 8 influences per vertex.
+TEST(Build, EightInfluencesUseBothJointSets) {
+  Scene scene = load(test::asset("hand.glb"));
+  ASSERT_EQ(scene.primitives.size(), 1u);
+  Primitive& p = scene.primitives[0];
+  const uint16_t joints = uint16_t(scene.skins[0].joints.size());
+  for (std::size_t v = 0; v < p.positions.size(); ++v) {
+    JointSet j = p.joints[v];
+    WeightSet w = p.weights[v];
+    int used = 0;
+    for (int k = 0; k < kMaxInfluences; ++k) used += w[k] > 0.0f;
+    for (int k = 0; k < used; ++k) w[k] *= 0.6f;
+    // The rest spread over joints the vertex does not use yet.
+    uint16_t next = uint16_t((j[0] + 1) % joints);
+    for (int k = used; k < kMaxInfluences; ++k) {
+      auto taken = [&](uint16_t x) { return std::find(j.begin(), j.begin() + k, x) != j.begin() + k; };
+      while (taken(next)) next = uint16_t((next + 1) % joints);
+      j[k] = next;
+      w[k] = 0.4f / float(kMaxInfluences - used);
+    }
+    p.joints[v] = j;
+    p.weights[v] = w;
+  }
+  p.influence_sets = 2;
+  BuildResult r = build(scene);
+  const ProgressiveMesh& pm = r.domains[0];
+  EXPECT_EQ(pm.influence_sets, 2);
+  std::size_t eight = 0;
+  for (const WeightSet& w : pm.weights) eight += w[7] > 0.0f;
+  EXPECT_GT(eight, pm.wedge_count() / 2);
+  ASSERT_TRUE(validate(pm));
+
+  const std::string out = test::temp_path("hand8.glb");
+  auto written = write_container(scene, r, out);
+  ASSERT_TRUE(written) << written.error().message;
+  std::string log;
+  EXPECT_EQ(test::run_command("'" PM_SOURCE_DIR "/scripts/validate_gltf.sh' '" + out + "'", &log), 0) << log;
+  auto back = load_container(out);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_EQ(back->domains[0].influence_sets, 2);
+  ASSERT_EQ(back->domains[0].weights.size(), pm.weights.size());
+  for (std::size_t w = 0; w < pm.weights.size(); ++w)
+    for (int k = 0; k < kMaxInfluences; ++k) {
+      ASSERT_NEAR(back->domains[0].weights[w][k], pm.weights[w][k], 1e-6f) << "wedge " << w;  // renormalised on write
+      if (pm.weights[w][k] > 0.0f) ASSERT_EQ(back->domains[0].joints[w][k], pm.joints[w][k]);
+    }
 }
 
 }  // namespace
