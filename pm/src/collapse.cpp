@@ -3,7 +3,12 @@
 // Each vertex keeps one quadric per training pose, built from its faces in that pose. Collapsing
 // (a, b) into c with bind position x and weights w(t) = (1-t) w_a + t w_b puts c at
 // y_p = S_p(w) x in pose p, where S_p(w) = sum_j w_j J_pj is affine in x, so the error over all
-// poses is quadratic in x for a fixed t (DESIGN.md, Math).
+// poses is quadratic in x for a fixed t (DESIGN.md, Math). Per edge, three 4x4 forms in bind space
+// (build_form) give that error for any (x, t) in a few dozen flops, whatever the pose count.
+//
+// Legality: the link condition, no duplicate face, and no surviving face that flips or becomes a
+// needle in any training pose. Borders and material boundaries only slide along themselves; uv
+// seams may be crossed at a penalty (kSeamPenalty).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -18,7 +23,7 @@ namespace {
 enum class Kind : uint8_t { kManifold, kBorder, kSeam, kLocked };
 enum class Mode : uint8_t { kIllegal, kFree, kFixed, kSegment };
 
-constexpr double kBoundaryWeight = 2.0;   // weight of the planes that hold borders and seams
+constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
 constexpr double kMinNormalCos = 0.05;    // a face may turn by up to ~87 degrees in one collapse
 constexpr double kMinQuality = 0.02;      // 4 sqrt(3) area / sum of squared edges (1 = equilateral)
 // A collapse that breaks a uv seam pays as if it moved the surface around it by sqrt of this
