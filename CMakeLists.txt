@@ -19,9 +19,16 @@ option(PM_BUILD_TESTS "Build the tests" ${_pm_top})
 option(PM_BUILD_BENCH "Build the benchmarks" ${_pm_top})
 option(PM_BUILD_VIEWER "Build pmview" OFF)
 option(PM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(PM_FUZZ "Build the libFuzzer targets (tests/fuzz; needs clang)" OFF)
+option(PM_INSTALL "Install rules for the library, headers, tools and the skelpm CMake package" ${_pm_top})
 
 if(PM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(PM_FUZZ)
+  # Coverage for libFuzzer plus the sanitizers, on everything the fuzz targets link.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -30,7 +37,10 @@ find_package(TinyGLTF REQUIRED)
 find_package(OpenMesh REQUIRED)
 
 add_subdirectory(pm)
-add_subdirectory(eval)
+# The evaluation library serves the tools, tests and benchmarks only.
+if(PM_BUILD_TOOLS OR PM_BUILD_TESTS OR PM_BUILD_BENCH)
+  add_subdirectory(eval)
+endif()
 if(PM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -40,4 +50,31 @@ if(PM_BUILD_BENCH)
 endif()
 if(PM_BUILD_VIEWER)
   add_subdirectory(viewer)
+endif()
+if(PM_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
+
+# The package: find_package(skelpm CONFIG) gives skelpm::pm. libpm is static by default
+# (BUILD_SHARED_LIBS=ON makes it shared); a static libpm's private dependencies (TinyGLTF,
+# OpenMesh) must be linked by the consumer too, so skelpmConfig.cmake finds them.
+if(PM_INSTALL)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS pm EXPORT skelpmTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(DIRECTORY pm/include/pm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+  if(PM_BUILD_TOOLS)
+    install(TARGETS pmbuild pmeval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+  set(_pm_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/skelpm)
+  install(EXPORT skelpmTargets NAMESPACE skelpm:: DESTINATION ${_pm_cmake_dir})
+  configure_package_config_file(cmake/skelpmConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/skelpmConfig.cmake
+    INSTALL_DESTINATION ${_pm_cmake_dir})
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/skelpmConfigVersion.cmake
+    COMPATIBILITY SameMajorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/skelpmConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/skelpmConfigVersion.cmake
+    DESTINATION ${_pm_cmake_dir})
 endif()

@@ -15,6 +15,7 @@ add_library(pm
   src/container_read.cpp
 )
 add_library(skelpm::pm ALIAS pm)
+set_target_properties(pm PROPERTIES EXPORT_NAME pm POSITION_INDEPENDENT_CODE ON)
 target_include_directories(pm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)

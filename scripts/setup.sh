@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libbenchmark-dev libmeshoptimizer-dev gltfpack
   assimp-utils assimp-testmodels
   libglfw3-dev libosmesa6-dev libimgui-dev
+  clang libclang-rt-14-dev
 )
 # Node.js and npm for the validator: use the machine's own if it has one (a nodesource build
 # conflicts with Debian's npm package).

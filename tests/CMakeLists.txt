@@ -18,6 +18,7 @@ add_executable(pm_tests
   cli_test.cpp
   pmeval_test.cpp
   eval_test.cpp
+  bad_input_test.cpp
 )
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(pm_tests PRIVATE pm pm_eval GTest::gtest nlohmann_json::nlohmann_json)
@@ -30,3 +31,12 @@ target_compile_definitions(pm_tests PRIVATE
   PM_PMBUILD="$<TARGET_FILE:pmbuild>")
 add_dependencies(pm_tests pmbuild pmeval)
 gtest_discover_tests(pm_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+# The installed package and a consumer built against it (tests/consumer).
+if(PM_INSTALL AND PM_BUILD_TOOLS)
+  add_test(NAME package_consumer COMMAND ${CMAKE_COMMAND}
+    -DPM_BUILD_DIR=${PROJECT_BINARY_DIR} -DPM_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/tmp/package -DMODEL=${PROJECT_SOURCE_DIR}/assets/hand.glb
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_package.cmake)
+  set_tests_properties(package_consumer PROPERTIES LABELS package TIMEOUT 900)
+endif()

@@ -265,16 +265,21 @@ Expected<Container> parse_container(Scene scene, const std::string& name) {
 
 }  // namespace
 
-Expected<Container> load_container(const std::string& path) {
-  auto scene = load_scene(path);
+Expected<Container> load_container(const std::string& path, const LoadOptions& options) {
+  auto scene = load_scene(path, options);
   if (!scene) return scene.error();
   return parse_container(std::move(*scene), path);
 }
 
-Expected<Container> load_container_from_memory(const void* data, std::size_t size, const std::string& name) {
-  auto scene = load_scene_from_memory(data, size, name);
+Expected<Container> load_container_from_memory(const void* data, std::size_t size, const std::string& name,
+                                               const LoadOptions& options) {
+  auto scene = load_scene_from_memory(data, size, name, options);
   if (!scene) return scene.error();
   return parse_container(std::move(*scene), name);
+}
+
+bool has_container_extension(const Scene& scene) {
+  return scene.source && scene.source->model.extensions.count(kExtensionName) > 0;
 }
 
 }  // namespace pm

@@ -157,6 +157,43 @@ std::vector<std::string> declared_required_extensions(const unsigned char* data,
   return out;
 }
 
+// The GLB framing (header, JSON chunk, optional BIN chunk), checked before tinygltf sees it:
+// tinygltf answers every framing fault with "Invalid glTF binary.", which names nothing.
+void check_glb_framing(const unsigned char* data, std::size_t size) {
+  auto u32 = [&](std::size_t at) {
+    uint32_t v;
+    std::memcpy(&v, data + at, 4);
+    return v;
+  };
+  if (size < 12) fail("GLB header needs 12 bytes, the file has " + std::to_string(size));
+  if (u32(4) != 2) fail("GLB version " + std::to_string(u32(4)) + " (only version 2 is supported)");
+  const uint64_t length = u32(8);
+  if (length > size)
+    fail("GLB header says " + std::to_string(length) + " bytes, the file has " + std::to_string(size) +
+         " (truncated?)");
+  if (length < 20) fail("GLB has no JSON chunk (length " + std::to_string(length) + ")");
+  const uint64_t json_length = u32(12);
+  if (u32(16) != 0x4E4F534Au) fail("GLB chunk 0 is not a JSON chunk");
+  if (json_length > length - 20)
+    fail("GLB JSON chunk length " + std::to_string(json_length) + " runs past the end of the file (" +
+         std::to_string(length) + " bytes)");
+  const uint64_t bin_at = 20 + ((json_length + 3) & ~uint64_t(3));
+  if (bin_at + 8 <= length) {
+    const uint64_t bin_length = u32(std::size_t(bin_at));
+    if (bin_length > length - bin_at - 8)
+      fail("GLB chunk 1 length " + std::to_string(bin_length) + " runs past the end of the file (" +
+           std::to_string(length) + " bytes)");
+  }
+}
+
+// A document that is neither GLB nor JSON gets that said, not a JSON parser's complaint.
+void check_json_start(const unsigned char* data, std::size_t size) {
+  std::size_t i = 0;
+  if (size >= 3 && data[0] == 0xEF && data[1] == 0xBB && data[2] == 0xBF) i = 3;  // UTF-8 BOM
+  while (i < size && (data[i] == ' ' || data[i] == '\t' || data[i] == '\n' || data[i] == '\r')) ++i;
+  if (i == size || data[i] != '{') fail("not a glTF file: no GLB magic 'glTF' and no JSON object");
+}
+
 class Importer {
  public:
   Importer(const tinygltf::Model& model, uint64_t budget) : m_(model), budget_left_(budget) {}
@@ -685,6 +722,10 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
     if (!allow_files) loader.SetFsCallbacks({&no_file_exists, &same_path, &no_file_read, &no_file_write, nullptr});
     std::string err, warn;
     const bool binary = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
+    if (binary)
+      check_glb_framing(data, size);
+    else
+      check_json_start(data, size);
     const bool ok = binary ? loader.LoadBinaryFromMemory(&doc->model, &err, &warn, data, unsigned(size), base_dir)
                            : loader.LoadASCIIFromString(&doc->model, &err, &warn, reinterpret_cast<const char*>(data),
                                                         unsigned(size), base_dir);

@@ -6,6 +6,7 @@
 
 #include "pm/build.h"
 #include "pm/error.h"
+#include "pm/gltf_import.h"
 #include "pm/scene.h"
 
 namespace pm {
@@ -37,7 +38,11 @@ struct Container {
 
 // Loads a container written by write_container(). Rejects unknown major versions and every
 // out-of-range count or index with an error naming the field.
-Expected<Container> load_container(const std::string& path);
-Expected<Container> load_container_from_memory(const void* data, std::size_t size, const std::string& name);
+Expected<Container> load_container(const std::string& path, const LoadOptions& options = {});
+Expected<Container> load_container_from_memory(const void* data, std::size_t size, const std::string& name,
+                                               const LoadOptions& options = {});
+
+// True when `scene` (from load_scene()) carries the SKELPM_progressive_mesh extension, sound or not.
+bool has_container_extension(const Scene& scene);
 
 }  // namespace pm

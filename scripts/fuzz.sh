@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (tests/fuzz, clang, ASan + UBSan) in build-fuzz/ and runs each for
+# SECONDS (default 60) on a corpus seeded from assets/ and the bad-input catalogue. A crash leaves
+# its input in build-fuzz/artifacts/ and fails the script: add it to tests/data/bad/ (named after
+# what it reproduces, with a row in tests/bad_input_test.cpp) once fixed.
+# Usage: bash scripts/fuzz.sh [SECONDS]
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+cd "$here"
+seconds=${1:-60}
+jobs=${PM_JOBS:-2}
+cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DPM_FUZZ=ON \
+  -DPM_BUILD_TOOLS=OFF -DPM_BUILD_TESTS=OFF -DPM_BUILD_BENCH=OFF -DPM_INSTALL=OFF >/dev/null
+cmake --build build-fuzz -j "$jobs" --target fuzz_import fuzz_container
+mkdir -p build-fuzz/artifacts
+status=0
+for target in fuzz_import fuzz_container; do
+  corpus=build-fuzz/corpus/$target
+  mkdir -p "$corpus"
+  # Seeds (copied: libFuzzer writes new inputs into the first corpus folder).
+  cp -n tests/data/bad/* tests/data/odd/* "$corpus"/ 2>/dev/null || true
+  [ "$target" = fuzz_import ] && cp -n assets/*.glb "$corpus"/
+  echo "== $target: ${seconds}s on $(ls "$corpus" | wc -l) inputs"
+  if ! ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+      "build-fuzz/tests/fuzz/$target" "$corpus" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 \
+      -artifact_prefix=build-fuzz/artifacts/"$target"- -print_final_stats=1 2>build-fuzz/$target.log; then
+    status=1
+    tail -60 build-fuzz/$target.log
+  fi
+  grep -E "stat::number_of_executed_units|stat::peak_rss_mb|^#[0-9]+.*DONE" build-fuzz/$target.log || true
+done
+exit $status

@@ -1,0 +1,405 @@
+// The hostile-input catalogue (tests/data/bad/, made by scripts/make_bad_inputs.py): pmbuild must
+// refuse each file with its exact message, exit status 1 (never a signal or a hang) and leave no
+// file behind, not even a temporary one; skelpm containers also go through pm::load_container.
+// Odd but valid geometry (tests/data/odd/) must be simplified around. Also: --memory-budget, and
+// SIGINT during a build leaving nothing behind.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "gltf_text.h"
+#include "pm/container.h"
+#include "pm/gltf_import.h"
+#include "test_data.h"
+
+namespace fs = std::filesystem;
+
+namespace pm::test {
+namespace {
+
+struct Case {
+  const char* file;
+  const char* message;  // what pmbuild prints after "pmbuild: <path>: "
+};
+
+// One row per file in tests/data/bad/ (CatalogueIsComplete checks both ways).
+const Case kBad[] = {
+    {"gltf_absurd_accessor_count.glb", "accessor 0 (mesh 0 primitive 0 POSITION): count 2000000000 is over the memory budget"},
+    {"gltf_absurd_buffer_length.glb", "Invalid `byteLength'. Must be equal or less than binary size: `byteLength' = 1099511627776, binary size = 1460"},
+    {"gltf_absurd_index_count.glb", "accessor 4 (mesh 0 primitive 0 indices): count 4294967295 is over the memory budget"},
+    {"gltf_absurd_sparse_count.glb", "accessor 0 (mesh 0 primitive 0 POSITION): sparse count 1500000000 is not in 1..25"},
+    {"gltf_accessor_count_past_bufferview.glb", "accessor 1 (mesh 0 primitive 0 NORMAL): byteOffset 0 + 26 elements of stride 12 run past bufferView 1 (300 bytes)"},
+    {"gltf_accessor_missing.glb", "mesh 0 primitive 0 NORMAL: accessor 99 does not exist"},
+    {"gltf_accessor_past_bufferview.glb", "accessor 0 (mesh 0 primitive 0 POSITION): byteOffset 200 + 25 elements of stride 12 run past bufferView 0 (300 bytes)"},
+    {"gltf_anim_bad_interpolation.glb", "animation 0 sampler 0: unknown interpolation 'SMOOTH'"},
+    {"gltf_anim_sampler_missing.glb", "animation 0 channel 0: sampler 4 does not exist"},
+    {"gltf_anim_times_decrease.glb", "animation 0 sampler 0: key times decrease at key 1"},
+    {"gltf_bin_chunk_past_end.glb", "GLB chunk 1 length 2147483632 runs past the end of the file (3056 bytes)"},
+    {"gltf_bufferview_missing.glb", "accessor 0 (mesh 0 primitive 0 POSITION): bufferView 77 does not exist"},
+    {"gltf_bufferview_past_buffer.glb", "accessor 4 (mesh 0 primitive 0 indices): bufferView 4 (offset 1100, length 100000) runs past buffer 0 (1460 bytes)"},
+    {"gltf_cyclic_nodes.glb", "node 1 is part of a cycle in the node hierarchy"},
+    {"gltf_draco_required.glb", "extensionsRequired lists KHR_draco_mesh_compression, which is not supported"},
+    {"gltf_empty.glb", "empty file"},
+    {"gltf_ibm_missing_accessor.glb", "skin 0 inverseBindMatrices: accessor 42 does not exist"},
+    {"gltf_ibm_nan.glb", "accessor 5 (skin 0 inverseBindMatrices): non-finite value at element 1"},
+    {"gltf_ibm_wrong_count.glb", "skin 0: inverseBindMatrices has 1 matrices for 2 joints"},
+    {"gltf_index_past_vertex_count.glb", "accessor 4 (mesh 0 primitive 0 indices): index 99 at 7 is past the vertex count 25"},
+    {"gltf_indices_float.glb", "accessor 4 (mesh 0 primitive 0 indices): stored as FLOAT, expected UNSIGNED_BYTE or UNSIGNED_SHORT or UNSIGNED_INT"},
+    {"gltf_indices_not_triangles.glb", "mesh 0 primitive 0: 95 indices is not a whole number of triangles"},
+    {"gltf_inf_position.glb", "accessor 0 (mesh 0 primitive 0 POSITION): non-finite value at element 3"},
+    {"gltf_joint_past_skin.glb", "mesh 0 primitive 0 JOINTS_0 vertex 6: joint 7 is past skin 0's 2 joints"},
+    {"gltf_json_chunk_past_end.glb", "GLB JSON chunk length 12224 runs past the end of the file (3056 bytes)"},
+    {"gltf_json_garbage.gltf", "[json.exception.parse_error.101] parse error at line 1, column 44: syntax error while parsing object key - unexpected end of input; expected string literal"},
+    {"gltf_json_nan_literal.glb", "[json.exception.parse_error.101] parse error at line 1, column 1218: syntax error while parsing value - invalid literal; last read: '0.5,N'"},
+    {"gltf_json_not_object.gltf", "not a glTF file: no GLB magic 'glTF' and no JSON object"},
+    {"gltf_meshopt_required.glb", "extensionsRequired lists EXT_meshopt_compression, which is not supported"},
+    {"gltf_nan_normal.glb", "accessor 1 (mesh 0 primitive 0 NORMAL): non-finite value at element 0"},
+    {"gltf_nan_position.glb", "accessor 0 (mesh 0 primitive 0 POSITION): non-finite value at element 1"},
+    {"gltf_nan_weight.glb", "accessor 3 (mesh 0 primitive 0 WEIGHTS_0): non-finite value at element 2"},
+    {"gltf_no_meshes.glb", "no triangles to simplify (the input has no triangle primitive that a node instances)"},
+    {"gltf_no_triangles_points.glb", "no triangles to simplify (the input has no triangle primitive that a node instances)"},
+    {"gltf_node_child_missing.glb", "node 1: child 12 does not exist"},
+    {"gltf_node_own_child.glb", "node 2 is its own child"},
+    {"gltf_node_skin_missing.glb", "node 0: skin 3 does not exist"},
+    {"gltf_node_two_parents.glb", "node 2 has two parents (0 and 1)"},
+    {"gltf_normal_count_differs.glb", "accessor 1 (mesh 0 primitive 0 NORMAL): count 20 differs from POSITION count 25"},
+    {"gltf_position_wrong_type.glb", "accessor 0 (mesh 0 primitive 0 POSITION): type is VEC2, expected VEC3"},
+    {"gltf_scene_root_not_root.glb", "scene 0: node 2 is not a root"},
+    {"gltf_skin_joint_node_missing.glb", "skin 0: joint node 30 does not exist"},
+    {"gltf_skin_no_joints.glb", "skin 0 has no joints"},
+    {"gltf_skinned_without_joints.glb", "mesh 0 primitive 0 is skinned by node 0 but has no JOINTS_0/WEIGHTS_0"},
+    {"gltf_sparse_index_past_count.glb", "accessor 0 (mesh 0 primitive 0 POSITION): sparse index 200 is past the accessor count 25"},
+    {"gltf_stride_too_small.glb", "accessor 0 (mesh 0 primitive 0 POSITION): byteStride 4 is smaller than an element (12 bytes)"},
+    {"gltf_total_length_past_end.glb", "GLB header says 7152 bytes, the file has 3056 (truncated?)"},
+    {"gltf_truncated.glb", "GLB header says 3056 bytes, the file has 1528 (truncated?)"},
+    {"gltf_truncated_header.glb", "GLB header needs 12 bytes, the file has 10"},
+    {"gltf_unknown_mode.glb", "mesh 0 primitive 0: unknown mode 9"},
+    {"gltf_version_1_header.glb", "GLB version 1 (only version 2 is supported)"},
+    {"gltf_weight_negative.glb", "mesh 0 primitive 0 vertex 5: negative weight -0.250000"},
+    {"gltf_weights_sum_zero.glb", "mesh 0 primitive 0 vertex 3: weights sum to 0"},
+    {"gltf_wrong_magic.glb", "not a glTF file: no GLB magic 'glTF' and no JSON object"},
+    {"gltf_zero_area_mesh.glb", "no triangles to simplify (all 72 triangles have zero area)"},
+    {"pm_base_faces_missing.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].baseFaces: missing"},
+    {"pm_base_faces_past_faces.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].baseFaces: 4 out of range [0, 3]"},
+    {"pm_base_index_outside_primitive.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: base_indices[5]: wedge 9 outside primitive 0 [0, 5)"},
+    {"pm_base_wedges_past_wedges.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].baseWedges: 6 out of range [0, 5]"},
+    {"pm_bufferview_none_for_data.glb", "SKELPM_progressive_mesh.domains[0].faces: no bufferView (-1) for 3 values"},
+    {"pm_bufferview_out_of_range.glb", "SKELPM_progressive_mesh.domains[0].baseIndices: bufferView 99 out of range (12 bufferViews)"},
+    {"pm_bufferview_strided.glb", "SKELPM_progressive_mesh.domains[0].corners: bufferView 7 has byteStride 8 (must be tightly packed)"},
+    {"pm_bufferview_wrong_length.glb", "SKELPM_progressive_mesh.domains[0].faces: bufferView 6 has 8 bytes, expected 4 * 3"},
+    {"pm_corner_coarse_mismatch.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: corners[0].coarse: wedge 1 but corner 4 holds wedge 2 at split 0"},
+    {"pm_corner_fine_outside.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: corners[0].fine: wedge 11 outside primitive 0 (split 0)"},
+    {"pm_corner_not_live.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: corners[0].corner: 7 is not in a live face slot at split 0"},
+    {"pm_corner_offsets_not_zero.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: corner_offsets[0]: 1 (expected 0)"},
+    {"pm_domains_not_array.glb", "SKELPM_progressive_mesh.domains: not an array"},
+    {"pm_error_nan.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: errors[0]: nan (must be finite and >= 0)"},
+    {"pm_error_negative.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: errors[0]: -1 (must be finite and >= 0)"},
+    {"pm_face_offsets_past_faces.glb", "SKELPM_progressive_mesh.domains[0].faces: bufferView 9 has 12 bytes, expected 4 * 6"},
+    {"pm_face_wedge_out_of_range.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: face_wedges[2]: wedge 99 out of range (5 wedges)"},
+    {"pm_finest_differs_from_indices.glb", "SKELPM_progressive_mesh.domains[0].primitives[0]: the finest level has wedge 4 at corner 4, the primitive's indices accessor has 3"},
+    {"pm_influence_sets_3.glb", "SKELPM_progressive_mesh.domains[0].influenceSets: 3 out of range [0, 2]"},
+    {"pm_influence_sets_disagree.glb", "SKELPM_progressive_mesh.domains[0].primitives[0]: the primitive has 1 joint sets, the domain says 2"},
+    {"pm_mesh_out_of_range.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].mesh: 3 out of range [0, 0]"},
+    {"pm_parent_out_of_range.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: parent[4]: wedge 5 out of range (5 wedges)"},
+    {"pm_pose_axis_out_of_range.glb", "SKELPM_progressive_mesh.poses[1].axis: 3 out of range [0, 2]"},
+    {"pm_pose_clip_without_clips.glb", "SKELPM_progressive_mesh.poses[2].clip: 0 out of range [0, -1]"},
+    {"pm_pose_joint_out_of_range.glb", "SKELPM_progressive_mesh.poses[1].joint: 2 out of range [-1, 1]"},
+    {"pm_pose_unknown_kind.glb", "SKELPM_progressive_mesh.poses[2].kind: unknown pose kind 'dance'"},
+    {"pm_primitive_out_of_range.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].primitive: 1 out of range [0, 0]"},
+    {"pm_primitive_twice.glb", "SKELPM_progressive_mesh.domains[0].primitives[1]: mesh 0 primitive 0 is listed twice"},
+    {"pm_primitives_empty.glb", "SKELPM_progressive_mesh.domains[0].primitives: not a non-empty array"},
+    {"pm_skin_disagrees.glb", "SKELPM_progressive_mesh.domains[0].primitives[0]: the primitive is skinned with skin 0, the domain says -1"},
+    {"pm_skin_out_of_range.glb", "SKELPM_progressive_mesh.domains[0].skin: 5 out of range [-1, 0]"},
+    {"pm_version_major_2.glb", "unsupported SKELPM_progressive_mesh version 2.0 (this reader supports 1.x)"},
+    {"pm_version_missing.glb", "SKELPM_progressive_mesh.version: missing"},
+    {"pm_version_not_major_minor.glb", "SKELPM_progressive_mesh.version: '1' is not MAJOR.MINOR"},
+    {"pm_vsplit_count_absurd.glb", "SKELPM_progressive_mesh.domains[0].cornerOffsets: bufferView 6 has 8 bytes, expected 4 * 2147483647"},
+    {"pm_vsplit_count_inconsistent.glb", "SKELPM_progressive_mesh.domains[0].cornerOffsets: bufferView 6 has 8 bytes, expected 4 * 3"},
+    {"pm_vsplit_count_negative.glb", "SKELPM_progressive_mesh.domains[0].vsplitCount: -3 out of range [0, 2147483646]"},
+    {"pm_vsplit_count_not_integer.glb", "SKELPM_progressive_mesh.domains[0].vsplitCount: not an integer"},
+    {"pm_weights_not_normalised.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: weights[1]: sum 0.75 (expected 1 within 1e-3)"},
+};
+
+// Test names and failure lines show the file, not the struct's bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.file; }
+
+std::string bad_dir() { return std::string(PM_SOURCE_DIR) + "/tests/data/bad"; }
+std::string odd_dir() { return std::string(PM_SOURCE_DIR) + "/tests/data/odd"; }
+
+struct Spawned {
+  bool exited = false;  // false: killed by a signal (or timed out)
+  int status = -1;      // exit status, or the signal number
+  bool timed_out = false;
+  std::string output;   // stdout + stderr
+};
+
+// Runs argv with a wall-clock limit; when interrupt_after_ms >= 0, sends SIGINT after that long.
+Spawned spawn(const std::vector<std::string>& args, int timeout_s = 120, int interrupt_after_ms = -1) {
+  int pipefd[2];
+  if (pipe(pipefd) != 0) throw std::runtime_error("pipe failed");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(pipefd[1], 1);
+    dup2(pipefd[1], 2);
+    close(pipefd[0]);
+    close(pipefd[1]);
+    signal(SIGINT, SIG_DFL);
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  close(pipefd[1]);
+  fcntl(pipefd[0], F_SETFL, O_NONBLOCK);
+  Spawned run;
+  const auto start = std::chrono::steady_clock::now();
+  bool interrupted = false, done = false;
+  int wstatus = 0;
+  while (!done) {
+    pollfd p{pipefd[0], POLLIN, 0};
+    poll(&p, 1, 10);
+    char buffer[4096];
+    for (ssize_t n; (n = read(pipefd[0], buffer, sizeof buffer)) > 0;) run.output.append(buffer, size_t(n));
+    const pid_t w = waitpid(pid, &wstatus, WNOHANG);
+    if (w == pid) {
+      done = true;
+      break;
+    }
+    const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count();
+    if (interrupt_after_ms >= 0 && !interrupted && ms >= interrupt_after_ms) {
+      kill(pid, SIGINT);
+      interrupted = true;
+    }
+    if (ms > timeout_s * 1000) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &wstatus, 0);
+      run.timed_out = true;
+      done = true;
+    }
+  }
+  char buffer[4096];
+  for (ssize_t n; (n = read(pipefd[0], buffer, sizeof buffer)) > 0;) run.output.append(buffer, size_t(n));
+  close(pipefd[0]);
+  if (!run.timed_out && WIFEXITED(wstatus)) {
+    run.exited = true;
+    run.status = WEXITSTATUS(wstatus);
+  } else if (WIFSIGNALED(wstatus)) {
+    run.status = WTERMSIG(wstatus);
+  }
+  return run;
+}
+
+std::vector<std::string> folder_entries(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+  return out;
+}
+
+std::string case_name(const testing::TestParamInfo<Case>& info) {
+  std::string name = info.param.file;
+  for (char& c : name)
+    if (!isalnum(static_cast<unsigned char>(c))) c = '_';
+  return name;
+}
+
+class BadInput : public testing::TestWithParam<Case> {};
+
+TEST_P(BadInput, PmbuildRefusesWithItsMessageAndLeavesNothing) {
+  const Case& c = GetParam();
+  const std::string input = bad_dir() + "/" + c.file;
+  const std::string dir = temp_path(std::string("bad_") + c.file);
+  fs::create_directories(dir);
+  const std::string output = dir + "/out.glb";
+  Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", output, "--report", dir + "/report.json"});
+  ASSERT_FALSE(run.timed_out) << c.file << ": pmbuild hung";
+  ASSERT_TRUE(run.exited) << c.file << ": pmbuild died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.status, 1) << run.output;
+  const std::string expected = "pmbuild: " + input + ": " + c.message;
+  EXPECT_NE(run.output.find(expected), std::string::npos) << "expected: " << expected << "\ngot: " << run.output;
+  EXPECT_EQ(run.output.find("AddressSanitizer"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("runtime error"), std::string::npos) << run.output;
+  EXPECT_TRUE(folder_entries(dir).empty()) << c.file << ": pmbuild left " << folder_entries(dir).front();
+}
+
+TEST_P(BadInput, LibraryRefusesWithTheSameMessage) {
+  const Case& c = GetParam();
+  const std::string input = bad_dir() + "/" + c.file;
+  const std::string expected = input + ": " + c.message;
+  if (std::string(c.file).rfind("pm_", 0) == 0) {
+    auto container = load_container(input);
+    ASSERT_FALSE(container) << c.file << " loaded";
+    EXPECT_EQ(container.error().message, expected);
+    // The same bytes from memory: same message, with the name given.
+    std::ifstream in(input, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto from_memory = load_container_from_memory(bytes.data(), bytes.size(), "mem.glb");
+    ASSERT_FALSE(from_memory);
+    EXPECT_EQ(from_memory.error().message, std::string("mem.glb: ") + c.message);
+  } else {
+    auto scene = load_scene(input);
+    // Files the importer accepts are refused by pmbuild itself (nothing to simplify).
+    if (scene) EXPECT_NE(std::string(c.message).find("no triangles to simplify"), std::string::npos) << c.file;
+    else EXPECT_EQ(scene.error().message, expected);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, testing::ValuesIn(kBad), case_name);
+
+TEST(BadInputCatalogue, IsCompleteAndLargeEnough) {
+  std::set<std::string> rows, files;
+  for (const Case& c : kBad) rows.insert(c.file);
+  for (const std::string& f : folder_entries(bad_dir()))
+    if (f != "pm_valid.glb") files.insert(f);
+  EXPECT_EQ(rows, files) << "tests/data/bad/ and kBad differ: regenerate with scripts/make_bad_inputs.py and update the table";
+  EXPECT_GE(rows.size(), 25u);
+}
+
+// The container the pm_* cases mutate is itself sound, so each one fails for its own defect.
+TEST(BadInputCatalogue, TheContainerTheMutationsStartFromLoads) {
+  auto c = load_container(bad_dir() + "/pm_valid.glb");
+  ASSERT_TRUE(c) << c.error().message;
+  ASSERT_EQ(c->domains.size(), 1u);
+  EXPECT_EQ(c->domains[0].vsplit_count(), 1u);
+  EXPECT_EQ(c->domains[0].corners.size(), 1u);
+  EXPECT_EQ(c->training_poses.size(), 2u);
+}
+
+class OddInput : public testing::TestWithParam<std::string> {};
+
+TEST_P(OddInput, IsSimplifiedAround) {
+  const std::string input = odd_dir() + "/" + GetParam();
+  const std::string dir = temp_path("odd_" + GetParam());
+  fs::create_directories(dir);
+  Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb", "--report", dir + "/report.json"});
+  ASSERT_TRUE(run.exited) << "signal " << run.status << "\n" << run.output;
+  ASSERT_EQ(run.status, 0) << run.output;
+  auto c = load_container(dir + "/out.glb");
+  ASSERT_TRUE(c) << c.error().message;
+  std::ifstream in(dir + "/report.json");
+  const nlohmann::json report = nlohmann::json::parse(in);
+  const auto& d = report["domains"][0];
+  EXPECT_LT(d["triangles_base"].get<int>(), d["triangles_finest"].get<int>() / 2) << "not simplified";
+  EXPECT_GT(d["levels"].size(), 10u);
+  std::set<std::string> left;
+  for (const std::string& f : folder_entries(dir)) left.insert(f);
+  EXPECT_EQ(left, (std::set<std::string>{"out.glb", "report.json"}));
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, OddInput,
+                         testing::Values("odd_non_manifold_edges.glb", "odd_degenerate_faces.glb",
+                                         "odd_duplicate_faces.glb", "odd_isolated_vertices.glb"),
+                         [](const testing::TestParamInfo<std::string>& info) {
+                           return info.param.substr(4, info.param.size() - 8);
+                         });
+
+// A skinned grid of n x n quads (2 joints) as .gltf text, written to `path`.
+void write_grid(const std::string& path, int n) {
+  GltfText g;
+  std::vector<float> pos, nrm, wgt;
+  std::vector<uint8_t> jnt;
+  std::vector<uint32_t> idx;
+  for (int y = 0; y <= n; ++y)
+    for (int x = 0; x <= n; ++x) {
+      const float u = float(x) / float(n), v = float(y) / float(n);
+      pos.insert(pos.end(), {u, v, 0.05f * std::sin(9.0f * u) * std::cos(7.0f * v)});
+      nrm.insert(nrm.end(), {0.0f, 0.0f, 1.0f});
+      jnt.insert(jnt.end(), {0, 1, 0, 0});
+      wgt.insert(wgt.end(), {1.0f - u, u, 0.0f, 0.0f});
+    }
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const uint32_t a = uint32_t(y * (n + 1) + x), r = uint32_t(n + 1);
+      idx.insert(idx.end(), {a, a + 1, a + r + 1, a, a + r + 1, a + r});
+    }
+  const int p = g.floats(pos, "VEC3"), no = g.floats(nrm, "VEC3"), j = g.data(jnt, GltfText::kUByte, "VEC4"),
+            w = g.floats(wgt, "VEC4"), i = g.data(idx, GltfText::kUInt, "SCALAR");
+  const int ibm = g.floats({1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, -0.5f, 0, 0, 1},
+                           "MAT4");
+  std::ofstream(path) << g.json(
+      "\"scene\":0,\"scenes\":[{\"nodes\":[0,1]}],\"nodes\":[{\"mesh\":0,\"skin\":0},{\"children\":[2]},"
+      "{\"translation\":[0.5,0,0]}],\"skins\":[{\"joints\":[1,2],\"inverseBindMatrices\":" + std::to_string(ibm) +
+      "}],\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":" + std::to_string(p) + ",\"NORMAL\":" +
+      std::to_string(no) + ",\"JOINTS_0\":" + std::to_string(j) + ",\"WEIGHTS_0\":" + std::to_string(w) +
+      "},\"indices\":" + std::to_string(i) + "}]}]");
+}
+
+TEST(ResourceLimits, MemoryBudgetOptionRefusesBeforeAllocating) {
+  // 999999 positions without a bufferView (zeros): a tiny file declaring 12 MB of vertex data.
+  GltfText g;
+  const int p = g.accessor(-1, GltfText::kFloat, 999999, "VEC3");
+  const std::string dir = temp_path("budget");
+  fs::create_directories(dir);
+  const std::string input = dir + "/declared.gltf";
+  std::ofstream(input) << g.json("\"nodes\":[{\"mesh\":0}],\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":" +
+                                 std::to_string(p) + "}}]}]");
+  Spawned tight = spawn({PM_PMBUILD, "-q", "--memory-budget", "8", "-i", input, "-o", dir + "/out.glb"});
+  ASSERT_TRUE(tight.exited) << tight.output;
+  EXPECT_EQ(tight.status, 1);
+  EXPECT_NE(tight.output.find("accessor 0 (mesh 0 primitive 0 POSITION): count 999999 is over the memory budget"),
+            std::string::npos) << tight.output;
+  // Within the default budget it imports, then is refused for having no area.
+  Spawned roomy = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb"});
+  ASSERT_TRUE(roomy.exited) << roomy.output;
+  EXPECT_EQ(roomy.status, 1);
+  EXPECT_NE(roomy.output.find("no triangles to simplify (all 333333 triangles have zero area)"), std::string::npos)
+      << roomy.output;
+  Spawned bad = spawn({PM_PMBUILD, "--memory-budget", "0", "-i", input, "-o", dir + "/out.glb"});
+  EXPECT_EQ(bad.status, 1) << bad.output;
+  std::set<std::string> left;
+  for (const std::string& f : folder_entries(dir)) left.insert(f);
+  EXPECT_EQ(left, std::set<std::string>{"declared.gltf"});
+}
+
+// SIGINT at several moments of a build (loading, building, near the end): pmbuild dies by the
+// signal or finishes; it never leaves a partial output or a temporary file.
+TEST(ResourceLimits, InterruptLeavesNoPartialOutput) {
+  const std::string dir = temp_path("sigint");
+  fs::create_directories(dir);
+  const std::string input = dir + "/grid.gltf";
+  write_grid(input, 120);  // 28800 triangles
+  const std::string output = dir + "/out/model.glb";
+  fs::create_directories(dir + "/out");
+  // How long an uninterrupted build takes, to spread the interrupts over it.
+  const auto start = std::chrono::steady_clock::now();
+  Spawned full = spawn({PM_PMBUILD, "-q", "-i", input, "-o", output}, 600);
+  const int total_ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count());
+  ASSERT_TRUE(full.exited && full.status == 0) << full.output;
+  ASSERT_TRUE(fs::exists(output));
+  fs::remove(output);
+  int killed = 0;
+  for (double at : {0.05, 0.3, 0.6, 0.9, 0.97}) {
+    Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", output}, 600, int(at * total_ms));
+    std::vector<std::string> left = folder_entries(dir + "/out");
+    if (!run.exited) {
+      ++killed;
+      EXPECT_EQ(run.status, SIGINT) << run.output;
+      EXPECT_TRUE(left.empty()) << "SIGINT at " << at << " of the build left " << left.front();
+    } else {
+      // Finished before the signal landed (or it landed during the held final write): complete.
+      EXPECT_EQ(run.status, 0) << run.output;
+      EXPECT_EQ(left, std::vector<std::string>{"model.glb"});
+      EXPECT_TRUE(load_container(output)) << "interrupted output does not load";
+      fs::remove(output);
+    }
+  }
+  EXPECT_GE(killed, 3) << "the build (" << total_ms << " ms) finished before most interrupts";
+}
+
+}  // namespace
+}  // namespace pm::test
