@@ -1,0 +1,249 @@
+#include "app.h"
+
+#include <stb_image_write.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "pm/gltf_import.h"
+
+namespace pmview {
+
+std::string usage() {
+  return R"(pmview: continuous-LOD viewer for skelpm containers (skinned progressive meshes)
+Usage: pmview [options] FILE.glb
+  --headless            render off-screen through OSMesa (no window system)
+  --frames N            frames to render headless (default 120, 30 per second of animation)
+  --distance A[:B]      camera distance in bounding radii from the centre, swept A to B (default 3)
+  --orbit               headless: the camera circles the model once over the frames
+  --lod MODE            auto | full | level:K | tris:N (default auto)
+  --tau PX              auto LOD pixel budget for the omitted error (default 1)
+  --geomorph S          blend time in seconds, 0 = off (default 0.3)
+  --size WxH            framebuffer size (default 640x480)
+  --clip NAME           animation clip (default the first; "none" = rest pose)
+  --capture FILE.csv    headless: per frame time,distance,level,triangles,vsplits,lod_ms,draw_ms
+  --screenshot FILE.png headless: the last frame (with --every N: FILE may hold %d, every Nth frame)
+  --every N
+  --wireframe           wireframe overlay
+  --shading MODE        shaded | facets | silhouette | levels | heat
+  -h, --help            this text
+Window controls: left drag orbit, right drag / wheel dolly, space pause, [ ] clip, - + speed,
+  L cycle LOD mode (auto/level/full), G geomorph, W wireframe, C colour by vanishing level,
+  , . one collapse / split (fixed level), Esc quit. The inspector panel lists the same.
+)";
+}
+
+namespace {
+bool parse_int(const std::string& s, long long* v) {
+  try {
+    std::size_t n = 0;
+    *v = std::stoll(s, &n);
+    return n == s.size();
+  } catch (...) {
+    return false;
+  }
+}
+bool parse_float(const std::string& s, float* v) {
+  try {
+    std::size_t n = 0;
+    *v = std::stof(s, &n);
+    return n == s.size() && std::isfinite(*v);
+  } catch (...) {
+    return false;
+  }
+}
+}  // namespace
+
+bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* error) {
+  *help = false;
+  auto fail = [&](const std::string& m) {
+    *error = m;
+    return false;
+  };
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    auto value = [&](std::string* v) {
+      if (i + 1 >= argc) return false;
+      *v = argv[++i];
+      return true;
+    };
+    std::string v;
+    long long n = 0;
+    if (a == "-h" || a == "--help") {
+      *help = true;
+      return true;
+    } else if (a == "--headless") {
+      o->headless = true;
+    } else if (a == "--orbit") {
+      o->orbit = true;
+    } else if (a == "--wireframe") {
+      o->wireframe = true;
+    } else if (a == "--frames") {
+      if (!value(&v) || !parse_int(v, &n) || n < 1 || n > 1000000) return fail("--frames needs a count in 1..1000000");
+      o->frames = int(n);
+    } else if (a == "--every") {
+      if (!value(&v) || !parse_int(v, &n) || n < 1) return fail("--every needs a positive count");
+      o->screenshot_every = int(n);
+    } else if (a == "--distance") {
+      if (!value(&v)) return fail("--distance needs A or A:B");
+      std::size_t c = v.find(':');
+      if (!parse_float(v.substr(0, c), &o->distance_a) ||
+          !parse_float(c == std::string::npos ? v.substr(0, c) : v.substr(c + 1), &o->distance_b) || o->distance_a <= 0 ||
+          o->distance_b <= 0)
+        return fail("--distance needs positive radii A or A:B, got '" + v + "'");
+    } else if (a == "--lod") {
+      if (!value(&v)) return fail("--lod needs auto|full|level:K|tris:N");
+      if (v == "auto") {
+        o->lod.mode = LodMode::kAuto;
+      } else if (v == "full") {
+        o->lod.mode = LodMode::kFull;
+      } else if (v.rfind("level:", 0) == 0 && parse_int(v.substr(6), &n) && n >= 0) {
+        o->lod.mode = LodMode::kLevel;
+        o->lod.value = std::size_t(n);
+      } else if (v.rfind("tris:", 0) == 0 && parse_int(v.substr(5), &n) && n >= 0) {
+        o->lod.mode = LodMode::kTriangles;
+        o->lod.value = std::size_t(n);
+      } else {
+        return fail("--lod needs auto|full|level:K|tris:N, got '" + v + "'");
+      }
+    } else if (a == "--tau") {
+      if (!value(&v) || !parse_float(v, &o->tau) || o->tau <= 0) return fail("--tau needs a positive pixel count");
+    } else if (a == "--geomorph") {
+      if (!value(&v) || !parse_float(v, &o->geomorph_seconds) || o->geomorph_seconds < 0) return fail("--geomorph needs seconds >= 0");
+    } else if (a == "--size") {
+      long long w = 0, h = 0;
+      std::size_t x = 0;
+      if (!value(&v) || (x = v.find('x')) == std::string::npos || !parse_int(v.substr(0, x), &w) || !parse_int(v.substr(x + 1), &h) ||
+          w < 1 || h < 1 || w > 16384 || h > 16384)
+        return fail("--size needs WxH, e.g. 640x480");
+      o->width = int(w);
+      o->height = int(h);
+    } else if (a == "--clip") {
+      if (!value(&o->clip)) return fail("--clip needs a name");
+    } else if (a == "--capture") {
+      if (!value(&o->capture)) return fail("--capture needs a file");
+    } else if (a == "--screenshot") {
+      if (!value(&o->screenshot)) return fail("--screenshot needs a file");
+    } else if (a == "--shading") {
+      if (!value(&v)) return fail("--shading needs a mode");
+      if (v == "shaded") o->shading = Shading::kShaded;
+      else if (v == "facets") o->shading = Shading::kFacets;
+      else if (v == "silhouette") o->shading = Shading::kSilhouette;
+      else if (v == "levels") o->shading = Shading::kFaceLevel;
+      else if (v == "heat") o->shading = Shading::kHeat;
+      else return fail("--shading needs shaded|facets|silhouette|levels|heat");
+    } else if (!a.empty() && a[0] == '-') {
+      return fail("Unrecognized option: " + a);
+    } else if (o->file.empty()) {
+      o->file = a;
+    } else {
+      return fail("one FILE only (got '" + o->file + "' and '" + a + "')");
+    }
+  }
+  if (o->file.empty()) return fail("no FILE given");
+  o->lod.select.tau_px = o->tau;
+  o->lod.select.viewport_height = float(o->height);
+  o->lod.geomorph = o->geomorph_seconds > 0;
+  return true;
+}
+
+std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error) {
+  auto c = pm::load_container(path);
+  if (c) return std::make_unique<ViewModel>(std::move(*c), geomorph_seconds);
+  auto s = pm::load_scene(path);
+  if (!s) {
+    *error = path + ": " + s.error().message;
+    return nullptr;
+  }
+  return std::make_unique<ViewModel>(std::move(*s));
+}
+
+int find_clip(const pm::Scene& scene, const std::string& name) {
+  if (name == "none") return -1;
+  if (name.empty()) return scene.clips.empty() ? -1 : 0;
+  for (std::size_t i = 0; i < scene.clips.size(); ++i)
+    if (scene.clips[i].name == name) return int(i);
+  return -2;
+}
+
+float lod_distance(const ViewModel& model, const Camera& camera) {
+  return std::max(camera.distance - model.radius(), 0.01f * model.radius());
+}
+
+bool write_png(const std::string& path, int width, int height, const std::vector<uint8_t>& rgba) {
+  return stbi_write_png(path.c_str(), width, height, 4, rgba.data(), width * 4) != 0;
+}
+
+bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error) {
+  std::unique_ptr<GlContext> ctx = create_osmesa_context(o.width, o.height, error);
+  if (!ctx) return false;
+  std::unique_ptr<ViewModel> model = load_model(o.file, o.geomorph_seconds, error);
+  if (!model) return false;
+  int clip = find_clip(model->scene(), o.clip);
+  if (clip == -2) {
+    *error = "no clip named '" + o.clip + "'";
+    return false;
+  }
+  Renderer r;
+  if (!r.init(*ctx, error)) return false;
+  r.upload(*model);
+  std::ofstream csv;
+  if (!o.capture.empty()) {
+    csv.open(o.capture);
+    if (!csv) {
+      *error = "cannot write " + o.capture;
+      return false;
+    }
+    csv << "frame,time,distance,level,triangles,vsplits,lod_ms,draw_ms\n";
+  }
+  DrawOptions draw;
+  draw.shading = o.shading;
+  draw.wireframe = o.wireframe;
+  Camera cam;
+  cam.target = model->center();
+  const float dt = 1.0f / o.fps;
+  for (int f = 0; f < o.frames; ++f) {
+    float s = o.frames > 1 ? float(f) / float(o.frames - 1) : 0.0f;
+    FrameStats st;
+    st.time = float(f) * dt;
+    cam.distance = model->radius() * (o.distance_a + (o.distance_b - o.distance_a) * s);
+    cam.yaw = o.orbit ? 6.2831853f * float(f) / float(o.frames) : 0.0f;
+    if (clip >= 0) {
+      const pm::Clip& c = model->scene().clips[std::size_t(clip)];
+      float len = c.end - c.start;
+      model->set_pose(clip, c.start + (len > 0 ? std::fmod(st.time, len) : 0.0f));
+    }
+    auto t0 = std::chrono::steady_clock::now();
+    st.vsplits = model->update_lod(o.lod, lod_distance(*model, cam), dt);
+    auto t1 = std::chrono::steady_clock::now();
+    r.sync(*model);
+    st.lod_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    st.draw_ms = r.draw(*model, cam, draw, o.width, o.height);
+    st.distance = cam.distance;
+    for (const DomainView& d : model->domains()) st.level += d.lod->level();
+    st.triangles = model->triangles();
+    if (csv.is_open())
+      csv << f << ',' << st.time << ',' << st.distance << ',' << st.level << ',' << st.triangles << ',' << st.vsplits << ','
+          << st.lod_ms << ',' << st.draw_ms << '\n';
+    bool shot = !o.screenshot.empty() && (o.screenshot_every > 0 ? f % o.screenshot_every == 0 : f == o.frames - 1);
+    if (shot) {
+      std::string path = o.screenshot;
+      if (o.screenshot_every > 0 && path.find("%d") != std::string::npos) {
+        char buf[1024];
+        std::snprintf(buf, sizeof buf, path.c_str(), f);
+        path = buf;
+      }
+      if (!write_png(path, o.width, o.height, r.read_pixels(o.width, o.height))) {
+        *error = "cannot write " + path;
+        return false;
+      }
+    }
+    if (stats) stats->push_back(st);
+  }
+  return true;
+}
+
+}  // namespace pmview

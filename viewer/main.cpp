@@ -1,0 +1,34 @@
+// pmview FILE: the window (GLFW + Dear ImGui inspector) or --headless (OSMesa).
+#include <cstdio>
+
+#include "app.h"
+
+namespace pmview {
+int run_window(const Options& o);  // window.cpp
+}
+
+int main(int argc, char** argv) {
+  pmview::Options o;
+  bool help = false;
+  std::string error;
+  if (!pmview::parse_options(argc, argv, &o, &help, &error)) {
+    std::fprintf(stderr, "pmview: %s\n%s", error.c_str(), pmview::usage().c_str());
+    return 1;
+  }
+  if (help) {
+    std::printf("%s", pmview::usage().c_str());
+    return 0;
+  }
+  if (!o.headless) return pmview::run_window(o);
+  std::vector<pmview::FrameStats> stats;
+  if (!pmview::run_headless(o, &stats, &error)) {
+    std::fprintf(stderr, "pmview: %s\n", error.c_str());
+    return 1;
+  }
+  double draw = 0, lod = 0, tris = 0;
+  for (auto& s : stats) draw += s.draw_ms, lod += s.lod_ms, tris += double(s.triangles);
+  const double n = double(stats.size());
+  std::printf("pmview: %zu frames %dx%d, mean %.0f triangles, draw %.3f ms, LOD update %.4f ms per frame\n", stats.size(), o.width,
+              o.height, tris / n, draw / n, lod / n);
+  return 0;
+}

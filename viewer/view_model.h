@@ -1,0 +1,78 @@
+// What the viewer shows, without GL: the scene, one LodState + Geomorph per PM domain, the pose
+// (clip, time) and the joint palettes. The renderer uploads what this hands out.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "pm/container.h"
+#include "pm/geomorph.h"
+#include "pm/lod_state.h"
+#include "pm/select.h"
+
+namespace pmview {
+
+struct DomainView {
+  const pm::ProgressiveMesh* pm = nullptr;
+  std::unique_ptr<pm::LodState> lod;
+  std::unique_ptr<pm::Geomorph> morph;
+  std::vector<int> scene_primitive;  // per PmPrimitive: index into scene.primitives
+  std::vector<float> face_level;     // per face slot: -1 base, else (split + 1) / vsplit_count
+};
+
+enum class LodMode { kAuto, kFull, kLevel, kTriangles };
+
+struct LodSettings {
+  LodMode mode = LodMode::kAuto;
+  std::size_t value = 0;  // level (kLevel) or triangle budget (kTriangles)
+  pm::SelectOptions select;
+  bool geomorph = true;
+};
+
+class ViewModel {
+ public:
+  // A container (PM domains refine and coarsen) or a plain scene (every primitive drawn as is).
+  explicit ViewModel(pm::Container container, float geomorph_seconds = 0.3f);
+  explicit ViewModel(pm::Scene scene);
+
+  const pm::Scene& scene() const { return c_->scene; }
+  const pm::Container& container() const { return *c_; }
+  std::vector<DomainView>& domains() { return domains_; }
+  const std::vector<DomainView>& domains() const { return domains_; }
+  const std::vector<int>& plain_primitives() const { return plain_; }  // not in any PM domain
+
+  // Bind-pose bounding sphere of every primitive (model units).
+  glm::vec3 center() const { return center_; }
+  float radius() const { return radius_; }
+
+  // Poses the scene: clip < 0 is the rest pose; t in seconds (clamped to the clip).
+  void set_pose(int clip, float t);
+  // Poses the scene with explicit skinning matrices for skin 0 (tests), or world matrices per node.
+  void set_node_globals(std::vector<glm::mat4> globals);
+  // Replaces one skin's palette for the current pose (a training pose, a test's matrices).
+  void set_skin_palette(int skin, std::vector<glm::mat4> joints) { palettes_[std::size_t(skin)] = std::move(joints); }
+  const std::vector<glm::mat4>& node_globals() const { return globals_; }
+  // Joint palette of a skin (J_j = G(joint_j) * IBM_j) for the current pose.
+  const std::vector<glm::mat4>& palette(int skin) const { return palettes_[std::size_t(skin)]; }
+
+  // Moves every domain towards the level `lod` asks for at camera distance `distance` (model
+  // units, to the bounding sphere's surface); returns the splits + collapses applied.
+  std::size_t update_lod(const LodSettings& lod, float distance, float dt);
+  std::size_t triangles() const;  // live triangles, PM domains and plain primitives
+  std::size_t full_triangles() const;
+
+ private:
+  void init();
+  std::unique_ptr<pm::Container> c_;
+  std::vector<DomainView> domains_;
+  std::vector<int> plain_;
+  glm::vec3 center_{0};
+  float radius_ = 1;
+  std::vector<glm::mat4> globals_;
+  std::vector<std::vector<glm::mat4>> palettes_;
+  float geomorph_seconds_ = 0.3f;
+};
+
+}  // namespace pmview
