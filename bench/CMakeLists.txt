@@ -3,3 +3,6 @@ get_filename_component(PM_SHARED_MODELS "${PROJECT_SOURCE_DIR}/../shared/models"
 add_executable(pm_bench build_bench.cpp)
 target_link_libraries(pm_bench PRIVATE pm pm_eval benchmark::benchmark)
 target_compile_definitions(pm_bench PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_SHARED_MODELS="${PM_SHARED_MODELS}")
+add_executable(pm_runtime_bench runtime_bench.cpp)
+target_link_libraries(pm_runtime_bench PRIVATE pm benchmark::benchmark)
+target_compile_definitions(pm_runtime_bench PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_SHARED_MODELS="${PM_SHARED_MODELS}")
