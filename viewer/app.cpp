@@ -25,6 +25,7 @@ Usage: pmview [options] FILE.glb
   --size WxH            framebuffer size (default 640x480)
   --clip NAME           animation clip (default the first; "none" = rest pose)
   --capture FILE.csv    headless: per frame time,distance,level,triangles,vsplits,lod_ms,draw_ms
+                        (GL timer query), draw_wall_ms (submit to glFinish)
   --screenshot FILE.png headless: the last frame (with --every N: FILE may hold %d, every Nth frame)
   --every N
   --wireframe           wireframe overlay
@@ -197,7 +198,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
       *error = "cannot write " + o.capture;
       return false;
     }
-    csv << "frame,time,distance,level,triangles,vsplits,lod_ms,draw_ms\n";
+    csv << "frame,time,distance,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms\n";
   }
   DrawOptions draw;
   draw.shading = o.shading;
@@ -221,13 +222,17 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
     auto t1 = std::chrono::steady_clock::now();
     r.sync(*model);
     st.lod_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    r.finish();
+    auto t2 = std::chrono::steady_clock::now();
     st.draw_ms = r.draw(*model, cam, draw, o.width, o.height);
+    r.finish();
+    st.draw_wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t2).count();
     st.distance = cam.distance;
     for (const DomainView& d : model->domains()) st.level += d.lod->level();
     st.triangles = model->triangles();
     if (csv.is_open())
       csv << f << ',' << st.time << ',' << st.distance << ',' << st.level << ',' << st.triangles << ',' << st.vsplits << ','
-          << st.lod_ms << ',' << st.draw_ms << '\n';
+          << st.lod_ms << ',' << st.draw_ms << ',' << st.draw_wall_ms << '\n';
     bool shot = !o.screenshot.empty() && (o.screenshot_every > 0 ? f % o.screenshot_every == 0 : f == o.frames - 1);
     if (shot) {
       std::string path = o.screenshot;

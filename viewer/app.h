@@ -44,7 +44,7 @@ float lod_distance(const ViewModel& model, const Camera& camera);
 struct FrameStats {
   float time = 0, distance = 0;
   std::size_t level = 0, triangles = 0, vsplits = 0;
-  double lod_ms = 0, draw_ms = 0;
+  double lod_ms = 0, draw_ms = 0, draw_wall_ms = 0;  // draw_ms: GL timer query; wall: submit to glFinish
 };
 
 // Runs --headless: renders o.frames frames through OSMesa, writes the capture and screenshots.

@@ -25,10 +25,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "pmview: %s\n", error.c_str());
     return 1;
   }
-  double draw = 0, lod = 0, tris = 0;
-  for (auto& s : stats) draw += s.draw_ms, lod += s.lod_ms, tris += double(s.triangles);
+  double draw = 0, wall = 0, lod = 0, tris = 0;
+  for (auto& s : stats) draw += s.draw_ms, wall += s.draw_wall_ms, lod += s.lod_ms, tris += double(s.triangles);
   const double n = double(stats.size());
-  std::printf("pmview: %zu frames %dx%d, mean %.0f triangles, draw %.3f ms, LOD update %.4f ms per frame\n", stats.size(), o.width,
-              o.height, tris / n, draw / n, lod / n);
+  std::printf("pmview: %zu frames %dx%d, mean %.0f triangles, draw %.3f ms (timer query) %.3f ms (wall), LOD update %.4f ms per frame\n",
+              stats.size(), o.width, o.height, tris / n, draw / n, wall / n, lod / n);
   return 0;
 }

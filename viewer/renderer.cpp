@@ -279,6 +279,8 @@ double Renderer::draw(const ViewModel& model, const Camera& camera, const DrawOp
   return double(ns) * 1e-6;
 }
 
+void Renderer::finish() const { glFinish(); }
+
 std::vector<uint8_t> Renderer::read_pixels(int width, int height) const {
   std::vector<uint8_t> px(std::size_t(width) * std::size_t(height) * 4);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);

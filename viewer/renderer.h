@@ -49,6 +49,9 @@ class Renderer {
   // Clears and draws the model as posed. Returns the GPU time of the draw in ms (timer query;
   // waits for it).
   double draw(const ViewModel& model, const Camera& camera, const DrawOptions& options, int width, int height);
+  // Waits until the GL has finished every command (for wall-clock draw times: llvmpipe's timer
+  // queries can miss the deferred rasterisation).
+  void finish() const;
   // Per-face values (ViewModel::DomainView::face_level layout) of domain d, for highlights.
   void set_face_values(std::size_t domain, const std::vector<float>& values);
 

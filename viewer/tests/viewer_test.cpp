@@ -257,17 +257,18 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   std::ifstream in(csv);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "frame,time,distance,level,triangles,vsplits,lod_ms,draw_ms");
+  EXPECT_EQ(line, "frame,time,distance,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms");
   std::vector<double> tris, dist;
   while (std::getline(in, line)) {
     std::stringstream ss(line);
     std::string f;
     std::vector<double> v;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
-    ASSERT_EQ(v.size(), 8u);
+    ASSERT_EQ(v.size(), 9u);
     dist.push_back(v[2]);
     tris.push_back(v[4]);
     EXPECT_GE(v[7], 0.0);
+    EXPECT_GT(v[8], 0.0);
   }
   ASSERT_EQ(tris.size(), 40u);
   for (std::size_t i = 1; i < tris.size(); ++i) {
