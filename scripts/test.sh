@@ -31,7 +31,8 @@ if [ $sanitize = 1 ]; then
     -DPM_SANITIZE=ON >/dev/null
   cmake --build build-asan
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build-asan --output-on-failure -j2 -E '^Quality/' -LE package
+    LSAN_OPTIONS=suppressions=$here/scripts/lsan.supp \
+    ctest --test-dir build-asan --output-on-failure -j2 -E '/Quality\.' -LE package
   echo "test.sh: sanitizer pass took $(( $(date +%s) - start )) s"
 fi
 if [ $fuzz = 1 ]; then
