@@ -11,7 +11,7 @@ seconds=${1:-60}
 jobs=${PM_JOBS:-2}
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DPM_FUZZ=ON \
-  -DPM_BUILD_TOOLS=OFF -DPM_BUILD_TESTS=OFF -DPM_BUILD_BENCH=OFF -DPM_INSTALL=OFF >/dev/null
+  -DPM_BUILD_TOOLS=OFF -DPM_BUILD_TESTS=OFF -DPM_BUILD_BENCH=OFF -DPM_BUILD_VIEWER=OFF -DPM_INSTALL=OFF >/dev/null
 cmake --build build-fuzz -j "$jobs" --target fuzz_import fuzz_container
 mkdir -p build-fuzz/artifacts
 status=0
