@@ -142,6 +142,10 @@ TEST(Build, StreamsAreValidAndReachCoarseLevels) {
       EXPECT_TRUE(ok) << (ok ? "" : ok.error().message);
       EXPECT_LT(pm.base_face_count() * 4, pm.face_count()) << "the coarsest level keeps over a quarter of the faces";
       for (std::size_t i = 1; i < pm.errors.size(); ++i) ASSERT_LE(pm.errors[i], pm.errors[i - 1]);
+      // Every wedge a split brings in has a parent to blend from (geomorphs).
+      for (const PmPrimitive& pp : pm.primitives)
+        for (uint32_t w = pp.wedge_begin + pp.base_wedges; w < pp.wedge_begin + pp.wedge_count; ++w)
+          ASSERT_NE(pm.parent[w], kNoParent) << "wedge " << w;
     }
   }
 }

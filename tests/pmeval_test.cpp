@@ -185,8 +185,8 @@ TEST(Pmeval, CompareWritesTableJsonAndCharts) {
       << log;
   const json j = read_json(dir + "/compare.json");
   ASSERT_EQ(j["models"].size(), 1u);
-  // skelpm x 4 settings, meshopt x 2, OpenMesh, gltfpack: one row each at the one fraction.
-  EXPECT_EQ(j["models"][0]["results"].size(), 8u);
+  // skelpm x 5 settings, meshopt x 2, OpenMesh, gltfpack: one row each at the one fraction.
+  EXPECT_EQ(j["models"][0]["results"].size(), 9u);
   for (const json& r : j["models"][0]["results"]) {
     EXPECT_GT(r["triangles"].get<int>(), 0) << r["method"];
     EXPECT_LT(r["triangles"].get<int>(), 5520) << r["method"];

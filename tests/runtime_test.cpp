@@ -146,8 +146,9 @@ void expect_blend_ends(const ProgressiveMesh& pm, std::size_t coarse, std::size_
         // Only a face with a wedge whose stream gives no parent (its source is inferred) may stay open.
         bool orphan = false;
         for (int k = 0; k < 3; ++k)
-          for (uint32_t x = t[k]; x != kNoParent && !orphan; x = pm.parent[x])
-            orphan = x >= pm.primitives[p].wedge_begin + pm.primitives[p].base_wedges && pm.parent[x] == kNoParent;
+          for (uint32_t x = t[k]; x != kNoParent && !orphan; x = pm.parent[x] == x ? kNoParent : pm.parent[x])
+            orphan = x >= pm.primitives[p].wedge_begin + pm.primitives[p].base_wedges &&
+                     (pm.parent[x] == kNoParent || pm.parent[x] == x);  // self: a piece that reappears
         ASSERT_TRUE(orphan) << "new slot " << f << " is not degenerate at blend 0";
         ++open;
       }

@@ -956,8 +956,6 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
         fw_[f][k] = it->second;
       }
     }
-  for (auto& [from, to] : map) ecol.parents.emplace_back(from, to);
-  std::sort(ecol.parents.begin(), ecol.parents.end());
 
   // Connectivity: b takes a's faces; the removed faces leave every list.
   for (uint32_t f : tmp_faces_)
@@ -974,6 +972,41 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
       if (std::find(lb.begin(), lb.end(), f) == lb.end()) lb.push_back(f);
     la.clear();
   }
+  // Parents for geomorphs must be wedges the coarser mesh draws. A replacement no surviving face
+  // uses (its pair's faces were all removed, as with flat shading) gives way to a wedge of the
+  // new vertex that is drawn; an apex wedge that only a removed face used leaves without moving,
+  // and its parent is a drawn wedge of the same vertex. The same primitive's is preferred. Where
+  // the vertex keeps no face (a small closed piece collapsed away) the wedge is its own parent:
+  // the piece appears without a blend.
+  auto drawn_at = [&](uint32_t v, uint32_t like, bool* used) {
+    uint32_t sub = ~0u;
+    *used = false;
+    for (uint32_t g : vf_[v])
+      for (int m = 0; m < 3; ++m) {
+        if (fv_[g][m] != v) continue;
+        const uint32_t w = fw_[g][m];
+        *used = *used || w == like;
+        if (sub == ~0u || (wedges_[w].primitive == wedges_[like].primitive && wedges_[sub].primitive != wedges_[like].primitive))
+          sub = w;
+      }
+    return sub;
+  };
+  for (auto& [from, to] : map) {
+    bool used;
+    uint32_t sub = drawn_at(b, to, &used);
+    ecol.parents.emplace_back(from, used ? to : sub != ~0u ? sub : from);
+  }
+  for (uint32_t f : tmp_faces_)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t wo = fw_[f][k];
+      if (map.count(wo)) continue;
+      const uint32_t o = fv_[f][k] == a ? b : fv_[f][k];  // a's corners now sit on b
+      bool used;
+      uint32_t sub = drawn_at(o, wo, &used);
+      if (!used) ecol.parents.emplace_back(wo, sub != ~0u ? sub : wo);
+    }
+  std::sort(ecol.parents.begin(), ecol.parents.end());
+  ecol.parents.erase(std::unique(ecol.parents.begin(), ecol.parents.end()), ecol.parents.end());
 
   for (int p = 0; p < P_; ++p) q_[b * P_ + p].add(q_[a * P_ + p]);
   x_[b] = glm::dvec3(xf);

@@ -44,7 +44,10 @@ struct ProgressiveMesh {
   int influence_sets = 0;          // 0, 1 or 2 (4 influences each)
   std::vector<JointSet> joints;    // per wedge (empty if static)
   std::vector<WeightSet> weights;  // per wedge, sum 1, at most 4 * influence_sets non-zero
-  std::vector<uint32_t> parent;    // per wedge: the wedge it splits from, kNoParent for base wedges
+  // Per wedge: the wedge it splits from (for a new face's apex corner that no coarser face uses,
+  // a drawn wedge of the same vertex; itself where the coarser mesh has nothing there, as when a
+  // small closed piece collapsed away), kNoParent for base wedges.
+  std::vector<uint32_t> parent;
 
   std::vector<uint32_t> base_indices;  // 3 per base face, primitive by primitive
 
