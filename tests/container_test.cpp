@@ -15,6 +15,7 @@
 #include "pm/container.h"
 #include "pm/gltf_import.h"
 #include "pm/progressive_mesh.h"
+#include "gltf_text.h"
 #include "test_data.h"
 
 namespace fs = std::filesystem;
@@ -751,20 +752,7 @@ TEST_F(ContainerTest, SingleLevelIsPlainGltf) {
   EXPECT_FALSE(load_container(path).ok());  // no extension: not a container
 }
 
-std::string base64(const std::string& bytes) {
-  static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (std::size_t i = 0; i < bytes.size(); i += 3) {
-    uint32_t v = uint32_t(uint8_t(bytes[i])) << 16;
-    if (i + 1 < bytes.size()) v |= uint32_t(uint8_t(bytes[i + 1])) << 8;
-    if (i + 2 < bytes.size()) v |= uint32_t(uint8_t(bytes[i + 2]));
-    out += digits[(v >> 18) & 63];
-    out += digits[(v >> 12) & 63];
-    out += i + 1 < bytes.size() ? digits[(v >> 6) & 63] : '=';
-    out += i + 2 < bytes.size() ? digits[v & 63] : '=';
-  }
-  return out;
-}
+using test::base64;
 
 // A static quad with attributes the PM does not carry (TANGENT, COLOR_0, TEXCOORD_1), a morph
 // target animated by a weights channel, and an animation that animates only those weights.
