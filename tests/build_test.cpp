@@ -371,7 +371,9 @@ TEST(Build, EightInfluencesUseBothJointSets) {
   for (std::size_t w = 0; w < pm.weights.size(); ++w)
     for (int k = 0; k < kMaxInfluences; ++k) {
       ASSERT_NEAR(back->domains[0].weights[w][k], pm.weights[w][k], 1e-6f) << "wedge " << w;  // renormalised on write
-      if (pm.weights[w][k] > 0.0f) ASSERT_EQ(back->domains[0].joints[w][k], pm.joints[w][k]);
+      if (pm.weights[w][k] > 0.0f) {
+        ASSERT_EQ(back->domains[0].joints[w][k], pm.joints[w][k]);
+      }
     }
 }
 

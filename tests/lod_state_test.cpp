@@ -66,7 +66,9 @@ TEST(LodState, DirtyRangeCoversEveryWrite) {
     if (round % 2) s.refine(37); else s.coarsen(23);
     LodState::Range d = s.dirty();
     for (std::size_t i = 0; i < before.size(); ++i)
-      if (before[i] != s.indices()[i]) ASSERT_TRUE(i >= d.begin && i < d.end) << "index " << i << " written outside the dirty range";
+      if (before[i] != s.indices()[i]) {
+        ASSERT_TRUE(i >= d.begin && i < d.end) << "index " << i << " written outside the dirty range";
+      }
   }
   s.clear_dirty();
   EXPECT_EQ(s.dirty().begin, s.dirty().end);

@@ -31,9 +31,16 @@ void prune_influences(JointSet& joints, WeightSet& weights, int limit) {
     else
       pairs[n++] = {weights[i], joints[i]};
   }
-  std::sort(pairs.begin(), pairs.begin() + n, [](const auto& x, const auto& y) {
-    return x.first != y.first ? x.first > y.first : x.second < y.second;
-  });
+  // Largest first, ties by joint id (insertion sort: at most kMaxInfluences entries).
+  for (int i = 1; i < n; ++i)
+    for (int k = i; k > 0; --k) {
+      const auto& x = pairs[k];
+      const auto& y = pairs[k - 1];
+      if (x.first > y.first || (x.first == y.first && x.second < y.second))
+        std::swap(pairs[k], pairs[k - 1]);
+      else
+        break;
+    }
   n = std::min(n, limit);
   double sum = 0.0;
   for (int k = 0; k < n; ++k) sum += pairs[k].first;
