@@ -389,7 +389,13 @@ TEST(ResourceLimits, InterruptLeavesNoPartialOutput) {
     if (!run.exited) {
       ++killed;
       EXPECT_EQ(run.status, SIGINT) << run.output;
-      EXPECT_TRUE(left.empty()) << "SIGINT at " << at << " of the build left " << left.front();
+      // Nothing, or (a signal held during the final write is delivered after the rename) the
+      // complete output: never a temporary or partial file.
+      if (!left.empty()) {
+        EXPECT_EQ(left, std::vector<std::string>{"model.glb"}) << "SIGINT at " << at << " of the build";
+        EXPECT_TRUE(load_container(output)) << "SIGINT at " << at << " left an output that does not load";
+        fs::remove(output);
+      }
     } else {
       // Finished before the signal landed (or it landed during the held final write): complete.
       EXPECT_EQ(run.status, 0) << run.output;
