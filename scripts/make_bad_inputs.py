@@ -435,7 +435,8 @@ def main():
         folder = os.path.join(root, sub)
         os.makedirs(folder, exist_ok=True)
         for old in os.listdir(folder):
-            if old.endswith((".glb", ".gltf")):
+            # fuzz_*: inputs the fuzzers found, committed as they were found, not generated here.
+            if old.endswith((".glb", ".gltf")) and not old.startswith("fuzz_"):
                 os.remove(os.path.join(folder, old))
         for name, data in sorted(cases.items()):
             with open(os.path.join(folder, name), "wb") as f:

@@ -94,6 +94,8 @@ const Case kBad[] = {
     {"gltf_weights_sum_zero.glb", "mesh 0 primitive 0 vertex 3: weights sum to 0"},
     {"gltf_wrong_magic.glb", "not a glTF file: no GLB magic 'glTF' and no JSON object"},
     {"gltf_zero_area_mesh.glb", "no triangles to simplify (all 72 triangles have zero area)"},
+    // Found by fuzz_import (UBSan: memcpy from an empty POSITION accessor).
+    {"fuzz_position_count_zero.glb", "accessor 1 (mesh 0 primitive 0 JOINTS_0): count 5 differs from POSITION count 0"},
     {"pm_base_faces_missing.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].baseFaces: missing"},
     {"pm_base_faces_past_faces.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].baseFaces: 4 out of range [0, 3]"},
     {"pm_base_index_outside_primitive.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: base_indices[5]: wedge 9 outside primitive 0 [0, 5)"},

@@ -501,16 +501,16 @@ class Importer {
     };
     charge(n * (sizeof(glm::vec3) * 2 + sizeof(glm::vec2)), label + " vertices");
     prim.positions.resize(n);
-    std::memcpy(prim.positions.data(), pos.data(), n * sizeof(glm::vec3));
+    if (n != 0) std::memcpy(prim.positions.data(), pos.data(), n * sizeof(glm::vec3));
     if (attribute("NORMAL") >= 0) {
       const std::vector<float> v = read_vertex("NORMAL", TINYGLTF_TYPE_VEC3, {kFloat});
       prim.normals.resize(n);
-      std::memcpy(prim.normals.data(), v.data(), n * sizeof(glm::vec3));
+      if (n != 0) std::memcpy(prim.normals.data(), v.data(), n * sizeof(glm::vec3));
     }
     if (attribute("TEXCOORD_0") >= 0) {
       const std::vector<float> v = read_vertex("TEXCOORD_0", TINYGLTF_TYPE_VEC2, {kFloat, kUByteN, kUShortN});
       prim.uvs.resize(n);
-      std::memcpy(prim.uvs.data(), v.data(), n * sizeof(glm::vec2));
+      if (n != 0) std::memcpy(prim.uvs.data(), v.data(), n * sizeof(glm::vec2));
     }
 
     std::set<std::string> carried = {"POSITION", "NORMAL", "TEXCOORD_0"};
