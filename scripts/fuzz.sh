@@ -4,6 +4,9 @@
 # its input in build-fuzz/artifacts/ and fails the script: add it to tests/data/bad/ (named after
 # what it reproduces, with a row in tests/bad_input_test.cpp) once fixed.
 # Usage: bash scripts/fuzz.sh [SECONDS]
+# The runs are reproducible: a fixed seed, a fresh corpus from the seeds, and a fixed number of
+# executions (PM_FUZZ_RUNS, default 100000) within the SECONDS cap, so CI meets what a developer
+# ran before submitting.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
@@ -17,13 +20,14 @@ mkdir -p build-fuzz/artifacts
 status=0
 for target in fuzz_import fuzz_container; do
   corpus=build-fuzz/corpus/$target
+  rm -rf "$corpus"
   mkdir -p "$corpus"
   # Seeds (copied: libFuzzer writes new inputs into the first corpus folder).
   cp -n tests/data/bad/* tests/data/odd/* "$corpus"/ 2>/dev/null || true
   [ "$target" = fuzz_import ] && cp -n assets/*.glb "$corpus"/
   echo "== $target: ${seconds}s on $(ls "$corpus" | wc -l) inputs"
   if ! ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-      "build-fuzz/tests/fuzz/$target" "$corpus" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 \
+      "build-fuzz/tests/fuzz/$target" "$corpus" -seed=1 -runs="${PM_FUZZ_RUNS:-100000}" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2048 \
       -artifact_prefix=build-fuzz/artifacts/"$target"- -print_final_stats=1 2>build-fuzz/$target.log; then
     status=1
     tail -60 build-fuzz/$target.log
