@@ -1,4 +1,4 @@
-// Models for the benchmarks: the repository's hand or a ../shared/models file by name, and a
+// Models for the benchmarks: the repository's hand or a tests/data/models file by name, and a
 // subdivided copy for scaling checks.
 #pragma once
 #include <map>
@@ -11,7 +11,7 @@ namespace pm::bench {
 
 inline pm::Scene load_model(const std::string& name) {
   std::string path = name == "hand" ? std::string(PM_SOURCE_DIR) + "/assets/hand.glb"
-                                    : std::string(PM_SHARED_MODELS) + "/" + name + ".glb";
+                                    : std::string(PM_TEST_MODELS) + "/" + name + ".glb";
   auto scene = pm::load_scene(path);
   if (!scene) throw std::runtime_error(scene.error().message);
   return std::move(*scene);

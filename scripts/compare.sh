@@ -7,5 +7,5 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build --target pmeval
-./build/eval/pmeval --compare assets/hand.glb ../shared/models/Fox.glb ../shared/models/BCN_Epileptic.glb \
-  ../shared/models/Testwuson.glb --out-dir docs "$@"
+./build/eval/pmeval --compare assets/hand.glb tests/data/models/Fox.glb tests/data/models/BCN_Epileptic.glb \
+  tests/data/models/Testwuson.glb --out-dir docs "$@"

@@ -1,8 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Real models: ../shared/models beside the checkout (CI has it too) and assimp-testmodels.
-get_filename_component(PM_SHARED_MODELS "${PROJECT_SOURCE_DIR}/../shared/models" ABSOLUTE)
+# Real models: tests/data/models (committed, with SOURCES.md) and Debian assimp-testmodels.
+set(PM_TEST_MODELS "${PROJECT_SOURCE_DIR}/tests/data/models")
 set(PM_ASSIMP_MODELS /usr/share/assimp/models)
 
 add_executable(pm_tests
@@ -25,7 +25,7 @@ target_link_libraries(pm_tests PRIVATE pm pm_eval GTest::gtest nlohmann_json::nl
 target_compile_options(pm_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(pm_tests PRIVATE
   PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  PM_SHARED_MODELS="${PM_SHARED_MODELS}"
+  PM_TEST_MODELS="${PM_TEST_MODELS}"
   PM_ASSIMP_MODELS="${PM_ASSIMP_MODELS}"
   PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   PM_PMBUILD="$<TARGET_FILE:pmbuild>")

@@ -76,13 +76,13 @@ std::multiset<TriKey> level_triangles(const ProgressiveMesh& pm, std::size_t lev
 }
 
 std::vector<std::string> real_models() {
-  return {test::asset("hand.glb"), test::shared_model("Fox.glb"), test::shared_model("BCN_Epileptic.glb"),
-          test::shared_model("Testwuson.glb"), test::assimp_model("FBX/animation_with_skeleton.fbx"),
+  return {test::asset("hand.glb"), test::test_model("Fox.glb"), test::test_model("BCN_Epileptic.glb"),
+          test::test_model("Testwuson.glb"), test::assimp_model("FBX/animation_with_skeleton.fbx"),
           test::assimp_model("SMD/WusonSMD.smd")};
 }
 
 TEST(Build, StreamReplaysTheBuildersOwnCollapses) {
-  for (const std::string& path : {test::asset("hand.glb"), test::shared_model("BCN_Epileptic.glb")}) {
+  for (const std::string& path : {test::asset("hand.glb"), test::test_model("BCN_Epileptic.glb")}) {
     SCOPED_TRACE(path);
     Scene scene = load(path);
     BuildResult full = build(scene);
@@ -182,8 +182,8 @@ TEST(Build, WeightsAreNormalisedAndWithinTheInfluenceLimit) {
 // Walks every collapse from fine to coarse and checks each face it touches in every training pose:
 // it keeps its orientation and does not collapse to zero area.
 TEST(Build, NoFaceFlipsOrDegeneratesInAnyTrainingPose) {
-  for (const std::string& path : {test::asset("hand.glb"), test::shared_model("BCN_Epileptic.glb"),
-                                  test::shared_model("Testwuson.glb"), test::shared_model("Fox.glb")}) {
+  for (const std::string& path : {test::asset("hand.glb"), test::test_model("BCN_Epileptic.glb"),
+                                  test::test_model("Testwuson.glb"), test::test_model("Fox.glb")}) {
     SCOPED_TRACE(path);
     Scene scene = load(path);
     BuildResult r = build(scene);
@@ -227,7 +227,7 @@ TEST(Build, NoFaceFlipsOrDegeneratesInAnyTrainingPose) {
 
 // Body parts in separate primitives (BCN_Epileptic) are one surface: no level opens a crack.
 TEST(Build, PrimitivesSharingASkinNeverCrackApart) {
-  Scene scene = load(test::shared_model("BCN_Epileptic.glb"));
+  Scene scene = load(test::test_model("BCN_Epileptic.glb"));
   BuildResult r = build(scene);
   ASSERT_EQ(r.domains.size(), 1u);
   const ProgressiveMesh& pm = r.domains[0];

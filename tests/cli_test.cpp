@@ -43,8 +43,8 @@ void expect_no_new_errors(const std::string& input, const std::string& output) {
 }
 
 std::vector<std::string> real_models() {
-  return {test::asset("hand.glb"), test::shared_model("Fox.glb"), test::shared_model("BCN_Epileptic.glb"),
-          test::shared_model("Testwuson.glb"), test::assimp_model("FBX/animation_with_skeleton.fbx"),
+  return {test::asset("hand.glb"), test::test_model("Fox.glb"), test::test_model("BCN_Epileptic.glb"),
+          test::test_model("Testwuson.glb"), test::assimp_model("FBX/animation_with_skeleton.fbx"),
           test::assimp_model("SMD/WusonSMD.smd")};
 }
 

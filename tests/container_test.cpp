@@ -498,7 +498,7 @@ class ContainerTest : public ::testing::Test {
   // A written container of the synthetic PM over Fox (one primitive) or BCN_Epileptic (three).
   std::string written(const std::string& model, const std::string& name, Scene* scene_out = nullptr,
                       BuildResult* result_out = nullptr, const WriteOptions& options = {}) {
-    Scene scene = load(test::shared_model(model));
+    Scene scene = load(test::test_model(model));
     BuildResult result = synthetic_result(scene);
     std::string path = test::temp_path(name);
     auto w = write_container(scene, result, path, options);
@@ -537,7 +537,7 @@ TEST_F(ContainerTest, HandMadeRoundTripThreePrimitives) {
 }
 
 TEST_F(ContainerTest, GltfOutputRoundTrips) {
-  Scene scene = load(test::shared_model("Fox.glb"));
+  Scene scene = load(test::test_model("Fox.glb"));
   BuildResult result = synthetic_result(scene);
   std::string path = test::temp_path("fox_synthetic.gltf");
   auto w = write_container(scene, result, path);
@@ -633,13 +633,13 @@ TEST_F(ContainerTest, RejectsTruncatedOrGarbageStreams) {
 }
 
 TEST_F(ContainerTest, RejectsPlainGltf) {
-  auto c = load_container(test::shared_model("Fox.glb"));
+  auto c = load_container(test::test_model("Fox.glb"));
   ASSERT_FALSE(c.ok());
   EXPECT_NE(c.error().message.find("SKELPM_progressive_mesh"), std::string::npos) << c.error().message;
 }
 
 TEST_F(ContainerTest, RejectsIndicesThatAreNotTheFinestLevel) {
-  Scene scene = load(test::shared_model("Fox.glb"));
+  Scene scene = load(test::test_model("Fox.glb"));
   BuildResult result = synthetic_result(scene);
   std::string path = test::temp_path("fox_indices.glb");
   ASSERT_TRUE(write_container(scene, result, path).ok());
@@ -660,7 +660,7 @@ TEST_F(ContainerTest, RejectsIndicesThatAreNotTheFinestLevel) {
 }
 
 TEST_F(ContainerTest, NoFileLeftOnFailure) {
-  Scene scene = load(test::shared_model("Fox.glb"));
+  Scene scene = load(test::test_model("Fox.glb"));
   BuildResult result = synthetic_result(scene);
   // Unwritable: the folder does not exist, or a file stands where the folder should be.
   std::string dir = test::temp_path("not_a_dir");
@@ -730,7 +730,7 @@ TEST_F(ContainerTest, LodsWriteMsftLod) {
 }
 
 TEST_F(ContainerTest, SingleLevelIsPlainGltf) {
-  Scene scene = load(test::shared_model("BCN_Epileptic.glb"));
+  Scene scene = load(test::test_model("BCN_Epileptic.glb"));
   BuildResult result = synthetic_result(scene);
   std::string path = test::temp_path("bcn_level0.glb");
   auto w = write_single_level(scene, result, {0}, path);
@@ -852,7 +852,7 @@ BuildResult build(const Scene& scene) {
 
 TEST_F(ContainerTest, BuiltRoundTrip) {
   for (const std::string& model :
-       {test::shared_model("Fox.glb"), test::shared_model("BCN_Epileptic.glb"), test::asset("hand.glb")}) {
+       {test::test_model("Fox.glb"), test::test_model("BCN_Epileptic.glb"), test::asset("hand.glb")}) {
     SCOPED_TRACE(model);
     Scene scene = load(model);
     BuildResult result = build(scene);
@@ -868,7 +868,7 @@ TEST_F(ContainerTest, BuiltRoundTrip) {
 }
 
 TEST_F(ContainerTest, BuiltLodsPickTheSmallestLevelAboveEachFraction) {
-  Scene scene = load(test::shared_model("Fox.glb"));
+  Scene scene = load(test::test_model("Fox.glb"));
   BuildResult result = build(scene);
   WriteOptions options;
   options.lods = {0.5f, 0.25f, 0.1f};

@@ -252,7 +252,7 @@ TEST(EvalMetric, DegenerateTrianglesIgnoredEmptyIsInfinite) {
 // ---- posing ----
 
 Scene load_bcn() {
-  Expected<Scene> scene = load_scene(test::shared_model("BCN_Epileptic.glb"));
+  Expected<Scene> scene = load_scene(test::test_model("BCN_Epileptic.glb"));
   if (!scene) throw std::runtime_error(scene.error().message);
   return std::move(*scene);
 }

@@ -75,7 +75,7 @@ void expect_consistent(const Scene& s) {
 }
 
 TEST(Import, Fox) {
-  const std::string path = test::shared_model("Fox.glb");
+  const std::string path = test::test_model("Fox.glb");
   Scene s = load_ok(path);
   ASSERT_EQ(s.primitives.size(), 1u);
   const Primitive& p = s.primitives[0];
@@ -103,7 +103,7 @@ TEST(Import, Fox) {
 }
 
 TEST(Import, BcnEpilepticPrimitivesShareTheSkin) {
-  Scene s = load_ok(test::shared_model("BCN_Epileptic.glb"));
+  Scene s = load_ok(test::test_model("BCN_Epileptic.glb"));
   ASSERT_EQ(s.primitives.size(), 3u);
   EXPECT_EQ(triangles(s), 5126u);
   ASSERT_EQ(s.skins.size(), 1u);
@@ -115,7 +115,7 @@ TEST(Import, BcnEpilepticPrimitivesShareTheSkin) {
 }
 
 TEST(Import, TestwusonClips) {
-  Scene s = load_ok(test::shared_model("Testwuson.glb"));
+  Scene s = load_ok(test::test_model("Testwuson.glb"));
   EXPECT_EQ(triangles(s), 3732u);
   EXPECT_EQ(s.skins.at(0).joints.size(), 37u);
   ASSERT_EQ(s.clips.size(), 3u);
@@ -223,7 +223,7 @@ TEST(Import, HostileAssimpFilesGiveSpecificErrors) {
 }
 
 TEST(Import, TruncatedGlbFailsWithTheFileName) {
-  const std::string bytes = read_bytes(test::shared_model("Fox.glb"));
+  const std::string bytes = read_bytes(test::test_model("Fox.glb"));
   ASSERT_GT(bytes.size(), 1000u);
   for (size_t keep : {size_t(0), size_t(3), size_t(12), size_t(20), size_t(100), bytes.size() / 2, bytes.size() - 4}) {
     Expected<Scene> s = load_scene_from_memory(bytes.data(), keep, "cut.glb");
@@ -245,7 +245,7 @@ TEST(Import, MissingFileIsAnError) {
 TEST(Import, MemoryBudgetRefusesBeforeAllocating) {
   LoadOptions tight;
   tight.memory_budget = 64 * 1024;
-  Expected<Scene> s = load_scene(test::shared_model("Fox.glb"), tight);
+  Expected<Scene> s = load_scene(test::test_model("Fox.glb"), tight);
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().message.find("memory budget"), std::string::npos) << s.error().message;
 

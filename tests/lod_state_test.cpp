@@ -12,7 +12,7 @@ namespace pm {
 namespace {
 
 ProgressiveMesh build_bcn() {
-  auto scene = load_scene(test::shared_model("BCN_Epileptic.glb"));
+  auto scene = load_scene(test::test_model("BCN_Epileptic.glb"));
   if (!scene) throw std::runtime_error(scene.error().message);
   auto r = build_progressive_meshes(*scene, {});
   if (!r) throw std::runtime_error(r.error().message);

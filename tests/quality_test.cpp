@@ -123,7 +123,7 @@ std::string table(const std::string& name, const ModelResult& r) {
 class Quality : public ::testing::TestWithParam<const char*> {};
 
 std::string model_path(const std::string& name) {
-  return name == "hand.glb" ? pm::test::asset(name) : pm::test::shared_model(name);
+  return name == "hand.glb" ? pm::test::asset(name) : pm::test::test_model(name);
 }
 
 TEST_P(Quality, DefaultBeatsTheAlternatives) {

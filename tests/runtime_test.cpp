@@ -175,7 +175,7 @@ TEST(Geomorph, BlendZeroIsCoarseBlendOneIsFine) {
   expect_blend_ends(pm, n / 4, n / 4 + 1);
   expect_blend_ends(pm, 10, n / 3);
   // A second real model (its stream has wedges without a parent too).
-  auto scene = load_scene(test::shared_model("BCN_Epileptic.glb"));
+  auto scene = load_scene(test::test_model("BCN_Epileptic.glb"));
   ASSERT_TRUE(scene);
   auto r = build_progressive_meshes(*scene, {});
   ASSERT_TRUE(r);

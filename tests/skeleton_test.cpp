@@ -63,7 +63,7 @@ Box bind_box(const Scene& s, int skin) {
 // every clip frame keeps it finite and about its size.
 void check_model(const std::string& file, float rest_tolerance) {
   SCOPED_TRACE(file);
-  Scene s = load_ok(test::shared_model(file));
+  Scene s = load_ok(test::test_model(file));
   const Box bind = bind_box(s, 0);
   ASSERT_GT(bind.diagonal(), 0.0f);
   const auto [rest, moved] = pose_mesh(s, 0, joint_matrices(s, 0, global_transforms(s, rest_pose(s))));
@@ -95,7 +95,7 @@ void expect_same_rotation(const glm::quat& a, const glm::quat& b, float tol = 1e
 }
 
 TEST(Skeleton, SamplingAtKeyTimesGivesTheKeys) {
-  Scene s = load_ok(test::shared_model("Fox.glb"));
+  Scene s = load_ok(test::test_model("Fox.glb"));
   const Clip& clip = s.clips.at(0);
   int checked = 0;
   for (const Channel& ch : clip.channels) {
@@ -243,7 +243,7 @@ TEST(Skeleton, MatrixNodesKeepTheirMatrix) {
 }
 
 TEST(SkeletonPoses, DefaultPoseSet) {
-  const Scene s = load_ok(test::shared_model("Fox.glb"));
+  const Scene s = load_ok(test::test_model("Fox.glb"));
   const std::vector<PoseSpec> poses = choose_poses(s, 0, PoseOptions{});
   ASSERT_EQ(poses.size(), 15u);
   EXPECT_EQ(poses[0].kind, PoseSpec::Kind::kBind);
@@ -281,7 +281,7 @@ TEST(SkeletonPoses, DefaultPoseSet) {
 }
 
 TEST(SkeletonPoses, OptionsPerJointAndCap) {
-  const Scene s = load_ok(test::shared_model("Testwuson.glb"));
+  const Scene s = load_ok(test::test_model("Testwuson.glb"));
   PoseOptions options;
   options.extremes = -1;
   options.frames_per_clip = 4;

@@ -23,8 +23,8 @@ std::string require_file(const std::string& path, const std::string& hint) {
 
 }  // namespace
 
-std::string shared_model(const std::string& name) {
-  return require_file(std::string(PM_SHARED_MODELS) + "/" + name, "../shared/models must sit beside the checkout");
+std::string test_model(const std::string& name) {
+  return require_file(std::string(PM_TEST_MODELS) + "/" + name, "tests/data/models is part of the repository: is the checkout complete?");
 }
 
 std::string asset(const std::string& name) {

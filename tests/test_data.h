@@ -5,8 +5,8 @@
 
 namespace pm::test {
 
-// ../shared/models/NAME beside the checkout.
-std::string shared_model(const std::string& name);
+// tests/data/models/NAME: third-party models committed with their origin and licence (SOURCES.md).
+std::string test_model(const std::string& name);
 // assets/NAME in the repository.
 std::string asset(const std::string& name);
 // /usr/share/assimp/models/REL (Debian assimp-testmodels) converted to .glb once per run with

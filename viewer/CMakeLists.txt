@@ -42,11 +42,11 @@ target_compile_options(pmview PRIVATE -Wall -Wextra)
 if(PM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  get_filename_component(_models "${PROJECT_SOURCE_DIR}/../shared/models" ABSOLUTE)
+  set(_models "${PROJECT_SOURCE_DIR}/tests/data/models")
   add_executable(pmview_tests tests/viewer_test.cpp)
   target_link_libraries(pmview_tests PRIVATE pmview_core pm_eval GTest::gtest_main)
   target_compile_options(pmview_tests PRIVATE -Wall -Wextra)
-  target_compile_definitions(pmview_tests PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_SHARED_MODELS="${_models}"
+  target_compile_definitions(pmview_tests PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${_models}"
     PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp" PMVIEW="$<TARGET_FILE:pmview>" PMBUILD="$<TARGET_FILE:pmbuild>")
   add_dependencies(pmview_tests pmview pmbuild)
   gtest_discover_tests(pmview_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
