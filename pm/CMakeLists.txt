@@ -13,6 +13,7 @@ add_library(pm
   src/geomorph.cpp
   src/container_write.cpp
   src/container_read.cpp
+  src/materials.cpp
 )
 add_library(skelpm::pm ALIAS pm)
 set_target_properties(pm PROPERTIES EXPORT_NAME pm POSITION_INDEPENDENT_CODE ON)

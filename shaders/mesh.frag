@@ -1,11 +1,13 @@
-#version 330 core
+// After material.glsl (the renderer puts the #version line and it first).
 in vec3 v_view_pos;
 in vec3 v_normal;
 in float v_heat;
+in vec2 v_uv;
 
 // 0 shaded (vertex normals), 1 facets (normals from screen derivatives: needs no normals),
 // 2 silhouette (u_color), 3 per-face value (colour by vanishing level, highlights), 4 heat map,
-// 5 flat u_color (wireframe overlay)
+// 5 flat u_color (wireframe overlay, lines), 6 the glTF material (material.glsl), 7 the
+// collapse highlight overlay (faces valued 2 red, 3 orange, others discarded)
 uniform int u_mode;
 uniform vec4 u_color;
 uniform samplerBuffer u_face_value;  // per face slot: -1 base face, [0, 1] split / count, 2 and 3 highlights
@@ -26,11 +28,23 @@ float light(vec3 n) {
 }
 
 void main() {
+  if (u_mode == 7) {  // collapse highlight overlay: only the marked faces
+    float v = texelFetch(u_face_value, u_face_begin + gl_PrimitiveID).r;
+    if (v < 1.5) discard;
+    o_color = v > 2.5 ? vec4(1.0, 0.6, 0.0, 0.75) : vec4(1.0, 0.0, 0.0, 0.85);
+    return;
+  }
   if (u_mode == 2 || u_mode == 5) {
     o_color = u_color;
     return;
   }
   vec3 facet = cross(dFdx(v_view_pos), dFdy(v_view_pos));
+  if (u_mode == 6) {
+    vec3 n = normalize(dot(v_normal, v_normal) > 0.0 ? v_normal : facet);
+    if (!gl_FrontFacing) n = -n;
+    o_color = shade_material(n, v_view_pos, v_uv);
+    return;
+  }
   if (u_mode == 1) {
     float s = light(facet);
     o_color = vec4(u_color.rgb * s, 1.0);

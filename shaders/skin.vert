@@ -7,6 +7,7 @@ layout(location = 2) in uvec4 a_joints0;
 layout(location = 3) in uvec4 a_joints1;
 layout(location = 4) in vec4 a_weights0;
 layout(location = 5) in vec4 a_weights1;
+layout(location = 6) in vec2 a_uv;  // TEXCOORD_0 (0, 0 when absent)
 
 uniform samplerBuffer u_palette;
 uniform int u_skinned;     // 0: u_model alone
@@ -18,6 +19,7 @@ uniform int u_heat_joint;  // joint whose weight is shown as a heat map, -1 for 
 out vec3 v_view_pos;
 out vec3 v_normal;
 out float v_heat;
+out vec2 v_uv;
 
 mat4 joint_matrix(uint j) {
   int b = int(j) * 4;
@@ -41,5 +43,6 @@ void main() {
   vec4 p = model_view * vec4(a_position, 1.0);
   v_view_pos = p.xyz;
   v_normal = mat3(model_view) * a_normal;
+  v_uv = a_uv;
   gl_Position = u_proj * p;
 }

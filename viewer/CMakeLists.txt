@@ -9,20 +9,22 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 # Shaders are embedded at configure time (re-run when they change).
 set(_shader_dir ${PROJECT_SOURCE_DIR}/shaders)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_shader_dir}/skin.vert ${_shader_dir}/mesh.frag)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_shader_dir}/skin.vert ${_shader_dir}/mesh.frag ${_shader_dir}/material.glsl)
 file(READ ${_shader_dir}/skin.vert PMVIEW_SKIN_VERT)
 file(READ ${_shader_dir}/mesh.frag PMVIEW_MESH_FRAG)
+file(READ ${_shader_dir}/material.glsl PMVIEW_MATERIAL_GLSL)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/gen/pmview_shaders.h.tmp
   "// Generated from shaders/ by viewer/CMakeLists.txt.\n#pragma once\n"
   "inline constexpr const char* kSkinVert = R\"glsl(${PMVIEW_SKIN_VERT})glsl\";\n"
-  "inline constexpr const char* kMeshFrag = R\"glsl(${PMVIEW_MESH_FRAG})glsl\";\n")
+  "inline constexpr const char* kMeshFrag = R\"glsl(${PMVIEW_MESH_FRAG})glsl\";\n"
+  "inline constexpr const char* kMaterialGlsl = R\"glsl(${PMVIEW_MATERIAL_GLSL})glsl\";\n")
 configure_file(${CMAKE_CURRENT_BINARY_DIR}/gen/pmview_shaders.h.tmp ${CMAKE_CURRENT_BINARY_DIR}/gen/pmview_shaders.h COPYONLY)
 
 add_library(pmview_glad STATIC glad/src/gl.c)
 target_include_directories(pmview_glad PUBLIC glad/include)
 
 # Everything but the window: the model, the renderer, the OSMesa context, the headless run.
-add_library(pmview_core STATIC view_model.cpp renderer.cpp context_osmesa.cpp app.cpp)
+add_library(pmview_core STATIC view_model.cpp renderer.cpp context_osmesa.cpp app.cpp overlays.cpp)
 target_include_directories(pmview_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
 target_link_libraries(pmview_core PUBLIC pm pmview_glad PkgConfig::OSMESA PRIVATE PkgConfig::STB)
 # libstb.so holds stb_image_write (pkg-config stb: -lstb), so no STB_IMAGE_WRITE_IMPLEMENTATION here.
@@ -35,7 +37,7 @@ find_path(PM_IMGUI_BACKENDS_INCLUDE imgui_impl_glfw.h PATH_SUFFIXES imgui/backen
 target_include_directories(pmview_imgui_backends PUBLIC ${PM_IMGUI_BACKENDS_INCLUDE})
 target_link_libraries(pmview_imgui_backends PUBLIC PkgConfig::IMGUI glfw ${CMAKE_DL_LIBS})
 
-add_executable(pmview main.cpp window.cpp)
+add_executable(pmview main.cpp window.cpp inspector.cpp)
 target_link_libraries(pmview PRIVATE pmview_core pmview_imgui_backends glfw)
 target_compile_options(pmview PRIVATE -Wall -Wextra)
 

@@ -19,21 +19,27 @@ Usage: pmview [options] FILE.glb
   --frames N            frames to render headless (default 120, 30 per second of animation)
   --distance A[:B]      camera distance in bounding radii from the centre, swept A to B (default 3)
   --orbit               headless: the camera circles the model once over the frames
-  --lod MODE            auto | full | level:K | tris:N (default auto)
+  --lod MODE            auto | full | level:K | tris:N | chain:F1,F2,.. (default auto; chain: what a
+                        discrete chain of those triangle fractions, pmbuild --lods, draws at tau)
   --tau PX              auto LOD pixel budget for the omitted error (default 1)
   --geomorph S          blend time in seconds, 0 = off (default 0.3)
-  --size WxH            framebuffer size (default 640x480)
+  --size WxH            framebuffer / window size (default 1280x720)
+  --instances N         a crowd: N animated copies on a grid 2.5 radii apart, each its own LOD;
+                        --distance is then in radii of the whole crowd
   --clip NAME           animation clip (default the first; "none" = rest pose)
   --capture FILE.csv    headless: per frame time,distance,level,triangles,vsplits,lod_ms,draw_ms
                         (GL timer query), draw_wall_ms (submit to glFinish)
   --screenshot FILE.png headless: the last frame (with --every N: FILE may hold %d, every Nth frame)
   --every N
   --wireframe           wireframe overlay
-  --shading MODE        shaded | facets | silhouette | levels | heat
+  --shading MODE        material | shaded | facets | silhouette | levels | heat (default material)
+  --window-shot FILE    window: after --frames frames write the 3D view to FILE.png and quit
   -h, --help            this text
-Window controls: left drag orbit, right drag / wheel dolly, space pause, [ ] clip, - + speed,
-  L cycle LOD mode (auto/level/full), G geomorph, W wireframe, C colour by vanishing level,
-  , . one collapse / split (fixed level), Esc quit. The inspector panel lists the same.
+Window controls: left drag orbit, middle drag pan, right drag / wheel dolly, F frame the model,
+  space pause, [ ] clip, - + speed, L cycle LOD mode (auto/level/full), G geomorph, W wireframe,
+  C colour by vanishing level, M cycle colouring, K skeleton, B A/B split with the original,
+  D difference overlay, , . one collapse / split (fixed level), P screenshot, H hide the panel,
+  Esc quit. Drop a .glb/.gltf on the window to open it.
 )";
 }
 
@@ -80,11 +86,17 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
       o->headless = true;
     } else if (a == "--orbit") {
       o->orbit = true;
+    } else if (a == "--instances") {
+      if (!value(&v) || !parse_int(v, &n) || n < 1 || n > 10000) return fail("--instances needs a count in 1..10000");
+      o->instances = int(n);
+    } else if (a == "--window-shot") {
+      if (!value(&o->window_shot)) return fail("--window-shot needs a file");
     } else if (a == "--wireframe") {
       o->wireframe = true;
     } else if (a == "--frames") {
       if (!value(&v) || !parse_int(v, &n) || n < 1 || n > 1000000) return fail("--frames needs a count in 1..1000000");
       o->frames = int(n);
+      o->frames_given = true;
     } else if (a == "--every") {
       if (!value(&v) || !parse_int(v, &n) || n < 1) return fail("--every needs a positive count");
       o->screenshot_every = int(n);
@@ -107,8 +119,17 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
       } else if (v.rfind("tris:", 0) == 0 && parse_int(v.substr(5), &n) && n >= 0) {
         o->lod.mode = LodMode::kTriangles;
         o->lod.value = std::size_t(n);
+      } else if (v.rfind("chain:", 0) == 0) {
+        o->lod.mode = LodMode::kChain;
+        std::stringstream ss(v.substr(6));
+        std::string f;
+        float x = 0;
+        while (std::getline(ss, f, ','))
+          if (!parse_float(f, &x) || !(x > 0 && x <= 1)) return fail("--lod chain: needs fractions in (0, 1], got '" + v + "'");
+          else o->lod.chain.push_back(x);
+        if (o->lod.chain.empty()) return fail("--lod chain: needs fractions in (0, 1]");
       } else {
-        return fail("--lod needs auto|full|level:K|tris:N, got '" + v + "'");
+        return fail("--lod needs auto|full|level:K|tris:N|chain:F,.., got '" + v + "'");
       }
     } else if (a == "--tau") {
       if (!value(&v) || !parse_float(v, &o->tau) || o->tau <= 0) return fail("--tau needs a positive pixel count");
@@ -130,12 +151,13 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
       if (!value(&o->screenshot)) return fail("--screenshot needs a file");
     } else if (a == "--shading") {
       if (!value(&v)) return fail("--shading needs a mode");
-      if (v == "shaded") o->shading = Shading::kShaded;
+      if (v == "material") o->shading = Shading::kMaterial;
+      else if (v == "shaded") o->shading = Shading::kShaded;
       else if (v == "facets") o->shading = Shading::kFacets;
       else if (v == "silhouette") o->shading = Shading::kSilhouette;
       else if (v == "levels") o->shading = Shading::kFaceLevel;
       else if (v == "heat") o->shading = Shading::kHeat;
-      else return fail("--shading needs shaded|facets|silhouette|levels|heat");
+      else return fail("--shading needs material|shaded|facets|silhouette|levels|heat");
     } else if (!a.empty() && a[0] == '-') {
       return fail("Unrecognized option: " + a);
     } else if (o->file.empty()) {
@@ -171,26 +193,106 @@ int find_clip(const pm::Scene& scene, const std::string& name) {
 }
 
 float lod_distance(const ViewModel& model, const Camera& camera) {
-  return std::max(camera.distance - model.radius(), 0.01f * model.radius());
+  float d = glm::length(camera.eye() - (model.center() + model.offset()));
+  return std::max(d - model.radius(), 0.01f * model.radius());
+}
+
+std::vector<ViewModel*> Crowd::list() const {
+  std::vector<ViewModel*> out;
+  for (const auto& m : models) out.push_back(m.get());
+  return out;
+}
+
+void Crowd::set_pose(int clip, float t) {
+  for (std::size_t i = 0; i < models.size(); ++i) {
+    ViewModel& m = *models[i];
+    if (clip < 0 || clip >= int(m.scene().clips.size())) {
+      m.set_pose(-1, 0);
+      continue;
+    }
+    const pm::Clip& c = m.scene().clips[std::size_t(clip)];
+    float len = c.end - c.start;
+    m.set_pose(clip, c.start + (len > 0 ? std::fmod(t + time_offsets[i] * len, len) : 0.0f));
+  }
+}
+
+std::size_t Crowd::update_lod(const LodSettings& lod, const Camera& camera, float dt) {
+  std::size_t n = 0;
+  for (auto& m : models) n += m->update_lod(lod, lod_distance(*m, camera), dt);
+  return n;
+}
+
+std::size_t Crowd::triangles() const {
+  std::size_t n = 0;
+  for (const auto& m : models) n += m->triangles();
+  return n;
+}
+
+std::size_t Crowd::level() const {
+  std::size_t n = 0;
+  for (const auto& m : models)
+    for (const DomainView& d : m->domains()) n += d.lod->level();
+  return n;
+}
+
+Crowd make_crowd(std::unique_ptr<ViewModel> model, int instances) {
+  Crowd c;
+  const float r = model->radius();
+  c.center = model->center();
+  c.radius = r;
+  if (instances <= 1) {
+    c.models.push_back(std::move(model));
+    c.time_offsets.push_back(0.0f);
+    return c;
+  }
+  const int side = int(std::ceil(std::sqrt(double(instances))));
+  const float spacing = 2.5f * r, half = 0.5f * float(side - 1) * spacing;
+  std::shared_ptr<const pm::Container> shared = model->shared_container();
+  model.reset();
+  for (int i = 0; i < instances; ++i) {
+    auto m = std::make_unique<ViewModel>(shared, -1.0f);
+    m->set_offset(glm::vec3(float(i % side) * spacing - half, 0.0f, float(i / side) * spacing - half));
+    c.models.push_back(std::move(m));
+    c.time_offsets.push_back(std::fmod(0.6180340f * float(i), 1.0f));
+  }
+  c.radius = std::sqrt(2.0f) * half + r;
+  return c;
+}
+
+std::size_t instance_cpu_bytes(const ViewModel& m) {
+  std::size_t n = (m.node_globals().size()) * sizeof(glm::mat4);
+  for (const pm::Skin& s : m.scene().skins) n += s.joints.size() * sizeof(glm::mat4);
+  for (const DomainView& d : m.domains()) {
+    n += d.lod->indices().size() * 4 + d.pm->primitives.size() * 4 + d.pm->face_count() * 2;  // LodState
+    n += d.face_level.size() * 4;
+    if (d.morph) n += d.pm->wedge_count() * (2 * sizeof(glm::vec3) + sizeof(pm::JointSet) + sizeof(pm::WeightSet) + 16);
+  }
+  return n;
 }
 
 bool write_png(const std::string& path, int width, int height, const std::vector<uint8_t>& rgba) {
   return stbi_write_png(path.c_str(), width, height, 4, rgba.data(), width * 4) != 0;
 }
 
-bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error) {
+bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error, HeadlessSummary* summary) {
   std::unique_ptr<GlContext> ctx = create_osmesa_context(o.width, o.height, error);
   if (!ctx) return false;
-  std::unique_ptr<ViewModel> model = load_model(o.file, o.geomorph_seconds, error);
-  if (!model) return false;
-  int clip = find_clip(model->scene(), o.clip);
+  std::unique_ptr<ViewModel> first = load_model(o.file, o.geomorph_seconds, error);
+  if (!first) return false;
+  int clip = find_clip(first->scene(), o.clip);
   if (clip == -2) {
     *error = "no clip named '" + o.clip + "'";
     return false;
   }
+  Crowd crowd = make_crowd(std::move(first), o.instances);
   Renderer r;
   if (!r.init(*ctx, error)) return false;
-  r.upload(*model);
+  r.upload(crowd.list());
+  if (summary) {
+    summary->instance_cpu_bytes = instance_cpu_bytes(*crowd.models[0]);
+    summary->instance_gpu_bytes = r.instance_bytes(0);
+    summary->shared_gpu_bytes = r.shared_bytes();
+  }
   std::ofstream csv;
   if (!o.capture.empty()) {
     csv.open(o.capture);
@@ -204,32 +306,28 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
   draw.shading = o.shading;
   draw.wireframe = o.wireframe;
   Camera cam;
-  cam.target = model->center();
+  cam.target = crowd.center;
   const float dt = 1.0f / o.fps;
   for (int f = 0; f < o.frames; ++f) {
     float s = o.frames > 1 ? float(f) / float(o.frames - 1) : 0.0f;
     FrameStats st;
     st.time = float(f) * dt;
-    cam.distance = model->radius() * (o.distance_a + (o.distance_b - o.distance_a) * s);
+    cam.distance = crowd.radius * (o.distance_a + (o.distance_b - o.distance_a) * s);
     cam.yaw = o.orbit ? 6.2831853f * float(f) / float(o.frames) : 0.0f;
-    if (clip >= 0) {
-      const pm::Clip& c = model->scene().clips[std::size_t(clip)];
-      float len = c.end - c.start;
-      model->set_pose(clip, c.start + (len > 0 ? std::fmod(st.time, len) : 0.0f));
-    }
+    crowd.set_pose(clip, st.time);
     auto t0 = std::chrono::steady_clock::now();
-    st.vsplits = model->update_lod(o.lod, lod_distance(*model, cam), dt);
+    st.vsplits = crowd.update_lod(o.lod, cam, dt);
     auto t1 = std::chrono::steady_clock::now();
-    r.sync(*model);
+    r.sync();
     st.lod_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
     r.finish();
     auto t2 = std::chrono::steady_clock::now();
-    st.draw_ms = r.draw(*model, cam, draw, o.width, o.height);
+    st.draw_ms = r.draw(cam, draw, o.width, o.height);
     r.finish();
     st.draw_wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t2).count();
     st.distance = cam.distance;
-    for (const DomainView& d : model->domains()) st.level += d.lod->level();
-    st.triangles = model->triangles();
+    st.level = crowd.level();
+    st.triangles = crowd.triangles();
     if (csv.is_open())
       csv << f << ',' << st.time << ',' << st.distance << ',' << st.level << ',' << st.triangles << ',' << st.vsplits << ','
           << st.lod_ms << ',' << st.draw_ms << ',' << st.draw_wall_ms << '\n';

@@ -16,7 +16,8 @@ struct Options {
   float distance_a = 3.0f, distance_b = 3.0f;  // bounding radii from the centre
   bool orbit = false;
   LodSettings lod;
-  int width = 640, height = 480;
+  int width = 1280, height = 720;
+  int instances = 1;                 // a crowd of copies on a square grid
   std::string clip;                  // name; empty = first clip, "none" = rest pose
   std::string capture;               // CSV path
   std::string screenshot;            // PNG path (last frame), or a pattern with %d with screenshot_every
@@ -24,8 +25,10 @@ struct Options {
   float tau = 1.0f;                  // pixels
   float geomorph_seconds = 0.3f;
   bool wireframe = false;
-  Shading shading = Shading::kShaded;
+  Shading shading = Shading::kMaterial;
   float fps = 30.0f;                 // headless time step
+  std::string window_shot;           // window: write the 3D view here after --frames frames, then quit
+  bool frames_given = false;
 };
 
 // Parses argv; on a bad option returns false with *error; `-h` sets *help.
@@ -41,15 +44,39 @@ int find_clip(const pm::Scene& scene, const std::string& name);
 // Distance from the camera to the model used for LOD selection: to the bounding sphere's surface.
 float lod_distance(const ViewModel& model, const Camera& camera);
 
+// N instances of one model on a square grid 2.5 bounding radii apart, each with its own LodState
+// (and no Geomorph when N > 1, so the renderer shares one vertex buffer per domain), its clip time
+// offset by a golden-ratio fraction of the clip.
+struct Crowd {
+  std::vector<std::unique_ptr<ViewModel>> models;
+  std::vector<float> time_offsets;  // fractions of the clip, [0, 1)
+  glm::vec3 center{0};
+  float radius = 1;  // bounding radius of the whole crowd
+  std::vector<ViewModel*> list() const;
+  // Poses every instance at time t of clip (clip < 0: rest pose).
+  void set_pose(int clip, float t);
+  // Updates every instance's level for its own distance; returns the splits + collapses.
+  std::size_t update_lod(const LodSettings& lod, const Camera& camera, float dt);
+  std::size_t triangles() const;
+  std::size_t level() const;  // sum over instances and domains
+};
+Crowd make_crowd(std::unique_ptr<ViewModel> model, int instances);
+
+// CPU bytes one instance holds for itself (index buffers, face values, pose, geomorph arrays).
+std::size_t instance_cpu_bytes(const ViewModel& model);
+
 struct FrameStats {
   float time = 0, distance = 0;
-  std::size_t level = 0, triangles = 0, vsplits = 0;
+  std::size_t level = 0, triangles = 0, vsplits = 0;  // sums over the crowd
   double lod_ms = 0, draw_ms = 0, draw_wall_ms = 0;  // draw_ms: GL timer query; wall: submit to glFinish
 };
 
 // Runs --headless: renders o.frames frames through OSMesa, writes the capture and screenshots.
 // Returns the per-frame stats; false with *error on failure.
-bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error);
+struct HeadlessSummary {
+  std::size_t instance_cpu_bytes = 0, instance_gpu_bytes = 0, shared_gpu_bytes = 0;
+};
+bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error, HeadlessSummary* summary = nullptr);
 
 bool write_png(const std::string& path, int width, int height, const std::vector<uint8_t>& rgba);
 

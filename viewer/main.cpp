@@ -21,7 +21,8 @@ int main(int argc, char** argv) {
   }
   if (!o.headless) return pmview::run_window(o);
   std::vector<pmview::FrameStats> stats;
-  if (!pmview::run_headless(o, &stats, &error)) {
+  pmview::HeadlessSummary sum;
+  if (!pmview::run_headless(o, &stats, &error, &sum)) {
     std::fprintf(stderr, "pmview: %s\n", error.c_str());
     return 1;
   }
@@ -30,5 +31,9 @@ int main(int argc, char** argv) {
   const double n = double(stats.size());
   std::printf("pmview: %zu frames %dx%d, mean %.0f triangles, draw %.3f ms (timer query) %.3f ms (wall), LOD update %.4f ms per frame\n",
               stats.size(), o.width, o.height, tris / n, draw / n, wall / n, lod / n);
+  if (o.instances > 1)
+    std::printf("pmview: %d instances; per instance %zu bytes CPU (LOD state, pose) + %zu bytes GPU (index buffer); "
+                "%zu bytes GPU shared (vertex buffers)\n",
+                o.instances, sum.instance_cpu_bytes, sum.instance_gpu_bytes, sum.shared_gpu_bytes);
   return 0;
 }

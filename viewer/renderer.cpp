@@ -1,9 +1,11 @@
 #include "renderer.h"
 
 #include <glad/gl.h>
+#include <stb_image.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -12,10 +14,18 @@
 
 namespace pmview {
 
+glm::vec3 Camera::look_at() const {
+  glm::vec3 f = glm::normalize(target - eye());
+  glm::vec3 right = glm::normalize(glm::cross(f, glm::vec3(0, 1, 0)));
+  return target + pan.x * right + pan.y * glm::cross(right, f);
+}
 glm::vec3 Camera::eye() const {
   return target + distance * glm::vec3(std::cos(pitch) * std::sin(yaw), std::sin(pitch), std::cos(pitch) * std::cos(yaw));
 }
-glm::mat4 Camera::view() const { return glm::lookAt(eye(), target, glm::vec3(0, 1, 0)); }
+glm::mat4 Camera::view() const {
+  glm::vec3 shift = look_at() - target;
+  return glm::lookAt(eye() + shift, target + shift, glm::vec3(0, 1, 0));
+}
 glm::mat4 Camera::proj(float aspect, float radius) const {
   // A sphere of 2 radii around the target (the model moves when animated) sits inside [near, far].
   float near = std::max(distance - 2.0f * radius, 1e-3f * distance);
@@ -25,14 +35,17 @@ glm::mat4 Camera::proj(float aspect, float radius) const {
 
 namespace {
 
-unsigned compile(GLenum type, const char* src, std::string* error) {
+enum TextureUnit { kPalette = 0, kFaceValues = 1, kMaterialTextures = 2 };
+const char* const kTextureUniforms[5] = {"u_base_color_tex", "u_metal_rough_tex", "u_normal_tex", "u_occlusion_tex", "u_emissive_tex"};
+
+unsigned compile(GLenum type, const std::vector<const char*>& src, std::string* error) {
   unsigned s = glCreateShader(type);
-  glShaderSource(s, 1, &src, nullptr);
+  glShaderSource(s, GLsizei(src.size()), src.data(), nullptr);
   glCompileShader(s);
   int ok = 0;
   glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
   if (!ok) {
-    char log[2048];
+    char log[4096];
     glGetShaderInfoLog(s, sizeof log, nullptr, log);
     if (error) *error = std::string(type == GL_VERTEX_SHADER ? "skin.vert: " : "mesh.frag: ") + log;
     glDeleteShader(s);
@@ -45,12 +58,13 @@ unsigned compile(GLenum type, const char* src, std::string* error) {
 
 Renderer::~Renderer() {
   if (!ready_) return;
-  for (Mesh& m : domain_meshes_) free_mesh(m);
-  for (Mesh& m : plain_meshes_) free_mesh(m);
+  free_all();
   glDeleteProgram(program_);
   glDeleteBuffers(1, &palette_buffer_);
   glDeleteTextures(1, &palette_texture_);
   glDeleteQueries(1, &query_);
+  glDeleteBuffers(1, &line_buffer_);
+  glDeleteVertexArrays(1, &line_vao_);
 }
 
 bool Renderer::init(const GlContext& context, std::string* error) {
@@ -58,9 +72,10 @@ bool Renderer::init(const GlContext& context, std::string* error) {
     if (error) *error = "gladLoadGL failed: no GL 3.3 core entry points through the context";
     return false;
   }
-  unsigned vs = compile(GL_VERTEX_SHADER, kSkinVert, error);
+  unsigned vs = compile(GL_VERTEX_SHADER, {kSkinVert}, error);
   if (!vs) return false;
-  unsigned fs = compile(GL_FRAGMENT_SHADER, kMeshFrag, error);
+  // mesh.frag calls the material functions of material.glsl; both follow one #version line.
+  unsigned fs = compile(GL_FRAGMENT_SHADER, {"#version 330 core\n", kMaterialGlsl, kMeshFrag}, error);
   if (!fs) return false;
   program_ = glCreateProgram();
   glAttachShader(program_, vs);
@@ -86,6 +101,11 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   u_color_ = glGetUniformLocation(program_, "u_color");
   u_face_value_ = glGetUniformLocation(program_, "u_face_value");
   u_face_begin_ = glGetUniformLocation(program_, "u_face_begin");
+  u_light_dir_ = glGetUniformLocation(program_, "u_light_dir");
+  u_up_ = glGetUniformLocation(program_, "u_up");
+  glUseProgram(program_);
+  for (int t = 0; t < 5; ++t) glUniform1i(glGetUniformLocation(program_, kTextureUniforms[t]), kMaterialTextures + t);
+  glUseProgram(0);
   glGenBuffers(1, &palette_buffer_);
   glBindBuffer(GL_TEXTURE_BUFFER, palette_buffer_);
   glBufferData(GL_TEXTURE_BUFFER, 64, nullptr, GL_STREAM_DRAW);
@@ -93,42 +113,63 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
   glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, palette_buffer_);
   glGenQueries(1, &query_);
+  glGenVertexArrays(1, &line_vao_);
+  glGenBuffers(1, &line_buffer_);
   ready_ = true;
   return true;
 }
 
-Renderer::Mesh Renderer::make_mesh(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
-                                   const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                                   const std::vector<uint32_t>& indices, const std::vector<float>& face_values) {
-  Mesh m;
-  glGenVertexArrays(1, &m.vao);
-  glBindVertexArray(m.vao);
-  auto array = [](unsigned& buffer, const void* data, std::size_t bytes) {
+int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
+                            const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
+                            const std::vector<glm::vec2>& uvs) {
+  Vertices v;
+  auto array = [&](unsigned& buffer, const void* data, std::size_t bytes) {
     glGenBuffers(1, &buffer);
     glBindBuffer(GL_ARRAY_BUFFER, buffer);
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), data, GL_DYNAMIC_DRAW);
+    v.bytes += bytes;
   };
-  array(m.positions, positions.data(), positions.size() * sizeof(glm::vec3));
+  static_assert(sizeof(pm::JointSet) == 16 && sizeof(pm::WeightSet) == 32);
+  array(v.positions, positions.data(), positions.size() * sizeof(glm::vec3));
+  if (!normals.empty()) array(v.normals, normals.data(), normals.size() * sizeof(glm::vec3));
+  if (!joints.empty()) array(v.joints, joints.data(), joints.size() * sizeof(pm::JointSet));
+  if (!weights.empty()) array(v.weights, weights.data(), weights.size() * sizeof(pm::WeightSet));
+  if (uvs.size() == positions.size() && !uvs.empty()) array(v.uvs, uvs.data(), uvs.size() * sizeof(glm::vec2));
+  vertices_.push_back(v);
+  return int(vertices_.size()) - 1;
+}
+
+Renderer::Mesh Renderer::make_mesh(int vertices, const std::vector<uint32_t>& indices, const std::vector<float>& face_values) {
+  const Vertices& v = vertices_[std::size_t(vertices)];
+  Mesh m;
+  m.vertices = vertices;
+  glGenVertexArrays(1, &m.vao);
+  glBindVertexArray(m.vao);
+  glBindBuffer(GL_ARRAY_BUFFER, v.positions);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
-  if (!normals.empty()) {
-    array(m.normals, normals.data(), normals.size() * sizeof(glm::vec3));
+  if (v.normals) {
+    glBindBuffer(GL_ARRAY_BUFFER, v.normals);
     glEnableVertexAttribArray(1);
     glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
   }
   glVertexAttrib3f(1, 0, 0, 0);  // no normals: the shader falls back to facet normals
-  if (!joints.empty()) {
-    static_assert(sizeof(pm::JointSet) == 16 && sizeof(pm::WeightSet) == 32);
-    array(m.joints, joints.data(), joints.size() * sizeof(pm::JointSet));
+  if (v.joints) {
+    glBindBuffer(GL_ARRAY_BUFFER, v.joints);
     glEnableVertexAttribArray(2);
     glVertexAttribIPointer(2, 4, GL_UNSIGNED_SHORT, 16, nullptr);
     glEnableVertexAttribArray(3);
     glVertexAttribIPointer(3, 4, GL_UNSIGNED_SHORT, 16, reinterpret_cast<void*>(8));
-    array(m.weights, weights.data(), weights.size() * sizeof(pm::WeightSet));
+    glBindBuffer(GL_ARRAY_BUFFER, v.weights);
     glEnableVertexAttribArray(4);
     glVertexAttribPointer(4, 4, GL_FLOAT, GL_FALSE, 32, nullptr);
     glEnableVertexAttribArray(5);
     glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, 32, reinterpret_cast<void*>(16));
+  }
+  if (v.uvs) {
+    glBindBuffer(GL_ARRAY_BUFFER, v.uvs);
+    glEnableVertexAttribArray(6);
+    glVertexAttribPointer(6, 2, GL_FLOAT, GL_FALSE, sizeof(glm::vec2), nullptr);
   }
   glGenBuffers(1, &m.indices);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.indices);
@@ -143,65 +184,155 @@ Renderer::Mesh Renderer::make_mesh(const std::vector<glm::vec3>& positions, cons
   glGenTextures(1, &m.face_texture);
   glBindTexture(GL_TEXTURE_BUFFER, m.face_texture);
   glTexBuffer(GL_TEXTURE_BUFFER, GL_R32F, m.face_buffer);
+  m.bytes = indices.size() * 4 + fv.size() * 4;
   return m;
 }
 
-void Renderer::free_mesh(Mesh& m) {
-  unsigned b[] = {m.positions, m.normals, m.joints, m.weights, m.indices, m.face_buffer};
-  for (unsigned x : b)
-    if (x) glDeleteBuffers(1, &x);
-  glDeleteTextures(1, &m.face_texture);
-  glDeleteVertexArrays(1, &m.vao);
-  m = Mesh{};
+void Renderer::free_all() {
+  for (Instance& in : instances_)
+    for (auto* list : {&in.domains, &in.plain})
+      for (Mesh& m : *list) {
+        unsigned b[] = {m.indices, m.face_buffer};
+        glDeleteBuffers(2, b);
+        glDeleteTextures(1, &m.face_texture);
+        glDeleteVertexArrays(1, &m.vao);
+      }
+  for (Vertices& v : vertices_) {
+    unsigned b[] = {v.positions, v.normals, v.joints, v.weights, v.uvs};
+    for (unsigned x : b)
+      if (x) glDeleteBuffers(1, &x);
+  }
+  if (!textures_.empty()) glDeleteTextures(GLsizei(textures_.size()), textures_.data());
+  instances_.clear();
+  vertices_.clear();
+  materials_.clear();
+  textures_.clear();
 }
 
-void Renderer::upload(const ViewModel& model) {
-  for (Mesh& m : domain_meshes_) free_mesh(m);
-  for (Mesh& m : plain_meshes_) free_mesh(m);
-  domain_meshes_.clear();
-  plain_meshes_.clear();
-  for (const DomainView& d : model.domains()) {
-    const pm::Geomorph& g = *d.morph;
-    domain_meshes_.push_back(make_mesh(g.positions(), g.normals(), g.joints(), g.weights(), d.lod->indices(), d.face_level));
-    d.lod->clear_dirty();
-    d.morph->clear_dirty();
+unsigned Renderer::texture(const pm::EncodedImage& image, const pm::TextureRef& ref, bool srgb) {
+  int w = 0, h = 0, n = 0;
+  stbi_uc* px = image.bytes.empty() ? nullptr : stbi_load_from_memory(image.bytes.data(), int(image.bytes.size()), &w, &h, &n, 4);
+  if (!px) {
+    std::fprintf(stderr, "pmview: image '%s' not decoded (%s); drawn without it\n", image.name.c_str(),
+                 image.bytes.empty() ? "no bytes" : stbi_failure_reason());
+    return 0;
   }
-  for (int i : model.plain_primitives()) {
-    const pm::Primitive& p = model.scene().primitives[std::size_t(i)];
-    plain_meshes_.push_back(make_mesh(p.positions, p.normals, p.joints, p.weights, p.indices, {}));
+  unsigned t = 0;
+  glGenTextures(1, &t);
+  glBindTexture(GL_TEXTURE_2D, t);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage2D(GL_TEXTURE_2D, 0, srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, px);
+  stbi_image_free(px);
+  glGenerateMipmap(GL_TEXTURE_2D);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, ref.mag_filter ? ref.mag_filter : GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, ref.min_filter ? ref.min_filter : GL_LINEAR_MIPMAP_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, ref.wrap_s);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, ref.wrap_t);
+  textures_.push_back(t);
+  return t;
+}
+
+void Renderer::upload_materials(const pm::Scene& scene) {
+  pm::SceneMaterials sm = pm::scene_materials(scene);
+  for (pm::Material& m : sm.materials) {
+    GpuMaterial g;
+    const pm::TextureRef* refs[5] = {&m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture, &m.occlusion_texture,
+                                     &m.emissive_texture};
+    for (int k = 0; k < 5; ++k)
+      if (refs[k]->present()) g.textures[k] = texture(sm.images[std::size_t(refs[k]->image)], *refs[k], k == 0 || k == 4);
+    g.m = std::move(m);
+    materials_.push_back(std::move(g));
   }
 }
 
-void Renderer::sync(ViewModel& model) {
-  for (std::size_t k = 0; k < model.domains().size(); ++k) {
-    DomainView& d = model.domains()[k];
-    Mesh& m = domain_meshes_[k];
-    pm::LodState::Range r = d.lod->dirty();
-    if (r.begin != r.end) {
-      glBindBuffer(GL_COPY_WRITE_BUFFER, m.indices);
-      glBufferSubData(GL_COPY_WRITE_BUFFER, GLintptr(r.begin * 4), GLsizeiptr((r.end - r.begin) * 4), d.lod->indices().data() + r.begin);
+void Renderer::upload(const std::vector<ViewModel*>& models) {
+  free_all();
+  if (models.empty()) return;
+  upload_materials(models[0]->scene());
+  // Vertex buffers of the static PM arrays, shared by every instance that has no Geomorph.
+  std::vector<int> shared(models[0]->domains().size(), -1), shared_plain(models[0]->plain_primitives().size(), -1);
+  for (ViewModel* model : models) {
+    Instance in;
+    in.model = model;
+    for (std::size_t k = 0; k < model->domains().size(); ++k) {
+      const DomainView& d = model->domains()[k];
+      int v = -1;
+      if (d.morph) {
+        const pm::Geomorph& g = *d.morph;
+        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs);
+        d.morph->clear_dirty();
+      } else {
+        if (shared[k] < 0) shared[k] = make_vertices(d.pm->positions, d.pm->normals, d.pm->joints, d.pm->weights, d.pm->uvs);
+        v = shared[k];
+      }
+      in.domains.push_back(make_mesh(v, d.lod->indices(), d.face_level));
       d.lod->clear_dirty();
     }
-    pm::LodState::Range w = d.morph->dirty();
-    if (w.begin != w.end) {
-      const pm::Geomorph& g = *d.morph;
-      auto sub = [&](unsigned buffer, const void* base, std::size_t stride) {
-        if (!buffer) return;
-        glBindBuffer(GL_COPY_WRITE_BUFFER, buffer);
-        glBufferSubData(GL_COPY_WRITE_BUFFER, GLintptr(w.begin * stride), GLsizeiptr((w.end - w.begin) * stride),
-                        static_cast<const char*>(base) + w.begin * stride);
-      };
-      sub(m.positions, g.positions().data(), sizeof(glm::vec3));
-      sub(m.normals, g.normals().data(), sizeof(glm::vec3));
-      sub(m.joints, g.joints().data(), sizeof(pm::JointSet));
-      sub(m.weights, g.weights().data(), sizeof(pm::WeightSet));
-      d.morph->clear_dirty();
+    for (std::size_t k = 0; k < model->plain_primitives().size(); ++k) {
+      const pm::Primitive& p = model->scene().primitives[std::size_t(model->plain_primitives()[k])];
+      if (shared_plain[k] < 0) shared_plain[k] = make_vertices(p.positions, p.normals, p.joints, p.weights, p.uvs);
+      in.plain.push_back(make_mesh(shared_plain[k], p.indices, {}));
+    }
+    instances_.push_back(std::move(in));
+  }
+}
+
+std::size_t Renderer::instance_bytes(std::size_t i) const {
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < instances_[i].domains.size(); ++k) {
+    const Mesh& m = instances_[i].domains[k];
+    n += m.bytes;
+    if (instances_[i].model->domains()[k].morph) n += vertices_[std::size_t(m.vertices)].bytes;
+  }
+  for (const Mesh& m : instances_[i].plain) n += m.bytes;
+  return n;
+}
+
+std::size_t Renderer::shared_bytes() const {
+  std::size_t n = 0;
+  std::vector<uint8_t> owned(vertices_.size(), 0);
+  for (const Instance& in : instances_)
+    for (std::size_t k = 0; k < in.domains.size(); ++k)
+      if (in.model->domains()[k].morph) owned[std::size_t(in.domains[k].vertices)] = 1;
+  for (std::size_t v = 0; v < vertices_.size(); ++v)
+    if (!owned[v]) n += vertices_[v].bytes;
+  return n;
+}
+
+void Renderer::sync() {
+  for (Instance& in : instances_) {
+    for (std::size_t k = 0; k < in.domains.size(); ++k) {
+      DomainView& d = in.model->domains()[k];
+      Mesh& m = in.domains[k];
+      pm::LodState::Range r = d.lod->dirty();
+      if (r.begin != r.end) {
+        glBindBuffer(GL_COPY_WRITE_BUFFER, m.indices);
+        glBufferSubData(GL_COPY_WRITE_BUFFER, GLintptr(r.begin * 4), GLsizeiptr((r.end - r.begin) * 4), d.lod->indices().data() + r.begin);
+        d.lod->clear_dirty();
+      }
+      if (!d.morph) continue;
+      pm::LodState::Range w = d.morph->dirty();
+      if (w.begin != w.end) {
+        const pm::Geomorph& g = *d.morph;
+        const Vertices& v = vertices_[std::size_t(m.vertices)];
+        auto sub = [&](unsigned buffer, const void* base, std::size_t stride) {
+          if (!buffer) return;
+          glBindBuffer(GL_COPY_WRITE_BUFFER, buffer);
+          glBufferSubData(GL_COPY_WRITE_BUFFER, GLintptr(w.begin * stride), GLsizeiptr((w.end - w.begin) * stride),
+                          static_cast<const char*>(base) + w.begin * stride);
+        };
+        sub(v.positions, g.positions().data(), sizeof(glm::vec3));
+        sub(v.normals, g.normals().data(), sizeof(glm::vec3));
+        sub(v.joints, g.joints().data(), sizeof(pm::JointSet));
+        sub(v.weights, g.weights().data(), sizeof(pm::WeightSet));
+        d.morph->clear_dirty();
+      }
     }
   }
 }
 
 void Renderer::set_face_values(std::size_t domain, const std::vector<float>& values) {
-  glBindBuffer(GL_TEXTURE_BUFFER, domain_meshes_[domain].face_buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, instances_.at(0).domains.at(domain).face_buffer);
   glBufferSubData(GL_TEXTURE_BUFFER, 0, GLsizeiptr(values.size() * 4), values.data());
 }
 
@@ -211,65 +342,156 @@ void Renderer::set_palette(const std::vector<glm::mat4>& joints) {
   if (!joints.empty()) glBufferSubData(GL_TEXTURE_BUFFER, 0, GLsizeiptr(joints.size() * sizeof(glm::mat4)), joints.data());
 }
 
-double Renderer::draw(const ViewModel& model, const Camera& camera, const DrawOptions& o, int width, int height) {
-  glViewport(0, 0, width, height);
-  glClearColor(o.background.r, o.background.g, o.background.b, o.background.a);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+// Material uniforms and textures; culls back faces of single-sided materials in material mode.
+void Renderer::bind_material(int material, bool material_mode) {
+  static const pm::Material kDefault;
+  const GpuMaterial* g = material >= 0 && material < int(materials_.size()) ? &materials_[std::size_t(material)] : nullptr;
+  const pm::Material& m = g ? g->m : kDefault;
+  auto u = [&](const char* name) {
+    auto it = material_uniforms_.find(name);
+    if (it == material_uniforms_.end()) it = material_uniforms_.emplace(name, glGetUniformLocation(program_, name)).first;
+    return it->second;
+  };
+  glUniform4fv(u("u_base_color"), 1, glm::value_ptr(m.base_color));
+  glUniform2f(u("u_metal_rough"), m.metallic, m.roughness);
+  glUniform3fv(u("u_emissive"), 1, glm::value_ptr(m.emissive));
+  glUniform1f(u("u_normal_scale"), m.normal_scale);
+  glUniform1f(u("u_occlusion_strength"), m.occlusion_strength);
+  glUniform1i(u("u_alpha_mode"), int(m.alpha_mode));
+  glUniform1f(u("u_alpha_cutoff"), m.alpha_cutoff);
+  const pm::TextureRef* refs[5] = {&m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture, &m.occlusion_texture,
+                                   &m.emissive_texture};
+  int present = 0;
+  for (int k = 0; k < 5; ++k) {
+    glActiveTexture(GLenum(GL_TEXTURE0 + kMaterialTextures + k));
+    unsigned t = g ? g->textures[k] : 0;
+    glBindTexture(GL_TEXTURE_2D, t);
+    if (t) present |= 1 << k;
+  }
+  glActiveTexture(GL_TEXTURE0);
+  glUniform1i(u("u_textures"), present);
+  glm::mat3 tr[5];
+  for (int k = 0; k < 5; ++k) tr[k] = refs[k]->transform;
+  glUniformMatrix3fv(u("u_uv_transform"), 5, GL_FALSE, glm::value_ptr(tr[0]));
+  if (material_mode && !m.double_sided)
+    glEnable(GL_CULL_FACE);
+  else
+    glDisable(GL_CULL_FACE);
+}
+
+glm::ivec4 Renderer::viewport(const DrawOptions& o, int width, int height) const {
+  glm::ivec4 vp = o.viewport.z > 0 ? o.viewport : glm::ivec4(0, 0, width, height);
+  glViewport(vp.x, vp.y, vp.z, vp.w);
+  return vp;
+}
+
+void Renderer::set_camera(const Camera& camera, glm::ivec4 vp, float radius) {
+  glm::mat4 view = camera.view(), proj = camera.proj(float(vp.z) / float(std::max(1, vp.w)), radius);
+  glUniformMatrix4fv(u_view_, 1, GL_FALSE, glm::value_ptr(view));
+  glUniformMatrix4fv(u_proj_, 1, GL_FALSE, glm::value_ptr(proj));
+  // The key light comes from the upper left of the viewer (it follows the camera, so every side
+  // of the model can be lit); the hemisphere's sky is world up. Both in view space.
+  glm::vec3 light = glm::normalize(glm::vec3(-0.5f, 0.75f, 0.45f));
+  glUniform3fv(u_light_dir_, 1, glm::value_ptr(light));
+  glm::vec3 up = glm::normalize(glm::mat3(view) * glm::vec3(0, 1, 0));
+  glUniform3fv(u_up_, 1, glm::value_ptr(up));
+}
+
+double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int height) {
+  glm::ivec4 vp = viewport(o, width, height);
+  if (o.clear) {
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(vp.x, vp.y, vp.z, vp.w);
+    glClearColor(o.background.r, o.background.g, o.background.b, o.background.a);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glDisable(GL_SCISSOR_TEST);
+  }
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glDisable(GL_CULL_FACE);
   glBeginQuery(GL_TIME_ELAPSED, query_);
   glUseProgram(program_);
-  glm::mat4 view = camera.view(), proj = camera.proj(float(width) / float(std::max(1, height)), model.radius());
-  glUniformMatrix4fv(u_view_, 1, GL_FALSE, glm::value_ptr(view));
-  glUniformMatrix4fv(u_proj_, 1, GL_FALSE, glm::value_ptr(proj));
-  glUniform1i(u_palette_, 0);
-  glUniform1i(u_face_value_, 1);
+  float radius = 0;
+  for (const Instance& in : instances_)
+    radius = std::max(radius, glm::length(in.model->center() + in.model->offset() - camera.target) + in.model->radius());
+  set_camera(camera, vp, radius);
+  glUniform1i(u_palette_, kPalette);
+  glUniform1i(u_face_value_, kFaceValues);
   glUniform1i(u_heat_, o.heat_joint);
-  glActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
-  const pm::Scene& s = model.scene();
-  auto pass = [&](int mode, glm::vec4 color) {
+  const bool material_mode = o.shading == Shading::kMaterial;
+  // Opaque and masked primitives first, then blended ones without depth writes.
+  auto pass = [&](int mode, glm::vec4 color, int blend_pass) {
     glUniform1i(u_mode_, mode);
     glUniform4fv(u_color_, 1, glm::value_ptr(color));
-    auto draw_range = [&](const Mesh& m, const pm::Primitive& sp, std::size_t first_face, std::size_t faces) {
-      glm::mat4 node = sp.node >= 0 ? model.node_globals()[std::size_t(sp.node)] : glm::mat4(1);
-      if (sp.skin >= 0) set_palette(model.palette(sp.skin));
-      glUniform1i(u_skinned_, sp.skin >= 0 ? 1 : 0);
-      glm::mat4 mm = sp.skin >= 0 ? glm::mat4(1) : node;
-      glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(mm));
-      glUniform1i(u_face_begin_, int(first_face));
-      glActiveTexture(GL_TEXTURE1);
-      glBindTexture(GL_TEXTURE_BUFFER, m.face_texture);
-      glActiveTexture(GL_TEXTURE0);
-      glBindVertexArray(m.vao);
-      glDrawElements(GL_TRIANGLES, GLsizei(3 * faces), GL_UNSIGNED_INT, reinterpret_cast<void*>(3 * 4 * first_face));
-    };
-    for (std::size_t k = 0; k < model.domains().size(); ++k) {
-      const DomainView& d = model.domains()[k];
-      for (std::size_t p = 0; p < d.pm->primitives.size(); ++p) {
-        if (d.scene_primitive[p] < 0) continue;
-        pm::Primitive sp = pm::Primitive{};
-        const pm::Primitive& src = s.primitives[std::size_t(d.scene_primitive[p])];
-        sp.skin = d.pm->skin;
-        sp.node = src.node;
-        draw_range(domain_meshes_[k], sp, d.pm->primitives[p].face_begin, d.lod->active_faces(p));
+    for (std::size_t i = 0; i < instances_.size(); ++i) {
+      if (o.only_instance >= 0 && int(i) != o.only_instance) continue;
+      if (mode == 7 && i > 0) break;
+      const Instance& in = instances_[i];
+      const ViewModel& model = *in.model;
+      const pm::Scene& s = model.scene();
+      const glm::mat4 place = glm::translate(glm::mat4(1), model.offset());
+      bool palette_set = false;
+      auto draw_range = [&](const Mesh& m, const pm::Primitive& sp, int skin, std::size_t first_face, std::size_t faces) {
+        if (faces == 0) return;
+        bool blended = sp.material >= 0 && sp.material < int(materials_.size()) &&
+                       materials_[std::size_t(sp.material)].m.alpha_mode == pm::AlphaMode::kBlend;
+        if (blend_pass >= 0 && int(blended && material_mode) != blend_pass) return;
+        glm::mat4 node = sp.node >= 0 ? model.node_globals()[std::size_t(sp.node)] : glm::mat4(1);
+        if (skin >= 0 && !palette_set) set_palette(model.palette(skin)), palette_set = true;
+        glUniform1i(u_skinned_, skin >= 0 ? 1 : 0);
+        glm::mat4 mm = place * (skin >= 0 ? glm::mat4(1) : node);
+        glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(mm));
+        glUniform1i(u_face_begin_, int(first_face));
+        bind_material(sp.material, material_mode);
+        glActiveTexture(GL_TEXTURE0 + kFaceValues);
+        glBindTexture(GL_TEXTURE_BUFFER, m.face_texture);
+        glActiveTexture(GL_TEXTURE0 + kPalette);
+        glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
+        glBindVertexArray(m.vao);
+        glDrawElements(GL_TRIANGLES, GLsizei(3 * faces), GL_UNSIGNED_INT, reinterpret_cast<void*>(3 * 4 * first_face));
+      };
+      for (std::size_t k = 0; k < model.domains().size(); ++k) {
+        const DomainView& d = model.domains()[k];
+        palette_set = false;
+        for (std::size_t p = 0; p < d.pm->primitives.size(); ++p) {
+          if (d.scene_primitive[p] < 0) continue;
+          const pm::Primitive& src = s.primitives[std::size_t(d.scene_primitive[p])];
+          draw_range(in.domains[k], src, d.pm->skin, d.pm->primitives[p].face_begin, d.lod->active_faces(p));
+        }
       }
-    }
-    for (std::size_t k = 0; k < plain_meshes_.size(); ++k) {
-      const pm::Primitive& sp = s.primitives[std::size_t(model.plain_primitives()[k])];
-      draw_range(plain_meshes_[k], sp, 0, sp.indices.size() / 3);
+      for (std::size_t k = 0; k < in.plain.size(); ++k) {
+        const pm::Primitive& sp = s.primitives[std::size_t(model.plain_primitives()[k])];
+        palette_set = false;
+        draw_range(in.plain[k], sp, sp.skin, 0, sp.indices.size() / 3);
+      }
     }
   };
   if (o.wireframe) {
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 1.0f);
   }
-  pass(int(o.shading), o.color);
+  pass(int(o.shading), o.color, material_mode ? 0 : -1);
+  if (material_mode) {
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    pass(int(o.shading), o.color, 1);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+  }
+  glDisable(GL_CULL_FACE);
+  if (o.highlight) {  // over the surface just drawn
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthFunc(GL_LEQUAL);
+    pass(7, glm::vec4(1), -1);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+  }
   if (o.wireframe) {
     glDisable(GL_POLYGON_OFFSET_FILL);
     glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
-    pass(5, glm::vec4(0.05f, 0.05f, 0.05f, 1.0f));
+    pass(5, glm::vec4(0.05f, 0.05f, 0.05f, 1.0f), -1);
     glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
   }
   glBindVertexArray(0);
@@ -279,19 +501,41 @@ double Renderer::draw(const ViewModel& model, const Camera& camera, const DrawOp
   return double(ns) * 1e-6;
 }
 
+void Renderer::draw_lines(const Camera& camera, const std::vector<glm::vec3>& points, glm::vec4 color, const DrawOptions& o,
+                          int width, int height) {
+  if (points.empty() || instances_.empty()) return;
+  glm::ivec4 vp = viewport(o, width, height);
+  glDisable(GL_DEPTH_TEST);
+  glUseProgram(program_);
+  const ViewModel& model = *instances_[0].model;
+  set_camera(camera, vp, glm::length(model.center() - camera.target) + model.radius());
+  glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(glm::mat4(1)));
+  glUniform1i(u_skinned_, 0);
+  glUniform1i(u_mode_, 5);
+  glUniform4fv(u_color_, 1, glm::value_ptr(color));
+  glBindVertexArray(line_vao_);
+  glBindBuffer(GL_ARRAY_BUFFER, line_buffer_);
+  glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(points.size() * sizeof(glm::vec3)), points.data(), GL_STREAM_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  glDrawArrays(GL_LINES, 0, GLsizei(points.size()));
+  glBindVertexArray(0);
+  glEnable(GL_DEPTH_TEST);
+}
+
 void Renderer::finish() const { glFinish(); }
 
-std::vector<uint8_t> Renderer::read_pixels(int width, int height) const {
+std::vector<uint8_t> Renderer::read_pixels(int width, int height, int x, int y) const {
   std::vector<uint8_t> px(std::size_t(width) * std::size_t(height) * 4);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, px.data());
+  glReadPixels(x, y, width, height, GL_RGBA, GL_UNSIGNED_BYTE, px.data());
   const std::size_t row = std::size_t(width) * 4;
   for (int y = 0; y < height / 2; ++y) std::swap_ranges(px.begin() + y * row, px.begin() + (y + 1) * row, px.end() - (y + 1) * row);
   return px;
 }
 
 std::vector<uint32_t> Renderer::read_indices(std::size_t domain) const {
-  const Mesh& m = domain_meshes_[domain];
+  const Mesh& m = instances_.at(0).domains.at(domain);
   std::vector<uint32_t> out(m.index_count);
   glBindBuffer(GL_COPY_READ_BUFFER, m.indices);
   glGetBufferSubData(GL_COPY_READ_BUFFER, 0, GLsizeiptr(out.size() * 4), out.data());

@@ -1,14 +1,18 @@
-// One GL 3.3 core renderer for the window and the headless context: uploads a ViewModel's meshes,
-// keeps their index and (geomorphed) vertex buffers in step through dirty ranges, draws them
-// with GPU skinning, and times the draw with GL timer queries.
+// One GL 3.3 core renderer for the window and the headless context: uploads ViewModels' meshes
+// and materials, keeps their index and (geomorphed) vertex buffers in step through dirty ranges,
+// draws them with GPU skinning and glTF metallic-roughness shading, and times the draw with GL
+// timer queries. A crowd is a list of ViewModels over one container: the instances without a
+// Geomorph share one vertex buffer per domain and own only their index buffers.
 #pragma once
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include "context.h"
+#include "pm/materials.h"
 #include "view_model.h"
 
 namespace pmview {
@@ -18,19 +22,30 @@ struct Camera {
   float distance = 1;  // model units from target
   float yaw = 0.0f, pitch = 0.15f;  // radians
   float fovy = 0.785398f;
+  glm::vec2 pan{0};  // screen-space shift of the target, model units (right, up)
   glm::vec3 eye() const;
+  glm::vec3 look_at() const;  // target moved by pan
   glm::mat4 view() const;
   glm::mat4 proj(float aspect, float radius) const;  // near/far fitted to a sphere of radius at target
 };
 
-enum class Shading { kShaded = 0, kFacets = 1, kSilhouette = 2, kFaceLevel = 3, kHeat = 4 };
+// kMaterial: the file's glTF materials (the default); kShaded: one colour, vertex normals;
+// kFacets: one colour, facet normals; kSilhouette: flat; kFaceLevel: colour by vanishing level;
+// kHeat: one joint's weight.
+enum class Shading { kShaded = 0, kFacets = 1, kSilhouette = 2, kFaceLevel = 3, kHeat = 4, kMaterial = 6 };
 
 struct DrawOptions {
-  Shading shading = Shading::kShaded;
+  Shading shading = Shading::kMaterial;
   bool wireframe = false;  // overlay
   int heat_joint = -1;
   glm::vec4 color{0.8f, 0.78f, 0.72f, 1.0f};
   glm::vec4 background{0.12f, 0.12f, 0.14f, 1.0f};
+  bool clear = true;
+  glm::ivec4 viewport{0};  // x, y, w, h (GL, from the bottom left); w == 0: the whole framebuffer
+  int only_instance = -1;  // draw just this uploaded model (A/B), -1 all
+  // Overlay the face values >= 2 of the first model (ViewModel's collapse highlight: 2 the faces
+  // the next collapse removes, red; 3 the faces whose corners it moves, orange) on any shading.
+  bool highlight = false;
 };
 
 class Renderer {
@@ -42,39 +57,69 @@ class Renderer {
 
   // Loads GL through `context` (current) and compiles the shaders; false with *error on failure.
   bool init(const GlContext& context, std::string* error);
-  // Creates the buffers of every mesh of `model` (which must outlive the next upload()).
-  void upload(const ViewModel& model);
+  // Creates the buffers of every mesh of the models and the textures of their materials (models
+  // must outlive the next upload(); all share the first one's container).
+  void upload(const std::vector<ViewModel*>& models);
+  void upload(ViewModel& model) { upload(std::vector<ViewModel*>{&model}); }
   // Writes what changed since the last sync (index and geomorph dirty ranges) and clears them.
-  void sync(ViewModel& model);
-  // Clears and draws the model as posed. Returns the GPU time of the draw in ms (timer query;
-  // waits for it).
-  double draw(const ViewModel& model, const Camera& camera, const DrawOptions& options, int width, int height);
+  void sync();
+  // Clears and draws the uploaded models as posed, each at its offset(). Returns the GPU time of
+  // the draw in ms (timer query; waits for it).
+  double draw(const Camera& camera, const DrawOptions& options, int width, int height);
   // Waits until the GL has finished every command (for wall-clock draw times: llvmpipe's timer
   // queries can miss the deferred rasterisation).
   void finish() const;
-  // Per-face values (ViewModel::DomainView::face_level layout) of domain d, for highlights.
+  // Per-face values (ViewModel::DomainView::face_level layout) of domain d of the first model.
   void set_face_values(std::size_t domain, const std::vector<float>& values);
+  // Lines in world space (the skeleton overlay), drawn over the model without depth test.
+  void draw_lines(const Camera& camera, const std::vector<glm::vec3>& points, glm::vec4 color, const DrawOptions& options,
+                  int width, int height);
 
-  // RGBA8 pixels of the current framebuffer, top row first.
-  std::vector<uint8_t> read_pixels(int width, int height) const;
-  // The live index buffer of domain d as the GPU holds it (tests).
+  // RGBA8 pixels of the current framebuffer (a w x h box from GL's x, y), top row first.
+  std::vector<uint8_t> read_pixels(int width, int height, int x = 0, int y = 0) const;
+  // The live index buffer of domain d of the first model as the GPU holds it (tests).
   std::vector<uint32_t> read_indices(std::size_t domain) const;
+  // Bytes of GL buffers owned by model i alone (index buffers, and vertex buffers unless shared).
+  std::size_t instance_bytes(std::size_t i) const;
+  std::size_t shared_bytes() const;  // vertex buffers shared by instances without a Geomorph
 
  private:
-  struct Mesh {
-    unsigned vao = 0, positions = 0, normals = 0, joints = 0, weights = 0, indices = 0;
-    unsigned face_buffer = 0, face_texture = 0;
-    std::size_t index_count = 0;
+  struct Vertices {  // one domain's (or plain primitive's) vertex attributes
+    unsigned positions = 0, normals = 0, joints = 0, weights = 0, uvs = 0;
+    std::size_t bytes = 0;
   };
-  Mesh make_mesh(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
-                 const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                 const std::vector<uint32_t>& indices, const std::vector<float>& face_values);
-  void free_mesh(Mesh& m);
+  struct Mesh {
+    unsigned vao = 0, indices = 0, face_buffer = 0, face_texture = 0;
+    int vertices = -1;  // into vertices_
+    std::size_t index_count = 0, bytes = 0;
+  };
+  struct Instance {
+    ViewModel* model = nullptr;
+    std::vector<Mesh> domains, plain;
+  };
+  struct GpuMaterial {
+    pm::Material m;
+    unsigned textures[5] = {0, 0, 0, 0, 0};  // base colour, metallic-roughness, normal, occlusion, emissive
+  };
+  int make_vertices(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
+                    const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
+                    const std::vector<glm::vec2>& uvs);
+  Mesh make_mesh(int vertices, const std::vector<uint32_t>& indices, const std::vector<float>& face_values);
+  void free_all();
+  void upload_materials(const pm::Scene& scene);
+  unsigned texture(const pm::EncodedImage& image, const pm::TextureRef& ref, bool srgb);
+  void bind_material(int material, bool material_mode);
   void set_palette(const std::vector<glm::mat4>& joints);
-  unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0;
+  glm::ivec4 viewport(const DrawOptions& o, int width, int height) const;
+  void set_camera(const Camera& camera, glm::ivec4 viewport, float radius);
+  unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0, line_vao_ = 0, line_buffer_ = 0;
   int u_palette_ = -1, u_skinned_ = -1, u_model_ = -1, u_view_ = -1, u_proj_ = -1, u_heat_ = -1, u_mode_ = -1, u_color_ = -1,
-      u_face_value_ = -1, u_face_begin_ = -1;
-  std::vector<Mesh> domain_meshes_, plain_meshes_;
+      u_face_value_ = -1, u_face_begin_ = -1, u_light_dir_ = -1, u_up_ = -1;
+  std::vector<Vertices> vertices_;
+  std::vector<Instance> instances_;
+  std::vector<GpuMaterial> materials_;
+  std::vector<unsigned> textures_;
+  std::map<std::string, int> material_uniforms_;  // locations, looked up once
   bool ready_ = false;
 };
 

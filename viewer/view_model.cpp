@@ -8,12 +8,19 @@
 namespace pmview {
 
 ViewModel::ViewModel(pm::Container container, float geomorph_seconds)
-    : c_(std::make_unique<pm::Container>(std::move(container))), geomorph_seconds_(geomorph_seconds) {
+    : c_(std::make_shared<pm::Container>(std::move(container))), geomorph_seconds_(geomorph_seconds) {
   init();
 }
 
-ViewModel::ViewModel(pm::Scene scene) : c_(std::make_unique<pm::Container>()) {
-  c_->scene = std::move(scene);
+ViewModel::ViewModel(pm::Scene scene) {
+  auto c = std::make_shared<pm::Container>();
+  c->scene = std::move(scene);
+  c_ = std::move(c);
+  init();
+}
+
+ViewModel::ViewModel(std::shared_ptr<const pm::Container> container, float geomorph_seconds)
+    : c_(std::move(container)), geomorph_seconds_(geomorph_seconds) {
   init();
 }
 
@@ -24,7 +31,7 @@ void ViewModel::init() {
     DomainView d;
     d.pm = &pm;
     d.lod = std::make_unique<pm::LodState>(pm);
-    d.morph = std::make_unique<pm::Geomorph>(pm, *d.lod, pm::GeomorphOptions{geomorph_seconds_});
+    if (geomorph_seconds_ >= 0) d.morph = std::make_unique<pm::Geomorph>(pm, *d.lod, pm::GeomorphOptions{geomorph_seconds_});
     for (const pm::PmPrimitive& pp : pm.primitives) {
       int found = -1;
       for (std::size_t i = 0; i < s.primitives.size(); ++i)
@@ -74,6 +81,21 @@ void ViewModel::set_node_globals(std::vector<glm::mat4> globals) {
   for (std::size_t k = 0; k < palettes_.size(); ++k) palettes_[k] = pm::joint_matrices(c_->scene, int(k), globals_);
 }
 
+namespace {
+// The smallest chain level at or above `level` (the chain's levels: for each fraction f the
+// smallest level with at least f * finest triangles, and the finest level).
+std::size_t chain_level(const pm::ProgressiveMesh& pm, const std::vector<float>& fractions, std::size_t level) {
+  std::size_t best = pm.vsplit_count();
+  const std::size_t base = pm.base_face_count();
+  for (float f : fractions) {
+    std::size_t l = 0;
+    while (l < pm.vsplit_count() && double(base + pm.face_offsets[l]) < double(f) * double(pm.face_count())) ++l;
+    if (l >= level) best = std::min(best, l);
+  }
+  return best;
+}
+}  // namespace
+
 std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt) {
   std::size_t total_faces = 0;
   for (const DomainView& d : domains_) total_faces += d.pm->face_count();
@@ -87,19 +109,23 @@ std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt
       case LodMode::kTriangles:
         target = pm::level_for_triangles(pm, std::size_t(double(o.value) * double(pm.face_count()) / double(std::max<std::size_t>(1, total_faces))));
         break;
-      case LodMode::kAuto: target = pm::select_level(pm, distance, o.select, d.morph->target()); break;
+      case LodMode::kAuto: target = pm::select_level(pm, distance, o.select, d.morph ? d.morph->target() : d.lod->level()); break;
+      case LodMode::kChain: target = chain_level(pm, o.chain, pm::select_level(pm, distance, o.select)); break;
     }
     std::size_t before = d.lod->level();
-    if (o.geomorph) {
-      d.morph->set_target(target);
-      d.morph->update(dt);
+    if (!d.morph) {
+      d.lod->set_level(target);
     } else {
       d.morph->set_target(target);
-      d.morph->finish();
+      if (o.geomorph && started_)
+        d.morph->update(dt);
+      else
+        d.morph->finish();
     }
     std::size_t after = d.lod->level();
     moved += after > before ? after - before : before - after;
   }
+  started_ = true;
   return moved;
 }
 

@@ -17,16 +17,20 @@ namespace pmview {
 struct DomainView {
   const pm::ProgressiveMesh* pm = nullptr;
   std::unique_ptr<pm::LodState> lod;
-  std::unique_ptr<pm::Geomorph> morph;
+  std::unique_ptr<pm::Geomorph> morph;  // null for a crowd instance: levels pop, vertices are shared
   std::vector<int> scene_primitive;  // per PmPrimitive: index into scene.primitives
   std::vector<float> face_level;     // per face slot: -1 base, else (split + 1) / vsplit_count
 };
 
-enum class LodMode { kAuto, kFull, kLevel, kTriangles };
+// kChain: what a discrete LOD chain (pmbuild --lods, MSFT_lod) draws at the same pixel error:
+// the auto level rounded up to the next of the chain's levels (chain fractions of the finest
+// triangle count, as the container writer picks them, plus the finest level).
+enum class LodMode { kAuto, kFull, kLevel, kTriangles, kChain };
 
 struct LodSettings {
   LodMode mode = LodMode::kAuto;
   std::size_t value = 0;  // level (kLevel) or triangle budget (kTriangles)
+  std::vector<float> chain;  // kChain: fractions of the finest triangle count
   pm::SelectOptions select;
   bool geomorph = true;
 };
@@ -36,6 +40,10 @@ class ViewModel {
   // A container (PM domains refine and coarsen) or a plain scene (every primitive drawn as is).
   explicit ViewModel(pm::Container container, float geomorph_seconds = 0.3f);
   explicit ViewModel(pm::Scene scene);
+  // Another instance of a loaded model (a crowd): the container is shared; geomorph_seconds < 0
+  // gives no Geomorph (levels pop; the renderer then shares the vertex buffers).
+  ViewModel(std::shared_ptr<const pm::Container> container, float geomorph_seconds);
+  std::shared_ptr<const pm::Container> shared_container() const { return c_; }
 
   const pm::Scene& scene() const { return c_->scene; }
   const pm::Container& container() const { return *c_; }
@@ -46,6 +54,9 @@ class ViewModel {
   // Bind-pose bounding sphere of every primitive (model units).
   glm::vec3 center() const { return center_; }
   float radius() const { return radius_; }
+  // Where the renderer places the model in the world (a crowd's grid cell).
+  glm::vec3 offset() const { return offset_; }
+  void set_offset(glm::vec3 o) { offset_ = o; }
 
   // Poses the scene: clip < 0 is the rest pose; t in seconds (clamped to the clip).
   void set_pose(int clip, float t);
@@ -65,7 +76,7 @@ class ViewModel {
 
  private:
   void init();
-  std::unique_ptr<pm::Container> c_;
+  std::shared_ptr<const pm::Container> c_;
   std::vector<DomainView> domains_;
   std::vector<int> plain_;
   glm::vec3 center_{0};
@@ -73,6 +84,8 @@ class ViewModel {
   std::vector<glm::mat4> globals_;
   std::vector<std::vector<glm::mat4>> palettes_;
   float geomorph_seconds_ = 0.3f;
+  glm::vec3 offset_{0};
+  bool started_ = false;  // the first update jumps to its level (no geomorph up from the base mesh)
 };
 
 }  // namespace pmview

@@ -1,14 +1,25 @@
-// The windowed viewer: GLFW (OpenGL 3.3 core) + the Dear ImGui inspector.
+// The windowed viewer: GLFW (OpenGL 3.3 core) + the Dear ImGui inspector docked on the right.
+#include <glad/gl.h>  // before GLFW, which would include the system GL header
+#define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 #include <imgui.h>
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
 
 #include "app.h"
+#include "inspector.h"
+#include "overlays.h"
+#include "pm/build.h"
+#include "pm/container.h"
 #include "pm/poses.h"
 
 namespace pmview {
@@ -34,29 +45,124 @@ class GlfwContext final : public GlContext {
   GLFWwindow* w_;
 };
 
-struct State {
-  Camera cam;
-  bool drag_orbit = false, drag_dolly = false;
+struct Input {
   double mx = 0, my = 0;
   float wheel = 0;
+  std::vector<std::string> dropped;  // files dropped on the window since the last frame
 };
 
-// Face values marking the next collapse: the faces it removes (2) and the faces whose corners it
-// moves (3), over the colour-by-level values.
-std::vector<float> collapse_highlight(const DomainView& d) {
-  std::vector<float> v = d.face_level;
-  std::size_t L = d.lod->level();
-  if (L == 0) return v;
-  const pm::ProgressiveMesh& pm = *d.pm;
-  for (uint32_t c = pm.corner_offsets[L - 1]; c < pm.corner_offsets[L]; ++c) v[pm.corners[c].corner / 3] = 3.0f;
-  // Faces of split L-1 are the last slots of their primitives.
-  std::vector<uint32_t> live(pm.primitives.size());
-  for (std::size_t p = 0; p < live.size(); ++p) live[p] = d.lod->active_faces(p);
-  for (uint32_t f = pm.face_offsets[L]; f-- > pm.face_offsets[L - 1];) {
-    int p = pm.primitive_of_wedge(pm.face_wedges[3 * f]);
-    v[pm.primitives[std::size_t(p)].face_begin + --live[std::size_t(p)]] = 2.0f;
+// Builds a plain glTF's progressive meshes on a worker thread through the library and writes
+// them to a temporary container, which the window then opens like any other.
+class Builder {
+ public:
+  ~Builder() {
+    if (thread_.joinable()) thread_.join();
   }
-  return v;
+  void start(pm::Scene scene, std::string out) {
+    if (thread_.joinable()) thread_.join();
+    done_ = false;
+    progress_ = 0;
+    out_ = std::move(out);
+    thread_ = std::thread([this, s = std::move(scene)] {
+      auto t0 = std::chrono::steady_clock::now();
+      pm::BuildOptions bo;
+      bo.progress = [this](std::size_t done, std::size_t most) { progress_ = most ? float(double(done) / double(most)) : 0.0f; };
+      auto r = pm::build_progressive_meshes(s, bo);
+      std::string message;
+      if (!r) {
+        message = "build failed: " + r.error().message;
+      } else if (auto w = pm::write_container(s, *r, out_); !w) {
+        message = "cannot write the built container: " + w.error().message;
+      } else {
+        char buf[128];
+        std::snprintf(buf, sizeof buf, "built a progressive mesh in %.1f s",
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        message = buf;
+      }
+      std::lock_guard<std::mutex> lock(m_);
+      message_ = message;
+      ok_ = bool(r) && message.rfind("built", 0) == 0;
+      done_ = true;
+    });
+  }
+  bool running() const { return thread_.joinable() && !done_; }
+  float progress() const { return progress_; }
+  // When a build has finished: true once, with its container's path (empty on failure) and a message.
+  bool finished(std::string* path, std::string* message) {
+    if (!thread_.joinable() || !done_) return false;
+    thread_.join();
+    std::lock_guard<std::mutex> lock(m_);
+    *path = ok_ ? out_ : std::string();
+    *message = message_;
+    return true;
+  }
+
+ private:
+  std::thread thread_;
+  std::atomic<bool> done_{false};
+  std::atomic<float> progress_{0};
+  std::mutex m_;
+  std::string out_, message_;
+  bool ok_ = false;
+};
+
+// One opened file: the crowd drawn (one model unless --instances) and, for A/B, the same model at
+// full detail drawn by a second renderer.
+struct Session {
+  std::string path;
+  Crowd crowd;
+  std::unique_ptr<ViewModel> reference;
+  bool plain = false;  // a glTF without the extension (drawn as is until the build finishes)
+};
+
+// Opens `path`: a container, or a plain glTF (then *plain is set and the scene is returned for
+// building). False with *error when the file cannot be read at all.
+bool open_file(const std::string& path, const Options& o, Session* s, pm::Scene* plain_scene, std::string* error) {
+  Session n;
+  n.path = path;
+  auto c = pm::load_container(path);
+  std::unique_ptr<ViewModel> m;
+  if (c) {
+    m = std::make_unique<ViewModel>(std::move(*c), o.geomorph_seconds);
+  } else {
+    auto sc = pm::load_scene(path);
+    if (!sc) {
+      *error = path + ": " + sc.error().message;
+      return false;
+    }
+    if (pm::has_container_extension(*sc)) {  // the extension is there but broken: say why
+      *error = path + ": " + c.error().message;
+      return false;
+    }
+    *plain_scene = *sc;
+    m = std::make_unique<ViewModel>(std::move(*sc));
+    n.plain = true;
+  }
+  n.reference = std::make_unique<ViewModel>(m->shared_container(), -1.0f);
+  n.crowd = make_crowd(std::move(m), o.instances);
+  *s = std::move(n);
+  return true;
+}
+
+void frame_camera(Camera* cam, const Crowd& crowd, float radii) {
+  cam->target = crowd.center;
+  cam->pan = glm::vec2(0);
+  cam->distance = radii * crowd.radius;
+}
+
+std::string temp_container_path(const std::string& source) {
+  std::error_code ec;
+  std::filesystem::path dir = std::filesystem::temp_directory_path(ec);
+  if (ec) dir = ".";
+  return (dir / ("pmview-" + std::filesystem::path(source).stem().string() + "-pm.glb")).string();
+}
+
+std::string next_screenshot_name() {
+  for (int i = 1;; ++i) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "pmview-%03d.png", i);
+    if (!std::filesystem::exists(buf)) return buf;
+  }
 }
 
 }  // namespace
@@ -78,155 +184,269 @@ int run_window(const Options& opt) {
     return 1;
   }
   glfwMakeContextCurrent(win);
-  glfwSwapInterval(1);
+  glfwSwapInterval(o.window_shot.empty() ? 1 : 0);
   GlfwContext ctx(win);
   std::string error;
-  std::unique_ptr<ViewModel> model = load_model(o.file, o.geomorph_seconds, &error);
-  Renderer r;
-  if (!model || !r.init(ctx, &error)) {
+  Session session;
+  pm::Scene plain_scene;
+  Builder builder;
+  Renderer r, ref_renderer;
+  if (!open_file(o.file, o, &session, &plain_scene, &error) || !r.init(ctx, &error) || !ref_renderer.init(ctx, &error)) {
     std::fprintf(stderr, "pmview: %s\n", error.c_str());
     glfwDestroyWindow(win);
     glfwTerminate();
     return 1;
   }
-  r.upload(*model);
+  std::string notice;
+  auto after_open = [&]() {
+    r.upload(session.crowd.list());
+    ref_renderer.upload(*session.reference);
+    if (session.plain) {
+      notice = "Plain glTF (no SKELPM_progressive_mesh): drawn as is while a progressive mesh is built.";
+      builder.start(plain_scene, temp_container_path(session.path));
+    }
+  };
+  after_open();
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;  // the panel is docked every frame: nothing to remember
   ImGui_ImplGlfw_InitForOpenGL(win, true);
   ImGui_ImplOpenGL3_Init("#version 330 core");
 
-  State st;
-  st.cam.target = model->center();
-  st.cam.distance = o.distance_a * model->radius();
-  glfwSetWindowUserPointer(win, &st);
+  Input in;
+  glfwSetWindowUserPointer(win, &in);
   glfwSetScrollCallback(win, [](GLFWwindow* w, double, double dy) {
     ImGui_ImplGlfw_ScrollCallback(w, 0, dy);
-    if (!ImGui::GetIO().WantCaptureMouse) static_cast<State*>(glfwGetWindowUserPointer(w))->wheel += float(dy);
+    if (!ImGui::GetIO().WantCaptureMouse) static_cast<Input*>(glfwGetWindowUserPointer(w))->wheel += float(dy);
+  });
+  glfwSetDropCallback(win, [](GLFWwindow* w, int count, const char** paths) {
+    auto* input = static_cast<Input*>(glfwGetWindowUserPointer(w));
+    for (int i = 0; i < count; ++i) input->dropped.push_back(paths[i]);
   });
 
-  int clip = std::max(-1, find_clip(model->scene(), o.clip));
-  float t = 0, speed = 1;
-  bool paused = false, step_mode = false;
-  DrawOptions draw;
-  draw.shading = o.shading;
-  draw.wireframe = o.wireframe;
-  int pose_index = -1;  // training pose shown (-1: animation)
-  int fixed_level = 0;
-  double last = glfwGetTime(), frame_ms = 0, draw_ms = 0;
-  std::vector<float> error_plot;
-  if (!model->domains().empty()) {
-    const pm::ProgressiveMesh& pm = *model->domains()[0].pm;
-    for (int k = 0; k < 200; ++k) error_plot.push_back(pm.vsplit_count() ? pm.errors[std::size_t(k) * pm.vsplit_count() / 200] : 0.0f);
-  }
-  auto key = [&](int k) { return glfwGetKey(win, k) == GLFW_PRESS; };
-  bool prev[512] = {};
+  Camera cam;
+  frame_camera(&cam, session.crowd, o.distance_a);
+  InspectorState ui;
+  ui.draw.shading = o.shading;
+  ui.draw.wireframe = o.wireframe;
+  ui.clip = std::max(-1, find_clip(session.crowd.models[0]->scene(), o.clip));
+  double last = glfwGetTime();
+  int frame = 0;
+  bool prev[GLFW_KEY_LAST + 1] = {};
   auto pressed = [&](int k) {
-    bool now = key(k), was = prev[k];
+    bool now = glfwGetKey(win, k) == GLFW_PRESS, was = prev[k];
     prev[k] = now;
-    return now && !was && !ImGui::GetIO().WantCaptureKeyboard;
+    return now && !was && !ImGui::GetIO().WantTextInput;
   };
+  unsigned diff_texture = 0;
   while (!glfwWindowShouldClose(win)) {
     glfwPollEvents();
     double now = glfwGetTime();
     float dt = float(now - last);
     last = now;
-    frame_ms = 0.9 * frame_ms + 0.1 * dt * 1000.0;
-    // Camera: left drag orbits, right drag and the wheel dolly.
+    ui.frame_ms = ui.frame_ms > 0 ? 0.9 * ui.frame_ms + 0.1 * dt * 1000.0 : dt * 1000.0;
+
+    // Files: a drop opens one; a finished build replaces the plain model with its PM.
+    std::string built, message;
+    if (builder.finished(&built, &message)) {
+      notice = message;
+      if (!built.empty()) {
+        Session s;
+        pm::Scene unused;
+        if (open_file(built, o, &s, &unused, &error)) {
+          s.path = session.path;
+          session = std::move(s);
+          after_open();
+          notice = message + " (" + std::to_string(session.crowd.models[0]->domains().size()) + " domains); now showing it.";
+        } else {
+          notice = error;
+        }
+      }
+    }
+    if (!in.dropped.empty()) {
+      std::string path = in.dropped.back();
+      in.dropped.clear();
+      Session s;
+      if (builder.running()) {
+        notice = "a build is running; drop again when it has finished";
+      } else if (open_file(path, o, &s, &plain_scene, &error)) {
+        session = std::move(s);
+        notice.clear();
+        after_open();
+        frame_camera(&cam, session.crowd, o.distance_a);
+        ui.clip = session.crowd.models[0]->scene().clips.empty() ? -1 : 0;
+        ui.pose_index = -1;
+        glfwSetWindowTitle(win, ("pmview " + path).c_str());
+      } else {
+        notice = error;
+      }
+      continue;
+    }
+
+    ViewModel& model = *session.crowd.models[0];
+    // Camera: left drag orbits, middle drag pans, right drag and the wheel dolly.
     double x, y;
     glfwGetCursorPos(win, &x, &y);
-    bool ui = ImGui::GetIO().WantCaptureMouse;
-    if (!ui && glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
-      st.cam.yaw -= float(x - st.mx) * 0.01f;
-      st.cam.pitch = std::clamp(st.cam.pitch + float(y - st.my) * 0.01f, -1.5f, 1.5f);
+    const bool mouse_ui = ImGui::GetIO().WantCaptureMouse;
+    if (!mouse_ui && glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
+      cam.yaw -= float(x - in.mx) * 0.01f;
+      cam.pitch = std::clamp(cam.pitch + float(y - in.my) * 0.01f, -1.5f, 1.5f);
     }
-    if (!ui && glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS) st.cam.distance *= std::exp(float(y - st.my) * 0.01f);
-    st.cam.distance *= std::exp(-0.1f * st.wheel);
-    st.cam.distance = std::clamp(st.cam.distance, 0.05f * model->radius(), 1000.0f * model->radius());
-    st.wheel = 0;
-    st.mx = x;
-    st.my = y;
-    if (pressed(GLFW_KEY_ESCAPE)) glfwSetWindowShouldClose(win, 1);
-    if (pressed(GLFW_KEY_SPACE)) paused = !paused;
-    if (pressed(GLFW_KEY_RIGHT_BRACKET) && !model->scene().clips.empty()) clip = (clip + 1) % int(model->scene().clips.size());
-    if (pressed(GLFW_KEY_LEFT_BRACKET) && !model->scene().clips.empty()) clip = clip <= 0 ? int(model->scene().clips.size()) - 1 : clip - 1;
-    if (pressed(GLFW_KEY_EQUAL)) speed *= 1.25f;
-    if (pressed(GLFW_KEY_MINUS)) speed /= 1.25f;
-    if (pressed(GLFW_KEY_L)) o.lod.mode = o.lod.mode == LodMode::kAuto ? LodMode::kLevel : o.lod.mode == LodMode::kLevel ? LodMode::kFull : LodMode::kAuto;
-    if (pressed(GLFW_KEY_G)) o.lod.geomorph = !o.lod.geomorph;
-    if (pressed(GLFW_KEY_W)) draw.wireframe = !draw.wireframe;
-    if (pressed(GLFW_KEY_C)) draw.shading = draw.shading == Shading::kFaceLevel ? Shading::kShaded : Shading::kFaceLevel;
-    if (pressed(GLFW_KEY_COMMA)) o.lod.mode = LodMode::kLevel, fixed_level = std::max(0, fixed_level - 1), step_mode = true;
-    if (pressed(GLFW_KEY_PERIOD)) o.lod.mode = LodMode::kLevel, ++fixed_level, step_mode = true;
+    if (!mouse_ui && glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS) {
+      // The point under the cursor follows it (at the target's depth).
+      float per_px = 2.0f * cam.distance * std::tan(0.5f * cam.fovy) / float(std::max(1, ctx.height()));
+      cam.pan += glm::vec2(-float(x - in.mx), float(y - in.my)) * per_px;
+    }
+    if (!mouse_ui && glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS) cam.distance *= std::exp(float(y - in.my) * 0.01f);
+    cam.distance *= std::exp(-0.1f * in.wheel);
+    cam.distance = std::clamp(cam.distance, 0.05f * model.radius(), 1000.0f * session.crowd.radius);
+    in.wheel = 0;
+    in.mx = x;
+    in.my = y;
 
-    if (!paused) t += dt * speed;
-    const auto& poses = model->container().training_poses;
-    if (pose_index >= 0 && pose_index < int(poses.size()) && !model->domains().empty() && model->domains()[0].pm->skin >= 0) {
-      const int skin = model->domains()[0].pm->skin;
-      model->set_pose(-1, 0);
-      model->set_skin_palette(skin, pm::pose_joint_matrices(model->scene(), skin, poses[std::size_t(pose_index)]));
-    } else if (clip >= 0) {
-      const pm::Clip& c = model->scene().clips[std::size_t(clip)];
-      float len = c.end - c.start;
-      model->set_pose(clip, c.start + (len > 0 ? std::fmod(t, len) : 0));
-    } else {
-      model->set_pose(-1, 0);
+    const std::size_t levels = model.domains().empty() ? 0 : model.domains()[0].pm->vsplit_count();
+    const std::size_t current = model.domains().empty() ? 0 : model.domains()[0].lod->level();
+    auto enter_fixed = [&]() {  // fixed-level mode starts where the model is now
+      if (o.lod.mode != LodMode::kLevel) ui.fixed_level = int(current);
+      o.lod.mode = LodMode::kLevel;
+    };
+    bool screenshot = false;
+    if (pressed(GLFW_KEY_ESCAPE)) glfwSetWindowShouldClose(win, 1);
+    if (pressed(GLFW_KEY_SPACE)) ui.paused = !ui.paused;
+    const int clips = int(model.scene().clips.size());
+    if (pressed(GLFW_KEY_RIGHT_BRACKET) && clips) ui.clip = (ui.clip + 1) % clips;
+    if (pressed(GLFW_KEY_LEFT_BRACKET) && clips) ui.clip = ui.clip <= 0 ? clips - 1 : ui.clip - 1;
+    if (pressed(GLFW_KEY_EQUAL)) ui.speed *= 1.25f;
+    if (pressed(GLFW_KEY_MINUS)) ui.speed /= 1.25f;
+    if (pressed(GLFW_KEY_L)) {
+      if (o.lod.mode == LodMode::kAuto)
+        enter_fixed();
+      else
+        o.lod.mode = o.lod.mode == LodMode::kLevel ? LodMode::kFull : LodMode::kAuto;
     }
-    o.lod.value = std::size_t(fixed_level);
-    int w = ctx.width(), h = ctx.height();
-    o.lod.select.viewport_height = float(h);
-    model->update_lod(o.lod, lod_distance(*model, st.cam), dt);
-    r.sync(*model);
-    if (!model->domains().empty())
-      r.set_face_values(0, step_mode ? collapse_highlight(model->domains()[0]) : model->domains()[0].face_level);
-    draw_ms = r.draw(*model, st.cam, draw, w, h);
+    if (pressed(GLFW_KEY_G)) o.lod.geomorph = !o.lod.geomorph;
+    if (pressed(GLFW_KEY_W)) ui.draw.wireframe = !ui.draw.wireframe;
+    if (pressed(GLFW_KEY_C)) ui.draw.shading = ui.draw.shading == Shading::kFaceLevel ? Shading::kMaterial : Shading::kFaceLevel;
+    if (pressed(GLFW_KEY_M)) ui.draw.shading = next_shading(ui.draw.shading);
+    if (pressed(GLFW_KEY_K)) ui.skeleton = !ui.skeleton;
+    if (pressed(GLFW_KEY_B)) ui.split = !ui.split;
+    if (pressed(GLFW_KEY_D)) ui.difference = !ui.difference;
+    if (pressed(GLFW_KEY_H)) ui.panel = !ui.panel;
+    if (pressed(GLFW_KEY_F)) frame_camera(&cam, session.crowd, 3.0f);
+    if (pressed(GLFW_KEY_P)) screenshot = true;
+    if (pressed(GLFW_KEY_COMMA)) enter_fixed(), ui.fixed_level = std::max(0, ui.fixed_level - 1), ui.highlight = true;
+    if (pressed(GLFW_KEY_PERIOD)) enter_fixed(), ui.fixed_level = std::min(int(levels), ui.fixed_level + 1), ui.highlight = true;
+
+    // Pose and LOD.
+    if (!ui.paused) ui.time += dt * ui.speed;
+    const auto& poses = model.container().training_poses;
+    if (ui.pose_index >= 0 && ui.pose_index < int(poses.size()) && !model.domains().empty() && model.domains()[0].pm->skin >= 0) {
+      const int skin = model.domains()[0].pm->skin;
+      for (ViewModel* m : session.crowd.list()) {
+        m->set_pose(-1, 0);
+        m->set_skin_palette(skin, pm::pose_joint_matrices(m->scene(), skin, poses[std::size_t(ui.pose_index)]));
+      }
+      session.reference->set_pose(-1, 0);
+      session.reference->set_skin_palette(skin, pm::pose_joint_matrices(model.scene(), skin, poses[std::size_t(ui.pose_index)]));
+    } else {
+      session.crowd.set_pose(ui.clip, ui.time);
+      if (ui.clip >= 0) {
+        const pm::Clip& c = model.scene().clips[std::size_t(ui.clip)];
+        float len = c.end - c.start;
+        session.reference->set_pose(ui.clip, c.start + (len > 0 ? std::fmod(ui.time, len) : 0.0f));
+      } else {
+        session.reference->set_pose(-1, 0);
+      }
+    }
+    const int w = ctx.width(), h = ctx.height();
+    ImGuiIO& io = ImGui::GetIO();
+    io.FontGlobalScale = std::clamp(float(h) / 720.0f, 1.0f, 2.5f);
+    const int panel_w = ui.panel ? (ui.panel_collapsed ? 0 : int(std::clamp(0.3f * float(w), 300.0f * io.FontGlobalScale, 0.5f * float(w)))) : 0;
+    const int vw = std::max(1, w - panel_w), vh = std::max(1, h);
+    ui.fixed_level = std::clamp(ui.fixed_level, 0, int(levels));
+    o.lod.value = std::size_t(ui.fixed_level);
+    o.lod.select.viewport_height = float(vh);
+    session.crowd.update_lod(o.lod, cam, dt);
+    LodSettings full;
+    full.mode = LodMode::kFull;
+    session.reference->update_lod(full, 1.0f, 0.0f);
+    r.sync();
+    ref_renderer.sync();
+    for (std::size_t k = 0; k < model.domains().size(); ++k)
+      r.set_face_values(k, ui.highlight ? collapse_highlight(model.domains()[k]) : model.domains()[k].face_level);
+
+    // The 3D view: left of the panel; A/B split: the original on the left half.
+    DrawOptions draw = ui.draw;
+    draw.highlight = ui.highlight;
+    draw.viewport = glm::ivec4(0, 0, vw, vh);
+    if (ui.split) {
+      DrawOptions left = draw;
+      left.highlight = false;
+      left.viewport = glm::ivec4(0, 0, vw / 2, vh);
+      ref_renderer.draw(cam, left, w, h);
+      draw.viewport = glm::ivec4(vw / 2, 0, vw - vw / 2, vh);
+    }
+    const glm::ivec4 view = draw.viewport;
+    if (ui.difference) {  // the original, then the model; pixels that differ turn red
+      DrawOptions plain = draw;
+      plain.highlight = plain.wireframe = false;
+      ref_renderer.draw(cam, plain, w, h);
+      std::vector<uint8_t> a = ref_renderer.read_pixels(view.z, view.w, view.x, view.y);
+      r.draw(cam, plain, w, h);
+      std::vector<uint8_t> b = r.read_pixels(view.z, view.w, view.x, view.y);
+      ui.difference_fraction = difference_overlay(a, &b);
+      if (!diff_texture) glGenTextures(1, &diff_texture);
+      glBindTexture(GL_TEXTURE_2D, diff_texture);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+      glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, view.z, view.w, 0, GL_RGBA, GL_UNSIGNED_BYTE, b.data());
+    }
+    ui.draw_ms = r.draw(cam, draw, w, h);
+    if (ui.skeleton) r.draw_lines(cam, skeleton_lines(model), glm::vec4(0.2f, 1.0f, 0.4f, 1.0f), draw, w, h);
+    ++frame;
+    const bool final_shot = !o.window_shot.empty() && frame == (o.frames_given ? o.frames : 3);
+    if (screenshot || final_shot) {
+      std::string path = final_shot ? o.window_shot : next_screenshot_name();
+      bool ok = write_png(path, view.z, view.w, r.read_pixels(view.z, view.w, view.x, view.y));
+      std::printf("pmview: %s %s (%dx%d, level %zu of %zu, %zu triangles)\n", ok ? "wrote" : "cannot write", path.c_str(), view.z,
+                  view.w, model.domains().empty() ? 0 : model.domains()[0].lod->level(), levels, model.triangles());
+      std::fflush(stdout);
+      notice = (ok ? "screenshot " : "cannot write ") + path;
+      if (final_shot) glfwSetWindowShouldClose(win, 1);
+    }
 
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
-    ImGui::Begin("skelpm inspector");
-    ImGui::Text("triangles %zu / %zu", model->triangles(), model->full_triangles());
-    ImGui::Text("frame %.2f ms  draw %.3f ms (GPU)", frame_ms, draw_ms);
-    if (!model->domains().empty()) {
-      DomainView& d = model->domains()[0];
-      ImGui::Text("level %zu / %zu  distance %.3f", d.lod->level(), d.pm->vsplit_count(), st.cam.distance);
-      int mode = int(o.lod.mode == LodMode::kAuto ? 0 : o.lod.mode == LodMode::kLevel ? 1 : 2);
-      if (ImGui::Combo("LOD", &mode, "auto\0fixed level\0full\0"))
-        o.lod.mode = mode == 0 ? LodMode::kAuto : mode == 1 ? LodMode::kLevel : LodMode::kFull;
-      if (ImGui::SliderInt("level", &fixed_level, 0, int(d.pm->vsplit_count()))) o.lod.mode = LodMode::kLevel;
-      if (ImGui::Button("< collapse")) fixed_level = std::max(0, fixed_level - 1), o.lod.mode = LodMode::kLevel, step_mode = true;
-      ImGui::SameLine();
-      if (ImGui::Button("split >")) fixed_level = std::min(int(d.pm->vsplit_count()), fixed_level + 1), o.lod.mode = LodMode::kLevel, step_mode = true;
-      ImGui::SameLine();
-      ImGui::Checkbox("highlight next collapse", &step_mode);
-      ImGui::SliderFloat("tau (px)", &o.lod.select.tau_px, 0.1f, 20.0f, "%.2f", ImGuiSliderFlags_Logarithmic);
-      ImGui::Checkbox("geomorph", &o.lod.geomorph);
-      ImGui::PlotLines("error per level", error_plot.data(), int(error_plot.size()), 0, nullptr, 0.0f, FLT_MAX, ImVec2(0, 60));
+    if (ui.difference && diff_texture)
+      ImGui::GetBackgroundDrawList()->AddImage(reinterpret_cast<ImTextureID>(std::uintptr_t(diff_texture)),
+                                               ImVec2(float(view.x), float(h - view.y - view.w)),
+                                               ImVec2(float(view.x + view.z), float(h - view.y)), ImVec2(0, 0), ImVec2(1, 1));
+    if (ui.split) {
+      ImDrawList* dl = ImGui::GetBackgroundDrawList();
+      dl->AddLine(ImVec2(float(vw / 2), 0), ImVec2(float(vw / 2), float(h)), IM_COL32(255, 255, 255, 160), 2.0f);
+      dl->AddText(ImVec2(8, 8), IM_COL32(255, 255, 255, 220), "A: original (full detail)");
+      dl->AddText(ImVec2(float(vw / 2) + 8, 8), IM_COL32(255, 255, 255, 220), "B: progressive mesh now");
     }
-    ImGui::Checkbox("wireframe", &draw.wireframe);
-    int shading = int(draw.shading);
-    if (ImGui::Combo("colour", &shading, "shaded\0facets\0silhouette\0vanishing level\0joint weight\0")) draw.shading = Shading(shading);
-    if (draw.shading == Shading::kHeat) {
-      int joints = model->scene().skins.empty() ? 1 : int(model->scene().skins[0].joints.size());
-      ImGui::SliderInt("joint", &draw.heat_joint, 0, std::max(0, joints - 1));
-    }
-    if (!model->scene().clips.empty()) {
-      ImGui::SliderInt("clip", &clip, -1, int(model->scene().clips.size()) - 1, clip >= 0 ? model->scene().clips[std::size_t(clip)].name.c_str() : "rest");
-      ImGui::Checkbox("pause", &paused);
-      ImGui::SameLine();
-      ImGui::SliderFloat("speed", &speed, 0.0f, 4.0f);
-      if (clip >= 0) {
-        const pm::Clip& c = model->scene().clips[std::size_t(clip)];
-        float len = std::max(1e-3f, c.end - c.start), ph = std::fmod(t, len);
-        if (ImGui::SliderFloat("time", &ph, 0.0f, len)) t = ph, paused = true;
+    if (builder.running()) ui.build_progress = builder.progress();
+    else ui.build_progress = -1;
+    if (ui.panel) {
+      ui.notice = notice;
+      InspectorFrame f{session.crowd, o.lod, cam, lod_distance(model, cam), w, h, panel_w};
+      inspector(f, &ui);
+      if (ui.fixed_changed) enter_fixed(), ui.fixed_changed = false;
+      if (ui.lod_mode_changed >= 0) {
+        if (ui.lod_mode_changed == 1) enter_fixed();
+        else o.lod.mode = ui.lod_mode_changed == 0 ? LodMode::kAuto : LodMode::kFull;
+        ui.lod_mode_changed = -1;
       }
     }
-    ImGui::SliderInt("training pose", &pose_index, -1, int(poses.size()) - 1, pose_index >= 0 ? "pose %d" : "animation");
-    ImGui::TextWrapped("%s", usage().substr(usage().find("Window controls")).c_str());
-    ImGui::End();
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     ctx.present();
   }
+  if (diff_texture) glDeleteTextures(1, &diff_texture);
   ImGui_ImplOpenGL3_Shutdown();
   ImGui_ImplGlfw_Shutdown();
   ImGui::DestroyContext();

@@ -76,7 +76,7 @@ std::vector<uint8_t> render(ViewModel& m, const Camera& c, Shading s) {
   o.shading = s;
   o.color = glm::vec4(1);
   o.background = glm::vec4(0, 0, 0, 1);
-  r.draw(m, c, o, kW, kH);
+  r.draw(c, o, kW, kH);
   return r.read_pixels(kW, kH);
 }
 
@@ -211,7 +211,7 @@ TEST(Viewer, LiveGpuIndexBufferMatchesReconstruction) {
       case 1: d.lod->coarsen(rng() % 300); break;
       default: d.lod->set_level(rng() % (pm.vsplit_count() + 1)); break;
     }
-    r.sync(*m);
+    r.sync();
     if (step % 6) continue;
     std::vector<uint32_t> gpu = r.read_indices(0);
     pm::LevelMesh ref = pm::level_mesh(pm, d.lod->level());

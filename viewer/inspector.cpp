@@ -1,0 +1,186 @@
+#include "inspector.h"
+
+#include <imgui.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace pmview {
+namespace {
+
+constexpr Shading kShadings[] = {Shading::kMaterial, Shading::kShaded, Shading::kFacets, Shading::kFaceLevel, Shading::kHeat,
+                                 Shading::kSilhouette};
+constexpr const char* kShadingNames = "material\0shaded\0facets\0vanishing level\0joint weight\0silhouette\0";
+
+// Omitted error against level on a log scale, with axes, the pixel budget and the current level.
+void error_plot(const pm::ProgressiveMesh& pm, std::size_t level, float distance, const pm::SelectOptions& sel) {
+  const std::size_t n = pm.vsplit_count();
+  if (n == 0) return;
+  float lo = INFINITY, hi = 0;
+  for (float e : pm.errors)
+    if (e > 0) lo = std::min(lo, e), hi = std::max(hi, e);
+  if (!(hi > 0)) return;
+  if (!(hi > lo)) lo = hi * 0.1f;
+  const float llo = std::log10(lo), lhi = std::log10(hi);
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  const float margin = ImGui::CalcTextSize("1e-00").x + 6, th = ImGui::GetTextLineHeight();
+  ImVec2 p0 = ImGui::GetCursorScreenPos();
+  const float W = ImGui::GetContentRegionAvail().x, H = 9 * th;
+  ImVec2 a(p0.x + margin, p0.y + 2), b(p0.x + W - 4, p0.y + H - th - 4);  // plot box
+  dl->AddRectFilled(a, b, IM_COL32(25, 25, 30, 255));
+  dl->AddRect(a, b, IM_COL32(140, 140, 150, 255));
+  auto px = [&](double l) { return a.x + float(l / double(n)) * (b.x - a.x); };
+  auto py = [&](float e) { return b.y - (std::log10(std::max(e, lo)) - llo) / (lhi - llo) * (b.y - a.y); };
+  for (int d = int(std::ceil(llo)); d <= int(std::floor(lhi)); ++d) {  // decades
+    float y = py(std::pow(10.0f, float(d)));
+    dl->AddLine(ImVec2(a.x, y), ImVec2(b.x, y), IM_COL32(70, 70, 80, 255));
+    char t[16];
+    std::snprintf(t, sizeof t, "1e%d", d);
+    dl->AddText(ImVec2(p0.x, y - 0.5f * th), IM_COL32(180, 180, 190, 255), t);
+  }
+  const int samples = std::max(2, int(b.x - a.x));
+  ImVec2 prev;
+  for (int i = 0; i < samples; ++i) {
+    std::size_t l = std::size_t(double(i) / double(samples - 1) * double(n - 1));
+    ImVec2 q(px(double(l)), py(pm.errors[l]));
+    if (i) dl->AddLine(prev, q, IM_COL32(90, 200, 255, 255), 1.5f);
+    prev = q;
+  }
+  // The error that projects to tau pixels at the current distance, and the current level.
+  const float tau_err = sel.tau_px / std::max(1e-12f, pm::projected_error(1.0f, distance, sel));
+  if (tau_err > lo && tau_err < hi) dl->AddLine(ImVec2(a.x, py(tau_err)), ImVec2(b.x, py(tau_err)), IM_COL32(120, 255, 120, 200));
+  dl->AddLine(ImVec2(px(double(level)), a.y), ImVec2(px(double(level)), b.y), IM_COL32(255, 220, 60, 255), 2.0f);
+  dl->AddText(ImVec2(a.x, b.y + 2), IM_COL32(180, 180, 190, 255), "0");
+  char t[64];
+  std::snprintf(t, sizeof t, "level %zu", n);
+  dl->AddText(ImVec2(b.x - ImGui::CalcTextSize(t).x, b.y + 2), IM_COL32(180, 180, 190, 255), t);
+  ImGui::InvisibleButton("error plot", ImVec2(W, H));
+  if (ImGui::IsItemHovered()) {
+    float mx = ImGui::GetIO().MousePos.x;
+    std::size_t l = std::size_t(std::clamp((mx - a.x) / (b.x - a.x), 0.0f, 1.0f) * float(n));
+    float e = l < n ? pm.errors[l] : 0.0f;
+    ImGui::SetTooltip("level %zu: omitted error %.3g (model units) = %.2f px now", l, e, pm::projected_error(e, distance, sel));
+  }
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
+  ImGui::TextWrapped("blue: error omitted per level (log scale); yellow: the level now; green: the error tau allows here");
+  ImGui::PopStyleColor();
+}
+
+}  // namespace
+
+Shading next_shading(Shading s) {
+  const int n = int(sizeof kShadings / sizeof kShadings[0]);
+  for (int i = 0; i < n; ++i)
+    if (kShadings[i] == s) return kShadings[(i + 1) % n];
+  return kShadings[0];
+}
+
+void inspector(const InspectorFrame& f, InspectorState* s) {
+  ViewModel& model = *f.crowd.models[0];
+  const float pw = float(std::max(f.panel_width, 1));
+  ImGui::SetNextWindowPos(ImVec2(float(f.width) - (s->panel_collapsed ? 0.0f : pw), 0), ImGuiCond_Always,
+                          ImVec2(s->panel_collapsed ? 1.0f : 0.0f, 0));
+  if (!s->panel_collapsed) ImGui::SetNextWindowSize(ImVec2(pw, float(f.height)), ImGuiCond_Always);
+  ImGui::SetNextWindowCollapsed(s->panel_collapsed, ImGuiCond_Always);
+  bool open = ImGui::Begin("skelpm inspector", nullptr, ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize);
+  s->panel_collapsed = ImGui::IsWindowCollapsed();
+  if (!open) {
+    ImGui::End();
+    return;
+  }
+  ImGui::PushAllowKeyboardFocus(false);  // Tab never moves focus into a field (hotkeys stay live)
+  ImGui::PushItemWidth(-ImGui::CalcTextSize("highlight next ").x);  // room for the labels
+  if (!s->notice.empty()) ImGui::TextColored(ImVec4(1.0f, 0.85f, 0.3f, 1.0f), "%s", s->notice.c_str()), ImGui::Separator();
+  if (s->build_progress >= 0) {
+    ImGui::ProgressBar(s->build_progress, ImVec2(-1, 0), "building the progressive mesh");
+  }
+  // Stats.
+  const float fps = s->frame_ms > 0 ? float(1000.0 / s->frame_ms) : 0.0f;
+  ImGui::Text("%.0f fps (%.2f ms), draw %.3f ms GPU", fps, s->frame_ms, s->draw_ms);
+  ImGui::Text("triangles %zu / %zu%s", f.crowd.triangles(), f.crowd.models.size() * model.full_triangles(),
+              f.crowd.models.size() > 1 ? " (crowd)" : "");
+  if (f.crowd.models.size() > 1) ImGui::Text("%zu instances", f.crowd.models.size());
+  for (std::size_t k = 0; k < model.domains().size(); ++k) {
+    const DomainView& d = model.domains()[k];
+    std::size_t L = d.lod->level(), N = d.pm->vsplit_count();
+    float err = L < N ? d.pm->errors[L] : 0.0f;
+    ImGui::Text("domain %zu: level %zu / %zu, %zu tris, %.2f px", k, L, N, d.lod->triangle_count(),
+                pm::projected_error(err, f.lod_distance, f.lod.select));
+  }
+  if (model.domains().empty()) ImGui::TextDisabled("no progressive mesh: drawn at full detail");
+  ImGui::Text("distance %.2f radii", f.camera.distance / f.crowd.radius);
+  ImGui::Separator();
+  if (!model.domains().empty()) {
+    DomainView& d = model.domains()[0];
+    const int N = int(d.pm->vsplit_count());
+    int mode = f.lod.mode == LodMode::kLevel ? 1 : f.lod.mode == LodMode::kFull ? 2 : 0;
+    if (ImGui::Combo("LOD", &mode, "auto (tau)\0fixed level\0full\0")) s->lod_mode_changed = mode;
+    // The slider shows the level drawn now in every mode; moving it fixes the level there.
+    int shown = f.lod.mode == LodMode::kLevel ? s->fixed_level : int(d.lod->level());
+    if (ImGui::SliderInt("level", &shown, 0, N)) s->fixed_level = shown, s->fixed_changed = true;
+    if (ImGui::Button("< collapse")) s->fixed_changed = true, s->fixed_level = std::max(0, (f.lod.mode == LodMode::kLevel ? s->fixed_level : int(d.lod->level())) - 1), s->highlight = true;
+    ImGui::SameLine();
+    if (ImGui::Button("split >")) s->fixed_changed = true, s->fixed_level = std::min(N, (f.lod.mode == LodMode::kLevel ? s->fixed_level : int(d.lod->level())) + 1), s->highlight = true;
+    ImGui::SameLine();
+    ImGui::Checkbox("highlight next", &s->highlight);
+    if (s->highlight) {
+      ImGui::TextColored(ImVec4(1, 0.1f, 0.1f, 1), "red");
+      ImGui::SameLine();
+      ImGui::TextWrapped("faces the next collapse removes;");
+      ImGui::TextColored(ImVec4(1, 0.6f, 0, 1), "orange");
+      ImGui::SameLine();
+      ImGui::TextWrapped("faces whose corners it moves");
+    }
+    ImGui::SliderFloat("tau (px)", &f.lod.select.tau_px, 0.1f, 20.0f, "%.2f", ImGuiSliderFlags_Logarithmic);
+    ImGui::Checkbox("geomorph", &f.lod.geomorph);
+    error_plot(*d.pm, d.lod->level(), f.lod_distance, f.lod.select);
+  }
+  ImGui::Separator();
+  int shading = 0;
+  for (int i = 0; i < int(sizeof kShadings / sizeof kShadings[0]); ++i)
+    if (kShadings[i] == s->draw.shading) shading = i;
+  if (ImGui::Combo("colour", &shading, kShadingNames)) s->draw.shading = kShadings[shading];
+  if (s->draw.shading == Shading::kFaceLevel) ImGui::TextWrapped("grey: base mesh; blue to red: the split that adds the face, first to last");
+  if (s->draw.shading == Shading::kHeat && !model.scene().skins.empty()) {
+    const pm::Skin& skin = model.scene().skins[0];
+    s->draw.heat_joint = std::clamp(s->draw.heat_joint, 0, int(skin.joints.size()) - 1);
+    auto name = [&](int j) {
+      const std::string& n = model.scene().nodes[std::size_t(skin.joints[std::size_t(j)])].name;
+      return n.empty() ? "joint " + std::to_string(j) : n;
+    };
+    if (ImGui::BeginCombo("joint", name(s->draw.heat_joint).c_str())) {
+      for (int j = 0; j < int(skin.joints.size()); ++j)
+        if (ImGui::Selectable(name(j).c_str(), j == s->draw.heat_joint)) s->draw.heat_joint = j;
+      ImGui::EndCombo();
+    }
+  }
+  ImGui::Checkbox("wireframe", &s->draw.wireframe);
+  ImGui::SameLine();
+  ImGui::Checkbox("skeleton", &s->skeleton);
+  ImGui::Checkbox("A/B split", &s->split);
+  ImGui::SameLine();
+  ImGui::Checkbox("difference", &s->difference);
+  if (s->difference) ImGui::Text("%.2f%% of the view's pixels differ from the original", 100.0 * s->difference_fraction);
+  ImGui::Separator();
+  const pm::Scene& scene = model.scene();
+  if (!scene.clips.empty()) {
+    ImGui::SliderInt("clip", &s->clip, -1, int(scene.clips.size()) - 1, s->clip >= 0 ? scene.clips[std::size_t(s->clip)].name.c_str() : "rest pose");
+    ImGui::Checkbox("pause", &s->paused);
+    ImGui::SameLine();
+    ImGui::SliderFloat("speed", &s->speed, 0.0f, 4.0f);
+    if (s->clip >= 0) {
+      const pm::Clip& c = scene.clips[std::size_t(s->clip)];
+      float len = std::max(1e-3f, c.end - c.start), ph = std::fmod(s->time, len);
+      if (ImGui::SliderFloat("time", &ph, 0.0f, len, "%.2f s")) s->time = ph, s->paused = true;
+    }
+  }
+  const int poses = int(model.container().training_poses.size());
+  if (poses > 0) ImGui::SliderInt("training pose", &s->pose_index, -1, poses - 1, s->pose_index >= 0 ? "pose %d" : "animation");
+  ImGui::PopItemWidth();
+  if (ImGui::CollapsingHeader("keys")) ImGui::TextWrapped("%s", usage().substr(usage().find("Window controls")).c_str());
+  ImGui::PopAllowKeyboardFocus();
+  ImGui::End();
+}
+
+}  // namespace pmview

@@ -1,0 +1,40 @@
+// The inspector panel (Dear ImGui), docked on the right of the window: LOD mode and level, the
+// error plot, stats, colourings, A/B, clips and poses. It edits InspectorState; the window applies
+// what changed.
+#pragma once
+#include <string>
+
+#include "app.h"
+
+namespace pmview {
+
+struct InspectorState {
+  DrawOptions draw;
+  bool highlight = false;   // mark the next collapse
+  bool skeleton = false, split = false, difference = false, panel = true, panel_collapsed = false;
+  bool paused = false;
+  int clip = -1, pose_index = -1, fixed_level = 0;
+  float time = 0, speed = 1;
+  double frame_ms = 0, draw_ms = 0, difference_fraction = 0;
+  float build_progress = -1;  // a build running: 0..1
+  std::string notice;
+  // Out: the panel asked for fixed-level mode (slider, buttons) or another LOD mode (0 auto,
+  // 1 fixed level, 2 full).
+  bool fixed_changed = false;
+  int lod_mode_changed = -1;
+};
+
+struct InspectorFrame {
+  Crowd& crowd;
+  LodSettings& lod;
+  const Camera& camera;
+  float lod_distance;  // of the first model
+  int width, height, panel_width;
+};
+
+void inspector(const InspectorFrame& f, InspectorState* s);
+
+// The colourings in the order M cycles them.
+Shading next_shading(Shading s);
+
+}  // namespace pmview

@@ -1,0 +1,25 @@
+// What the inspector draws over the model, computed without GL or ImGui (so tests can check it).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "view_model.h"
+
+namespace pmview {
+
+// Face values marking the next collapse of a domain: the faces it removes (2) and the faces
+// whose corners it moves (3), over the colour-by-level values (DomainView::face_level).
+std::vector<float> collapse_highlight(const DomainView& d);
+
+// Line segments (pairs of world points) from each joint of every skin to its parent joint, as
+// posed now (the model's offset included).
+std::vector<glm::vec3> skeleton_lines(const ViewModel& model);
+
+// Compares two RGBA images of one size; turns `b` into an overlay (opaque red where a pixel
+// differs by more than `tolerance` in any channel, transparent elsewhere) and returns the
+// fraction of pixels that differ.
+double difference_overlay(const std::vector<uint8_t>& a, std::vector<uint8_t>* b, int tolerance = 8);
+
+}  // namespace pmview
