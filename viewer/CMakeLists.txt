@@ -46,7 +46,7 @@ if(PM_BUILD_TESTS)
   include(GoogleTest)
   set(_models "${PROJECT_SOURCE_DIR}/tests/data/models")
   add_executable(pmview_tests tests/viewer_test.cpp)
-  target_link_libraries(pmview_tests PRIVATE pmview_core pm_eval GTest::gtest_main)
+  target_link_libraries(pmview_tests PRIVATE pmview_core pm_eval GTest::gtest_main PkgConfig::STB)
   target_compile_options(pmview_tests PRIVATE -Wall -Wextra)
   target_compile_definitions(pmview_tests PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${_models}"
     PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp" PMVIEW="$<TARGET_FILE:pmview>" PMBUILD="$<TARGET_FILE:pmbuild>")

@@ -37,7 +37,7 @@ enum class Shading { kShaded = 0, kFacets = 1, kSilhouette = 2, kFaceLevel = 3, 
 struct DrawOptions {
   Shading shading = Shading::kMaterial;
   bool wireframe = false;  // overlay
-  int heat_joint = -1;
+  int heat_joint = 0;  // kHeat: joint index in the skin (the first, not none)
   glm::vec4 color{0.8f, 0.78f, 0.72f, 1.0f};
   glm::vec4 background{0.12f, 0.12f, 0.14f, 1.0f};
   bool clear = true;

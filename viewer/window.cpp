@@ -49,6 +49,7 @@ struct Input {
   double mx = 0, my = 0;
   float wheel = 0;
   std::vector<std::string> dropped;  // files dropped on the window since the last frame
+  std::vector<int> keys;             // keys pressed (and repeated) since the last frame
 };
 
 // Builds a plain glTF's progressive meshes on a worker thread through the library and writes
@@ -219,6 +220,11 @@ int run_window(const Options& opt) {
     ImGui_ImplGlfw_ScrollCallback(w, 0, dy);
     if (!ImGui::GetIO().WantCaptureMouse) static_cast<Input*>(glfwGetWindowUserPointer(w))->wheel += float(dy);
   });
+  // Keys arrive by callback (a press and release within one frame still counts), then go to ImGui.
+  glfwSetKeyCallback(win, [](GLFWwindow* w, int key, int scancode, int action, int mods) {
+    ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
+    if (action != GLFW_RELEASE && !ImGui::GetIO().WantTextInput) static_cast<Input*>(glfwGetWindowUserPointer(w))->keys.push_back(key);
+  });
   glfwSetDropCallback(win, [](GLFWwindow* w, int count, const char** paths) {
     auto* input = static_cast<Input*>(glfwGetWindowUserPointer(w));
     for (int i = 0; i < count; ++i) input->dropped.push_back(paths[i]);
@@ -232,12 +238,6 @@ int run_window(const Options& opt) {
   ui.clip = std::max(-1, find_clip(session.crowd.models[0]->scene(), o.clip));
   double last = glfwGetTime();
   int frame = 0;
-  bool prev[GLFW_KEY_LAST + 1] = {};
-  auto pressed = [&](int k) {
-    bool now = glfwGetKey(win, k) == GLFW_PRESS, was = prev[k];
-    prev[k] = now;
-    return now && !was && !ImGui::GetIO().WantTextInput;
-  };
   unsigned diff_texture = 0;
   while (!glfwWindowShouldClose(win)) {
     glfwPollEvents();
@@ -311,6 +311,10 @@ int run_window(const Options& opt) {
       o.lod.mode = LodMode::kLevel;
     };
     bool screenshot = false;
+    std::vector<int> keys;
+    keys.swap(in.keys);
+    for (int key : keys) {
+    auto pressed = [key](int k) { return k == key; };
     if (pressed(GLFW_KEY_ESCAPE)) glfwSetWindowShouldClose(win, 1);
     if (pressed(GLFW_KEY_SPACE)) ui.paused = !ui.paused;
     const int clips = int(model.scene().clips.size());
@@ -336,6 +340,7 @@ int run_window(const Options& opt) {
     if (pressed(GLFW_KEY_P)) screenshot = true;
     if (pressed(GLFW_KEY_COMMA)) enter_fixed(), ui.fixed_level = std::max(0, ui.fixed_level - 1), ui.highlight = true;
     if (pressed(GLFW_KEY_PERIOD)) enter_fixed(), ui.fixed_level = std::min(int(levels), ui.fixed_level + 1), ui.highlight = true;
+    }
 
     // Pose and LOD.
     if (!ui.paused) ui.time += dt * ui.speed;

@@ -8,7 +8,11 @@
 #include <random>
 #include <sstream>
 
+#include <stb_image.h>
+
 #include "app.h"
+#include "overlays.h"
+#include "pm/materials.h"
 #include "eval/posing.h"
 #include "pm/gltf_import.h"
 #include "pm/poses.h"
@@ -279,11 +283,267 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   EXPECT_TRUE(std::filesystem::file_size(png) > 1000);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Materials: golden images (filament's practice). Each test renders a model headless with its
+// glTF materials and compares the frame with a committed reference (tests/data/golden); set
+// PMVIEW_UPDATE_GOLDEN=1 to rewrite the references after a deliberate change (and look at them).
+// Tolerance: at most 1% of the pixels may differ by more than 16 levels in a channel.
+
+const std::string kAssimp = "/usr/share/assimp/models/glTF2/";
+
+std::vector<uint8_t> render_material(ViewModel& m, const Camera& c) {
+  Renderer& r = gl().r;
+  r.upload(m);
+  DrawOptions o;  // kMaterial, the default
+  r.draw(c, o, kW, kH);
+  return r.read_pixels(kW, kH);
+}
+
+void expect_golden(const std::string& name, const std::vector<uint8_t>& px) {
+  const std::string ref = std::string(PM_SOURCE_DIR) + "/tests/data/golden/" + name + ".png";
+  const std::string out = tmp(name + ".png");
+  ASSERT_TRUE(write_png(out, kW, kH, px));
+  if (std::getenv("PMVIEW_UPDATE_GOLDEN")) {
+    std::filesystem::create_directories(std::filesystem::path(ref).parent_path());
+    ASSERT_TRUE(write_png(ref, kW, kH, px));
+  }
+  int w = 0, h = 0, n = 0;
+  stbi_uc* data = stbi_load(ref.c_str(), &w, &h, &n, 4);
+  ASSERT_NE(data, nullptr) << "no reference " << ref << " (PMVIEW_UPDATE_GOLDEN=1 writes it)";
+  std::vector<uint8_t> want(data, data + std::size_t(w) * std::size_t(h) * 4);
+  stbi_image_free(data);
+  ASSERT_EQ(w, kW);
+  ASSERT_EQ(h, kH);
+  double d = differing(px, want, 16);
+  std::printf("%s: %.3f%% pixels differ from %s (this frame: %s)\n", name.c_str(), 100 * d, ref.c_str(), out.c_str());
+  EXPECT_LE(d, 0.01);
+}
+
+// Fraction of pixels whose colour is near `rgb` (within tol per channel).
+double colour_share(const std::vector<uint8_t>& px, glm::ivec3 rgb, int tol) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < px.size(); i += 4)
+    n += std::abs(px[i] - rgb.r) <= tol && std::abs(px[i + 1] - rgb.g) <= tol && std::abs(px[i + 2] - rgb.b) <= tol;
+  return double(n) / double(px.size() / 4);
+}
+
+const std::string& fox_container() {
+  static std::string path = [] {
+    std::string out = tmp("fox_pm.glb");
+    std::string cmd = std::string(PMBUILD) + " -i " + PM_TEST_MODELS + "/Fox.glb -o " + out + " > /dev/null";
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("pmbuild failed: " + cmd);
+    return out;
+  }();
+  return path;
+}
+
+TEST(Materials, SceneMaterialsReadFactorsTexturesAndTransforms) {
+  auto cc = pm::load_scene(kAssimp + "ClearCoat-glTF/ClearCoatTest.gltf");
+  ASSERT_TRUE(cc) << cc.error().message;
+  pm::SceneMaterials m = pm::scene_materials(*cc);
+  ASSERT_EQ(m.materials.size(), 19u);
+  ASSERT_EQ(m.images.size(), 6u);
+  int jpeg = 0, normal_maps = 0;
+  for (const pm::EncodedImage& im : m.images) {
+    int w = 0, h = 0, n = 0;
+    EXPECT_TRUE(stbi_info_from_memory(im.bytes.data(), int(im.bytes.size()), &w, &h, &n)) << im.name;  // external PNG and JPEG
+    jpeg += im.bytes.size() > 2 && im.bytes[0] == 0xff && im.bytes[1] == 0xd8;  // JPEG's SOI marker
+  }
+  for (const pm::Material& x : m.materials) normal_maps += x.normal_texture.present();
+  EXPECT_EQ(jpeg, 1);
+  EXPECT_GE(normal_maps, 4);
+  EXPECT_TRUE(m.materials[8].metallic_roughness_texture.present());  // RoughVariations_Coating
+
+  auto fox = pm::load_container(fox_container());
+  ASSERT_TRUE(fox) << fox.error().message;
+  pm::SceneMaterials f = pm::scene_materials(fox->scene);  // the container keeps the material and its image
+  ASSERT_EQ(f.materials.size(), 1u);
+  EXPECT_TRUE(f.materials[0].base_color_texture.present());
+  EXPECT_TRUE(f.materials[0].double_sided);
+  EXPECT_NEAR(f.materials[0].roughness, 0.8586f, 1e-3f);
+  EXPECT_GT(f.images.at(0).bytes.size(), 1000u);  // embedded in the binary chunk
+
+  auto tt = pm::load_scene(kAssimp + "textureTransform/TextureTransformTest.gltf");
+  ASSERT_TRUE(tt) << tt.error().message;
+  int transformed = 0;
+  for (const pm::Material& x : pm::scene_materials(*tt).materials) transformed += x.base_color_texture.transform != glm::mat3(1.0f);
+  EXPECT_GE(transformed, 6);
+}
+
+TEST(Materials, FoxTextureGolden) {
+  auto m = load(fox_container());
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  full.geomorph = false;
+  m->update_lod(full, 1.0f, 0.0f);
+  pose_mid_clip(*m);
+  auto px = render_material(*m, camera_for(*m, 2.8f));
+  // The texture's orange fur and white chest, not the flat grey of no material.
+  int orange = 0;
+  for (std::size_t i = 0; i < px.size(); i += 4) orange += px[i] > 150 && px[i] > px[i + 1] + 40 && px[i + 1] > px[i + 2] + 20;
+  EXPECT_GT(orange, kW * kH / 100);
+  expect_golden("fox_material", px);
+}
+
+TEST(Materials, ClearCoatMultiMaterialGolden) {
+  // 19 materials: factors, external PNG and JPEG textures, normal and metallic-roughness maps.
+  auto m = load(kAssimp + "ClearCoat-glTF/ClearCoatTest.gltf");
+  Camera c = camera_for(*m, 2.2f);
+  c.yaw = 0.0f;
+  c.pitch = 0.0f;
+  auto px = render_material(*m, c);
+  EXPECT_GT(colour_share(px, {0x1e, 0x1e, 0x24}, 3), 0.1);  // background shows around the panel
+  expect_golden("clearcoat_materials", px);
+}
+
+TEST(Materials, TextureTransformGolden) {
+  // KHR_texture_transform's test: every tile shows its check mark (or arrow) when offset,
+  // rotation and scale are applied, a red cross when not.
+  auto m = load(kAssimp + "textureTransform/TextureTransformTest.gltf");
+  Camera c = camera_for(*m, 2.0f);
+  c.yaw = 0.0f;
+  c.pitch = 0.0f;
+  auto px = render_material(*m, c);
+  expect_golden("texture_transform", px);
+}
+
+TEST(Materials, DebugColouringsStay) {
+  auto m = load(fox_container());
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  m->update_lod(full, 1.0f, 0.0f);
+  Camera c = camera_for(*m, 2.0f);
+  auto material = render_material(*m, c);
+  for (Shading s : {Shading::kShaded, Shading::kFacets, Shading::kFaceLevel, Shading::kHeat}) {
+    auto px = render(*m, c, s);
+    EXPECT_LT(colour_share(px, {0, 0, 0}, 0), 0.975) << int(s);  // the model covers the frame's centre
+    EXPECT_GT(differing(px, material), 0.02) << int(s);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Crowds and overlays.
+
+TEST(Crowd, InstancesShareVertexBuffersAndKeepTheirOwnLevels) {
+  auto first = load(hand_container());
+  Crowd crowd = make_crowd(std::move(first), 9);
+  ASSERT_EQ(crowd.models.size(), 9u);
+  const float r = crowd.models[0]->radius();
+  // A 3 x 3 grid 2.5 radii apart, centred on the model.
+  EXPECT_NEAR(glm::length(crowd.models[1]->offset() - crowd.models[0]->offset()), 2.5f * r, 1e-4f * r);
+  EXPECT_NEAR(glm::length(crowd.models[4]->offset()), 0.0f, 1e-5f);
+  for (auto& m : crowd.models) EXPECT_EQ(m->domains()[0].morph, nullptr);
+  EXPECT_EQ(crowd.models[0]->shared_container(), crowd.models[8]->shared_container());
+  Renderer& rr = gl().r;
+  rr.upload(crowd.list());
+  EXPECT_GT(rr.shared_bytes(), 0u);
+  // Each instance holds its index buffer and face values only.
+  const DomainView& d = crowd.models[0]->domains()[0];
+  EXPECT_EQ(rr.instance_bytes(0), d.pm->face_count() * 3 * 4 + d.pm->face_count() * 4);
+  // The camera close to one corner: near instances refine further than far ones.
+  Camera cam;
+  cam.target = crowd.models[0]->center() + crowd.models[0]->offset();
+  cam.distance = 2.0f * r;
+  LodSettings lod;
+  lod.geomorph = false;
+  lod.select.viewport_height = kH;
+  crowd.set_pose(0, 0.3f);
+  crowd.update_lod(lod, cam, 0.0f);
+  EXPECT_GT(crowd.models[0]->triangles(), crowd.models[8]->triangles());
+  rr.sync();
+  EXPECT_EQ(rr.read_indices(0), crowd.models[0]->domains()[0].lod->indices());
+  // Time offsets differ, so the instances are not posed alike.
+  EXPECT_NE(crowd.models[1]->palette(0)[3], crowd.models[2]->palette(0)[3]);
+}
+
+TEST(Crowd, HeadlessCrowdCapture) {
+  std::string csv = tmp("crowd.csv");
+  std::string cmd = std::string(PMVIEW) + " --headless " + hand_container() + " --instances 16 --frames 3 --distance 1.5 --size 320x240 --capture " + csv +
+                    " > " + tmp("crowd.txt");
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  int rows = 0;
+  auto full = load(hand_container());
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
+    ASSERT_EQ(v.size(), 9u);
+    const pm::ProgressiveMesh& pm = *full->domains()[0].pm;
+    EXPECT_GE(v[4], 16.0 * double(pm.base_face_count()));  // the total over the crowd
+    EXPECT_LT(v[4], 16.0 * 0.5 * double(pm.face_count()));  // seen from 1.5 crowd radii, all are coarse
+    EXPECT_GT(v[8], 0.0);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 3);
+  std::ifstream txt(tmp("crowd.txt"));
+  std::string all((std::istreambuf_iterator<char>(txt)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("16 instances; per instance"), std::string::npos) << all;
+}
+
+TEST(Overlays, DifferenceAndSkeleton) {
+  std::vector<uint8_t> a(4 * 4, 10), b = a;
+  b[4] = 200;  // pixel 1 differs
+  double f = difference_overlay(a, &b);
+  EXPECT_DOUBLE_EQ(f, 0.25);
+  EXPECT_EQ(b[4 + 3], 200);
+  EXPECT_EQ(b[3], 0);
+  auto m = load(std::string(PM_SOURCE_DIR) + "/assets/hand.glb");
+  auto lines = skeleton_lines(*m);
+  EXPECT_EQ(lines.size(), 2u * 16u);  // 17 joints, 16 bones
+  for (const glm::vec3& p : lines) EXPECT_LE(glm::length(p - m->center()), 1.5f * m->radius());
+}
+
+TEST(Viewer, FirstFrameStartsAtItsLevel) {
+  // The first update jumps to the level asked for instead of geomorphing up from the base mesh.
+  auto m = load(hand_container(), 0.3f);
+  LodSettings lod;
+  lod.mode = LodMode::kFull;
+  m->update_lod(lod, 1.0f, 1.0f / 30);
+  EXPECT_EQ(m->triangles(), m->full_triangles());
+  EXPECT_FALSE(m->domains()[0].morph->blending());
+}
+
+TEST(Viewer, ChainModeRoundsUpToTheChainsLevels) {
+  auto m = load(hand_container());
+  const pm::ProgressiveMesh& pm = *m->domains()[0].pm;
+  LodSettings lod;
+  lod.geomorph = false;
+  lod.select.viewport_height = kH;
+  for (float radii : {2.0f, 6.0f, 20.0f, 80.0f}) {
+    const std::size_t level = pm::select_level(pm, radii * m->radius(), lod.select);
+    lod.mode = LodMode::kLevel;
+    lod.value = level;
+    m->update_lod(lod, radii * m->radius(), 0);
+    const std::size_t tris = m->triangles();
+    lod.mode = LodMode::kChain;
+    lod.chain = {0.5f, 0.25f, 0.1f};
+    m->update_lod(lod, radii * m->radius(), 0);
+    std::size_t chain = m->domains()[0].lod->level();
+    EXPECT_GE(chain, level);
+    EXPECT_GE(m->triangles(), tris);
+    bool on_chain = chain == pm.vsplit_count();
+    for (float f : lod.chain) {
+      std::size_t l = 0;
+      while (l < pm.vsplit_count() && double(pm.base_face_count() + pm.face_offsets[l]) < double(f) * double(pm.face_count())) ++l;
+      on_chain |= l == chain;
+    }
+    EXPECT_TRUE(on_chain) << chain;
+  }
+}
+
 TEST(Viewer, BadOptionsFail) {
   std::string out = std::string(PMVIEW) + " --headless --bogus x.glb > /dev/null 2>&1";
   EXPECT_NE(std::system(out.c_str()), 0);
   out = std::string(PMVIEW) + " --headless --lod level:x " + hand_container() + " > /dev/null 2>&1";
   EXPECT_NE(std::system(out.c_str()), 0);
+  for (const char* bad : {"--instances 0", "--lod chain:", "--lod chain:0.5,2", "--shading glossy"}) {
+    out = std::string(PMVIEW) + " --headless " + bad + " " + hand_container() + " > /dev/null 2>&1";
+    EXPECT_NE(std::system(out.c_str()), 0) << bad;
+  }
 }
 
 }  // namespace
