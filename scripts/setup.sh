@@ -9,6 +9,8 @@ packages=(
   libgtest-dev libbenchmark-dev libmeshoptimizer-dev gltfpack
   assimp-utils assimp-testmodels
   libglfw3-dev libosmesa6-dev libimgui-dev
+  xvfb xdotool  # the window test: an X server of its own, driven by keys
+  libgl1-mesa-dri  # GLX through llvmpipe under Xvfb
   clang libclang-rt-14-dev
 )
 # Node.js and npm for the validator: use the machine's own if it has one (a nodesource build

@@ -38,7 +38,8 @@ Usage: pmview [options] FILE.glb
 Window controls: left drag orbit, middle drag pan, right drag / wheel dolly, F frame the model,
   space pause, [ ] clip, - + speed, L cycle LOD mode (auto/level/full), G geomorph, W wireframe,
   C colour by vanishing level, M cycle colouring, K skeleton, B A/B split with the original,
-  D difference overlay, , . one collapse / split (fixed level), P screenshot, H hide the panel,
+  D difference overlay, , . one collapse / split (fixed level), N highlight the next collapse,
+  P screenshot (pmview-NNN.png in the working folder), H hide the panel,
   Esc quit. Drop a .glb/.gltf on the window to open it.
 )";
 }

@@ -333,6 +333,7 @@ int run_window(const Options& opt) {
     if (pressed(GLFW_KEY_C)) ui.draw.shading = ui.draw.shading == Shading::kFaceLevel ? Shading::kMaterial : Shading::kFaceLevel;
     if (pressed(GLFW_KEY_M)) ui.draw.shading = next_shading(ui.draw.shading);
     if (pressed(GLFW_KEY_K)) ui.skeleton = !ui.skeleton;
+    if (pressed(GLFW_KEY_N)) ui.highlight = !ui.highlight;
     if (pressed(GLFW_KEY_B)) ui.split = !ui.split;
     if (pressed(GLFW_KEY_D)) ui.difference = !ui.difference;
     if (pressed(GLFW_KEY_H)) ui.panel = !ui.panel;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include <stb_image.h>
 
@@ -533,6 +534,90 @@ TEST(Viewer, ChainModeRoundsUpToTheChainsLevels) {
     }
     EXPECT_TRUE(on_chain) << chain;
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The window, as a person uses it: pmview on an X server of the test's own (Xvfb picks a free
+// display and reports it through -displayfd; killed after), driven by keys with xdotool. The
+// window's own screenshot (P) of a fixed level must match the headless render of that level.
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+std::vector<uint8_t> read_png(const std::string& path, int* w, int* h) {
+  int n = 0;
+  stbi_uc* data = stbi_load(path.c_str(), w, h, &n, 4);
+  if (!data) return {};
+  std::vector<uint8_t> px(data, data + std::size_t(*w) * std::size_t(*h) * 4);
+  stbi_image_free(data);
+  return px;
+}
+
+TEST(Window, KeysDriveTheLevelAndTheWindowShotMatchesHeadless) {
+  const std::string dir = tmp("window");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(std::system(("Xvfb -displayfd 3 -screen 0 800x600x24 -nolisten tcp 3>" + dir + "/display 2>" + dir +
+                         "/xvfb.log & echo $! > " + dir + "/xvfb.pid").c_str()), 0);
+  std::string display;
+  for (int i = 0; i < 100 && display.empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    display = slurp(dir + "/display");
+    while (!display.empty() && display.back() == '\n') display.pop_back();
+  }
+  struct Kill {  // the X server (and with it the window) goes whatever happens below
+    std::string pid_file;
+    ~Kill() { std::system(("kill $(cat " + pid_file + ") 2>/dev/null").c_str()); }
+  } kill_xvfb{dir + "/xvfb.pid"};
+  ASSERT_FALSE(display.empty()) << "Xvfb did not start (scripts/setup.sh installs it): " << slurp(dir + "/xvfb.log");
+  const std::string env = "DISPLAY=:" + display + " ";
+  ASSERT_EQ(std::system(("cd " + dir + " && " + env + PMVIEW + " --size 640x480 --clip none --geomorph 0 " + hand_container() +
+                         " > out.txt 2>&1 & echo $! > " + dir + "/pmview.pid").c_str()), 0);
+  Kill kill_pmview{dir + "/pmview.pid"};
+  std::string wid = dir + "/wid";
+  ASSERT_EQ(std::system(("timeout 60 env " + env + "xdotool search --sync --onlyvisible --name pmview > " + wid).c_str()), 0)
+      << slurp(dir + "/out.txt");
+  std::string w = slurp(wid);
+  w = w.substr(0, w.find('\n'));
+  auto keys = [&](const std::string& k) {
+    ASSERT_EQ(std::system(("env " + env + "xdotool key --window " + w + " --delay 150 " + k).c_str()), 0) << k;
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  };
+  keys("h p");                                     // hide the panel; screenshot at the auto level
+  keys("l comma comma comma period n p Escape");  // fixed level, 3 collapses, 1 split, no highlight
+  for (int i = 0; i < 100 && std::system(("kill -0 $(cat " + dir + "/pmview.pid) 2>/dev/null").c_str()) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const std::string out = slurp(dir + "/out.txt");
+  std::printf("%s", out.c_str());
+  std::size_t auto_level = 0, level = 0, levels = 0;
+  int sw = 0, sh = 0;
+  ASSERT_EQ(std::sscanf(out.c_str(), "pmview: wrote pmview-001.png (%dx%d, level %zu of %zu", &sw, &sh, &auto_level, &levels), 4) << out;
+  std::size_t second = out.find("pmview: wrote pmview-002.png");
+  ASSERT_NE(second, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + second, "pmview: wrote pmview-002.png (%dx%d, level %zu", &sw, &sh, &level), 3);
+  EXPECT_EQ(sw, 640);  // the panel hidden: the 3D view is the whole window
+  EXPECT_EQ(sh, 480);
+  ASSERT_GE(auto_level, 3u);
+  EXPECT_LT(auto_level, levels);
+  EXPECT_EQ(level, auto_level - 2) << "L keeps the level; , , , . moves it by -2";
+  // The same frame headless.
+  const std::string ref = dir + "/headless.png";
+  ASSERT_EQ(std::system((std::string(PMVIEW) + " --headless --size 640x480 --clip none --frames 1 --lod level:" + std::to_string(level) +
+                         " --screenshot " + ref + " " + hand_container() + " > /dev/null").c_str()), 0);
+  int aw = 0, ah = 0, bw = 0, bh = 0;
+  auto a = read_png(dir + "/pmview-002.png", &aw, &ah), b = read_png(ref, &bw, &bh);
+  ASSERT_EQ(aw, bw);
+  ASSERT_EQ(ah, bh);
+  ASSERT_FALSE(a.empty());
+  EXPECT_LT(colour_share(a, {0x1e, 0x1e, 0x24}, 3), 0.97) << "the model is in view";
+  double d = differing(a, b, 8);
+  std::printf("window vs headless at level %zu: %.4f%% pixels differ\n", level, 100 * d);
+  EXPECT_LE(d, 0.002);
+  // The auto-level shot differs from the fixed one only by those few collapses: a small change.
+  auto first = read_png(dir + "/pmview-001.png", &aw, &ah);
+  EXPECT_LT(differing(first, a, 8), 0.05);
 }
 
 TEST(Viewer, BadOptionsFail) {
