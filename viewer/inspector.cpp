@@ -91,7 +91,12 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
   }
   ImGui::PushAllowKeyboardFocus(false);  // Tab never moves focus into a field (hotkeys stay live)
   ImGui::PushItemWidth(-ImGui::CalcTextSize("highlight next ").x);  // room for the labels
-  if (!s->notice.empty()) ImGui::TextColored(ImVec4(1.0f, 0.85f, 0.3f, 1.0f), "%s", s->notice.c_str()), ImGui::Separator();
+  if (!s->notice.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.85f, 0.3f, 1.0f));
+    ImGui::TextWrapped("%s", s->notice.c_str());
+    ImGui::PopStyleColor();
+    ImGui::Separator();
+  }
   if (s->build_progress >= 0) {
     ImGui::ProgressBar(s->build_progress, ImVec2(-1, 0), "building the progressive mesh");
   }
@@ -101,12 +106,18 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
   ImGui::Text("triangles %zu / %zu%s", f.crowd.triangles(), f.crowd.models.size() * model.full_triangles(),
               f.crowd.models.size() > 1 ? " (crowd)" : "");
   if (f.crowd.models.size() > 1) ImGui::Text("%zu instances", f.crowd.models.size());
-  for (std::size_t k = 0; k < model.domains().size(); ++k) {
-    const DomainView& d = model.domains()[k];
-    std::size_t L = d.lod->level(), N = d.pm->vsplit_count();
-    float err = L < N ? d.pm->errors[L] : 0.0f;
-    ImGui::Text("domain %zu: level %zu / %zu, %zu tris, %.2f px", k, L, N, d.lod->triangle_count(),
-                pm::projected_error(err, f.lod_distance, f.lod.select));
+  // Per domain: level, triangles and the projected error now (a list that scrolls past 4).
+  const std::size_t nd = model.domains().size();
+  if (nd > 0 && (nd <= 4 || ImGui::TreeNode("domains", "%zu domains", nd))) {
+    if (nd > 4) ImGui::BeginChild("domain list", ImVec2(0, 5 * ImGui::GetTextLineHeightWithSpacing()));
+    for (std::size_t k = 0; k < nd; ++k) {
+      const DomainView& d = model.domains()[k];
+      std::size_t L = d.lod->level(), N = d.pm->vsplit_count();
+      float err = L < N ? d.pm->errors[L] : 0.0f;
+      ImGui::Text("domain %zu: level %zu / %zu, %zu tris, %.2f px", k, L, N, d.lod->triangle_count(),
+                  pm::projected_error(err, f.lod_distance, f.lod.select));
+    }
+    if (nd > 4) ImGui::EndChild(), ImGui::TreePop();
   }
   if (model.domains().empty()) ImGui::TextDisabled("no progressive mesh: drawn at full detail");
   ImGui::Text("distance %.2f radii", f.camera.distance / f.crowd.radius);

@@ -52,48 +52,43 @@ struct Input {
   std::vector<int> keys;             // keys pressed (and repeated) since the last frame
 };
 
-// Builds a plain glTF's progressive meshes on a worker thread through the library and writes
-// them to a temporary container, which the window then opens like any other.
+// Builds a plain glTF's progressive meshes on a worker thread through the library; the window
+// then shows them over the same scene (its document, so external images still resolve).
 class Builder {
  public:
   ~Builder() {
     if (thread_.joinable()) thread_.join();
   }
-  void start(pm::Scene scene, std::string out) {
+  void start(pm::Scene scene) {
     if (thread_.joinable()) thread_.join();
     done_ = false;
     progress_ = 0;
-    out_ = std::move(out);
-    thread_ = std::thread([this, s = std::move(scene)] {
+    thread_ = std::thread([this, s = std::move(scene)]() mutable {
       auto t0 = std::chrono::steady_clock::now();
       pm::BuildOptions bo;
       bo.progress = [this](std::size_t done, std::size_t most) { progress_ = most ? float(double(done) / double(most)) : 0.0f; };
       auto r = pm::build_progressive_meshes(s, bo);
-      std::string message;
-      if (!r) {
-        message = "build failed: " + r.error().message;
-      } else if (auto w = pm::write_container(s, *r, out_); !w) {
-        message = "cannot write the built container: " + w.error().message;
-      } else {
+      std::lock_guard<std::mutex> lock(m_);
+      if (r) {
         char buf[128];
         std::snprintf(buf, sizeof buf, "built a progressive mesh in %.1f s",
                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        message = buf;
+        message_ = buf;
+        result_ = std::make_unique<pm::Container>(pm::Container{std::move(s), std::move(r->domains), std::move(r->poses)});
+      } else {
+        message_ = "build failed: " + r.error().message;
       }
-      std::lock_guard<std::mutex> lock(m_);
-      message_ = message;
-      ok_ = bool(r) && message.rfind("built", 0) == 0;
       done_ = true;
     });
   }
   bool running() const { return thread_.joinable() && !done_; }
   float progress() const { return progress_; }
-  // When a build has finished: true once, with its container's path (empty on failure) and a message.
-  bool finished(std::string* path, std::string* message) {
+  // When a build has finished: true once, with its container (null on failure) and a message.
+  bool finished(std::unique_ptr<pm::Container>* result, std::string* message) {
     if (!thread_.joinable() || !done_) return false;
     thread_.join();
     std::lock_guard<std::mutex> lock(m_);
-    *path = ok_ ? out_ : std::string();
+    *result = std::move(result_);
     *message = message_;
     return true;
   }
@@ -103,8 +98,8 @@ class Builder {
   std::atomic<bool> done_{false};
   std::atomic<float> progress_{0};
   std::mutex m_;
-  std::string out_, message_;
-  bool ok_ = false;
+  std::unique_ptr<pm::Container> result_;
+  std::string message_;
 };
 
 // One opened file: the crowd drawn (one model unless --instances) and, for A/B, the same model at
@@ -118,11 +113,19 @@ struct Session {
 
 // Opens `path`: a container, or a plain glTF (then *plain is set and the scene is returned for
 // building). False with *error when the file cannot be read at all.
-bool open_file(const std::string& path, const Options& o, Session* s, pm::Scene* plain_scene, std::string* error) {
+Session make_session(const std::string& path, std::unique_ptr<ViewModel> m, bool plain, const Options& o) {
   Session n;
   n.path = path;
+  n.plain = plain;
+  n.reference = std::make_unique<ViewModel>(m->shared_container(), -1.0f);
+  n.crowd = make_crowd(std::move(m), o.instances);
+  return n;
+}
+
+bool open_file(const std::string& path, const Options& o, Session* s, pm::Scene* plain_scene, std::string* error) {
   auto c = pm::load_container(path);
   std::unique_ptr<ViewModel> m;
+  bool plain = false;
   if (c) {
     m = std::make_unique<ViewModel>(std::move(*c), o.geomorph_seconds);
   } else {
@@ -137,11 +140,9 @@ bool open_file(const std::string& path, const Options& o, Session* s, pm::Scene*
     }
     *plain_scene = *sc;
     m = std::make_unique<ViewModel>(std::move(*sc));
-    n.plain = true;
+    plain = true;
   }
-  n.reference = std::make_unique<ViewModel>(m->shared_container(), -1.0f);
-  n.crowd = make_crowd(std::move(m), o.instances);
-  *s = std::move(n);
+  *s = make_session(path, std::move(m), plain, o);
   return true;
 }
 
@@ -149,13 +150,6 @@ void frame_camera(Camera* cam, const Crowd& crowd, float radii) {
   cam->target = crowd.center;
   cam->pan = glm::vec2(0);
   cam->distance = radii * crowd.radius;
-}
-
-std::string temp_container_path(const std::string& source) {
-  std::error_code ec;
-  std::filesystem::path dir = std::filesystem::temp_directory_path(ec);
-  if (ec) dir = ".";
-  return (dir / ("pmview-" + std::filesystem::path(source).stem().string() + "-pm.glb")).string();
 }
 
 std::string next_screenshot_name() {
@@ -204,7 +198,7 @@ int run_window(const Options& opt) {
     ref_renderer.upload(*session.reference);
     if (session.plain) {
       notice = "Plain glTF (no SKELPM_progressive_mesh): drawn as is while a progressive mesh is built.";
-      builder.start(plain_scene, temp_container_path(session.path));
+      builder.start(plain_scene);
     }
   };
   after_open();
@@ -247,20 +241,14 @@ int run_window(const Options& opt) {
     ui.frame_ms = ui.frame_ms > 0 ? 0.9 * ui.frame_ms + 0.1 * dt * 1000.0 : dt * 1000.0;
 
     // Files: a drop opens one; a finished build replaces the plain model with its PM.
-    std::string built, message;
+    std::unique_ptr<pm::Container> built;
+    std::string message;
     if (builder.finished(&built, &message)) {
       notice = message;
-      if (!built.empty()) {
-        Session s;
-        pm::Scene unused;
-        if (open_file(built, o, &s, &unused, &error)) {
-          s.path = session.path;
-          session = std::move(s);
-          after_open();
-          notice = message + " (" + std::to_string(session.crowd.models[0]->domains().size()) + " domains); now showing it.";
-        } else {
-          notice = error;
-        }
+      if (built) {
+        session = make_session(session.path, std::make_unique<ViewModel>(std::move(*built), o.geomorph_seconds), false, o);
+        after_open();
+        notice = message + " (" + std::to_string(session.crowd.models[0]->domains().size()) + " domains); now showing it.";
       }
     }
     if (!in.dropped.empty()) {
