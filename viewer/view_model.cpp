@@ -49,8 +49,19 @@ void ViewModel::init() {
       }
     domains_.push_back(std::move(d));
   }
+  // Plain primitives are drawn when their node is in the scene: an MSFT_lod chain's coarser
+  // meshes hang from nodes outside it (the container's --lods), so they are not drawn on top.
+  std::vector<uint8_t> in_scene(s.nodes.size(), 0);
+  std::vector<int> stack(s.roots.begin(), s.roots.end());
+  while (!stack.empty()) {
+    int n = stack.back();
+    stack.pop_back();
+    if (n < 0 || n >= int(s.nodes.size()) || in_scene[std::size_t(n)]) continue;
+    in_scene[std::size_t(n)] = 1;
+    for (int c : s.nodes[std::size_t(n)].children) stack.push_back(c);
+  }
   for (std::size_t i = 0; i < s.primitives.size(); ++i)
-    if (!in_pm[i]) plain_.push_back(int(i));
+    if (!in_pm[i] && (s.primitives[i].node < 0 || in_scene[std::size_t(s.primitives[i].node)])) plain_.push_back(int(i));
   set_pose(-1, 0.0f);
   // Bounding sphere of the bind (or rest) pose, as drawn: skinned positions at rest.
   glm::vec3 lo(INFINITY), hi(-INFINITY);

@@ -508,6 +508,15 @@ TEST(Viewer, FirstFrameStartsAtItsLevel) {
   EXPECT_FALSE(m->domains()[0].morph->blending());
 }
 
+TEST(Viewer, MsftLodChainMeshesAreNotDrawnOnTop) {
+  std::string out = tmp("hand_lods.glb");
+  ASSERT_EQ(std::system((std::string(PMBUILD) + " -i " + PM_SOURCE_DIR + "/assets/hand.glb --lods 0.5,0.25 -o " + out + " > /dev/null").c_str()), 0);
+  auto m = load(out);
+  ASSERT_EQ(m->domains().size(), 1u);
+  EXPECT_TRUE(m->plain_primitives().empty());  // the chain's meshes hang from nodes outside the scene
+  EXPECT_EQ(m->full_triangles(), m->domains()[0].pm->face_count());
+}
+
 TEST(Viewer, ChainModeRoundsUpToTheChainsLevels) {
   auto m = load(hand_container());
   const pm::ProgressiveMesh& pm = *m->domains()[0].pm;
@@ -585,8 +594,10 @@ TEST(Window, KeysDriveTheLevelAndTheWindowShotMatchesHeadless) {
     ASSERT_EQ(std::system(("env " + env + "xdotool key --window " + w + " --delay 150 " + k).c_str()), 0) << k;
     std::this_thread::sleep_for(std::chrono::milliseconds(800));
   };
-  keys("h p");                                     // hide the panel; screenshot at the auto level
-  keys("l comma comma comma period n p Escape");  // fixed level, 3 collapses, 1 split, no highlight
+  keys("Tab h p");  // Tab moves no focus into a field: h hides the panel; a shot at the auto level
+  keys("l comma comma comma period n p");  // fixed level, 3 collapses, 1 split, no highlight
+  // Esc closes the window (xdotool may then fail on the window gone: its status is not the test's).
+  std::system(("env " + env + "xdotool key --window " + w + " Escape 2>/dev/null").c_str());
   for (int i = 0; i < 100 && std::system(("kill -0 $(cat " + dir + "/pmview.pid) 2>/dev/null").c_str()) == 0; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   const std::string out = slurp(dir + "/out.txt");
@@ -602,6 +613,7 @@ TEST(Window, KeysDriveTheLevelAndTheWindowShotMatchesHeadless) {
   ASSERT_GE(auto_level, 3u);
   EXPECT_LT(auto_level, levels);
   EXPECT_EQ(level, auto_level - 2) << "L keeps the level; , , , . moves it by -2";
+  EXPECT_FALSE(std::filesystem::exists(dir + "/imgui.ini")) << "nothing written to the working folder but the shots";
   // The same frame headless.
   const std::string ref = dir + "/headless.png";
   ASSERT_EQ(std::system((std::string(PMVIEW) + " --headless --size 640x480 --clip none --frames 1 --lod level:" + std::to_string(level) +
