@@ -16,7 +16,7 @@ uniform vec3 u_light_dir;    // towards the key light
 uniform vec3 u_up;           // the sky's direction
 
 const float kPi = 3.14159265;
-const vec3 kKeyLight = vec3(2.6, 2.5, 2.35);
+const vec3 kKeyLight = vec3(2.0, 1.93, 1.82);
 const vec3 kSky = vec3(0.50, 0.56, 0.66), kGround = vec3(0.20, 0.17, 0.14);
 
 bool has_texture(int k) { return (u_textures & (1 << k)) != 0; }

@@ -420,8 +420,13 @@ int run_window(const Options& opt) {
     if (ui.split) {
       ImDrawList* dl = ImGui::GetBackgroundDrawList();
       dl->AddLine(ImVec2(float(vw / 2), 0), ImVec2(float(vw / 2), float(h)), IM_COL32(255, 255, 255, 160), 2.0f);
-      dl->AddText(ImVec2(8, 8), IM_COL32(255, 255, 255, 220), "A: original (full detail)");
-      dl->AddText(ImVec2(float(vw / 2) + 8, 8), IM_COL32(255, 255, 255, 220), "B: progressive mesh now");
+      auto label = [&](float x, const char* text) {
+        ImVec2 size = ImGui::CalcTextSize(text);
+        dl->AddRectFilled(ImVec2(x - 4, 4), ImVec2(x + size.x + 4, 8 + size.y), IM_COL32(0, 0, 0, 170));
+        dl->AddText(ImVec2(x, 6), IM_COL32(255, 255, 255, 230), text);
+      };
+      label(8, "A: original (full detail)");
+      label(float(vw / 2) + 8, "B: progressive mesh now");
     }
     if (builder.running()) ui.build_progress = builder.progress();
     else ui.build_progress = -1;
