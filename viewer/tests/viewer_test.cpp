@@ -292,6 +292,12 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
 
 const std::string kAssimp = "/usr/share/assimp/models/glTF2/";
 
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+
 std::vector<uint8_t> render_material(ViewModel& m, const Camera& c) {
   Renderer& r = gl().r;
   r.upload(m);
@@ -406,6 +412,62 @@ TEST(Materials, TextureTransformGolden) {
   c.pitch = 0.0f;
   auto px = render_material(*m, c);
   expect_golden("texture_transform", px);
+}
+
+// BoxTextured (external PNG) with its material edited: alphaMode MASK and BLEND, doubleSided.
+std::string box_variant(const std::string& name, const std::string& material_extra, const std::string& pbr_extra) {
+  const std::string src = kAssimp + "BoxTextured-glTF/";
+  const std::string dir = tmp("box_" + name);
+  std::filesystem::create_directories(dir);
+  for (const char* f : {"BoxTextured0.bin", "CesiumLogoFlat.png"})
+    std::filesystem::copy_file(src + f, dir + "/" + f, std::filesystem::copy_options::overwrite_existing);
+  std::string text = slurp(src + "BoxTextured.gltf");
+  auto replace = [&](const std::string& from, const std::string& to) {
+    std::size_t at = text.find(from);
+    if (at == std::string::npos) throw std::runtime_error("BoxTextured.gltf changed: no " + from);
+    text.replace(at, from.size(), to);
+  };
+  replace("\"name\": \"Texture\"", "\"name\": \"Texture\"" + material_extra);
+  replace("\"metallicFactor\": 0.0", "\"metallicFactor\": 0.0" + pbr_extra);
+  std::ofstream(dir + "/box.gltf") << text;
+  return dir + "/box.gltf";
+}
+
+TEST(Materials, AlphaModesAndDoubleSided) {
+  const glm::ivec3 bg(0x1e, 0x1e, 0x24);
+  auto frame = [&](const std::string& path, float radii) {
+    auto m = load(path);
+    Camera c = camera_for(*m, radii);
+    return render_material(*m, c);
+  };
+  auto opaque = frame(box_variant("opaque", "", ""), 2.5f);
+  const double box = 1.0 - colour_share(opaque, bg, 2);
+  ASSERT_GT(box, 0.1);
+  // MASK with alpha 0.4 under a cutoff of 0.5: every fragment is discarded.
+  auto mask = frame(box_variant("mask", ", \"alphaMode\": \"MASK\"", ", \"baseColorFactor\": [1, 1, 1, 0.4]"), 2.5f);
+  EXPECT_GT(colour_share(mask, bg, 2), 0.999);
+  // The same alpha under a cutoff of 0.3 keeps them.
+  auto kept = frame(box_variant("mask_kept", ", \"alphaMode\": \"MASK\", \"alphaCutoff\": 0.3", ", \"baseColorFactor\": [1, 1, 1, 0.4]"), 2.5f);
+  EXPECT_LT(differing(kept, opaque), 0.01);
+  // BLEND: the box covers as much, in colours between the background and the opaque box.
+  auto blend = frame(box_variant("blend", ", \"alphaMode\": \"BLEND\"", ", \"baseColorFactor\": [1, 1, 1, 0.4]"), 2.5f);
+  double sum_o = 0, sum_b = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < opaque.size(); i += 4) {
+    bool on = std::abs(opaque[i] - bg.r) > 2 || std::abs(opaque[i + 1] - bg.g) > 2 || std::abs(opaque[i + 2] - bg.b) > 2;
+    if (!on) continue;
+    ++n;
+    sum_o += opaque[i] + opaque[i + 1] + opaque[i + 2];
+    sum_b += blend[i] + blend[i + 1] + blend[i + 2];
+  }
+  const double bg_sum = bg.r + bg.g + bg.b, mean_o = sum_o / double(n), mean_b = sum_b / double(n);
+  EXPECT_GT(mean_b, bg_sum + 0.2 * (mean_o - bg_sum));
+  EXPECT_LT(mean_b, bg_sum + 0.8 * (mean_o - bg_sum));
+  // From inside the box only back faces face the camera: culled unless doubleSided.
+  auto inside = frame(box_variant("single", "", ""), 0.05f);
+  auto inside2 = frame(box_variant("double", ", \"doubleSided\": true", ""), 0.05f);
+  EXPECT_GT(colour_share(inside, bg, 2), 0.999);
+  EXPECT_LT(colour_share(inside2, bg, 2), 0.01);
 }
 
 TEST(Materials, DebugColouringsStay) {
@@ -550,10 +612,6 @@ TEST(Viewer, ChainModeRoundsUpToTheChainsLevels) {
 // display and reports it through -displayfd; killed after), driven by keys with xdotool. The
 // window's own screenshot (P) of a fixed level must match the headless render of that level.
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
 
 std::vector<uint8_t> read_png(const std::string& path, int* w, int* h) {
   int n = 0;
