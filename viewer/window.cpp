@@ -301,34 +301,34 @@ int run_window(const Options& opt) {
     bool screenshot = false;
     std::vector<int> keys;
     keys.swap(in.keys);
-    for (int key : keys) {
-    auto pressed = [key](int k) { return k == key; };
-    if (pressed(GLFW_KEY_ESCAPE)) glfwSetWindowShouldClose(win, 1);
-    if (pressed(GLFW_KEY_SPACE)) ui.paused = !ui.paused;
     const int clips = int(model.scene().clips.size());
-    if (pressed(GLFW_KEY_RIGHT_BRACKET) && clips) ui.clip = (ui.clip + 1) % clips;
-    if (pressed(GLFW_KEY_LEFT_BRACKET) && clips) ui.clip = ui.clip <= 0 ? clips - 1 : ui.clip - 1;
-    if (pressed(GLFW_KEY_EQUAL)) ui.speed *= 1.25f;
-    if (pressed(GLFW_KEY_MINUS)) ui.speed /= 1.25f;
-    if (pressed(GLFW_KEY_L)) {
-      if (o.lod.mode == LodMode::kAuto)
-        enter_fixed();
-      else
-        o.lod.mode = o.lod.mode == LodMode::kLevel ? LodMode::kFull : LodMode::kAuto;
-    }
-    if (pressed(GLFW_KEY_G)) o.lod.geomorph = !o.lod.geomorph;
-    if (pressed(GLFW_KEY_W)) ui.draw.wireframe = !ui.draw.wireframe;
-    if (pressed(GLFW_KEY_C)) ui.draw.shading = ui.draw.shading == Shading::kFaceLevel ? Shading::kMaterial : Shading::kFaceLevel;
-    if (pressed(GLFW_KEY_M)) ui.draw.shading = next_shading(ui.draw.shading);
-    if (pressed(GLFW_KEY_K)) ui.skeleton = !ui.skeleton;
-    if (pressed(GLFW_KEY_N)) ui.highlight = !ui.highlight;
-    if (pressed(GLFW_KEY_B)) ui.split = !ui.split;
-    if (pressed(GLFW_KEY_D)) ui.difference = !ui.difference;
-    if (pressed(GLFW_KEY_H)) ui.panel = !ui.panel;
-    if (pressed(GLFW_KEY_F)) frame_camera(&cam, session.crowd, 3.0f);
-    if (pressed(GLFW_KEY_P)) screenshot = true;
-    if (pressed(GLFW_KEY_COMMA)) enter_fixed(), ui.fixed_level = std::max(0, ui.fixed_level - 1), ui.highlight = true;
-    if (pressed(GLFW_KEY_PERIOD)) enter_fixed(), ui.fixed_level = std::min(int(levels), ui.fixed_level + 1), ui.highlight = true;
+    for (int key : keys) {
+      switch (key) {
+        case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(win, 1); break;
+        case GLFW_KEY_SPACE: ui.paused = !ui.paused; break;
+        case GLFW_KEY_RIGHT_BRACKET: if (clips) ui.clip = (ui.clip + 1) % clips; break;
+        case GLFW_KEY_LEFT_BRACKET: if (clips) ui.clip = ui.clip <= 0 ? clips - 1 : ui.clip - 1; break;
+        case GLFW_KEY_EQUAL: ui.speed *= 1.25f; break;
+        case GLFW_KEY_MINUS: ui.speed /= 1.25f; break;
+        case GLFW_KEY_L:  // auto -> fixed (at the level now) -> full -> auto
+          if (o.lod.mode == LodMode::kAuto) enter_fixed();
+          else o.lod.mode = o.lod.mode == LodMode::kLevel ? LodMode::kFull : LodMode::kAuto;
+          break;
+        case GLFW_KEY_G: o.lod.geomorph = !o.lod.geomorph; break;
+        case GLFW_KEY_W: ui.draw.wireframe = !ui.draw.wireframe; break;
+        case GLFW_KEY_C: ui.draw.shading = ui.draw.shading == Shading::kFaceLevel ? Shading::kMaterial : Shading::kFaceLevel; break;
+        case GLFW_KEY_M: ui.draw.shading = next_shading(ui.draw.shading); break;
+        case GLFW_KEY_K: ui.skeleton = !ui.skeleton; break;
+        case GLFW_KEY_N: ui.highlight = !ui.highlight; break;
+        case GLFW_KEY_B: ui.split = !ui.split; break;
+        case GLFW_KEY_D: ui.difference = !ui.difference; break;
+        case GLFW_KEY_H: ui.panel = !ui.panel; break;
+        case GLFW_KEY_F: frame_camera(&cam, session.crowd, 3.0f); break;
+        case GLFW_KEY_P: screenshot = true; break;
+        case GLFW_KEY_COMMA: enter_fixed(), ui.fixed_level = std::max(0, ui.fixed_level - 1), ui.highlight = true; break;
+        case GLFW_KEY_PERIOD: enter_fixed(), ui.fixed_level = std::min(int(levels), ui.fixed_level + 1), ui.highlight = true; break;
+        default: break;
+      }
     }
 
     // Pose and LOD.
