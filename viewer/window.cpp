@@ -369,7 +369,8 @@ int run_window(const Options& opt) {
     for (std::size_t k = 0; k < model.domains().size(); ++k)
       r.set_face_values(k, ui.highlight ? collapse_highlight(model.domains()[k]) : model.domains()[k].face_level);
 
-    // The 3D view: left of the panel; A/B split: the original on the left half.
+    // The 3D view: left of the panel; A/B split: the original on the left half (one model only).
+    if (session.crowd.models.size() > 1) ui.split = ui.difference = false;
     DrawOptions draw = ui.draw;
     draw.highlight = ui.highlight;
     draw.viewport = glm::ivec4(0, 0, vw, vh);
