@@ -415,55 +415,73 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
   for (const Instance& in : instances_)
     radius = std::max(radius, glm::length(in.model->center() + in.model->offset() - camera.target) + in.model->radius());
   set_camera(camera, vp, radius);
+  const glm::mat4 view = camera.view();
   glUniform1i(u_palette_, kPalette);
   glUniform1i(u_face_value_, kFaceValues);
   glUniform1i(u_heat_, o.heat_joint);
   const bool material_mode = o.shading == Shading::kMaterial;
   // Opaque and masked primitives first, then blended ones without depth writes.
+  // Every draw of the frame; blended ones (material mode) go last, far to near.
+  struct Item {
+    const Mesh* mesh;
+    const ViewModel* model;
+    const pm::Primitive* prim;
+    int skin, instance;
+    std::size_t first_face, faces;
+    bool blended;
+    float depth;  // view-space z of the primitive's anchor (more negative: farther)
+  };
+  std::vector<Item> items;
+  for (std::size_t i = 0; i < instances_.size(); ++i) {
+    const Instance& in = instances_[i];
+    const ViewModel& model = *in.model;
+    const pm::Scene& s = model.scene();
+    auto add = [&](const Mesh& m, const pm::Primitive& sp, int skin, std::size_t first_face, std::size_t faces) {
+      if (faces == 0) return;
+      bool blended = material_mode && sp.material >= 0 && sp.material < int(materials_.size()) &&
+                     materials_[std::size_t(sp.material)].m.alpha_mode == pm::AlphaMode::kBlend;
+      glm::vec3 anchor = model.offset() + (skin < 0 && sp.node >= 0 ? glm::vec3(model.node_globals()[std::size_t(sp.node)][3]) : model.center());
+      items.push_back(Item{&m, &model, &sp, skin, int(i), first_face, faces, blended, (view * glm::vec4(anchor, 1)).z});
+    };
+    for (std::size_t k = 0; k < model.domains().size(); ++k) {
+      const DomainView& d = model.domains()[k];
+      for (std::size_t p = 0; p < d.pm->primitives.size(); ++p)
+        if (d.scene_primitive[p] >= 0)
+          add(in.domains[k], s.primitives[std::size_t(d.scene_primitive[p])], d.pm->skin, d.pm->primitives[p].face_begin,
+              d.lod->active_faces(p));
+    }
+    for (std::size_t k = 0; k < in.plain.size(); ++k) {
+      const pm::Primitive& sp = s.primitives[std::size_t(model.plain_primitives()[k])];
+      add(in.plain[k], sp, sp.skin, 0, sp.indices.size() / 3);
+    }
+  }
+  std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
+    return a.blended != b.blended ? !a.blended : a.blended && a.depth < b.depth;
+  });
+  // blend_pass: -1 every item, 0 the opaque and masked ones, 1 the blended ones.
   auto pass = [&](int mode, glm::vec4 color, int blend_pass) {
     glUniform1i(u_mode_, mode);
     glUniform4fv(u_color_, 1, glm::value_ptr(color));
-    for (std::size_t i = 0; i < instances_.size(); ++i) {
-      if (o.only_instance >= 0 && int(i) != o.only_instance) continue;
-      if (mode == 7 && i > 0) break;
-      const Instance& in = instances_[i];
-      const ViewModel& model = *in.model;
-      const pm::Scene& s = model.scene();
-      const glm::mat4 place = glm::translate(glm::mat4(1), model.offset());
-      bool palette_set = false;
-      auto draw_range = [&](const Mesh& m, const pm::Primitive& sp, int skin, std::size_t first_face, std::size_t faces) {
-        if (faces == 0) return;
-        bool blended = sp.material >= 0 && sp.material < int(materials_.size()) &&
-                       materials_[std::size_t(sp.material)].m.alpha_mode == pm::AlphaMode::kBlend;
-        if (blend_pass >= 0 && int(blended && material_mode) != blend_pass) return;
-        glm::mat4 node = sp.node >= 0 ? model.node_globals()[std::size_t(sp.node)] : glm::mat4(1);
-        if (skin >= 0 && !palette_set) set_palette(model.palette(skin)), palette_set = true;
-        glUniform1i(u_skinned_, skin >= 0 ? 1 : 0);
-        glm::mat4 mm = place * (skin >= 0 ? glm::mat4(1) : node);
-        glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(mm));
-        glUniform1i(u_face_begin_, int(first_face));
-        bind_material(sp.material, material_mode);
-        glActiveTexture(GL_TEXTURE0 + kFaceValues);
-        glBindTexture(GL_TEXTURE_BUFFER, m.face_texture);
-        glActiveTexture(GL_TEXTURE0 + kPalette);
-        glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
-        glBindVertexArray(m.vao);
-        glDrawElements(GL_TRIANGLES, GLsizei(3 * faces), GL_UNSIGNED_INT, reinterpret_cast<void*>(3 * 4 * first_face));
-      };
-      for (std::size_t k = 0; k < model.domains().size(); ++k) {
-        const DomainView& d = model.domains()[k];
-        palette_set = false;
-        for (std::size_t p = 0; p < d.pm->primitives.size(); ++p) {
-          if (d.scene_primitive[p] < 0) continue;
-          const pm::Primitive& src = s.primitives[std::size_t(d.scene_primitive[p])];
-          draw_range(in.domains[k], src, d.pm->skin, d.pm->primitives[p].face_begin, d.lod->active_faces(p));
-        }
+    std::pair<const ViewModel*, int> palette{nullptr, -1};
+    for (const Item& it : items) {
+      if (blend_pass >= 0 && int(it.blended) != blend_pass) continue;
+      if (mode == 7 && it.instance > 0) continue;  // the highlight is the first model's
+      if (it.skin >= 0 && palette != std::make_pair(it.model, it.skin)) {
+        set_palette(it.model->palette(it.skin));
+        palette = {it.model, it.skin};
       }
-      for (std::size_t k = 0; k < in.plain.size(); ++k) {
-        const pm::Primitive& sp = s.primitives[std::size_t(model.plain_primitives()[k])];
-        palette_set = false;
-        draw_range(in.plain[k], sp, sp.skin, 0, sp.indices.size() / 3);
-      }
+      glm::mat4 node = it.prim->node >= 0 ? it.model->node_globals()[std::size_t(it.prim->node)] : glm::mat4(1);
+      glm::mat4 mm = glm::translate(glm::mat4(1), it.model->offset()) * (it.skin >= 0 ? glm::mat4(1) : node);
+      glUniform1i(u_skinned_, it.skin >= 0 ? 1 : 0);
+      glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(mm));
+      glUniform1i(u_face_begin_, int(it.first_face));
+      bind_material(it.prim->material, material_mode);
+      glActiveTexture(GL_TEXTURE0 + kFaceValues);
+      glBindTexture(GL_TEXTURE_BUFFER, it.mesh->face_texture);
+      glActiveTexture(GL_TEXTURE0 + kPalette);
+      glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
+      glBindVertexArray(it.mesh->vao);
+      glDrawElements(GL_TRIANGLES, GLsizei(3 * it.faces), GL_UNSIGNED_INT, reinterpret_cast<void*>(3 * 4 * it.first_face));
     }
   };
   if (o.wireframe) {

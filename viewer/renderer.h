@@ -42,7 +42,6 @@ struct DrawOptions {
   glm::vec4 background{0.12f, 0.12f, 0.14f, 1.0f};
   bool clear = true;
   glm::ivec4 viewport{0};  // x, y, w, h (GL, from the bottom left); w == 0: the whole framebuffer
-  int only_instance = -1;  // draw just this uploaded model (A/B), -1 all
   // Overlay the face values >= 2 of the first model (ViewModel's collapse highlight: 2 the faces
   // the next collapse removes, red; 3 the faces whose corners it moves, orange) on any shading.
   bool highlight = false;
