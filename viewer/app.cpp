@@ -194,7 +194,7 @@ int find_clip(const pm::Scene& scene, const std::string& name) {
 }
 
 float lod_distance(const ViewModel& model, const Camera& camera) {
-  float d = glm::length(camera.eye() - (model.center() + model.offset()));
+  float d = glm::length(camera.position() - (model.center() + model.offset()));
   return std::max(d - model.radius(), 0.01f * model.radius());
 }
 

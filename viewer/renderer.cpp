@@ -23,8 +23,7 @@ glm::vec3 Camera::eye() const {
   return target + distance * glm::vec3(std::cos(pitch) * std::sin(yaw), std::sin(pitch), std::cos(pitch) * std::cos(yaw));
 }
 glm::mat4 Camera::view() const {
-  glm::vec3 shift = look_at() - target;
-  return glm::lookAt(eye() + shift, target + shift, glm::vec3(0, 1, 0));
+  return glm::lookAt(position(), look_at(), glm::vec3(0, 1, 0));
 }
 glm::mat4 Camera::proj(float aspect, float radius) const {
   // A sphere of 2 radii around the target (the model moves when animated) sits inside [near, far].

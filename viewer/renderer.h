@@ -23,8 +23,9 @@ struct Camera {
   float yaw = 0.0f, pitch = 0.15f;  // radians
   float fovy = 0.785398f;
   glm::vec2 pan{0};  // screen-space shift of the target, model units (right, up)
-  glm::vec3 eye() const;
+  glm::vec3 eye() const;      // before the pan
   glm::vec3 look_at() const;  // target moved by pan
+  glm::vec3 position() const { return eye() + (look_at() - target); }  // the eye, panned
   glm::mat4 view() const;
   glm::mat4 proj(float aspect, float radius) const;  // near/far fitted to a sphere of radius at target
 };
