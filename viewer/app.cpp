@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "overlays.h"
 #include "pm/gltf_import.h"
 
 namespace pmview {
@@ -306,6 +307,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
   DrawOptions draw;
   draw.shading = o.shading;
   draw.wireframe = o.wireframe;
+  draw.heat_joint = heaviest_joint(*crowd.models[0]);
   Camera cam;
   cam.target = crowd.center;
   const float dt = 1.0f / o.fps;

@@ -160,6 +160,7 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
       const std::string& n = model.scene().nodes[std::size_t(skin.joints[std::size_t(j)])].name;
       return n.empty() ? "joint " + std::to_string(j) : n;
     };
+    ImGui::TextWrapped("the joint's skin weight: blue 0, green 0.5, red 1");
     if (ImGui::BeginCombo("joint", name(s->draw.heat_joint).c_str())) {
       for (int j = 0; j < int(skin.joints.size()); ++j)
         if (ImGui::Selectable(name(j).c_str(), j == s->draw.heat_joint)) s->draw.heat_joint = j;

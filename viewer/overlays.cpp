@@ -36,6 +36,23 @@ std::vector<glm::vec3> skeleton_lines(const ViewModel& model) {
   return out;
 }
 
+int heaviest_joint(const ViewModel& model) {
+  if (model.scene().skins.empty()) return 0;
+  std::vector<double> sum(model.scene().skins[0].joints.size(), 0.0);
+  auto add = [&](const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights) {
+    for (std::size_t v = 0; v < std::min(joints.size(), weights.size()); ++v)
+      for (int k = 0; k < pm::kMaxInfluences; ++k)
+        if (joints[v][std::size_t(k)] < sum.size()) sum[joints[v][std::size_t(k)]] += weights[v][std::size_t(k)];
+  };
+  for (const DomainView& d : model.domains())
+    if (d.pm->skin == 0) add(d.pm->joints, d.pm->weights);
+  for (int p : model.plain_primitives()) {
+    const pm::Primitive& q = model.scene().primitives[std::size_t(p)];
+    if (q.skin == 0) add(q.joints, q.weights);
+  }
+  return int(std::max_element(sum.begin(), sum.end()) - sum.begin());
+}
+
 double difference_overlay(const std::vector<uint8_t>& a, std::vector<uint8_t>* b, int tolerance) {
   std::size_t n = 0, pixels = std::min(a.size(), b->size()) / 4;
   for (std::size_t i = 0; i < pixels; ++i) {

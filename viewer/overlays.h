@@ -17,6 +17,10 @@ std::vector<float> collapse_highlight(const DomainView& d);
 // posed now (the model's offset included).
 std::vector<glm::vec3> skeleton_lines(const ViewModel& model);
 
+// The joint of skin 0 with the largest summed weight over the first domain's (or primitive's)
+// wedges: where the heat map starts, so it shows something (joint 0 is often an unweighted root).
+int heaviest_joint(const ViewModel& model);
+
 // Compares two RGBA images of one size; turns `b` into an overlay (opaque red where a pixel
 // differs by more than `tolerance` in any channel, transparent elsewhere) and returns the
 // fraction of pixels that differ.

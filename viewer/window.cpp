@@ -229,6 +229,7 @@ int run_window(const Options& opt) {
   InspectorState ui;
   ui.draw.shading = o.shading;
   ui.draw.wireframe = o.wireframe;
+  ui.draw.heat_joint = heaviest_joint(*session.crowd.models[0]);
   ui.clip = std::max(-1, find_clip(session.crowd.models[0]->scene(), o.clip));
   double last = glfwGetTime();
   int frame = 0;
@@ -261,6 +262,7 @@ int run_window(const Options& opt) {
         session = std::move(s);
         notice.clear();
         after_open();
+        ui.draw.heat_joint = heaviest_joint(*session.crowd.models[0]);
         frame_camera(&cam, session.crowd, o.distance_a);
         ui.clip = session.crowd.models[0]->scene().clips.empty() ? -1 : 0;
         ui.pose_index = -1;

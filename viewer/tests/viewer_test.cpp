@@ -557,6 +557,13 @@ TEST(Overlays, DifferenceAndSkeleton) {
   auto m = load(std::string(PM_SOURCE_DIR) + "/assets/hand.glb");
   auto lines = skeleton_lines(*m);
   EXPECT_EQ(lines.size(), 2u * 16u);  // 17 joints, 16 bones
+  // The heat map starts on a joint that moves some of the skin, by name in the panel.
+  const int j = heaviest_joint(*m);
+  double w = 0;
+  for (std::size_t v = 0; v < m->scene().primitives[0].joints.size(); ++v)
+    for (int k = 0; k < 4; ++k)
+      if (m->scene().primitives[0].joints[v][std::size_t(k)] == j) w += m->scene().primitives[0].weights[v][std::size_t(k)];
+  EXPECT_GT(w, 0.05 * double(m->scene().primitives[0].positions.size()));
   for (const glm::vec3& p : lines) EXPECT_LE(glm::length(p - m->center()), 1.5f * m->radius());
 }
 
