@@ -14,11 +14,11 @@ constexpr Shading kShadings[] = {Shading::kMaterial, Shading::kShaded, Shading::
 constexpr const char* kShadingNames = "material\0shaded\0facets\0vanishing level\0joint weight\0silhouette\0";
 
 // Omitted error against level on a log scale, with axes, the pixel budget and the current level.
-void error_plot(const pm::ProgressiveMesh& pm, std::size_t level, float distance, const pm::SelectOptions& sel) {
-  const std::size_t n = pm.vsplit_count();
+void error_plot(const std::vector<float>& errors, std::size_t level, float distance, const pm::SelectOptions& sel) {
+  const std::size_t n = errors.size();
   if (n == 0) return;
   float lo = INFINITY, hi = 0;
-  for (float e : pm.errors)
+  for (float e : errors)
     if (e > 0) lo = std::min(lo, e), hi = std::max(hi, e);
   if (!(hi > 0)) return;
   if (!(hi > lo)) lo = hi * 0.1f;
@@ -43,7 +43,7 @@ void error_plot(const pm::ProgressiveMesh& pm, std::size_t level, float distance
   ImVec2 prev;
   for (int i = 0; i < samples; ++i) {
     std::size_t l = std::size_t(double(i) / double(samples - 1) * double(n - 1));
-    ImVec2 q(px(double(l)), py(pm.errors[l]));
+    ImVec2 q(px(double(l)), py(errors[l]));
     if (i) dl->AddLine(prev, q, IM_COL32(90, 200, 255, 255), 1.5f);
     prev = q;
   }
@@ -59,7 +59,7 @@ void error_plot(const pm::ProgressiveMesh& pm, std::size_t level, float distance
   if (ImGui::IsItemHovered()) {
     float mx = ImGui::GetIO().MousePos.x;
     std::size_t l = std::size_t(std::clamp((mx - a.x) / (b.x - a.x), 0.0f, 1.0f) * float(n));
-    float e = l < n ? pm.errors[l] : 0.0f;
+    float e = l < n ? errors[l] : 0.0f;
     ImGui::SetTooltip("level %zu: omitted error %.3g (model units) = %.2f px now", l, e, pm::projected_error(e, distance, sel));
   }
   ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyleColorVec4(ImGuiCol_TextDisabled));
@@ -123,16 +123,15 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
   ImGui::Text("distance %.2f radii", f.camera.distance / f.crowd.radius);
   ImGui::Separator();
   if (!model.domains().empty()) {
-    DomainView& d = model.domains()[0];
-    const int N = int(d.pm->vsplit_count());
+    const int N = int(model.max_level()), now = int(model.level());
     int mode = f.lod.mode == LodMode::kLevel ? 1 : f.lod.mode == LodMode::kFull ? 2 : 0;
     if (ImGui::Combo("LOD", &mode, "auto (tau)\0fixed level\0full\0")) s->lod_mode_changed = mode;
     // The slider shows the level drawn now in every mode; moving it fixes the level there.
-    int shown = f.lod.mode == LodMode::kLevel ? s->fixed_level : int(d.lod->level());
+    int shown = f.lod.mode == LodMode::kLevel ? s->fixed_level : now;
     if (ImGui::SliderInt("level", &shown, 0, N)) s->fixed_level = shown, s->fixed_changed = true;
-    if (ImGui::Button("< collapse")) s->fixed_changed = true, s->fixed_level = std::max(0, (f.lod.mode == LodMode::kLevel ? s->fixed_level : int(d.lod->level())) - 1), s->highlight = true;
+    if (ImGui::Button("< collapse")) s->fixed_changed = true, s->fixed_level = std::max(0, (f.lod.mode == LodMode::kLevel ? s->fixed_level : now) - 1), s->highlight = true;
     ImGui::SameLine();
-    if (ImGui::Button("split >")) s->fixed_changed = true, s->fixed_level = std::min(N, (f.lod.mode == LodMode::kLevel ? s->fixed_level : int(d.lod->level())) + 1), s->highlight = true;
+    if (ImGui::Button("split >")) s->fixed_changed = true, s->fixed_level = std::min(N, (f.lod.mode == LodMode::kLevel ? s->fixed_level : now) + 1), s->highlight = true;
     ImGui::SameLine();
     ImGui::Checkbox("highlight next", &s->highlight);
     if (s->highlight) {
@@ -145,7 +144,7 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
     }
     ImGui::SliderFloat("tau (px)", &f.lod.select.tau_px, 0.1f, 20.0f, "%.2f", ImGuiSliderFlags_Logarithmic);
     ImGui::Checkbox("geomorph", &f.lod.geomorph);
-    error_plot(*d.pm, d.lod->level(), f.lod_distance, f.lod.select);
+    error_plot(model.level_errors(), model.level(), f.lod_distance, f.lod.select);
   }
   ImGui::Separator();
   int shading = 0;

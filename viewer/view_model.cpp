@@ -140,6 +140,11 @@ std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt
   return moved;
 }
 
+const std::vector<float>& ViewModel::level_errors() const {
+  static const std::vector<float> kNone;
+  return domains_.empty() ? kNone : domains_[0].pm->errors;
+}
+
 std::size_t ViewModel::triangles() const {
   std::size_t n = 0;
   for (const DomainView& d : domains_) n += d.lod->triangle_count();

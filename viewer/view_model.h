@@ -68,6 +68,12 @@ class ViewModel {
   // Joint palette of a skin (J_j = G(joint_j) * IBM_j) for the current pose.
   const std::vector<glm::mat4>& palette(int skin) const { return palettes_[std::size_t(skin)]; }
 
+  // "The level" the inspector, the keys and the window shot show: the first domain's, 0 when there
+  // is none. level_errors()[k] is the error omitted at level k (non-increasing).
+  std::size_t level() const { return domains_.empty() ? 0 : domains_[0].lod->level(); }
+  std::size_t max_level() const { return domains_.empty() ? 0 : domains_[0].pm->vsplit_count(); }
+  const std::vector<float>& level_errors() const;
+
   // Moves every domain towards the level `lod` asks for at camera distance `distance` (model
   // units, to the bounding sphere's surface); returns the splits + collapses applied.
   std::size_t update_lod(const LodSettings& lod, float distance, float dt);

@@ -294,8 +294,7 @@ int run_window(const Options& opt) {
     in.mx = x;
     in.my = y;
 
-    const std::size_t levels = model.domains().empty() ? 0 : model.domains()[0].pm->vsplit_count();
-    const std::size_t current = model.domains().empty() ? 0 : model.domains()[0].lod->level();
+    const std::size_t levels = model.max_level(), current = model.level();
     auto enter_fixed = [&]() {  // fixed-level mode starts where the model is now
       if (o.lod.mode != LodMode::kLevel) ui.fixed_level = int(current);
       o.lod.mode = LodMode::kLevel;
@@ -407,7 +406,7 @@ int run_window(const Options& opt) {
       std::string path = final_shot ? o.window_shot : next_screenshot_name();
       bool ok = write_png(path, view.z, view.w, r.read_pixels(view.z, view.w, view.x, view.y));
       std::printf("pmview: %s %s (%dx%d, level %zu of %zu, %zu triangles)\n", ok ? "wrote" : "cannot write", path.c_str(), view.z,
-                  view.w, model.domains().empty() ? 0 : model.domains()[0].lod->level(), levels, model.triangles());
+                  view.w, model.level(), levels, model.triangles());
       std::fflush(stdout);
       notice = (ok ? "screenshot " : "cannot write ") + path;
       if (final_shot) glfwSetWindowShouldClose(win, 1);
