@@ -34,7 +34,6 @@ endif()
 
 find_package(glm REQUIRED)
 find_package(TinyGLTF REQUIRED)
-find_package(OpenMesh REQUIRED)
 
 add_subdirectory(pm)
 # The evaluation library serves the tools, tests and benchmarks only.
@@ -55,12 +54,18 @@ if(PM_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# The package: find_package(skelpm CONFIG) gives skelpm::pm. libpm is static by default
-# (BUILD_SHARED_LIBS=ON makes it shared); a static libpm's private dependencies (TinyGLTF,
-# OpenMesh) must be linked by the consumer too, so skelpmConfig.cmake finds them.
+# The package: find_package(skelpm CONFIG) gives skelpm::runtime (STL + GLM) and skelpm::pm (the
+# builder and the container loader). The libraries are static by default (BUILD_SHARED_LIBS=ON
+# makes them shared); a static libpm's private dependency TinyGLTF must be linked by the consumer
+# too, so skelpmConfig.cmake finds it, but only when the pm component is asked for:
+# find_package(skelpm COMPONENTS runtime) needs GLM alone.
 if(PM_INSTALL)
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
+  install(TARGETS runtime EXPORT skelpmRuntimeTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(TARGETS pm EXPORT skelpmTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -70,6 +75,7 @@ if(PM_INSTALL)
     install(TARGETS pmbuild pmeval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
   set(_pm_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/skelpm)
+  install(EXPORT skelpmRuntimeTargets NAMESPACE skelpm:: DESTINATION ${_pm_cmake_dir})
   install(EXPORT skelpmTargets NAMESPACE skelpm:: DESTINATION ${_pm_cmake_dir})
   configure_package_config_file(cmake/skelpmConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/skelpmConfig.cmake
     INSTALL_DESTINATION ${_pm_cmake_dir})

@@ -1,5 +1,7 @@
 # Evaluation: the paper's error metric over animated poses, and the baselines users would pick.
 find_package(meshoptimizer REQUIRED)
+# Only the baselines use OpenMesh; the library does not.
+find_package(OpenMesh REQUIRED)
 add_library(pm_eval
   metric.cpp
   posing.cpp

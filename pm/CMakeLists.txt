@@ -1,16 +1,31 @@
+# The runtime an engine links: the progressive mesh, its validation, the cursor, level selection,
+# the model-wide split order and geomorphs. Standard library + GLM only (no tinygltf).
+add_library(runtime
+  src/progressive_mesh.cpp
+  src/lod_state.cpp
+  src/select.cpp
+  src/split_order.cpp
+  src/geomorph.cpp
+)
+add_library(skelpm::runtime ALIAS runtime)
+set_target_properties(runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME skelpm_runtime POSITION_INDEPENDENT_CODE ON)
+target_include_directories(runtime PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(runtime PUBLIC glm::glm)
+target_compile_options(runtime PRIVATE -Wall -Wextra)
+
+# The builder, the glTF importer and the container reader/writer (tinygltf, private).
 add_library(pm
   src/gltf_import.cpp
   src/skeleton.cpp
   src/poses.cpp
   src/build.cpp
+  src/world_scale.cpp
   src/domain.cpp
   src/quadric.cpp
   src/collapse.cpp
   src/stream.cpp
-  src/progressive_mesh.cpp
-  src/lod_state.cpp
-  src/select.cpp
-  src/geomorph.cpp
   src/container_write.cpp
   src/container_read.cpp
 )
@@ -19,10 +34,8 @@ set_target_properties(pm PROPERTIES EXPORT_NAME pm POSITION_INDEPENDENT_CODE ON)
 target_include_directories(pm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(pm PUBLIC glm::glm PRIVATE TinyGLTF::TinyGLTF OpenMeshCore)
+target_link_libraries(pm PUBLIC runtime glm::glm PRIVATE TinyGLTF::TinyGLTF)
 target_compile_options(pm PRIVATE -Wall -Wextra)
-# OpenMesh's headers use M_PI; Debian's OpenMesh is a shared build.
-target_compile_definitions(pm PRIVATE _USE_MATH_DEFINES)
 
 if(PM_BUILD_TOOLS)
   find_package(CLI11 REQUIRED)

@@ -46,6 +46,9 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
       st.locked_vertices = s.locked_vertices;
       st.non_manifold_faces = s.non_manifold_faces;
       result.domains.push_back(detail::make_stream(scene, d, s));
+      // Errors in world units, so one pixel budget and one split order serve every domain.
+      st.world_scale = detail::world_scale(scene, d, result.poses);
+      for (float& e : result.domains.back().errors) e *= float(st.world_scale);
       st.triangles_base = result.domains.back().base_face_count();
       result.stats.push_back(st);
     }

@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 
 #include "pm/build.h"
+#include "pm/poses.h"
 #include "pm/scene.h"
 
 namespace pm::detail {
@@ -91,6 +92,11 @@ struct Simplified {
 using PoseJoints = std::vector<std::vector<Affine>>;
 
 Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options);
+
+// Mesh units -> world units for the errors of `domain`: the largest stretch of its node's world
+// matrix (static) or of its used joints' skinning matrices (skinned), over the rest pose and the
+// training frames among `poses`. 1 when nothing places it.
+double world_scale(const Scene& scene, const Domain& domain, const std::vector<PoseSpec>& poses);
 
 // Turns the collapse record into the coarse-to-fine vertex-split stream.
 ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simplified& s);

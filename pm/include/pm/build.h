@@ -45,6 +45,7 @@ struct DomainStats {
   std::size_t degenerate_dropped = 0;
   std::size_t locked_vertices = 0;
   std::size_t non_manifold_faces = 0;  // faces kept but never collapsed
+  double world_scale = 1.0;         // mesh units -> world units, applied to the domain's errors
 };
 
 struct BuildResult {

@@ -59,8 +59,9 @@ struct ProgressiveMesh {
   std::vector<CornerChange> corners;
   std::vector<uint32_t> face_offsets;    // vsplit_count() + 1
   std::vector<uint32_t> face_wedges;
-  // Geometric error (model units) of the level just before split i, non-increasing in i:
-  // the error that is omitted while split i is not applied.
+  // Geometric error (world units: the builder scales the mesh-space error by the domain's node
+  // or joint transform) of the level just before split i, non-increasing in i: the error that is
+  // omitted while split i is not applied.
   std::vector<float> errors;
 
   std::size_t vsplit_count() const { return errors.size(); }

@@ -1,0 +1,81 @@
+// The merged order: a k-way merge of the domains' non-increasing error lists (a heap keyed by
+// (error, domain)), plus per domain the merged index of each of its splits for the way back.
+#include "pm/split_order.h"
+
+#include <algorithm>
+#include <numeric>
+#include <queue>
+
+namespace pm {
+
+SplitOrder::SplitOrder(const std::vector<ProgressiveMesh>& domains) {
+  std::vector<const ProgressiveMesh*> p;
+  for (const ProgressiveMesh& d : domains) p.push_back(&d);
+  build(p);
+}
+
+SplitOrder::SplitOrder(const std::vector<const ProgressiveMesh*>& domains) { build(domains); }
+
+void SplitOrder::build(const std::vector<const ProgressiveMesh*>& domains) {
+  std::size_t total = 0, base = 0;
+  first_.clear();
+  count_.clear();
+  for (const ProgressiveMesh* d : domains) {
+    first_.push_back(total);
+    count_.push_back(d->vsplit_count());
+    total += d->vsplit_count();
+    base += d->base_face_count();
+  }
+  domain_.resize(total);
+  errors_.resize(total);
+  global_.resize(total);
+  triangles_.assign(total + 1, base);
+
+  // Heap entry: (error of the domain's next split, domain); largest error first, then lowest domain.
+  using Head = std::pair<float, uint32_t>;
+  auto later = [](const Head& a, const Head& b) { return a.first != b.first ? a.first < b.first : a.second > b.second; };
+  std::priority_queue<Head, std::vector<Head>, decltype(later)> heap(later);
+  std::vector<std::size_t> next(domains.size(), 0);
+  for (std::size_t d = 0; d < domains.size(); ++d)
+    if (count_[d] > 0) heap.push({domains[d]->errors[0], uint32_t(d)});
+  for (std::size_t i = 0; i < total; ++i) {
+    const uint32_t d = heap.top().second;
+    heap.pop();
+    const ProgressiveMesh& pm = *domains[d];
+    const std::size_t k = next[d]++;
+    domain_[i] = d;
+    errors_[i] = pm.errors[k];
+    global_[first_[d] + k] = uint32_t(i);
+    triangles_[i + 1] = triangles_[i] + (pm.face_offsets[k + 1] - pm.face_offsets[k]);
+    if (next[d] < count_[d]) heap.push({pm.errors[next[d]], d});
+  }
+}
+
+std::size_t SplitOrder::domain_level(std::size_t d, std::size_t level) const {
+  auto begin = global_.begin() + std::ptrdiff_t(first_[d]);
+  auto end = begin + std::ptrdiff_t(count_[d]);
+  return std::size_t(std::lower_bound(begin, end, uint32_t(std::min(level, max_level()))) - begin);
+}
+
+std::vector<std::size_t> SplitOrder::domain_levels(std::size_t level) const {
+  std::vector<std::size_t> out(domain_count());
+  for (std::size_t d = 0; d < out.size(); ++d) out[d] = domain_level(d, level);
+  return out;
+}
+
+std::size_t SplitOrder::model_level(const std::vector<std::size_t>& domain_levels) {
+  return std::accumulate(domain_levels.begin(), domain_levels.end(), std::size_t(0));
+}
+
+std::size_t SplitOrder::level_for_triangles(std::size_t triangles) const {
+  // triangles_ is non-decreasing: the last entry <= triangles.
+  auto it = std::upper_bound(triangles_.begin(), triangles_.end(), triangles);
+  return it == triangles_.begin() ? 0 : std::size_t(it - triangles_.begin()) - 1;
+}
+
+std::size_t SplitOrder::level_with_triangles(std::size_t triangles) const {
+  auto it = std::lower_bound(triangles_.begin(), triangles_.end(), triangles);
+  return std::min(std::size_t(it - triangles_.begin()), max_level());
+}
+
+}  // namespace pm

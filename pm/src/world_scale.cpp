@@ -1,0 +1,66 @@
+// Mesh units -> world units for a domain's errors: the largest stretch of the transform that
+// places the domain in the world, over the rest pose and every training frame.
+#include <algorithm>
+#include <cmath>
+
+#include "build_internal.h"
+#include "pm/poses.h"
+#include "pm/skeleton.h"
+
+namespace pm::detail {
+namespace {
+
+// Spectral norm of m's linear part: sqrt of the largest eigenvalue of A^T A, by power iteration
+// from A's longest column (never below that column's length).
+double stretch(const glm::mat4& m) {
+  const glm::dmat3 a(m);
+  const glm::dmat3 ata = glm::transpose(a) * a;
+  int longest = 0;
+  for (int c = 1; c < 3; ++c)
+    if (glm::length(a[c]) > glm::length(a[longest])) longest = c;
+  double column = glm::length(a[longest]);
+  if (!(column > 0.0) || !std::isfinite(column)) return std::isfinite(column) ? 0.0 : 1.0;
+  glm::dvec3 v(0.0);
+  v[longest] = 1.0;
+  double lambda = column * column;
+  for (int i = 0; i < 32; ++i) {
+    glm::dvec3 w = ata * v;
+    double n = glm::length(w);
+    if (!(n > 0.0)) break;
+    v = w / n;
+    lambda = n;
+  }
+  return std::max(column, std::sqrt(lambda));
+}
+
+}  // namespace
+
+double world_scale(const Scene& scene, const Domain& d, const std::vector<PoseSpec>& poses) {
+  // The scene in each pose that moves nodes: the rest pose and every training frame (extreme
+  // poses only rotate joints, which stretches nothing).
+  std::vector<std::vector<glm::mat4>> globals = {global_transforms(scene, rest_pose(scene))};
+  for (const PoseSpec& p : poses)
+    if (p.kind == PoseSpec::Kind::kFrame) globals.push_back(global_transforms(scene, sample_clip(scene, p.clip, p.time)));
+
+  double scale = 0.0;
+  if (d.skin >= 0) {
+    // Skinned: J_j = G(joint_j) * IBM_j of every joint that some vertex uses.
+    std::vector<uint8_t> used(scene.skins[std::size_t(d.skin)].joints.size(), 0);
+    for (std::size_t v = 0; v < d.joints.size(); ++v)
+      for (int k = 0; k < kMaxInfluences; ++k)
+        if (d.weights[v][k] > 0.0f && d.joints[v][k] < used.size()) used[d.joints[v][k]] = 1;
+    for (const auto& g : globals) {
+      const std::vector<glm::mat4> joints = joint_matrices(scene, d.skin, g);
+      for (std::size_t j = 0; j < joints.size(); ++j)
+        if (used[j]) scale = std::max(scale, stretch(joints[j]));
+    }
+  } else {
+    // Static: the node that instances the mesh (the first one, as the importer records it).
+    const int node = scene.primitives[std::size_t(d.primitives.front())].node;
+    if (node < 0) return 1.0;
+    for (const auto& g : globals) scale = std::max(scale, stretch(g[std::size_t(node)]));
+  }
+  return scale > 0.0 && std::isfinite(scale) ? scale : 1.0;
+}
+
+}  // namespace pm::detail
