@@ -34,6 +34,7 @@
 #include "pm/gltf_import.h"
 #include "pm/lod_state.h"
 #include "pm/skeleton.h"
+#include "pm/split_order.h"
 #include "pmeval_compare.h"
 
 namespace {
@@ -139,8 +140,8 @@ int run(int argc, char** argv) {
   app.add_option("--gltfpack", gltfpack, "--compare: the gltfpack executable")->capture_default_str();
   app.add_flag("--no-gltfpack", no_gltfpack, "--compare: leave gltfpack out");
   auto* levels_opt =
-      app.add_option("--levels", levels_text, "Container levels (splits applied, 0 = coarsest), e.g. 0,100,500");
-  auto* tris_opt = app.add_option("--tris", tris_text, "Container levels with at least N triangles, e.g. 500,1000")
+      app.add_option("--levels", levels_text, "Container model levels (splits applied over every domain in one order, 0 = coarsest), e.g. 0,100,500");
+  auto* tris_opt = app.add_option("--tris", tris_text, "Container model levels with at least N triangles over every domain, e.g. 500,1000")
                        ->excludes(levels_opt);
   app.add_option("--ratios", ratios_text, "Container levels with at least this fraction of the triangles, e.g. 0.5,0.1")
       ->excludes(levels_opt)
@@ -241,34 +242,32 @@ int run(int argc, char** argv) {
   };
   std::vector<Candidate> candidates;
   if (container) {
+    // Levels are the model's (every domain's splits in one order, as pmview and pmbuild count
+    // them); the scored mesh is the skinned domain at the level the model level gives it.
     const ProgressiveMesh& pm = domains[std::size_t(domain)];
+    const SplitOrder order(domains);
     std::vector<std::size_t> levels;
-    auto level_with_tris = [&](double tris) {
-      const std::size_t base = pm.base_face_count();
-      for (std::size_t k = 0; k <= pm.vsplit_count(); ++k)
-        if (double(base + pm.face_offsets[k]) >= tris) return k;
-      return pm.vsplit_count();
-    };
     if (!levels_text.empty()) {
       for (long l : parse_list<long>(levels_text, "--levels")) {
-        if (l < 0 || std::size_t(l) > pm.vsplit_count())
+        if (l < 0 || std::size_t(l) > order.max_level())
           throw Fail{"--levels: " + std::to_string(l) + " is not a level of " + result_path + " (0 .. " +
-                     std::to_string(pm.vsplit_count()) + ")"};
+                     std::to_string(order.max_level()) + ")"};
         levels.push_back(std::size_t(l));
       }
     } else if (!tris_text.empty()) {
-      for (double t : parse_list<double>(tris_text, "--tris")) levels.push_back(level_with_tris(t));
+      for (double t : parse_list<double>(tris_text, "--tris"))
+        levels.push_back(order.level_with_triangles(t <= 0.0 ? 0 : std::size_t(std::ceil(t))));
     } else {
       const std::vector<double> ratios =
           ratios_text.empty() ? std::vector<double>{1.0, 0.5, 0.25, 0.1, 0.05} : parse_list<double>(ratios_text, "--ratios");
       for (double r : ratios) {
         if (!(r > 0.0 && r <= 1.0)) throw Fail{"--ratios wants fractions in (0, 1]"};
-        levels.push_back(level_for_fraction(pm, r));
+        levels.push_back(order.level_with_fraction(r));
       }
     }
     LodState state(pm);
     for (std::size_t l : levels) {
-      state.set_level(l);
+      state.set_level(order.domain_level(std::size_t(domain), l));
       candidates.push_back({l, level_mesh(pm, state)});
     }
   } else {

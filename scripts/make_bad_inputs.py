@@ -344,7 +344,7 @@ def container_cases():
             d.patch_view(dom(d)[field], fmt, index, value)
         return f
 
-    case("pm_version_major_2.glb", lambda d: ext(d).update(version="2.0"))
+    case("pm_version_major_3.glb", lambda d: ext(d).update(version="3.0"))
     case("pm_version_not_major_minor.glb", lambda d: ext(d).update(version="1"))
     case("pm_version_missing.glb", lambda d: ext(d).pop("version"))
     case("pm_skin_out_of_range.glb", lambda d: dom(d).update(skin=5))

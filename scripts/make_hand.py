@@ -441,6 +441,23 @@ class Bin:
         return len(self.accessors) - 1
 
 
+def write_glb(out_path, gltf, data):
+    """Writes the GLB framing (JSON chunk, BIN chunk) of `gltf` and the bytes `data`; returns the size."""
+    js = json.dumps(gltf, separators=(',', ':')).encode('utf-8')
+    while len(js) % 4:
+        js += b' '
+    binc = bytes(data)
+    while len(binc) % 4:
+        binc += b'\0'
+    total = 12 + 8 + len(js) + 8 + len(binc)
+    out = struct.pack('<4sII', b'glTF', 2, total)
+    out += struct.pack('<I4s', len(js), b'JSON') + js
+    out += struct.pack('<I4s', len(binc), b'BIN\0') + binc
+    with open(out_path, 'wb') as fh:
+        fh.write(out)
+    return len(out)
+
+
 def main(out_path):
     bld = Builder()
     build_palm(bld)
@@ -545,20 +562,9 @@ def main(out_path):
         'bufferViews': b.views,
         'buffers': [{'byteLength': len(b.data)}],
     }
-    js = json.dumps(gltf, separators=(',', ':')).encode('utf-8')
-    while len(js) % 4:
-        js += b' '
-    binc = bytes(b.data)
-    while len(binc) % 4:
-        binc += b'\0'
-    total = 12 + 8 + len(js) + 8 + len(binc)
-    out = struct.pack('<4sII', b'glTF', 2, total)
-    out += struct.pack('<I4s', len(js), b'JSON') + js
-    out += struct.pack('<I4s', len(binc), b'BIN\0') + binc
-    with open(out_path, 'wb') as fh:
-        fh.write(out)
+    size = write_glb(out_path, gltf, b.data)
     print('%s: %d triangles, %d vertices, %d joints, clips %s, %d bytes' % (
-        out_path, len(bld.tris), len(bld.pos), NUM_JOINTS, [a['name'] for a in animations], len(out)))
+        out_path, len(bld.tris), len(bld.pos), NUM_JOINTS, [a['name'] for a in animations], size))
 
 
 if __name__ == '__main__':

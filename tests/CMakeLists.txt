@@ -14,6 +14,7 @@ add_executable(pm_tests
   container_test.cpp
   lod_state_test.cpp
   runtime_test.cpp
+  split_order_test.cpp
   quality_test.cpp
   cli_test.cpp
   pmeval_test.cpp

@@ -557,18 +557,20 @@ TEST_F(ContainerTest, ExtensionIsUsedNotRequired) {
     auto req = g.doc["extensionsRequired"];
     EXPECT_EQ(std::find(req.begin(), req.end(), "SKELPM_progressive_mesh"), req.end());
   }
-  EXPECT_EQ(ext_of(g)["version"], "1.0");
+  EXPECT_EQ(ext_of(g)["version"], "2.0");
   EXPECT_EQ(g.doc["buffers"].size(), 1u);
 }
 
 TEST_F(ContainerTest, RejectsUnknownMajorVersion) {
   std::string path = written("Fox.glb", "fox_version.glb");
-  expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "2.0"; },
-                  "unsupported SKELPM_progressive_mesh version 2.0 (this reader supports 1.x)");
+  expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "3.0"; },
+                  "unsupported SKELPM_progressive_mesh version 3.0 (this reader supports 1.x to 2.x)");
+  expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "0.9"; },
+                  "unsupported SKELPM_progressive_mesh version 0.9 (this reader supports 1.x to 2.x)");
   expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "one"; }, "version");
   // A newer minor version only adds optional fields: accepted.
   Glb g = split_glb(read_file(path));
-  ext_of(g)["version"] = "1.7";
+  ext_of(g)["version"] = "2.7";
   ext_of(g)["someFutureField"] = 3;
   std::string bytes = join_glb(g);
   auto c = load_container_from_memory(bytes.data(), bytes.size(), "minor.glb");

@@ -228,7 +228,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
     r.finish();
     st.draw_wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t2).count();
     st.distance = cam.distance;
-    for (const DomainView& d : model->domains()) st.level += d.lod->level();
+    st.level = model->level();  // the model level (one split order over every domain)
     st.triangles = model->triangles();
     if (csv.is_open())
       csv << f << ',' << st.time << ',' << st.distance << ',' << st.level << ',' << st.triangles << ',' << st.vsplits << ','

@@ -44,6 +44,7 @@ void ViewModel::init() {
   }
   for (std::size_t i = 0; i < s.primitives.size(); ++i)
     if (!in_pm[i]) plain_.push_back(int(i));
+  order_ = pm::SplitOrder(c_->domains);
   set_pose(-1, 0.0f);
   // Bounding sphere of the bind (or rest) pose, as drawn: skinned positions at rest.
   glm::vec3 lo(INFINITY), hi(-INFINITY);
@@ -75,28 +76,26 @@ void ViewModel::set_node_globals(std::vector<glm::mat4> globals) {
 }
 
 std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt) {
-  std::size_t total_faces = 0;
-  for (const DomainView& d : domains_) total_faces += d.pm->face_count();
+  switch (o.mode) {
+    case LodMode::kFull: level_ = order_.max_level(); break;
+    case LodMode::kLevel: level_ = std::min(o.value, order_.max_level()); break;
+    case LodMode::kTriangles: {
+      std::size_t plain = 0;
+      for (int p : plain_) plain += c_->scene.primitives[std::size_t(p)].indices.size() / 3;
+      level_ = order_.level_for_triangles(o.value > plain ? o.value - plain : 0);
+      break;
+    }
+    case LodMode::kAuto: level_ = pm::select_level(order_, distance, o.select, level_); break;
+  }
   std::size_t moved = 0;
-  for (DomainView& d : domains_) {
-    const pm::ProgressiveMesh& pm = *d.pm;
-    std::size_t target = pm.vsplit_count();
-    switch (o.mode) {
-      case LodMode::kFull: break;
-      case LodMode::kLevel: target = std::min(o.value, pm.vsplit_count()); break;
-      case LodMode::kTriangles:
-        target = pm::level_for_triangles(pm, std::size_t(double(o.value) * double(pm.face_count()) / double(std::max<std::size_t>(1, total_faces))));
-        break;
-      case LodMode::kAuto: target = pm::select_level(pm, distance, o.select, d.morph->target()); break;
-    }
+  for (std::size_t i = 0; i < domains_.size(); ++i) {
+    DomainView& d = domains_[i];
     std::size_t before = d.lod->level();
-    if (o.geomorph) {
-      d.morph->set_target(target);
+    d.morph->set_target(order_.domain_level(i, level_));
+    if (o.geomorph)
       d.morph->update(dt);
-    } else {
-      d.morph->set_target(target);
+    else
       d.morph->finish();
-    }
     std::size_t after = d.lod->level();
     moved += after > before ? after - before : before - after;
   }

@@ -11,6 +11,7 @@
 #include "pm/geomorph.h"
 #include "pm/lod_state.h"
 #include "pm/select.h"
+#include "pm/split_order.h"
 
 namespace pmview {
 
@@ -57,8 +58,15 @@ class ViewModel {
   // Joint palette of a skin (J_j = G(joint_j) * IBM_j) for the current pose.
   const std::vector<glm::mat4>& palette(int skin) const { return palettes_[std::size_t(skin)]; }
 
-  // Moves every domain towards the level `lod` asks for at camera distance `distance` (model
-  // units, to the bounding sphere's surface); returns the splits + collapses applied.
+  // The model's levels: every domain's splits in one order by world-space error, so a level (the
+  // slider, `,` and `.`, the capture, LodSettings::value) means one thing over every domain.
+  const pm::SplitOrder& order() const { return order_; }
+  std::size_t level() const { return level_; }  // the model level the domains head for
+  std::size_t max_level() const { return order_.max_level(); }
+
+  // Moves every domain towards the model level `lod` asks for at camera distance `distance`
+  // (world units, to the bounding sphere's surface; one pixel budget for every domain); returns
+  // the splits + collapses applied.
   std::size_t update_lod(const LodSettings& lod, float distance, float dt);
   std::size_t triangles() const;  // live triangles, PM domains and plain primitives
   std::size_t full_triangles() const;
@@ -68,6 +76,8 @@ class ViewModel {
   std::unique_ptr<pm::Container> c_;
   std::vector<DomainView> domains_;
   std::vector<int> plain_;
+  pm::SplitOrder order_;
+  std::size_t level_ = 0;
   glm::vec3 center_{0};
   float radius_ = 1;
   std::vector<glm::mat4> globals_;

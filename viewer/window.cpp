@@ -114,10 +114,9 @@ int run_window(const Options& opt) {
   int fixed_level = 0;
   double last = glfwGetTime(), frame_ms = 0, draw_ms = 0;
   std::vector<float> error_plot;
-  if (!model->domains().empty()) {
-    const pm::ProgressiveMesh& pm = *model->domains()[0].pm;
-    for (int k = 0; k < 200; ++k) error_plot.push_back(pm.vsplit_count() ? pm.errors[std::size_t(k) * pm.vsplit_count() / 200] : 0.0f);
-  }
+  // The model's error per level (world units), every domain in one split order.
+  const std::vector<float>& model_errors = model->order().errors();
+  for (int k = 0; k < 200 && !model_errors.empty(); ++k) error_plot.push_back(model_errors[std::size_t(k) * model_errors.size() / 200]);
   auto key = [&](int k) { return glfwGetKey(win, k) == GLFW_PRESS; };
   bool prev[512] = {};
   auto pressed = [&](int k) {
@@ -156,7 +155,7 @@ int run_window(const Options& opt) {
     if (pressed(GLFW_KEY_W)) draw.wireframe = !draw.wireframe;
     if (pressed(GLFW_KEY_C)) draw.shading = draw.shading == Shading::kFaceLevel ? Shading::kShaded : Shading::kFaceLevel;
     if (pressed(GLFW_KEY_COMMA)) o.lod.mode = LodMode::kLevel, fixed_level = std::max(0, fixed_level - 1), step_mode = true;
-    if (pressed(GLFW_KEY_PERIOD)) o.lod.mode = LodMode::kLevel, ++fixed_level, step_mode = true;
+    if (pressed(GLFW_KEY_PERIOD)) o.lod.mode = LodMode::kLevel, fixed_level = std::min(int(model->max_level()), fixed_level + 1), step_mode = true;
 
     if (!paused) t += dt * speed;
     const auto& poses = model->container().training_poses;
@@ -176,8 +175,11 @@ int run_window(const Options& opt) {
     o.lod.select.viewport_height = float(h);
     model->update_lod(o.lod, lod_distance(*model, st.cam), dt);
     r.sync(*model);
-    if (!model->domains().empty())
-      r.set_face_values(0, step_mode ? collapse_highlight(model->domains()[0]) : model->domains()[0].face_level);
+    // The next collapse of the model is in the domain of its last applied split.
+    for (std::size_t i = 0; i < model->domains().size(); ++i) {
+      const bool next = model->level() > 0 && model->order().domain_of(model->level() - 1) == i;
+      r.set_face_values(i, step_mode && next ? collapse_highlight(model->domains()[i]) : model->domains()[i].face_level);
+    }
     draw_ms = r.draw(*model, st.cam, draw, w, h);
 
     ImGui_ImplOpenGL3_NewFrame();
@@ -187,15 +189,15 @@ int run_window(const Options& opt) {
     ImGui::Text("triangles %zu / %zu", model->triangles(), model->full_triangles());
     ImGui::Text("frame %.2f ms  draw %.3f ms (GPU)", frame_ms, draw_ms);
     if (!model->domains().empty()) {
-      DomainView& d = model->domains()[0];
-      ImGui::Text("level %zu / %zu  distance %.3f", d.lod->level(), d.pm->vsplit_count(), st.cam.distance);
+      const int max_level = int(model->max_level());
+      ImGui::Text("level %zu / %d  distance %.3f", model->level(), max_level, st.cam.distance);
       int mode = int(o.lod.mode == LodMode::kAuto ? 0 : o.lod.mode == LodMode::kLevel ? 1 : 2);
       if (ImGui::Combo("LOD", &mode, "auto\0fixed level\0full\0"))
         o.lod.mode = mode == 0 ? LodMode::kAuto : mode == 1 ? LodMode::kLevel : LodMode::kFull;
-      if (ImGui::SliderInt("level", &fixed_level, 0, int(d.pm->vsplit_count()))) o.lod.mode = LodMode::kLevel;
+      if (ImGui::SliderInt("level", &fixed_level, 0, max_level)) o.lod.mode = LodMode::kLevel;
       if (ImGui::Button("< collapse")) fixed_level = std::max(0, fixed_level - 1), o.lod.mode = LodMode::kLevel, step_mode = true;
       ImGui::SameLine();
-      if (ImGui::Button("split >")) fixed_level = std::min(int(d.pm->vsplit_count()), fixed_level + 1), o.lod.mode = LodMode::kLevel, step_mode = true;
+      if (ImGui::Button("split >")) fixed_level = std::min(max_level, fixed_level + 1), o.lod.mode = LodMode::kLevel, step_mode = true;
       ImGui::SameLine();
       ImGui::Checkbox("highlight next collapse", &step_mode);
       ImGui::SliderFloat("tau (px)", &o.lod.select.tau_px, 0.1f, 20.0f, "%.2f", ImGuiSliderFlags_Logarithmic);

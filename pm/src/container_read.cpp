@@ -241,8 +241,9 @@ Expected<Container> parse_container(Scene scene, const std::string& name) {
     std::istringstream vs(text);
     if (!(vs >> major >> dot >> minor) || dot != '.' || major < 0 || minor < 0 || (vs >> extra))
       fail(root, ".version: '", text, "' is not MAJOR.MINOR");
-    if (major != kFormatMajor)
-      fail("unsupported ", root, " version ", text, " (this reader supports ", kFormatMajor, ".x)");
+    if (major < kOldestFormatMajor || major > kFormatMajor)
+      fail("unsupported ", root, " version ", text, " (this reader supports ", kOldestFormatMajor, ".x to ",
+           kFormatMajor, ".x)");
 
     Container out;
     const Value::Array& poses = optional_array(ext, "poses", root);

@@ -18,6 +18,7 @@
 #include <tiny_gltf.h>
 
 #include "pm/container.h"
+#include "pm/split_order.h"
 #include "source_document.h"
 
 namespace pm {
@@ -195,19 +196,14 @@ class DocumentWriter {
       m_.extensionsUsed.push_back(name);
   }
 
-  // The smallest level with at least f * finest triangles.
-  static std::size_t level_for_fraction(const ProgressiveMesh& pm, float f) {
-    const double target = double(f) * double(pm.face_count());
-    const std::size_t base = pm.base_face_count();
-    for (std::size_t l = 0; l < pm.vsplit_count(); ++l)
-      if (double(base + pm.face_offsets[l]) >= target) return l;
-    return pm.vsplit_count();
-  }
-
   void plan_primitives() {
     fractions_ = options_.lods;
     std::sort(fractions_.begin(), fractions_.end(), std::greater<float>());
     lod_out_.resize(fractions_.size());
+    // One budget over the whole model: each fraction is a model level of the merged split order.
+    const SplitOrder order(result_.domains);
+    std::vector<std::size_t> lod_levels;
+    for (float f : fractions_) lod_levels.push_back(order.level_with_fraction(f));
     for (std::size_t d = 0; d < result_.domains.size(); ++d) {
       const ProgressiveMesh& pm = result_.domains[d];
       const bool container = mode_ == Mode::kContainer;
@@ -218,7 +214,7 @@ class DocumentWriter {
         touched_meshes_.insert(key.first);
       }
       for (std::size_t k = 0; k < fractions_.size(); ++k) {
-        LevelMesh lod = level_mesh(pm, level_for_fraction(pm, fractions_[k]));
+        LevelMesh lod = level_mesh(pm, order.domain_level(d, lod_levels[k]));
         for (std::size_t p = 0; p < pm.primitives.size(); ++p)
           lod_out_[k][{pm.primitives[p].mesh, pm.primitives[p].primitive}] = primitive_out(pm, p, lod, true);
       }

@@ -3,6 +3,7 @@
 #include "pm/split_order.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <queue>
 
@@ -76,6 +77,11 @@ std::size_t SplitOrder::level_for_triangles(std::size_t triangles) const {
 std::size_t SplitOrder::level_with_triangles(std::size_t triangles) const {
   auto it = std::lower_bound(triangles_.begin(), triangles_.end(), triangles);
   return std::min(std::size_t(it - triangles_.begin()), max_level());
+}
+
+std::size_t SplitOrder::level_with_fraction(double fraction) const {
+  const double target = fraction * double(triangles(max_level()));
+  return level_with_triangles(target <= 0.0 ? 0 : std::size_t(std::ceil(target - 1e-9)));
 }
 
 }  // namespace pm

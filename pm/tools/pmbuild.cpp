@@ -14,17 +14,9 @@
 #include "pm/build.h"
 #include "pm/container.h"
 #include "pm/gltf_import.h"
+#include "pm/split_order.h"
 
 namespace {
-
-// Smallest level of `pm` with at least `ratio` of its finest triangle count.
-std::size_t level_for_ratio(const pm::ProgressiveMesh& pm, double ratio) {
-  const double target = ratio * double(pm.face_count());
-  const std::size_t base = pm.base_face_count();
-  for (std::size_t k = 0; k <= pm.vsplit_count(); ++k)
-    if (double(base + pm.face_offsets[k]) >= target) return k;
-  return pm.vsplit_count();
-}
 
 std::vector<float> parse_fractions(const std::string& text) {
   std::vector<float> out;
@@ -99,7 +91,7 @@ int main(int argc, char** argv) {
   app.add_option("--combine", combine, "Cost across poses: sum or max")->capture_default_str()->check(CLI::IsMember({"sum", "max"}));
   app.add_option("--weights", weights, "Weight interpolation t: optimal (chosen with the position), barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"optimal", "barycentric", "printed"}));
   app.add_option("--lods", lods, "Also write discrete MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1");
-  auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead")->check(CLI::Range(0.0, 1.0));
+  auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead (one budget over every domain)")->check(CLI::Range(0.0, 1.0));
   app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
   app.add_option("--report", report, "Write triangles and error per level as JSON");
   app.add_option("--memory-budget", budget_mb, "Refuse inputs whose declared sizes need more memory than this, MB")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
@@ -187,13 +179,12 @@ int main(int argc, char** argv) {
   if (hold.interrupted()) return 1;  // the destructor delivers the signal: exit by it, nothing written
   pm::Expected<bool> written = true;
   if (ratio > 0.0 || target_tris >= 0) {
-    double r = ratio > 0.0 ? ratio : double(target_tris) / double(std::max<std::size_t>(tris_in, 1));
-    std::vector<std::size_t> chosen;
-    for (const pm::ProgressiveMesh& d : result->domains) {
-      chosen.push_back(level_for_ratio(d, r));
-      tris_out += d.base_face_count() + d.face_offsets[chosen.back()];
-    }
-    written = pm::write_single_level(*scene, *result, chosen, output);
+    // One budget over the whole model: the model level (one world-space error for every domain)
+    // with at least the target triangle count.
+    const pm::SplitOrder order(result->domains);
+    const std::size_t level = ratio > 0.0 ? order.level_with_fraction(ratio) : order.level_with_triangles(std::size_t(target_tris));
+    tris_out = order.triangles(level);
+    written = pm::write_single_level(*scene, *result, order.domain_levels(level), output);
   } else {
     pm::WriteOptions wo;
     wo.lods = lod_fractions;
@@ -211,9 +202,11 @@ int main(int argc, char** argv) {
     j["output"] = output;
     j["poses"] = pm::describe_poses(*scene, result->poses);
     j["milliseconds"] = result->milliseconds;
-    for (const pm::ProgressiveMesh& d : result->domains) {
+    for (std::size_t di = 0; di < result->domains.size(); ++di) {
+      const pm::ProgressiveMesh& d = result->domains[di];
       nlohmann::json dj;
       dj["skin"] = d.skin;
+      dj["world_scale"] = result->stats[di].world_scale;
       dj["triangles_finest"] = d.face_count();
       dj["triangles_base"] = d.base_face_count();
       nlohmann::json levels_j = nlohmann::json::array();
@@ -224,6 +217,13 @@ int main(int argc, char** argv) {
       dj["levels"] = levels_j;
       j["domains"].push_back(dj);
     }
+    // The model's levels: every domain's splits in one order (errors in world units).
+    const pm::SplitOrder order(result->domains);
+    nlohmann::json model_j = nlohmann::json::array();
+    for (std::size_t k = 0; k <= order.max_level(); ++k)
+      model_j.push_back({{"level", k}, {"triangles", order.triangles(k)}, {"error", order.error_at(k)},
+                         {"domain", k < order.max_level() ? int(order.domain_of(k)) : -1}});
+    j["model_levels"] = model_j;
     std::string tmp = report + ".tmp";
     {
       std::ofstream f(tmp);

@@ -12,8 +12,11 @@
 namespace pm {
 
 constexpr const char* kExtensionName = "SKELPM_progressive_mesh";
-constexpr int kFormatMajor = 1;
+// 2.0: errors in world units (1.x: in each domain's mesh units). A 2.x reader also reads 1.x
+// files, taking their errors as they are.
+constexpr int kFormatMajor = 2;
 constexpr int kFormatMinor = 0;
+constexpr int kOldestFormatMajor = 1;
 
 struct WriteOptions {
   // Extra discrete levels as fractions of the finest triangle count, written as MSFT_lod chains.

@@ -45,6 +45,9 @@ class SplitOrder {
   std::size_t level_for_triangles(std::size_t triangles) const;
   // The smallest level with at least `triangles` (max_level() when the finest has fewer).
   std::size_t level_with_triangles(std::size_t triangles) const;
+  // The smallest level with at least `fraction` of the finest triangle count: one budget over
+  // the whole model, met where it costs the least world-space error.
+  std::size_t level_with_fraction(double fraction) const;
 
  private:
   void build(const std::vector<const ProgressiveMesh*>& domains);
