@@ -8,6 +8,7 @@ add_library(pm_eval
   baselines.cpp
   quality.cpp
   plot.cpp
+  whole_model.cpp
 )
 # Debian's libstb-dev puts the single-header libraries under include/stb/.
 find_path(PM_STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)

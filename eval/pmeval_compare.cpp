@@ -16,6 +16,7 @@
 
 #include "eval/plot.h"
 #include "eval/quality.h"
+#include "eval/whole_model.h"
 #include "pm/gltf_import.h"
 #include "pm/poses.h"
 
@@ -38,6 +39,7 @@ struct ModelReport {
   std::string name, path;
   std::size_t triangles = 0, joints = 0, clips = 0, frames = 0, randoms = 0;
   std::string training;  // skelpm's default training poses
+  bool multi_part = false;  // scored whole (every part in the world)
   std::vector<Entry> entries;
 };
 
@@ -76,13 +78,22 @@ ModelReport measure_model(const std::string& path, const CompareOptions& o, cons
   if (!scene) throw Failure(scene.error().message);
   const int skin = main_skin(*scene);
   if (skin < 0) throw Failure(path + ": no skinned primitive");
-  const SkinnedMesh original = domain_mesh(*scene, skin);
+  // A model of several parts is scored whole: every part posed in the world (rigid parts by their
+  // nodes, skinned ones by their skins), one budget over all of it for skelpm.
+  const WholeModel whole(*scene);
+  r.multi_part = whole.multi_part();
+  const SkinnedMesh original = r.multi_part ? whole.mesh(*scene) : domain_mesh(*scene, skin);
   const std::vector<PoseSpec> trained = choose_poses(*scene, skin, PoseOptions{});
   r.training = describe_poses(*scene, trained);
   const auto exclude = training_frames(trained);
-  const std::vector<EvalPose> frames = held_out_frames(*scene, skin, o.frames, 0.25, exclude);
-  const std::vector<EvalPose> randoms = random_poses(*scene, skin, o.random);
-  const std::vector<EvalPose> bind = {bind_pose(*scene, skin)};
+  std::vector<EvalPose> frames = held_out_frames(*scene, skin, o.frames, 0.25, exclude);
+  std::vector<EvalPose> randoms = random_poses(*scene, skin, o.random);
+  std::vector<EvalPose> bind = {bind_pose(*scene, skin)};
+  if (r.multi_part) {
+    frames = whole.poses(*scene, std::move(frames));
+    randoms = whole.poses(*scene, std::move(randoms));
+    bind = whole.poses(*scene, std::move(bind));
+  }
   r.triangles = triangle_count(original);
   r.joints = scene->skins[std::size_t(skin)].joints.size();
   r.clips = animated_clips(*scene, skin).size();
@@ -97,18 +108,28 @@ ModelReport measure_model(const std::string& path, const CompareOptions& o, cons
     e.bind = pose_error(original, mesh, bind, bj, o.samples, o.threads).per_pose.at(0);
   };
 
-  for (Method m : all_methods()) {
-    if (!o.quiet) std::fprintf(stderr, "pmeval: %s: %s\n", r.name.c_str(), method_name(m));
-    const MethodMeshes made = simplify_with(*scene, skin, m, o.fractions);
+  auto add = [&](const MethodMeshes& made, const std::string& name, const std::string& note) {
     for (std::size_t f = 0; f < o.fractions.size(); ++f) {
       Entry e;
-      e.method = method_name(m);
+      e.method = name;
       e.fraction = o.fractions[f];
       e.ms = made.ms[f];
-      if (is_skelpm(m)) e.note = "whole progressive mesh";
+      e.note = note;
       score(e, made.meshes[f], {}, {}, {});
       r.entries.push_back(std::move(e));
     }
+  };
+  for (Method m : all_methods()) {
+    if (!o.quiet) std::fprintf(stderr, "pmeval: %s: %s\n", r.name.c_str(), method_name(m));
+    if (!r.multi_part) {
+      add(simplify_with(*scene, skin, m, o.fractions), method_name(m), is_skelpm(m) ? "whole progressive mesh" : "");
+      continue;
+    }
+    add(simplify_whole(*scene, whole, m, o.fractions), method_name(m),
+        is_skelpm(m) ? "whole progressive mesh, one budget over the model" : "each part on its own");
+    // What one ratio per domain gave before the model-wide budget.
+    if (m == Method::kSkelpm)
+      add(simplify_whole(*scene, whole, m, o.fractions, true), "skelpm-per-domain", "one ratio per domain");
   }
 
   if (!o.gltfpack.empty()) {
@@ -136,6 +157,18 @@ ModelReport measure_model(const std::string& path, const CompareOptions& o, cons
       }
       auto result = load_scene(out.string());
       if (!result) throw Failure("gltfpack output for " + path + ": " + result.error().message);
+      if (r.multi_part) {
+        // gltfpack re-parents rigid meshes under new unnamed nodes: its whole model is posed by
+        // its own hierarchy with every named node where ORIGINAL's is in the pose.
+        const WholeModel rw(*result);
+        std::vector<std::vector<glm::mat4>> fj, rj, bj;
+        for (const EvalPose& p : frames) fj.push_back(rw.pose(*result, driven_globals(*scene, *result, p.globals)));
+        for (const EvalPose& p : randoms) rj.push_back(rw.pose(*result, driven_globals(*scene, *result, p.globals)));
+        for (const EvalPose& p : bind) bj.push_back(rw.pose(*result, driven_globals(*scene, *result, p.globals)));
+        score(e, rw.mesh(*result), fj, rj, bj);
+        r.entries.push_back(std::move(e));
+        continue;
+      }
       const int rskin = main_skin(*result);
       if (rskin < 0) throw Failure("gltfpack output for " + path + " has no skinned mesh");
       const std::vector<int> matched = match_joints_by_name(*scene, skin, *result, rskin, path, "gltfpack's output");
@@ -174,6 +207,18 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
        "aim at round(fraction x triangles) and may stop above or below it: compare the triangles column. "
        "Time: skelpm builds the whole progressive mesh once (every level), the others one run per row "
        "(gltfpack: the whole process, file I/O included).\n\n";
+  for (const ModelReport& r : reports)
+    if (r.multi_part) {
+      s << "**Models of several parts** (" << r.name
+        << " and any like it) are scored whole: every part posed in the world, rigid parts by their nodes, skinned "
+           "ones by their skins, B the whole model's diagonal. skelpm spends **one budget over the model**: the model "
+           "level (every domain's splits merged by world-space error) with at least the fraction of all triangles; "
+           "**skelpm-per-domain** is skelpm with one ratio per domain (each domain's smallest level with the fraction "
+           "of its own triangles), as pmbuild did before; meshopt and OpenMesh simplify each part on its own at the "
+           "fraction, and gltfpack the whole file (its output posed by its own node hierarchy, each named node where "
+           "the original's is).\n\n";
+      break;
+    }
   s << "![held-out animated RMS/B against triangles](compare.png)\n\n";
   for (const ModelReport& r : reports) {
     s << "## " << r.name << "\n\n" << r.triangles << " triangles, " << r.joints << " joints, " << r.clips

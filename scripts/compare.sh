@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The comparison of issue 4: every method on each real model at 50/25/10/5% of the triangles,
+# The comparison of issue 4: every method on each real model (and the multi-part robot of
+# scripts/make_robot.py, scored whole) at 50/25/10/5% of the triangles,
 # scored over held-out animation frames, random poses and the bind pose; writes docs/compare.md,
 # docs/compare.json, docs/compare.png and docs/compare_random.png. Extra arguments go to pmeval.
 set -euo pipefail
@@ -8,4 +9,4 @@ cd "$here"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build --target pmeval
 ./build/eval/pmeval --compare assets/hand.glb tests/data/models/Fox.glb tests/data/models/BCN_Epileptic.glb \
-  tests/data/models/Testwuson.glb --out-dir docs "$@"
+  tests/data/models/Testwuson.glb assets/robot.glb --out-dir docs "$@"

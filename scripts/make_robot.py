@@ -51,7 +51,7 @@ ORANGE, GREY, BLACK = 0, 1, 2
 PARTS = [
     ('pelvis', 'hips', GREY, (0.0, 1.0, 0.0), (0.17, 0.08, 0.10), 1, (0.7, 0.7), 14, 8),
     ('torso', 'chest', ORANGE, (0.0, 1.33, 0.0), (0.21, 0.18, 0.12), 1, (0.6, 0.7), 20, 11),
-    ('head', 'head', ORANGE, (0.0, 1.75, 0.0), (0.11, 0.12, 0.11), 1, (0.8, 0.9), 20, 14),
+    ('helmet', 'head', ORANGE, (0.0, 1.75, 0.0), (0.11, 0.12, 0.11), 1, (0.8, 0.9), 20, 14),
 ]
 for side, sx in (('l', 1.0), ('r', -1.0)):
     PARTS += [
@@ -175,7 +175,7 @@ def walk_keys(times):
     keys = {}
     for side, ph in (('l', 0.0), ('r', math.pi)):
         s = [math.sin(math.pi * t + ph) for t in times]
-        keys['shoulder_' + side] = [rot((1.0, 0.0, 0.0), 35.0 * x) for x in s]
+        keys['shoulder_' + side] = [rot((0.0, 0.0, 1.0), (1 if side == 'l' else -1) * (-30.0 + 25.0 * x)) for x in s]
         keys['elbow_' + side] = [rot((0.0, 1.0, 0.0), (-1 if side == 'l' else 1) * (35.0 + 35.0 * x)) for x in s]
         keys['hip_' + side] = [rot((1.0, 0.0, 0.0), -25.0 * x) for x in s]
         keys['knee_' + side] = [rot((1.0, 0.0, 0.0), 30.0 + 30.0 * x) for x in s]

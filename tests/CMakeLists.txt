@@ -38,6 +38,7 @@ if(PM_INSTALL AND PM_BUILD_TOOLS)
   add_test(NAME package_consumer COMMAND ${CMAKE_COMMAND}
     -DPM_BUILD_DIR=${PROJECT_BINARY_DIR} -DPM_SOURCE_DIR=${PROJECT_SOURCE_DIR}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/tmp/package -DMODEL=${PROJECT_SOURCE_DIR}/assets/hand.glb
+    -DMULTI_PART_MODEL=${PROJECT_SOURCE_DIR}/assets/robot.glb
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check_package.cmake)
   set_tests_properties(package_consumer PROPERTIES LABELS package TIMEOUT 900)
 endif()
