@@ -228,8 +228,13 @@ def main(out_path):
         joints, weights = [], []
         for t in ts:
             w = smoothstep(0.3, 0.7, t)
-            joints.append((ju, jl, 0, 0))
-            weights.append((1.0 - w, w, 0.0, 0.0) if w > 0.0 else (1.0, 0.0, 0.0, 0.0))
+            # Unused slots hold joint 0 with weight 0 (the validator warns about a used joint there).
+            if w <= 0.0 or w >= 1.0:
+                joints.append((ju if w <= 0.0 else jl, 0, 0, 0))
+                weights.append((1.0, 0.0, 0.0, 0.0))
+            else:
+                joints.append((ju, jl, 0, 0))
+                weights.append((1.0 - w, w, 0.0, 0.0))
         prim = {'attributes': {'POSITION': b.accessor('f', FLOAT, 'VEC3', pos, 34962, minmax=True),
                                'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962),
                                'JOINTS_0': b.accessor('B', UBYTE, 'VEC4', joints, 34962),

@@ -286,5 +286,56 @@ TEST(Viewer, BadOptionsFail) {
   EXPECT_NE(std::system(out.c_str()), 0);
 }
 
+// A model of many domains (assets/robot.glb): "level" is the model's level (one split order
+// over every domain), the capture's level column is it, and auto LOD with tau 1 px keeps the
+// robot whole at 1.5 radii and cuts it at 40.
+TEST(Viewer, RobotLevelIsTheModelLevel) {
+  const std::string container = tmp("robot_pm.glb");
+  const std::string build = std::string(PMBUILD) + " -i " + PM_SOURCE_DIR + "/assets/robot.glb -o " + container + " -q";
+  ASSERT_EQ(std::system(build.c_str()), 0) << build;
+  auto m = load(container);
+  ASSERT_EQ(m->domains().size(), 19u);
+  ASSERT_EQ(m->max_level(), m->order().max_level());
+  LodSettings lod;
+  lod.mode = LodMode::kLevel;
+  lod.geomorph = false;
+  for (std::size_t k : {std::size_t(0), m->max_level() / 3, m->max_level()}) {
+    lod.value = k;
+    m->update_lod(lod, 1, 0);
+    EXPECT_EQ(m->level(), k);
+    EXPECT_EQ(m->triangles(), m->order().triangles(k));
+    for (std::size_t d = 0; d < m->domains().size(); ++d) EXPECT_EQ(m->domains()[d].lod->level(), m->order().domain_level(d, k));
+  }
+  lod.value = m->max_level() + 5;  // past the end: the finest level, not beyond
+  m->update_lod(lod, 1, 0);
+  EXPECT_EQ(m->level(), m->max_level());
+
+  for (const char* k : {"1.5", "40"}) {
+    const std::string csv = tmp(std::string("robot_") + k + ".csv");
+    const std::string run = std::string(PMVIEW) + " --headless " + container + " --frames 2 --geomorph 0 --distance " + k +
+                            " --capture " + csv + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(run.c_str()), 0) << run;
+    std::ifstream f(csv);
+    std::string line, last;
+    while (std::getline(f, line)) last = line;
+    // frame,time,distance,level,triangles,...
+    std::stringstream row(last);
+    std::string cell;
+    std::vector<std::string> cells;
+    while (std::getline(row, cell, ',')) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 5u) << last;
+    const std::size_t level = std::stoul(cells[3]), tris = std::stoul(cells[4]);
+    const double kept = double(tris) / double(m->full_triangles());
+    std::printf("robot at %s radii, tau 1 px, pmview's default size: level %zu of %zu, %zu triangles (%.1f%%)\n", k,
+                level, m->max_level(), tris, 100 * kept);
+    EXPECT_EQ(tris, m->order().triangles(level));
+    if (std::string(k) == "1.5") {
+      EXPECT_GE(kept, 0.8);
+    } else {
+      EXPECT_LT(kept, 0.3);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace pmview
