@@ -27,6 +27,7 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
         result.poses = choose_poses(scene, d.skin, options.poses);
         break;
       }
+    const std::vector<std::vector<glm::mat4>> scale_poses = detail::scale_poses(scene, result.poses);
     for (const detail::Domain& d : domains) {
       detail::PoseJoints poses;
       if (d.skin < 0) {
@@ -47,7 +48,7 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
       st.non_manifold_faces = s.non_manifold_faces;
       result.domains.push_back(detail::make_stream(scene, d, s));
       // Errors in world units, so one pixel budget and one split order serve every domain.
-      st.world_scale = detail::world_scale(scene, d, result.poses);
+      st.world_scale = detail::world_scale(scene, d, scale_poses);
       for (float& e : result.domains.back().errors) e *= float(st.world_scale);
       st.triangles_base = result.domains.back().base_face_count();
       result.stats.push_back(st);

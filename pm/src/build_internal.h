@@ -93,10 +93,13 @@ using PoseJoints = std::vector<std::vector<Affine>>;
 
 Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options);
 
+// Node world matrices of the poses that can stretch a domain: the rest pose and the training
+// frames among `poses`.
+std::vector<std::vector<glm::mat4>> scale_poses(const Scene& scene, const std::vector<PoseSpec>& poses);
 // Mesh units -> world units for the errors of `domain`: the largest stretch of its node's world
-// matrix (static) or of its used joints' skinning matrices (skinned), over the rest pose and the
-// training frames among `poses`. 1 when nothing places it.
-double world_scale(const Scene& scene, const Domain& domain, const std::vector<PoseSpec>& poses);
+// matrix (static) or of its used joints' skinning matrices (skinned) over `globals` (from
+// scale_poses()). 1 when nothing places it.
+double world_scale(const Scene& scene, const Domain& domain, const std::vector<std::vector<glm::mat4>>& globals);
 
 // Turns the collapse record into the coarse-to-fine vertex-split stream.
 ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simplified& s);

@@ -19,7 +19,7 @@ double stretch(const glm::mat4& m) {
   for (int c = 1; c < 3; ++c)
     if (glm::length(a[c]) > glm::length(a[longest])) longest = c;
   double column = glm::length(a[longest]);
-  if (!(column > 0.0) || !std::isfinite(column)) return std::isfinite(column) ? 0.0 : 1.0;
+  if (!(column > 0.0) || !std::isfinite(column)) return 0.0;  // the caller falls back to 1
   glm::dvec3 v(0.0);
   v[longest] = 1.0;
   double lambda = column * column;
@@ -35,13 +35,15 @@ double stretch(const glm::mat4& m) {
 
 }  // namespace
 
-double world_scale(const Scene& scene, const Domain& d, const std::vector<PoseSpec>& poses) {
-  // The scene in each pose that moves nodes: the rest pose and every training frame (extreme
-  // poses only rotate joints, which stretches nothing).
+std::vector<std::vector<glm::mat4>> scale_poses(const Scene& scene, const std::vector<PoseSpec>& poses) {
+  // Extreme poses only rotate joints, which stretches nothing.
   std::vector<std::vector<glm::mat4>> globals = {global_transforms(scene, rest_pose(scene))};
   for (const PoseSpec& p : poses)
     if (p.kind == PoseSpec::Kind::kFrame) globals.push_back(global_transforms(scene, sample_clip(scene, p.clip, p.time)));
+  return globals;
+}
 
+double world_scale(const Scene& scene, const Domain& d, const std::vector<std::vector<glm::mat4>>& globals) {
   double scale = 0.0;
   if (d.skin >= 0) {
     // Skinned: J_j = G(joint_j) * IBM_j of every joint that some vertex uses.
