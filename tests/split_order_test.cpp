@@ -104,6 +104,15 @@ TEST(SplitOrder, MergesEveryDomainByError) {
   for (std::size_t i = 1; i < order.max_level(); ++i) ASSERT_LE(order.errors()[i], order.errors()[i - 1]) << i;
   EXPECT_EQ(order.error_at(order.max_level()), 0.0f);
   EXPECT_EQ(order.triangles(order.max_level()), total_faces(b.result.domains));
+  // Each domain's own splits sit in the merged order in their own order, under their domain.
+  for (std::size_t d = 0; d < b.result.domains.size(); ++d)
+    for (std::size_t k = 0; k < b.result.domains[d].vsplit_count(); ++k) {
+      ASSERT_EQ(order.domain_of(order.model_split(d, k)), d);
+      ASSERT_EQ(order.errors()[order.model_split(d, k)], b.result.domains[d].errors[k]);
+      if (k > 0) {
+        ASSERT_GT(order.model_split(d, k), order.model_split(d, k - 1));
+      }
+    }
 
   // Walking the model level one split at a time moves exactly one domain by one split, in that
   // domain's own order, and the triangle count follows the LodStates.

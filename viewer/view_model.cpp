@@ -19,8 +19,10 @@ ViewModel::ViewModel(pm::Scene scene) : c_(std::make_unique<pm::Container>()) {
 
 void ViewModel::init() {
   const pm::Scene& s = c_->scene;
+  order_ = pm::SplitOrder(c_->domains);
   std::vector<uint8_t> in_pm(s.primitives.size(), 0);
   for (const pm::ProgressiveMesh& pm : c_->domains) {
+    const std::size_t di = domains_.size();
     DomainView d;
     d.pm = &pm;
     d.lod = std::make_unique<pm::LodState>(pm);
@@ -38,13 +40,13 @@ void ViewModel::init() {
     for (std::size_t i = 0; i < pm.vsplit_count(); ++i)
       for (uint32_t f = pm.face_offsets[i]; f < pm.face_offsets[i + 1]; ++f) {
         int p = pm.primitive_of_wedge(pm.face_wedges[3 * f]);
-        d.face_level[next[std::size_t(p)]++] = float(i + 1) / float(pm.vsplit_count());
+        // The model level at which the face vanishes, over the model's levels.
+        d.face_level[next[std::size_t(p)]++] = float(order_.model_split(di, i) + 1) / float(order_.max_level());
       }
     domains_.push_back(std::move(d));
   }
   for (std::size_t i = 0; i < s.primitives.size(); ++i)
     if (!in_pm[i]) plain_.push_back(int(i));
-  order_ = pm::SplitOrder(c_->domains);
   set_pose(-1, 0.0f);
   // Bounding sphere of the bind (or rest) pose, as drawn: skinned positions at rest.
   glm::vec3 lo(INFINITY), hi(-INFINITY);

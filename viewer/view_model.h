@@ -20,7 +20,7 @@ struct DomainView {
   std::unique_ptr<pm::LodState> lod;
   std::unique_ptr<pm::Geomorph> morph;
   std::vector<int> scene_primitive;  // per PmPrimitive: index into scene.primitives
-  std::vector<float> face_level;     // per face slot: -1 base, else (split + 1) / vsplit_count
+  std::vector<float> face_level;     // per face slot: -1 base, else (model split + 1) / model levels
 };
 
 enum class LodMode { kAuto, kFull, kLevel, kTriangles };

@@ -32,6 +32,8 @@ class SplitOrder {
   // The error omitted at model level `level` (0 at max_level()).
   float error_at(std::size_t level) const { return level < errors_.size() ? errors_[level] : 0.0f; }
 
+  // The merged index of domain d's own split k (k < its split count).
+  std::size_t model_split(std::size_t d, std::size_t k) const { return global_[first_[d] + k]; }
   // Domain d's level at model level `level`. O(log splits of d).
   std::size_t domain_level(std::size_t d, std::size_t level) const;
   // Every domain's level at model level `level`. O(domains log splits).
