@@ -232,8 +232,7 @@ std::size_t Crowd::triangles() const {
 
 std::size_t Crowd::level() const {
   std::size_t n = 0;
-  for (const auto& m : models)
-    for (const DomainView& d : m->domains()) n += d.lod->level();
+  for (const auto& m : models) n += m->level();
   return n;
 }
 

@@ -26,8 +26,10 @@ ViewModel::ViewModel(std::shared_ptr<const pm::Container> container, float geomo
 
 void ViewModel::init() {
   const pm::Scene& s = c_->scene;
+  order_ = pm::SplitOrder(c_->domains);
   std::vector<uint8_t> in_pm(s.primitives.size(), 0);
   for (const pm::ProgressiveMesh& pm : c_->domains) {
+    const std::size_t di = domains_.size();
     DomainView d;
     d.pm = &pm;
     d.lod = std::make_unique<pm::LodState>(pm);
@@ -45,7 +47,8 @@ void ViewModel::init() {
     for (std::size_t i = 0; i < pm.vsplit_count(); ++i)
       for (uint32_t f = pm.face_offsets[i]; f < pm.face_offsets[i + 1]; ++f) {
         int p = pm.primitive_of_wedge(pm.face_wedges[3 * f]);
-        d.face_level[next[std::size_t(p)]++] = float(i + 1) / float(pm.vsplit_count());
+        // The model level at which the face vanishes, over the model's levels.
+        d.face_level[next[std::size_t(p)]++] = float(order_.model_split(di, i) + 1) / float(order_.max_level());
       }
     domains_.push_back(std::move(d));
   }
@@ -94,13 +97,12 @@ void ViewModel::set_node_globals(std::vector<glm::mat4> globals) {
 
 namespace {
 // The smallest chain level at or above `level` (the chain's levels: for each fraction f the
-// smallest level with at least f * finest triangles, and the finest level).
-std::size_t chain_level(const pm::ProgressiveMesh& pm, const std::vector<float>& fractions, std::size_t level) {
-  std::size_t best = pm.vsplit_count();
-  const std::size_t base = pm.base_face_count();
+// smallest model level with at least f * finest triangles, as the container writer picks them,
+// and the finest level).
+std::size_t chain_level(const pm::SplitOrder& order, const std::vector<float>& fractions, std::size_t level) {
+  std::size_t best = order.max_level();
   for (float f : fractions) {
-    std::size_t l = 0;
-    while (l < pm.vsplit_count() && double(base + pm.face_offsets[l]) < double(f) * double(pm.face_count())) ++l;
+    std::size_t l = order.level_with_fraction(double(f));
     if (l >= level) best = std::min(best, l);
   }
   return best;
@@ -108,21 +110,22 @@ std::size_t chain_level(const pm::ProgressiveMesh& pm, const std::vector<float>&
 }  // namespace
 
 std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt) {
-  std::size_t total_faces = 0;
-  for (const DomainView& d : domains_) total_faces += d.pm->face_count();
-  std::size_t moved = 0;
-  for (DomainView& d : domains_) {
-    const pm::ProgressiveMesh& pm = *d.pm;
-    std::size_t target = pm.vsplit_count();
-    switch (o.mode) {
-      case LodMode::kFull: break;
-      case LodMode::kLevel: target = std::min(o.value, pm.vsplit_count()); break;
-      case LodMode::kTriangles:
-        target = pm::level_for_triangles(pm, std::size_t(double(o.value) * double(pm.face_count()) / double(std::max<std::size_t>(1, total_faces))));
-        break;
-      case LodMode::kAuto: target = pm::select_level(pm, distance, o.select, d.morph ? d.morph->target() : d.lod->level()); break;
-      case LodMode::kChain: target = chain_level(pm, o.chain, pm::select_level(pm, distance, o.select)); break;
+  switch (o.mode) {
+    case LodMode::kFull: level_ = order_.max_level(); break;
+    case LodMode::kLevel: level_ = std::min(o.value, order_.max_level()); break;
+    case LodMode::kTriangles: {
+      std::size_t plain = 0;
+      for (int p : plain_) plain += c_->scene.primitives[std::size_t(p)].indices.size() / 3;
+      level_ = order_.level_for_triangles(o.value > plain ? o.value - plain : 0);
+      break;
     }
+    case LodMode::kAuto: level_ = pm::select_level(order_, distance, o.select, level_); break;
+    case LodMode::kChain: level_ = chain_level(order_, o.chain, pm::select_level(order_, distance, o.select)); break;
+  }
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < domains_.size(); ++i) {
+    DomainView& d = domains_[i];
+    const std::size_t target = order_.domain_level(i, level_);
     std::size_t before = d.lod->level();
     if (!d.morph) {
       d.lod->set_level(target);
@@ -138,11 +141,6 @@ std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt
   }
   started_ = true;
   return moved;
-}
-
-const std::vector<float>& ViewModel::level_errors() const {
-  static const std::vector<float> kNone;
-  return domains_.empty() ? kNone : domains_[0].pm->errors;
 }
 
 std::size_t ViewModel::triangles() const {

@@ -367,8 +367,11 @@ int run_window(const Options& opt) {
     session.reference->update_lod(full, 1.0f, 0.0f);
     r.sync();
     ref_renderer.sync();
-    for (std::size_t k = 0; k < model.domains().size(); ++k)
-      r.set_face_values(k, ui.highlight ? collapse_highlight(model.domains()[k]) : model.domains()[k].face_level);
+    // The model's next collapse undoes its last applied split, in that split's domain.
+    for (std::size_t k = 0; k < model.domains().size(); ++k) {
+      const bool next = ui.highlight && model.level() > 0 && model.order().domain_of(model.level() - 1) == k;
+      r.set_face_values(k, next ? collapse_highlight(model.domains()[k]) : model.domains()[k].face_level);
+    }
 
     // The 3D view: left of the panel; A/B split: the original on the left half (one model only).
     if (session.crowd.models.size() > 1) ui.split = ui.difference = false;

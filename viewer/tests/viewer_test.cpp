@@ -588,28 +588,24 @@ TEST(Viewer, MsftLodChainMeshesAreNotDrawnOnTop) {
 
 TEST(Viewer, ChainModeRoundsUpToTheChainsLevels) {
   auto m = load(hand_container());
-  const pm::ProgressiveMesh& pm = *m->domains()[0].pm;
+  const pm::SplitOrder& order = m->order();
   LodSettings lod;
   lod.geomorph = false;
   lod.select.viewport_height = kH;
+  lod.chain = {0.5f, 0.25f, 0.1f};
   for (float radii : {2.0f, 6.0f, 20.0f, 80.0f}) {
-    const std::size_t level = pm::select_level(pm, radii * m->radius(), lod.select);
+    const std::size_t level = pm::select_level(order, radii * m->radius(), lod.select);
     lod.mode = LodMode::kLevel;
     lod.value = level;
     m->update_lod(lod, radii * m->radius(), 0);
     const std::size_t tris = m->triangles();
     lod.mode = LodMode::kChain;
-    lod.chain = {0.5f, 0.25f, 0.1f};
     m->update_lod(lod, radii * m->radius(), 0);
-    std::size_t chain = m->domains()[0].lod->level();
+    const std::size_t chain = m->level();
     EXPECT_GE(chain, level);
     EXPECT_GE(m->triangles(), tris);
-    bool on_chain = chain == pm.vsplit_count();
-    for (float f : lod.chain) {
-      std::size_t l = 0;
-      while (l < pm.vsplit_count() && double(pm.base_face_count() + pm.face_offsets[l]) < double(f) * double(pm.face_count())) ++l;
-      on_chain |= l == chain;
-    }
+    bool on_chain = chain == order.max_level();
+    for (float f : lod.chain) on_chain |= chain == order.level_with_fraction(f);  // the writer's --lods levels
     EXPECT_TRUE(on_chain) << chain;
   }
 }
@@ -705,6 +701,57 @@ TEST(Viewer, BadOptionsFail) {
   for (const char* bad : {"--instances 0", "--lod chain:", "--lod chain:0.5,2", "--shading glossy"}) {
     out = std::string(PMVIEW) + " --headless " + bad + " " + hand_container() + " > /dev/null 2>&1";
     EXPECT_NE(std::system(out.c_str()), 0) << bad;
+  }
+}
+
+// A model of many domains (assets/robot.glb): "level" is the model's level (one split order
+// over every domain), the capture's level column is it, and auto LOD with tau 1 px keeps the
+// robot whole at 1.5 radii and cuts it at 40.
+TEST(Viewer, RobotLevelIsTheModelLevel) {
+  const std::string container = tmp("robot_pm.glb");
+  const std::string build = std::string(PMBUILD) + " -i " + PM_SOURCE_DIR + "/assets/robot.glb -o " + container + " -q";
+  ASSERT_EQ(std::system(build.c_str()), 0) << build;
+  auto m = load(container);
+  ASSERT_EQ(m->domains().size(), 19u);
+  ASSERT_EQ(m->max_level(), m->order().max_level());
+  LodSettings lod;
+  lod.mode = LodMode::kLevel;
+  lod.geomorph = false;
+  for (std::size_t k : {std::size_t(0), m->max_level() / 3, m->max_level()}) {
+    lod.value = k;
+    m->update_lod(lod, 1, 0);
+    EXPECT_EQ(m->level(), k);
+    EXPECT_EQ(m->triangles(), m->order().triangles(k));
+    for (std::size_t d = 0; d < m->domains().size(); ++d) EXPECT_EQ(m->domains()[d].lod->level(), m->order().domain_level(d, k));
+  }
+  lod.value = m->max_level() + 5;  // past the end: the finest level, not beyond
+  m->update_lod(lod, 1, 0);
+  EXPECT_EQ(m->level(), m->max_level());
+
+  for (const char* k : {"1.5", "40"}) {
+    const std::string csv = tmp(std::string("robot_") + k + ".csv");
+    const std::string run = std::string(PMVIEW) + " --headless " + container + " --frames 2 --geomorph 0 --distance " + k +
+                            " --capture " + csv + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(run.c_str()), 0) << run;
+    std::ifstream f(csv);
+    std::string line, last;
+    while (std::getline(f, line)) last = line;
+    // frame,time,distance,level,triangles,...
+    std::stringstream row(last);
+    std::string cell;
+    std::vector<std::string> cells;
+    while (std::getline(row, cell, ',')) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 5u) << last;
+    const std::size_t level = std::stoul(cells[3]), tris = std::stoul(cells[4]);
+    const double kept = double(tris) / double(m->full_triangles());
+    std::printf("robot at %s radii, tau 1 px, pmview's default size: level %zu of %zu, %zu triangles (%.1f%%)\n", k,
+                level, m->max_level(), tris, 100 * kept);
+    EXPECT_EQ(tris, m->order().triangles(level));
+    if (std::string(k) == "1.5") {
+      EXPECT_GE(kept, 0.8);
+    } else {
+      EXPECT_LT(kept, 0.3);
+    }
   }
 }
 
