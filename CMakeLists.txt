@@ -35,6 +35,9 @@ endif()
 find_package(glm REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(OpenMesh REQUIRED)
+# Compressed input (KHR_draco_mesh_compression, EXT_meshopt_compression) is decoded on import.
+find_package(draco REQUIRED)
+find_package(meshoptimizer REQUIRED)
 
 add_subdirectory(pm)
 # The evaluation library serves the tools, tests and benchmarks only.
@@ -57,7 +60,7 @@ endif()
 
 # The package: find_package(skelpm CONFIG) gives skelpm::pm. libpm is static by default
 # (BUILD_SHARED_LIBS=ON makes it shared); a static libpm's private dependencies (TinyGLTF,
-# OpenMesh) must be linked by the consumer too, so skelpmConfig.cmake finds them.
+# OpenMesh, draco, meshoptimizer) must be linked by the consumer too, so skelpmConfig.cmake finds them.
 if(PM_INSTALL)
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)

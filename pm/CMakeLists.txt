@@ -1,5 +1,6 @@
 add_library(pm
   src/gltf_import.cpp
+  src/decode.cpp
   src/skeleton.cpp
   src/poses.cpp
   src/build.cpp
@@ -19,7 +20,7 @@ set_target_properties(pm PROPERTIES EXPORT_NAME pm POSITION_INDEPENDENT_CODE ON)
 target_include_directories(pm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(pm PUBLIC glm::glm PRIVATE TinyGLTF::TinyGLTF OpenMeshCore)
+target_link_libraries(pm PUBLIC glm::glm PRIVATE TinyGLTF::TinyGLTF OpenMeshCore draco::draco meshoptimizer::meshoptimizer)
 target_compile_options(pm PRIVATE -Wall -Wextra)
 # OpenMesh's headers use M_PI; Debian's OpenMesh is a shared build.
 target_compile_definitions(pm PRIVATE _USE_MATH_DEFINES)

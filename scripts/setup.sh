@@ -6,7 +6,7 @@ export DEBIAN_FRONTEND=noninteractive
 packages=(
   build-essential cmake ninja-build pkg-config git python3
   libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libopenmesh-dev libcli11-dev
-  libgtest-dev libbenchmark-dev libmeshoptimizer-dev gltfpack
+  libgtest-dev libbenchmark-dev libmeshoptimizer-dev gltfpack libdraco-dev
   assimp-utils assimp-testmodels
   libglfw3-dev libosmesa6-dev libimgui-dev
   clang libclang-rt-14-dev
@@ -24,4 +24,9 @@ fi
 if [ ! -d "$here/.tools/gltf-validator/node_modules/gltf-validator" ]; then
   mkdir -p "$here/.tools/gltf-validator"
   npm install --silent --no-audit --no-fund --prefix "$here/.tools/gltf-validator" gltf-validator >/dev/null
+fi
+# glTF-Transform's CLI makes the Draco-compressed test inputs (gltfpack makes the meshopt ones).
+if [ ! -x "$here/.tools/gltf-transform/node_modules/.bin/gltf-transform" ]; then
+  mkdir -p "$here/.tools/gltf-transform"
+  npm install --silent --no-audit --no-fund --prefix "$here/.tools/gltf-transform" @gltf-transform/cli >/dev/null
 fi

@@ -148,6 +148,7 @@ class DocumentWriter {
     if (mode_ == Mode::kContainer) write_extension();
     add_lod_nodes();
     drop_unused_primitive_extensions();
+    drop_unused_quantization();
     while (bin_.size() % 4) bin_.push_back(0);
     tinygltf::Buffer buffer;
     buffer.data = std::move(bin_);
@@ -622,6 +623,31 @@ class DocumentWriter {
         for (const auto& prim : mesh.primitives) used = used || prim.extensions.count(name);
       if (!used) erase_extension(name);
     }
+  }
+
+  // KHR_mesh_quantization stays only while some attribute (of a primitive not rewritten) is
+  // still stored in a form core glTF does not allow.
+  void drop_unused_quantization() {
+    auto core = [&](const std::string& name, int index) {
+      if (index < 0 || std::size_t(index) >= m_.accessors.size()) return true;
+      const tinygltf::Accessor& a = m_.accessors[index];
+      const bool fl = a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
+      const bool unorm8_16 = a.normalized && (a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                              a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
+      if (name.rfind("TEXCOORD_", 0) == 0 || name.rfind("COLOR_", 0) == 0 || name.rfind("WEIGHTS_", 0) == 0)
+        return fl || unorm8_16;
+      if (name.rfind("JOINTS_", 0) == 0 || name.rfind("_", 0) == 0) return true;
+      return fl;  // POSITION, NORMAL, TANGENT and every morph target attribute
+    };
+    for (const auto& mesh : m_.meshes)
+      for (const auto& prim : mesh.primitives) {
+        for (const auto& [name, a] : prim.attributes)
+          if (!core(name, a)) return;
+        for (const auto& target : prim.targets)
+          for (const auto& [name, a] : target)
+            if (!core("", a)) return;
+      }
+    erase_extension("KHR_mesh_quantization");
   }
 
   const Scene& scene_;

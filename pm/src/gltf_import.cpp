@@ -17,6 +17,7 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
 
+#include "decode.h"
 #include "source_document.h"
 
 namespace pm {
@@ -38,6 +39,15 @@ constexpr Format kUShortN{TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, true};
 constexpr Format kUByte{TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, false};
 constexpr Format kUShort{TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, false};
 constexpr Format kUInt{TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, false};
+constexpr Format kByte{TINYGLTF_COMPONENT_TYPE_BYTE, false};
+constexpr Format kShort{TINYGLTF_COMPONENT_TYPE_SHORT, false};
+
+// Vertex attribute forms: the core ones plus those KHR_mesh_quantization adds (the dequantising
+// scale then sits in the node transform, the inverse bind matrices or KHR_texture_transform).
+constexpr std::initializer_list<Format> kPositionFormats = {kFloat, kByte, kByteN, kUByte, kUByteN,
+                                                            kShort, kShortN, kUShort, kUShortN};
+constexpr std::initializer_list<Format> kNormalFormats = {kFloat, kByteN, kShortN};
+constexpr std::initializer_list<Format> kTexcoordFormats = kPositionFormats;
 
 int component_size(int component) {
   switch (component) {
@@ -126,7 +136,9 @@ bool fits(uint64_t a, uint64_t b, uint64_t limit) { return a <= limit && b <= li
 
 bool supported_required_extension(const std::string& name) {
   // These only change how materials look; the geometry and skin are readable without them.
-  return name.rfind("KHR_materials_", 0) == 0 || name == "KHR_texture_transform";
+  // KHR_mesh_quantization only widens the accessor forms the reader accepts.
+  return name.rfind("KHR_materials_", 0) == 0 || name == "KHR_texture_transform" ||
+         name == "KHR_mesh_quantization";
 }
 
 void check_required_extensions(const std::vector<std::string>& required) {
@@ -488,7 +500,7 @@ class Importer {
     prim.node = node;
 
     const std::vector<float> pos =
-        read<float>(attribute("POSITION"), TINYGLTF_TYPE_VEC3, {kFloat}, label + " POSITION");
+        read<float>(attribute("POSITION"), TINYGLTF_TYPE_VEC3, kPositionFormats, label + " POSITION");
     const size_t n = pos.size() / 3;
     auto read_vertex = [&](const std::string& name, int type, std::initializer_list<Format> formats) {
       const int accessor = attribute(name);
@@ -503,12 +515,12 @@ class Importer {
     prim.positions.resize(n);
     if (n != 0) std::memcpy(prim.positions.data(), pos.data(), n * sizeof(glm::vec3));
     if (attribute("NORMAL") >= 0) {
-      const std::vector<float> v = read_vertex("NORMAL", TINYGLTF_TYPE_VEC3, {kFloat});
+      const std::vector<float> v = read_vertex("NORMAL", TINYGLTF_TYPE_VEC3, kNormalFormats);
       prim.normals.resize(n);
       if (n != 0) std::memcpy(prim.normals.data(), v.data(), n * sizeof(glm::vec3));
     }
     if (attribute("TEXCOORD_0") >= 0) {
-      const std::vector<float> v = read_vertex("TEXCOORD_0", TINYGLTF_TYPE_VEC2, {kFloat, kUByteN, kUShortN});
+      const std::vector<float> v = read_vertex("TEXCOORD_0", TINYGLTF_TYPE_VEC2, kTexcoordFormats);
       prim.uvs.resize(n);
       if (n != 0) std::memcpy(prim.uvs.data(), v.data(), n * sizeof(glm::vec2));
     }
@@ -726,6 +738,11 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
       check_glb_framing(data, size);
     else
       check_json_start(data, size);
+    const std::vector<unsigned char> prepared = prepare_compressed(data, size, binary);
+    if (!prepared.empty()) {
+      data = prepared.data();
+      size = prepared.size();
+    }
     const bool ok = binary ? loader.LoadBinaryFromMemory(&doc->model, &err, &warn, data, unsigned(size), base_dir)
                            : loader.LoadASCIIFromString(&doc->model, &err, &warn, reinterpret_cast<const char*>(data),
                                                         unsigned(size), base_dir);
@@ -739,7 +756,9 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
     uint64_t held = size;
     for (const tinygltf::Buffer& b : doc->model.buffers) held += b.data.size();
     if (held > options.memory_budget) fail("buffers are over the memory budget");
-    Scene scene = Importer(doc->model, options.memory_budget - held).run();
+    uint64_t budget_left = options.memory_budget - held;
+    decode_compressed(doc->model, budget_left);
+    Scene scene = Importer(doc->model, budget_left).run();
     for (std::string& line : lines(warn)) scene.warnings.push_back(std::move(line));
     for (std::string& line : lines(err)) scene.warnings.push_back(std::move(line));
     scene.source = std::move(doc);
