@@ -19,6 +19,7 @@ add_executable(pm_tests
   pmeval_test.cpp
   eval_test.cpp
   bad_input_test.cpp
+  compressed_input_test.cpp
 )
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(pm_tests PRIVATE pm pm_eval GTest::gtest nlohmann_json::nlohmann_json)
