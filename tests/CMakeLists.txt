@@ -20,6 +20,7 @@ add_executable(pm_tests
   eval_test.cpp
   bad_input_test.cpp
   compressed_input_test.cpp
+  references_test.cpp
 )
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(pm_tests PRIVATE pm pm_eval GTest::gtest nlohmann_json::nlohmann_json)

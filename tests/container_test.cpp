@@ -832,8 +832,13 @@ TEST_F(ContainerTest, DropsAttributesAndMorphTargetsOfRewrittenPrimitives) {
   ASSERT_EQ(g.doc["animations"].size(), 1u);
   ASSERT_EQ(g.doc["animations"][0]["channels"].size(), 1u);
   EXPECT_EQ(g.doc["animations"][0]["channels"][0]["target"]["path"], "translation");
-  // Old vertex data is dropped: three animation accessors kept, plus the new primitive's four.
-  EXPECT_EQ(g.doc["accessors"].size(), 3u + 4u);
+  // No accessor is renumbered: the eleven keep their slots, the new primitive's four are appended.
+  // Old vertex data is dropped: the eight the rewritten primitive used are stand-ins without data,
+  // the three animation accessors keep theirs.
+  ASSERT_EQ(g.doc["accessors"].size(), 11u + 4u);
+  for (int a = 0; a < 11; ++a)
+    EXPECT_EQ(g.doc["accessors"][a].contains("bufferView"), a >= 8) << "accessor " << a;
+  for (auto& [name, a] : prim["attributes"].items()) EXPECT_GE(a.get<int>(), 11) << name;
   Container c = expect_load(path);
   ASSERT_EQ(c.domains.size(), 1u);
   expect_same_pm(result.domains[0], c.domains[0]);

@@ -132,8 +132,8 @@ class DocumentWriter {
   enum class Mode { kContainer, kSingleLevel };
 
   DocumentWriter(const Scene& scene, const BuildResult& result, Mode mode, const std::vector<std::size_t>& levels,
-                 const WriteOptions& options)
-      : scene_(scene), result_(result), mode_(mode), levels_(levels), options_(options) {}
+                 const WriteOptions& options, const std::string& output_path)
+      : scene_(scene), result_(result), mode_(mode), levels_(levels), options_(options), output_path_(output_path) {}
 
   tinygltf::Model build() {
     check_inputs();
@@ -142,8 +142,9 @@ class DocumentWriter {
     plan_primitives();
     strip_rewritten();
     add_lod_meshes();
-    compact_accessors();
+    retire_replaced_accessors();
     rebuild_buffer();
+    place_images();
     write_primitives();
     if (mode_ == Mode::kContainer) write_extension();
     add_lod_nodes();
@@ -299,9 +300,10 @@ class DocumentWriter {
       }
   }
 
-  // Drops the accessors only the rewritten primitives used, keeps every other one (also ones
-  // nothing visible references: an extension this writer does not know may), re-indexes the rest.
-  void compact_accessors() {
+  // No kept object is ever renumbered (an index inside an extension or extras this writer does not
+  // know must still name the same object); new accessors and views are appended. An accessor only
+  // the rewritten primitives used stays in its slot as a stand-in without data (count 1, zeros).
+  void retire_replaced_accessors() {
     const std::size_t n = m_.accessors.size();
     std::vector<bool> referenced(n, false);
     auto ref = [&](int a) {
@@ -320,53 +322,55 @@ class DocumentWriter {
         ref(s.input);
         ref(s.output);
       }
-    std::vector<int> remap(n, -1);
-    std::vector<tinygltf::Accessor> kept;
-    for (std::size_t a = 0; a < n; ++a)
-      if (referenced[a] || !replaced_[a]) {
-        remap[a] = int(kept.size());
-        kept.push_back(std::move(m_.accessors[a]));
-      }
-    m_.accessors = std::move(kept);
-    auto map = [&](int& a) {
-      if (a >= 0) a = std::size_t(a) < n ? remap[a] : -1;
-    };
-    for (auto& mesh : m_.meshes)
-      for (auto& prim : mesh.primitives) {
-        for (auto& [name, a] : prim.attributes) map(a);
-        map(prim.indices);
-        for (auto& target : prim.targets)
-          for (auto& [name, a] : target) map(a);
-      }
-    for (auto& skin : m_.skins) map(skin.inverseBindMatrices);
-    for (auto& anim : m_.animations)
-      for (auto& s : anim.samplers) {
-        map(s.input);
-        map(s.output);
-      }
+    for (std::size_t a = 0; a < n; ++a) {
+      if (referenced[a] || !replaced_[a]) continue;
+      tinygltf::Accessor& acc = m_.accessors[a];
+      acc.bufferView = -1;
+      acc.byteOffset = 0;
+      acc.count = 1;
+      acc.sparse = {};
+      acc.minValues.clear();
+      acc.maxValues.clear();
+    }
   }
 
-  // Copies every buffer view still referenced into one new buffer, keeping each view's offset
-  // modulo 4 so accessor alignment inside it is unchanged.
+  // Copies every buffer view into one new buffer at its own index, keeping each view's offset
+  // modulo 4 so accessor alignment inside it is unchanged. A view that only stand-ins and decoded
+  // compressed streams used keeps its slot with 4 zero bytes.
   void rebuild_buffer() {
     const std::size_t n = m_.bufferViews.size();
-    std::vector<bool> used(n, false);
-    auto use = [&](int v) {
-      if (v >= 0 && std::size_t(v) < n) used[v] = true;
+    std::vector<char> live(n, 0), retired(n, 0);
+    auto mark = [&](std::vector<char>& set, int v) {
+      if (v >= 0 && std::size_t(v) < n) set[v] = 1;
     };
     for (auto& a : m_.accessors) {
-      use(a.bufferView);
+      mark(live, a.bufferView);
       if (a.sparse.isSparse) {
-        use(a.sparse.indices.bufferView);
-        use(a.sparse.values.bufferView);
+        mark(live, a.sparse.indices.bufferView);
+        mark(live, a.sparse.values.bufferView);
       }
     }
-    for (auto& image : m_.images) use(image.bufferView);
-    std::vector<int> remap(n, -1);
-    std::vector<tinygltf::BufferView> kept;
+    for (auto& image : m_.images) mark(live, image.bufferView);
+    for (const tinygltf::Accessor& a : scene_.source->model.accessors) {
+      mark(retired, a.bufferView);
+      if (a.sparse.isSparse) {
+        mark(retired, a.sparse.indices.bufferView);
+        mark(retired, a.sparse.values.bufferView);
+      }
+    }
+    for (int v : scene_.source->decoded_views) mark(retired, v);
     for (std::size_t v = 0; v < n; ++v) {
-      if (!used[v]) continue;
-      tinygltf::BufferView view = m_.bufferViews[v];
+      tinygltf::BufferView& view = m_.bufferViews[v];
+      if (!live[v] && retired[v]) {  // nothing but what this writer replaced used it
+        while (bin_.size() % 4) bin_.push_back(0);
+        view.buffer = 0;
+        view.byteOffset = bin_.size();
+        view.byteLength = 4;
+        view.byteStride = 0;
+        view.target = 0;
+        bin_.insert(bin_.end(), 4, 0);
+        continue;
+      }
       if (view.buffer < 0 || std::size_t(view.buffer) >= m_.buffers.size())
         fail("bufferViews[", v, "]: buffer ", view.buffer, " out of range");
       const auto& data = m_.buffers[view.buffer].data;
@@ -378,21 +382,66 @@ class DocumentWriter {
       bin_.insert(bin_.end(), data.begin() + view.byteOffset, data.begin() + view.byteOffset + view.byteLength);
       view.buffer = 0;
       view.byteOffset = offset;
-      remap[v] = int(kept.size());
-      kept.push_back(std::move(view));
     }
-    m_.bufferViews = std::move(kept);
-    auto map = [&](int& v) {
-      if (v >= 0) v = std::size_t(v) < n ? remap[v] : -1;
-    };
-    for (auto& a : m_.accessors) {
-      map(a.bufferView);
-      if (a.sparse.isSparse) {
-        map(a.sparse.indices.bufferView);
-        map(a.sparse.values.bufferView);
+  }
+
+  // Embedded images stay embedded (a data URI becomes a bufferView); an external one is embedded
+  // into a .glb output, or its URI rewritten relative to a .gltf output's folder.
+  void place_images() {
+    const bool glb = fs::path(output_path_).extension() == ".glb" || fs::path(output_path_).extension() == ".GLB";
+    for (tinygltf::Image& image : m_.images) {
+      if (image.bufferView >= 0) continue;
+      const bool external = !image.uri.empty();
+      if (external && image.uri.find(':') != std::string::npos) continue;  // an absolute URL stays
+      std::string mime = image.mimeType.empty() ? sniff_mime(image.image, image.uri) : image.mimeType;
+      if ((!external || glb) && !image.image.empty() && !mime.empty()) {
+        image.bufferView = add_view(image.image.data(), image.image.size(), 0);
+        image.mimeType = mime;
+        image.uri.clear();
+      } else if (external && !scene_.source->base_dir.empty()) {
+        const fs::path target = fs::absolute(fs::path(scene_.source->base_dir) / percent_decode(image.uri));
+        const fs::path folder = fs::absolute(fs::path(output_path_)).parent_path();
+        image.uri = percent_encode(target.lexically_normal().lexically_relative(folder.lexically_normal()).generic_string());
+      }
+      image.image.clear();
+    }
+  }
+
+  static std::string sniff_mime(const std::vector<unsigned char>& b, const std::string& uri) {
+    if (b.size() >= 4 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return "image/png";
+    if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "image/jpeg";
+    if (b.size() >= 12 && std::memcmp(b.data() + 8, "WEBP", 4) == 0) return "image/webp";
+    if (b.size() >= 12 && std::memcmp(b.data() + 1, "KTX 20", 6) == 0) return "image/ktx2";
+    (void)uri;
+    return "";
+  }
+
+  static std::string percent_decode(const std::string& uri) {
+    std::string out;
+    for (std::size_t i = 0; i < uri.size(); ++i) {
+      if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit((unsigned char)uri[i + 1]) &&
+          std::isxdigit((unsigned char)uri[i + 2])) {
+        out.push_back(char(std::stoi(uri.substr(i + 1, 2), nullptr, 16)));
+        i += 2;
+      } else {
+        out.push_back(uri[i]);
       }
     }
-    for (auto& image : m_.images) map(image.bufferView);
+    return out;
+  }
+
+  static std::string percent_encode(const std::string& path) {
+    std::string out;
+    for (unsigned char c : path) {
+      if (std::isalnum(c) || std::strchr("-._~/!$&'()*+,;=@", c)) {
+        out.push_back(char(c));
+      } else {
+        char hex[4];
+        std::snprintf(hex, sizeof hex, "%%%02X", c);
+        out += hex;
+      }
+    }
+    return out;
   }
 
   int add_view(const void* bytes, std::size_t size, int target) {
@@ -655,6 +704,7 @@ class DocumentWriter {
   Mode mode_;
   const std::vector<std::size_t>& levels_;
   const WriteOptions& options_;
+  const std::string& output_path_;
 
   tinygltf::Model m_;
   std::vector<unsigned char> bin_;
@@ -715,7 +765,7 @@ Expected<bool> write_document(const Scene& scene, const BuildResult& result, Doc
                               const std::vector<std::size_t>& levels, const WriteOptions& options,
                               const std::string& path) {
   try {
-    DocumentWriter writer(scene, result, mode, levels, options);
+    DocumentWriter writer(scene, result, mode, levels, options, path);
     write_atomically(writer.build(), path);
   } catch (const Failure& f) {
     return Error{path + ": " + f.what()};

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -51,6 +52,8 @@ std::string text_member(const tinygltf::Value& object, const char* name, const c
 class Decoder {
  public:
   Decoder(tinygltf::Model& model, uint64_t& budget) : m_(model), budget_(budget) {}
+
+  std::vector<int> stream_views() const { return {stream_views_.begin(), stream_views_.end()}; }
 
   void run() {
     const bool meshopt = uses(kMeshopt), draco = uses(kDraco);
@@ -258,9 +261,11 @@ class Decoder {
       fail(label + ": the primitive has no indices but the stream's faces are indexed");
     }
     prim.extensions.erase(it);
+    stream_views_.insert(int(view_index));
   }
 
   tinygltf::Model& m_;
+  std::set<int> stream_views_;
   uint64_t& budget_;
   int out_buffer_ = -1;
 };
@@ -335,6 +340,10 @@ std::vector<unsigned char> prepare_compressed(const unsigned char* data, std::si
   return out;
 }
 
-void decode_compressed(tinygltf::Model& model, uint64_t& budget_left) { Decoder(model, budget_left).run(); }
+std::vector<int> decode_compressed(tinygltf::Model& model, uint64_t& budget_left) {
+  Decoder decoder(model, budget_left);
+  decoder.run();
+  return decoder.stream_views();
+}
 
 }  // namespace pm

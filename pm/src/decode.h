@@ -20,7 +20,8 @@ std::vector<unsigned char> prepare_compressed(const unsigned char* data, std::si
 // of `model` into one appended buffer, and removes both extensions from the document. No object
 // is renumbered: a decoded bufferView keeps its index (now pointing at the decoded bytes), a Draco
 // primitive's accessors keep theirs (each gets an appended bufferView). The decoded bytes are
-// charged against `budget_left`; a malformed stream throws Failure naming the object.
-void decode_compressed(tinygltf::Model& model, uint64_t& budget_left);
+// charged against `budget_left`; a malformed stream throws Failure naming the object. Returns the
+// bufferViews that held the Draco streams (unused now).
+std::vector<int> decode_compressed(tinygltf::Model& model, uint64_t& budget_left);
 
 }  // namespace pm

@@ -729,6 +729,7 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
     if (size > std::numeric_limits<uint32_t>::max()) fail("files of 4 GiB or more are not supported");
     auto doc = std::make_shared<SourceDocument>();
     doc->path = name;
+    doc->base_dir = allow_files ? base_dir : std::string();
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(&keep_image_bytes, nullptr);
     if (!allow_files) loader.SetFsCallbacks({&no_file_exists, &same_path, &no_file_read, &no_file_write, nullptr});
@@ -757,7 +758,7 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
     for (const tinygltf::Buffer& b : doc->model.buffers) held += b.data.size();
     if (held > options.memory_budget) fail("buffers are over the memory budget");
     uint64_t budget_left = options.memory_budget - held;
-    decode_compressed(doc->model, budget_left);
+    doc->decoded_views = decode_compressed(doc->model, budget_left);
     Scene scene = Importer(doc->model, budget_left).run();
     for (std::string& line : lines(warn)) scene.warnings.push_back(std::move(line));
     for (std::string& line : lines(err)) scene.warnings.push_back(std::move(line));
