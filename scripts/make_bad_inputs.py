@@ -186,7 +186,8 @@ def gltf_cases():
     def zero_weights(d):
         for k in range(4):
             d.patch_view(ids["wgt"], "f", 4 * 3 + k, 0.0)
-    case("gltf_weights_sum_zero.glb", zero_weights)
+    # Valid in practice (exporters write it): such vertices take their nearest weighted neighbour's.
+    case("odd_weights_sum_zero.glb", zero_weights)
     case("gltf_weight_negative.glb", lambda d: d.patch_view(ids["wgt"], "f", 4 * 5 + 1, -0.25))
     case("gltf_nan_weight.glb", lambda d: d.patch_view(ids["wgt"], "f", 4 * 2, float("nan")))
     case("gltf_joint_past_skin.glb", lambda d: d.patch_view(ids["jnt"], "B", 4 * 6 + 1, 7))
@@ -221,7 +222,7 @@ def gltf_cases():
     case("gltf_absurd_buffer_length.glb", lambda d: d.j["buffers"][0].update(byteLength=1 << 40) or
          absurd_buffer(d))
 
-    # Unsupported required extensions.
+    # Compressed input: a Draco extension whose stream is not one.
     def draco(d):
         d.j["extensionsUsed"] = ["KHR_draco_mesh_compression"]
         d.j["extensionsRequired"] = ["KHR_draco_mesh_compression"]
@@ -229,12 +230,12 @@ def gltf_cases():
         p["extensions"] = {"KHR_draco_mesh_compression": {"bufferView": ids["idx"], "attributes": {"POSITION": 0}}}
         for a in d.j["accessors"][: ids["idx"] + 1]:
             a.pop("bufferView")
-    case("gltf_draco_required.glb", draco)
+    case("gltf_draco_not_a_stream.glb", draco)
 
-    def meshopt(d):
+    def meshopt(d):  # declared, nothing compressed: valid
         d.j["extensionsUsed"] = ["EXT_meshopt_compression"]
         d.j["extensionsRequired"] = ["EXT_meshopt_compression"]
-    case("gltf_meshopt_required.glb", meshopt)
+    case("odd_meshopt_declared_unused.glb", meshopt)
 
     # Nothing to simplify.
     def points_only(d):
@@ -430,7 +431,11 @@ def main():
     root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "tests", "data")
     odd, zero_area = odd_cases()
     # A zero-area mesh is rejected (nothing to simplify), so it belongs to the bad catalogue.
-    bad = {**gltf_cases(), **container_cases(), "gltf_zero_area_mesh.glb": zero_area}
+    gltf = gltf_cases()
+    # Cases named odd_ are variations of the bad catalogue's base document that are valid.
+    odd.update({k: v for k, v in gltf.items() if k.startswith("odd_")})
+    gltf = {k: v for k, v in gltf.items() if not k.startswith("odd_")}
+    bad = {**gltf, **container_cases(), "gltf_zero_area_mesh.glb": zero_area}
     for sub, cases in (("bad", bad), ("odd", odd)):
         folder = os.path.join(root, sub)
         os.makedirs(folder, exist_ok=True)

@@ -21,6 +21,7 @@ add_executable(pm_tests
   bad_input_test.cpp
   compressed_input_test.cpp
   references_test.cpp
+  scenes_test.cpp
 )
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(pm_tests PRIVATE pm pm_eval GTest::gtest nlohmann_json::nlohmann_json)

@@ -53,7 +53,7 @@ const Case kBad[] = {
     {"gltf_bufferview_missing.glb", "accessor 0 (mesh 0 primitive 0 POSITION): bufferView 77 does not exist"},
     {"gltf_bufferview_past_buffer.glb", "accessor 4 (mesh 0 primitive 0 indices): bufferView 4 (offset 1100, length 100000) runs past buffer 0 (1460 bytes)"},
     {"gltf_cyclic_nodes.glb", "node 1 is part of a cycle in the node hierarchy"},
-    {"gltf_draco_required.glb", "extensionsRequired lists KHR_draco_mesh_compression, which is not supported"},
+    {"gltf_draco_not_a_stream.glb", "mesh 0 primitive 0 KHR_draco_mesh_compression: Not a Draco file."},
     {"gltf_empty.glb", "empty file"},
     {"gltf_ibm_missing_accessor.glb", "skin 0 inverseBindMatrices: accessor 42 does not exist"},
     {"gltf_ibm_nan.glb", "accessor 5 (skin 0 inverseBindMatrices): non-finite value at element 1"},
@@ -67,7 +67,6 @@ const Case kBad[] = {
     {"gltf_json_garbage.gltf", "[json.exception.parse_error.101] parse error at line 1, column 44: syntax error while parsing object key - unexpected end of input; expected string literal"},
     {"gltf_json_nan_literal.glb", "[json.exception.parse_error.101] parse error at line 1, column 1218: syntax error while parsing value - invalid literal; last read: '0.5,N'"},
     {"gltf_json_not_object.gltf", "not a glTF file: no GLB magic 'glTF' and no JSON object"},
-    {"gltf_meshopt_required.glb", "extensionsRequired lists EXT_meshopt_compression, which is not supported"},
     {"gltf_nan_normal.glb", "accessor 1 (mesh 0 primitive 0 NORMAL): non-finite value at element 0"},
     {"gltf_nan_position.glb", "accessor 0 (mesh 0 primitive 0 POSITION): non-finite value at element 1"},
     {"gltf_nan_weight.glb", "accessor 3 (mesh 0 primitive 0 WEIGHTS_0): non-finite value at element 2"},
@@ -91,7 +90,6 @@ const Case kBad[] = {
     {"gltf_unknown_mode.glb", "mesh 0 primitive 0: unknown mode 9"},
     {"gltf_version_1_header.glb", "GLB version 1 (only version 2 is supported)"},
     {"gltf_weight_negative.glb", "mesh 0 primitive 0 vertex 5: negative weight -0.250000"},
-    {"gltf_weights_sum_zero.glb", "mesh 0 primitive 0 vertex 3: weights sum to 0"},
     {"gltf_wrong_magic.glb", "not a glTF file: no GLB magic 'glTF' and no JSON object"},
     {"gltf_zero_area_mesh.glb", "no triangles to simplify (all 72 triangles have zero area)"},
     // Found by fuzz_import (UBSan: memcpy from an empty POSITION accessor).
@@ -305,7 +303,8 @@ TEST_P(OddInput, IsSimplifiedAround) {
 
 INSTANTIATE_TEST_SUITE_P(Catalogue, OddInput,
                          testing::Values("odd_non_manifold_edges.glb", "odd_degenerate_faces.glb",
-                                         "odd_duplicate_faces.glb", "odd_isolated_vertices.glb"),
+                                         "odd_duplicate_faces.glb", "odd_isolated_vertices.glb",
+                                         "odd_weights_sum_zero.glb", "odd_meshopt_declared_unused.glb"),
                          [](const testing::TestParamInfo<std::string>& info) {
                            return info.param.substr(4, info.param.size() - 8);
                          });

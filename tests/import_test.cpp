@@ -213,7 +213,6 @@ TEST(Import, HostileAssimpFilesGiveSpecificErrors) {
     Expected<Scene> s = load_scene(assimp_gltf(rel));
     return s ? std::string("(loaded)") : s.error().message;
   };
-  EXPECT_NE(error_of("draco/2CylinderEngine.gltf").find("KHR_draco_mesh_compression"), std::string::npos);
   EXPECT_NE(error_of("RecursiveNodes/RecursiveNodes.gltf").find("cycle"), std::string::npos);
   const std::string oob = error_of("IndexOutOfRange/IndexOutOfRange.gltf");
   EXPECT_NE(oob.find("past the vertex count"), std::string::npos) << oob;
@@ -477,16 +476,48 @@ std::string error_of(const GltfText& doc, const std::string& body) {
   return s ? std::string("(loaded)") : s.error().message;
 }
 
-TEST(ImportErrors, RequiredCompressionExtensions) {
+// Compression and quantisation extensions are decoded (compressed_input_test.cpp); declared but
+// unused, they change nothing.
+TEST(ImportErrors, CompressionExtensionsDeclaredButUnusedLoad) {
   GltfText doc;
   const int pos = doc.floats(kQuad, "VEC3");
+  const int idx = doc.data(kQuadIndices, GltfText::kUShort, "SCALAR");
   const std::string mesh = ",\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":" + std::to_string(pos) +
-                           "}}]}],\"nodes\":[{\"mesh\":0}]";
+                           "},\"indices\":" + std::to_string(idx) + "}]}],\"nodes\":[{\"mesh\":0}]";
   for (const char* ext : {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_mesh_quantization"}) {
     const std::string e = error_of(doc, std::string("\"extensionsUsed\":[\"") + ext + "\"],\"extensionsRequired\":[\"" +
                                             ext + "\"]" + mesh);
-    EXPECT_NE(e.find(ext), std::string::npos) << e;
-    EXPECT_EQ(e.rfind("test.gltf: ", 0), 0u) << e;
+    EXPECT_EQ(e, "(loaded)") << ext;
+  }
+}
+
+// The Draco-compressed engine of Debian's assimp-testmodels (static, 29 meshes) decodes.
+TEST(Import, DracoCompressedAssimpModelDecodes) {
+  Expected<Scene> s = load_scene(assimp_gltf("draco/2CylinderEngine.gltf"));
+  ASSERT_TRUE(s) << s.error().message;
+  std::size_t triangles = 0;
+  for (const Primitive& p : s->primitives) triangles += p.indices.size() / 3;
+  EXPECT_EQ(triangles, 65311u);  // the indices accessors' counts / 3
+  EXPECT_EQ(std::count(s->source->model.extensionsRequired.begin(), s->source->model.extensionsRequired.end(),
+                       "KHR_draco_mesh_compression"),
+            0);
+  // The decoded positions fill the box the exporter declared: inside it, within 1% of its size.
+  for (const Primitive& p : s->primitives) {
+    const tinygltf::Accessor& a =
+        s->source->model.accessors[s->source->model.meshes[p.mesh].primitives[p.index].attributes.at("POSITION")];
+    ASSERT_EQ(a.minValues.size(), 3u);
+    glm::vec3 lo(1e30f), hi(-1e30f);
+    for (const glm::vec3& v : p.positions) {
+      lo = glm::min(lo, v);
+      hi = glm::max(hi, v);
+    }
+    for (int c = 0; c < 3; ++c) {
+      const double tol = 1e-2 * (a.maxValues[c] - a.minValues[c]) + 1e-6;
+      EXPECT_GE(lo[c], a.minValues[c] - 1e-6) << "mesh " << p.mesh;
+      EXPECT_LE(hi[c], a.maxValues[c] + 1e-6) << "mesh " << p.mesh;
+      EXPECT_NEAR(lo[c], a.minValues[c], tol) << "mesh " << p.mesh;
+      EXPECT_NEAR(hi[c], a.maxValues[c], tol) << "mesh " << p.mesh;
+    }
   }
 }
 
@@ -509,8 +540,19 @@ TEST(ImportErrors, SkinDataThatDoesNotFitItsSkin) {
   e = error_of(doc, skinned_body(pos, idx, attr("JOINTS_0", joints) + attr("WEIGHTS_0", negative)));
   EXPECT_NE(e.find("mesh 0 primitive 0 vertex 2: negative weight"), std::string::npos) << e;
 
-  e = error_of(doc, skinned_body(pos, idx, attr("JOINTS_0", joints) + attr("WEIGHTS_0", zero)));
-  EXPECT_NE(e.find("mesh 0 primitive 0 vertex 3: weights sum to 0"), std::string::npos) << e;
+  // Weights summing to 0 (written by exporters) take the nearest weighted vertex's; only a mesh
+  // with no weighted vertex at all is refused.
+  {
+    Expected<Scene> s = doc.load(skinned_body(pos, idx, attr("JOINTS_0", joints) + attr("WEIGHTS_0", zero)));
+    ASSERT_TRUE(s) << s.error().message;
+    EXPECT_EQ(s->primitives[0].weights[3], s->primitives[0].weights[0]);  // vertex 0 (0,0,0) is nearest to 3 (0,1,0) of the
+    const std::string note =                                              // two at distance 1: the lower index wins
+        "mesh 0: 1 vertices with weights summing to 0 took the weights of their nearest weighted vertex";
+    EXPECT_EQ(std::count(s->warnings.begin(), s->warnings.end(), note), 1);
+  }
+  const int all_zero = doc.floats(std::vector<float>(16, 0.0f), "VEC4");
+  e = error_of(doc, skinned_body(pos, idx, attr("JOINTS_0", joints) + attr("WEIGHTS_0", all_zero)));
+  EXPECT_NE(e.find("mesh 0: the weights of every vertex sum to 0"), std::string::npos) << e;
 
   e = error_of(doc, skinned_body(pos, idx, attr("JOINTS_0", joints) + attr("WEIGHTS_0", weights),
                                  ",\"inverseBindMatrices\":" + std::to_string(ibm3)));
@@ -551,7 +593,7 @@ TEST(ImportErrors, AccessorsOutsideTheirBuffers) {
   const int offset = doc.accessor(view, GltfText::kFloat, 4, "VEC3", ",\"byteOffset\":4");
   const int no_view = doc.accessor(7, GltfText::kFloat, 4, "VEC3");
   const int wrong_type = doc.accessor(view, GltfText::kFloat, 6, "VEC2");
-  const int ints = doc.accessor(view, GltfText::kUShort, 4, "VEC3");
+  const int ints = doc.accessor(view, GltfText::kUInt, 4, "VEC3");  // not even KHR_mesh_quantization allows it
   const int few = doc.accessor(view, GltfText::kFloat, 2, "VEC3");
   std::string e = error_of(doc, body(too_many));
   EXPECT_NE(e.find("accessor " + std::to_string(too_many)), std::string::npos) << e;
@@ -559,7 +601,7 @@ TEST(ImportErrors, AccessorsOutsideTheirBuffers) {
   EXPECT_NE(error_of(doc, body(offset)).find("run past bufferView"), std::string::npos);
   EXPECT_NE(error_of(doc, body(no_view)).find("bufferView 7 does not exist"), std::string::npos);
   EXPECT_NE(error_of(doc, body(wrong_type)).find("type is VEC2, expected VEC3"), std::string::npos);
-  EXPECT_NE(error_of(doc, body(ints)).find("stored as UNSIGNED_SHORT, expected FLOAT"), std::string::npos);
+  EXPECT_NE(error_of(doc, body(ints)).find("stored as UNSIGNED_INT, expected FLOAT or BYTE"), std::string::npos);
   e = error_of(doc, body(few));
   EXPECT_NE(e.find("index 2 at 2 is past the vertex count 2"), std::string::npos) << e;
   e = error_of(doc, body(nan));

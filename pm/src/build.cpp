@@ -1,5 +1,8 @@
 // build_progressive_meshes: domains -> training poses -> collapses -> stream, per domain.
+#include <algorithm>
 #include <chrono>
+#include <map>
+#include <memory>
 
 #include "build_internal.h"
 #include "pm/build.h"
@@ -14,12 +17,41 @@ detail::Affine to_affine(const glm::mat4& m) {
   return a;
 }
 
+// True when some triangle has a non-zero area as stored (relative to its longest edge).
+bool has_area(const Primitive& p) {
+  for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+    const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
+    const double longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
+    if (glm::length(glm::cross(b - a, c - a)) > 1e-12 * longest * longest) return true;
+  }
+  return false;
+}
+
+// A mesh none of whose triangles has area has no shape to keep: it is left out of the build (the
+// writers then copy it unchanged) with a warning. Returns the scene without such meshes, or
+// nullptr when every mesh has area.
+std::unique_ptr<Scene> without_flat_meshes(const Scene& scene, std::vector<std::string>& warnings) {
+  std::map<int, bool> area;  // glTF mesh -> some primitive has area
+  for (const Primitive& p : scene.primitives) area[p.mesh] = area[p.mesh] || has_area(p);
+  std::string flat;
+  for (const auto& [mesh, any] : area)
+    if (!any) flat += (flat.empty() ? "" : ", ") + std::to_string(mesh);
+  if (flat.empty()) return nullptr;
+  auto kept = std::make_unique<Scene>(scene);
+  std::erase_if(kept->primitives, [&](const Primitive& p) { return !area[p.mesh]; });
+  if (kept->primitives.empty()) return nullptr;  // nothing else to build: the caller reports it
+  warnings.push_back("mesh " + flat + ": no triangle has area, passed through unsimplified");
+  return kept;
+}
+
 }  // namespace
 
-Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOptions& options) {
+Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOptions& options) {
   try {
     auto start = std::chrono::steady_clock::now();
     BuildResult result;
+    const std::unique_ptr<Scene> filtered = without_flat_meshes(input, result.warnings);
+    const Scene& scene = filtered ? *filtered : input;
     std::vector<detail::Domain> domains = detail::make_domains(scene);
     if (domains.empty()) return Error{"no triangles to simplify"};
     for (const detail::Domain& d : domains)

@@ -463,13 +463,93 @@ class Importer {
       if (node < 0) continue;  // not instanced: not part of what is drawn
       if (skinned_node >= 0) node = skinned_node;
       const int skin = skinned_node >= 0 ? scene.nodes[size_t(skinned_node)].skin : -1;
+      for (size_t i = 0; i < scene.nodes.size(); ++i) {
+        const Node& n = scene.nodes[i];
+        if (n.mesh != int(mesh) || n.skin < 0) continue;
+        const bool moved = n.has_matrix ? n.matrix != glm::mat4(1.0f)
+                                        : n.translation != glm::vec3(0.0f) || n.scale != glm::vec3(1.0f) ||
+                                              n.rotation != glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
+        if (moved)
+          scene.warnings.push_back("node " + std::to_string(i) + " skins mesh " + std::to_string(mesh) +
+                                   " and has a transform of its own, which glTF ignores (its joints place it)");
+      }
       if (skins.size() > 1)
         scene.warnings.push_back("mesh " + std::to_string(mesh) + " is instanced with " +
                                  std::to_string(skins.size()) + " skins; using skin " + std::to_string(skin) +
                                  " of node " + std::to_string(node));
+      const size_t first = scene.primitives.size();
       for (size_t p = 0; p < m_.meshes[mesh].primitives.size(); ++p)
         import_primitive(scene, int(mesh), int(p), node, skin);
+      if (skin >= 0) fill_zero_weights(scene, first, int(mesh));
     }
+  }
+
+  // Vertices whose weights sum to 0 (the spec forbids it, exporters write it) take the weights of
+  // the nearest weighted vertex of their mesh. A uniform grid over the weighted vertices keeps
+  // the search near-linear.
+  void fill_zero_weights(Scene& scene, size_t first, int mesh) {
+    struct Ref {
+      size_t prim;
+      size_t vertex;
+    };
+    std::vector<Ref> weighted, zero;
+    for (size_t p = first; p < scene.primitives.size(); ++p) {
+      const Primitive& prim = scene.primitives[p];
+      for (size_t v = 0; v < prim.weights.size(); ++v) {
+        float sum = 0.0f;
+        for (float w : prim.weights[v]) sum += w;
+        (sum > 0.0f ? weighted : zero).push_back({p, v});
+      }
+    }
+    if (zero.empty()) return;
+    if (weighted.empty())
+      fail("mesh " + std::to_string(mesh) + ": the weights of every vertex sum to 0 (no vertex is bound to a joint)");
+    auto pos = [&](const Ref& r) { return glm::dvec3(scene.primitives[r.prim].positions[r.vertex]); };
+    glm::dvec3 lo(std::numeric_limits<double>::max()), hi(std::numeric_limits<double>::lowest());
+    for (const Ref& r : weighted) {
+      lo = glm::min(lo, pos(r));
+      hi = glm::max(hi, pos(r));
+    }
+    const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-30});
+    const int cells = std::max(1, std::min(256, int(std::cbrt(double(weighted.size())))));
+    const double size = extent / cells;
+    auto cell_of = [&](const glm::dvec3& p) {
+      glm::ivec3 c;
+      for (int k = 0; k < 3; ++k) c[k] = std::clamp(int((p[k] - lo[k]) / size), 0, cells - 1);
+      return c;
+    };
+    auto key = [&](const glm::ivec3& c) { return (size_t(c.x) * size_t(cells) + size_t(c.y)) * size_t(cells) + size_t(c.z); };
+    std::vector<std::vector<size_t>> grid(size_t(cells) * size_t(cells) * size_t(cells));
+    for (size_t i = 0; i < weighted.size(); ++i) grid[key(cell_of(pos(weighted[i])))].push_back(i);
+    for (const Ref& z : zero) {
+      const glm::dvec3 p = pos(z);
+      const glm::ivec3 c = cell_of(p);
+      double best = std::numeric_limits<double>::max();
+      size_t best_i = 0;
+      // Rings of cells around c until the ring's nearest possible point is farther than the best.
+      for (int ring = 0; ring < cells; ++ring) {
+        if (best < std::numeric_limits<double>::max() && (ring - 1) * size > std::sqrt(best)) break;
+        for (int x = c.x - ring; x <= c.x + ring; ++x)
+          for (int y = c.y - ring; y <= c.y + ring; ++y)
+            for (int zc = c.z - ring; zc <= c.z + ring; ++zc) {
+              if (std::max({std::abs(x - c.x), std::abs(y - c.y), std::abs(zc - c.z)}) != ring) continue;
+              if (x < 0 || y < 0 || zc < 0 || x >= cells || y >= cells || zc >= cells) continue;
+              for (size_t i : grid[key({x, y, zc})]) {
+                const glm::dvec3 d = pos(weighted[i]) - p;
+                const double d2 = glm::dot(d, d);
+                if (d2 < best || (d2 == best && i < best_i)) {
+                  best = d2;
+                  best_i = i;
+                }
+              }
+            }
+      }
+      const Ref& from = weighted[best_i];
+      scene.primitives[z.prim].joints[z.vertex] = scene.primitives[from.prim].joints[from.vertex];
+      scene.primitives[z.prim].weights[z.vertex] = scene.primitives[from.prim].weights[from.vertex];
+    }
+    scene.warnings.push_back("mesh " + std::to_string(mesh) + ": " + std::to_string(zero.size()) +
+                             " vertices with weights summing to 0 took the weights of their nearest weighted vertex");
   }
 
   void import_primitive(Scene& scene, int mesh, int index, int node, int skin) {
@@ -561,7 +641,7 @@ class Importer {
           if (w < 0.0f) fail(label + " vertex " + std::to_string(v) + ": negative weight " + std::to_string(w));
           sum += w;
         }
-        if (!(sum > 0.0f)) fail(label + " vertex " + std::to_string(v) + ": weights sum to 0");
+        (void)sum;  // a zero sum is filled in by fill_zero_weights once the whole mesh is read
       }
     }
     for (const auto& [name, accessor] : src.attributes)

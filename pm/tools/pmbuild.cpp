@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
@@ -74,6 +75,41 @@ class HoldSignals {
  private:
   sigset_t held_, old_;
 };
+
+// "mesh 0", "meshes 0, 3": the glTF meshes a domain simplifies.
+std::string meshes_of(const pm::ProgressiveMesh& d) {
+  std::vector<int> meshes;
+  for (const pm::PmPrimitive& p : d.primitives)
+    if (std::find(meshes.begin(), meshes.end(), p.mesh) == meshes.end()) meshes.push_back(p.mesh);
+  std::string out = meshes.size() == 1 ? "mesh " : "meshes ";
+  for (std::size_t k = 0; k < meshes.size(); ++k) out += (k ? ", " : "") + std::to_string(meshes[k]);
+  return out;
+}
+
+// Everything the output does not keep, one line per kind: the importer's notes, attributes not
+// carried, meshes passed through, degenerate triangles removed.
+std::vector<std::string> loss_warnings(const pm::Scene& scene, const pm::BuildResult& result) {
+  std::vector<std::string> out = scene.warnings;
+  std::map<std::string, std::string> dropped;  // attribute -> where
+  for (const pm::Primitive& p : scene.primitives)
+    for (const std::string& name : p.dropped) {
+      std::string& where = dropped[name];
+      where += (where.empty() ? "" : ", ") + ("mesh " + std::to_string(p.mesh) + " primitive " + std::to_string(p.index));
+    }
+  for (const auto& [name, where] : dropped) out.push_back(name + " not carried into the output: " + where);
+  out.insert(out.end(), result.warnings.begin(), result.warnings.end());
+  std::size_t degenerate = 0;
+  std::string where;
+  for (std::size_t d = 0; d < result.domains.size() && d < result.stats.size(); ++d)
+    if (result.stats[d].degenerate_dropped > 0) {
+      degenerate += result.stats[d].degenerate_dropped;
+      where += (where.empty() ? "" : ", ") + meshes_of(result.domains[d]) + " (" +
+               std::to_string(result.stats[d].degenerate_dropped) + ")";
+    }
+  if (degenerate > 0)
+    out.push_back(std::to_string(degenerate) + " degenerate triangles (two corners on one vertex) removed: " + where);
+  return out;
+}
 
 }  // namespace
 
@@ -177,6 +213,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
+  std::vector<std::string> warnings = loss_warnings(*scene, *result);
   std::size_t tris_in = 0, tris_base = 0, levels = 0, tris_out = 0;
   for (const pm::ProgressiveMesh& d : result->domains) {
     tris_in += d.face_count();
@@ -189,9 +226,23 @@ int main(int argc, char** argv) {
   if (ratio > 0.0 || target_tris >= 0) {
     double r = ratio > 0.0 ? ratio : double(target_tris) / double(std::max<std::size_t>(tris_in, 1));
     std::vector<std::size_t> chosen;
-    for (const pm::ProgressiveMesh& d : result->domains) {
+    std::string short_of;
+    for (std::size_t k = 0; k < result->domains.size(); ++k) {
+      const pm::ProgressiveMesh& d = result->domains[k];
       chosen.push_back(level_for_ratio(d, r));
       tris_out += d.base_face_count() + d.face_offsets[chosen.back()];
+      if (double(d.base_face_count()) > r * double(d.face_count()) + 0.5) {
+        char text[160];
+        std::snprintf(text, sizeof text, "%s%s stops at %.0f%% (%zu of %zu triangles)", short_of.empty() ? "" : "; ",
+                      meshes_of(d).c_str(), 100.0 * double(d.base_face_count()) / double(d.face_count()),
+                      d.base_face_count(), d.face_count());
+        short_of += text;
+      }
+    }
+    if (!short_of.empty()) {
+      char text[96];
+      std::snprintf(text, sizeof text, "the requested %.4g%% of the triangles is below the coarsest level: ", 100.0 * r);
+      warnings.push_back(text + short_of);
     }
     written = pm::write_single_level(*scene, *result, chosen, output);
   } else {
@@ -211,6 +262,7 @@ int main(int argc, char** argv) {
     j["output"] = output;
     j["poses"] = pm::describe_poses(*scene, result->poses);
     j["milliseconds"] = result->milliseconds;
+    j["warnings"] = warnings;
     for (const pm::ProgressiveMesh& d : result->domains) {
       nlohmann::json dj;
       dj["skin"] = d.skin;
@@ -236,6 +288,8 @@ int main(int argc, char** argv) {
     }
     std::rename(tmp.c_str(), report.c_str());
   }
+  if (!quiet)
+    for (const std::string& w : warnings) std::cerr << "pmbuild: warning: " << input << ": " << w << "\n";
   const std::string poses = result->poses.empty()
                                 ? std::string("static meshes, bind pose only")
                                 : std::to_string(result->poses.size()) + " poses (" +

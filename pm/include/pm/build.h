@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <functional>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "pm/error.h"
@@ -51,6 +52,8 @@ struct BuildResult {
   std::vector<ProgressiveMesh> domains;   // primitives sharing a skin, or one static mesh
   std::vector<PoseSpec> poses;            // training poses of the skinned domains
   std::vector<DomainStats> stats;         // per domain
+  // What the build left out, one line per kind (e.g. a mesh without area, passed through as it is).
+  std::vector<std::string> warnings;
   double milliseconds = 0.0;
 };
 
