@@ -25,14 +25,15 @@ ctest --test-dir build-test --output-on-failure -j2
 if [ $sanitize = 1 ]; then
   # Every test under ASan + UBSan (leaks included) except the quality bar (Quality.*: minutes of
   # multi-model builds and metric sampling that the normal pass already covers, several times
-  # slower here) and the package test (a consumer cannot link a sanitized static libpm).
+  # slower here), the asset zoo (AssetZoo.*: every skinned assimp test model through pmbuild and the
+  # validator, likewise covered by the normal pass) and the package test (a consumer cannot link a sanitized static libpm).
   start=$(date +%s)
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
     -DPM_SANITIZE=ON >/dev/null
   cmake --build build-asan
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$here/scripts/lsan.supp \
-    ctest --test-dir build-asan --output-on-failure -j2 -E '/Quality\.' -LE package
+    ctest --test-dir build-asan --output-on-failure -j2 -E '/(Quality|AssetZoo)\.' -LE package
   echo "test.sh: sanitizer pass took $(( $(date +%s) - start )) s"
 fi
 if [ $fuzz = 1 ]; then

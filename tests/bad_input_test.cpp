@@ -88,7 +88,7 @@ const Case kBad[] = {
     {"gltf_truncated.glb", "GLB header says 3056 bytes, the file has 1528 (truncated?)"},
     {"gltf_truncated_header.glb", "GLB header needs 12 bytes, the file has 10"},
     {"gltf_unknown_mode.glb", "mesh 0 primitive 0: unknown mode 9"},
-    {"gltf_version_1_header.glb", "GLB version 1 (only version 2 is supported)"},
+    {"gltf_version_1_header.glb", "glTF 1.0 is not supported (GLB version 1; only glTF 2.0 is read)"},
     {"gltf_weight_negative.glb", "mesh 0 primitive 0 vertex 5: negative weight -0.250000"},
     {"gltf_wrong_magic.glb", "not a glTF file: no GLB magic 'glTF' and no JSON object"},
     {"gltf_zero_area_mesh.glb", "no triangles to simplify (all 72 triangles have zero area)"},

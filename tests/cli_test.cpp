@@ -2,11 +2,14 @@
 // errors, one summary line, a report, clear errors with exit status 1.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
 
+#include "pm/container.h"
 #include "test_data.h"
 
 namespace fs = std::filesystem;
@@ -132,6 +135,88 @@ TEST(Cli, MissingOrUnwritableFilesFailCleanly) {
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(pmbuild("-i '" + test::asset("hand.glb") + "' -o /nonexistent/dir/out.glb", &log), 1) << log;
   EXPECT_NE(log.find("/nonexistent/dir/out.glb"), std::string::npos) << log;
+}
+
+// ---- The asset zoo (README "Asset zoo") ------------------------------------------------------
+// Every skinned model of Debian's assimp-testmodels that `assimp export` turns into a glb, plus the
+// repository's own. Each: the container has no validator error its input lacks, its finest level
+// is the input's triangles exactly, --ratio 0.25 is a plain glTF with no new errors. Excluded from
+// the sanitizer pass by its suite name (scripts/test.sh).
+const std::vector<std::string> kZooAssimp = {"BVH/01_01.bvh", "CSM/ThomasFechten.csm", "Collada/cameras.dae", "FBX/huesitos.fbx", "MD5/SimpleCube.md5mesh", "glTF2/simple_skin/simple_skin.gltf"};
+
+std::vector<std::string> zoo_models() {
+  std::vector<std::string> out = {"hand.glb", "Fox.glb", "BCN_Epileptic.glb", "Testwuson.glb"};
+  out.insert(out.end(), kZooAssimp.begin(), kZooAssimp.end());
+  return out;
+}
+
+std::string zoo_input(const std::string& name) {
+  if (name == "hand.glb") return test::asset(name);
+  if (name.find('/') == std::string::npos) return test::test_model(name);
+  return test::assimp_model(name);
+}
+
+// Every triangle as its three corner positions, rotated to start at the smallest, sorted; triangles
+// with two equal corners (the builder removes them, with a warning) are left out.
+std::vector<std::array<float, 9>> triangle_set(const Scene& scene) {
+  std::vector<std::array<float, 9>> out;
+  for (const Primitive& p : scene.primitives)
+    for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+      std::array<glm::vec3, 3> c{p.positions[p.indices[t]], p.positions[p.indices[t + 1]], p.positions[p.indices[t + 2]]};
+      if (c[0] == c[1] || c[1] == c[2] || c[0] == c[2]) continue;
+      auto less = [](const glm::vec3& a, const glm::vec3& b) {
+        return std::tie(a.x, a.y, a.z) < std::tie(b.x, b.y, b.z);
+      };
+      const int first = less(c[1], c[0]) ? (less(c[2], c[1]) ? 2 : 1) : (less(c[2], c[0]) ? 2 : 0);
+      std::array<float, 9> key;
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 3; ++a) key[3 * k + a] = c[(first + k) % 3][a];
+      out.push_back(key);
+    }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+class AssetZoo : public testing::TestWithParam<std::string> {};
+
+TEST_P(AssetZoo, BuildsValidatorCleanAndRoundTripsExactly) {
+  const std::string in = zoo_input(GetParam());
+  std::string stem = GetParam();
+  std::replace(stem.begin(), stem.end(), '/', '_');
+  const std::string pm_out = test::temp_path("zoo_" + stem + ".pm.glb"), low = test::temp_path("zoo_" + stem + ".r25.glb");
+  std::string log;
+  ASSERT_EQ(pmbuild("-q -i '" + in + "' -o '" + pm_out + "'", &log), 0) << log;
+  expect_no_new_errors(in, pm_out);
+  auto input = load_scene(in);
+  ASSERT_TRUE(input) << input.error().message;
+  auto container = load_container(pm_out);
+  ASSERT_TRUE(container) << container.error().message;
+  EXPECT_TRUE(triangle_set(container->scene) == triangle_set(*input)) << "the finest level is not the input";
+  ASSERT_EQ(pmbuild("-q -i '" + in + "' -o '" + low + "' --ratio 0.25", &log), 0) << log;
+  expect_no_new_errors(in, low);
+  auto plain = load_scene(low);
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_FALSE(has_container_extension(*plain));
+}
+
+INSTANTIATE_TEST_SUITE_P(Zoo, AssetZoo, testing::ValuesIn(zoo_models()), [](const testing::TestParamInfo<std::string>& info) {
+  std::string name;
+  for (char c : info.param) name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+  return name;
+});
+
+// glTF 1.0 files (assimp-testmodels has seven) are named as such, not misread as 2.0.
+TEST(Cli, Gltf1FilesSayGltf1IsNotSupported) {
+  int files = 0;
+  for (const auto& e : fs::recursive_directory_iterator(PM_ASSIMP_MODELS "/glTF")) {
+    const std::string ext = e.path().extension().string();
+    if (ext != ".gltf" && ext != ".glb") continue;
+    ++files;
+    std::string log;
+    EXPECT_EQ(pmbuild("-i '" + e.path().string() + "' -o '" + test::temp_path("gltf1.glb") + "'", &log), 1) << log;
+    EXPECT_NE(log.find("glTF 1.0 is not supported"), std::string::npos) << log;
+  }
+  EXPECT_EQ(files, 7);
 }
 
 }  // namespace

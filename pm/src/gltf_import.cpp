@@ -169,6 +169,22 @@ std::vector<std::string> declared_required_extensions(const unsigned char* data,
   return out;
 }
 
+// glTF 1.0 (asset.version "1.x", or dictionaries where 2.0 has arrays) gets that said, not the
+// 2.0 parser's complaint about what it lacks.
+bool is_gltf1(const unsigned char* data, std::size_t size, bool binary) {
+  if (binary) return false;  // a version 1 GLB is caught by its header
+  const nlohmann::json doc = nlohmann::json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);
+  if (!doc.is_object()) return false;
+  const auto asset = doc.find("asset");
+  if (asset != doc.end() && asset->is_object() && asset->contains("version") && (*asset)["version"].is_string())
+    return (*asset)["version"].get<std::string>().rfind("1", 0) == 0;
+  for (const char* list : {"meshes", "accessors", "nodes", "buffers"}) {
+    const auto it = doc.find(list);
+    if (it != doc.end() && it->is_object()) return true;
+  }
+  return false;
+}
+
 // The GLB framing (header, JSON chunk, optional BIN chunk), checked before tinygltf sees it:
 // tinygltf answers every framing fault with "Invalid glTF binary.", which names nothing.
 void check_glb_framing(const unsigned char* data, std::size_t size) {
@@ -178,6 +194,7 @@ void check_glb_framing(const unsigned char* data, std::size_t size) {
     return v;
   };
   if (size < 12) fail("GLB header needs 12 bytes, the file has " + std::to_string(size));
+  if (u32(4) == 1) fail("glTF 1.0 is not supported (GLB version 1; only glTF 2.0 is read)");
   if (u32(4) != 2) fail("GLB version " + std::to_string(u32(4)) + " (only version 2 is supported)");
   const uint64_t length = u32(8);
   if (length > size)
@@ -828,11 +845,13 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
                            : loader.LoadASCIIFromString(&doc->model, &err, &warn, reinterpret_cast<const char*>(data),
                                                         unsigned(size), base_dir);
     if (!ok) {
+      if (is_gltf1(data, size, binary)) fail("glTF 1.0 is not supported (only glTF 2.0 is read)");
       check_required_extensions(declared_required_extensions(data, size, binary));
       std::string message;
       for (const std::string& line : lines(err)) message += (message.empty() ? "" : "; ") + line;
       fail(message.empty() ? "not a readable glTF document" : message);
     }
+    if (doc->model.asset.version.rfind("1", 0) == 0) fail("glTF 1.0 is not supported (only glTF 2.0 is read)");
     // The document is held whole (the container writer copies it): charge its buffers.
     uint64_t held = size;
     for (const tinygltf::Buffer& b : doc->model.buffers) held += b.data.size();
