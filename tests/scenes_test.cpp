@@ -198,3 +198,24 @@ TEST(Scenes, ZeroWeightVerticesTakeTheirNearestNeighbours) {
 
 }  // namespace
 }  // namespace pm
+
+namespace pm {
+namespace {
+
+// What the builder removes or cannot reach is named, one line per kind, on stderr and in --report.
+TEST(Scenes, RemovedTrianglesAndAnUnreachableRatioAreNamed) {
+  const std::string in = std::string(PM_SOURCE_DIR) + "/tests/data/odd/odd_degenerate_faces.glb";
+  const Built b = pmbuild(in, test::temp_path("named_losses.glb"), " --ratio 0.01");
+  ASSERT_EQ(b.status, 0) << b.log;
+  EXPECT_TRUE(has_warning(b, "2 degenerate triangles (two corners on one vertex) removed: mesh 0 (2)")) << b.log;
+  EXPECT_TRUE(has_warning(b, "the requested 1% of the triangles is below the coarsest level: mesh 0 stops at 4% (3 of 73 triangles)"))
+      << b.log;
+  EXPECT_EQ(b.report["warnings"].size(), 2u) << b.report["warnings"];
+  // Quiet: the report still has them, stderr has nothing.
+  const Built q = pmbuild(in, test::temp_path("named_losses_q.glb"), " --ratio 0.01 -q");
+  EXPECT_EQ(q.log, "");
+  EXPECT_EQ(q.report["warnings"], b.report["warnings"]);
+}
+
+}  // namespace
+}  // namespace pm
