@@ -138,11 +138,18 @@ TEST(Cli, MissingOrUnwritableFilesFailCleanly) {
 }
 
 // ---- The asset zoo (README "Asset zoo") ------------------------------------------------------
-// Every skinned model of Debian's assimp-testmodels that `assimp export` turns into a glb, plus the
+// Every skinned model of Debian's assimp-testmodels that `assimp export` turns into a glb (all 447
+// files tried with assimp 5.2: 328 convert, these 18 have a skinned triangle mesh), plus the
 // repository's own. Each: the container has no validator error its input lacks, its finest level
 // is the input's triangles exactly, --ratio 0.25 is a plain glTF with no new errors. Excluded from
 // the sanitizer pass by its suite name (scripts/test.sh).
-const std::vector<std::string> kZooAssimp = {"BVH/01_01.bvh", "CSM/ThomasFechten.csm", "Collada/cameras.dae", "FBX/huesitos.fbx", "MD5/SimpleCube.md5mesh", "glTF2/simple_skin/simple_skin.gltf"};
+const std::vector<std::string> kZooAssimp = {
+    "BVH/01_01.bvh", "BVH/01_03.bvh", "BVH/Boxing_Toes.bvh", "CSM/ThomasFechten.csm",
+    "Collada/cameras.dae", "Collada/lights.dae", "FBX/animation_with_skeleton.fbx", "FBX/huesitos.fbx",
+    "MD5/SimpleCube.md5mesh", "SMD/WusonSMD.smd", "SMD/holy_grailref.smd", "SMD/triangle.smd",
+    "X/BCN_Epileptic.X", "X/Testwuson.X", "X/test_cube_binary.x", "X/test_cube_compressed.x",
+    "X/test_cube_text.x", "glTF2/simple_skin/simple_skin.gltf",
+};
 
 std::vector<std::string> zoo_models() {
   std::vector<std::string> out = {"hand.glb", "Fox.glb", "BCN_Epileptic.glb", "Testwuson.glb"};
