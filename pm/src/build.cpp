@@ -29,7 +29,7 @@ bool has_area(const Primitive& p) {
 
 // A mesh none of whose triangles has area has no shape to keep: it is left out of the build (the
 // writers then copy it unchanged) with a warning. Returns the scene without such meshes, or
-// nullptr when every mesh has area.
+// nullptr when every mesh has area; when no mesh has any, there is nothing to build.
 std::unique_ptr<Scene> without_flat_meshes(const Scene& scene, std::vector<std::string>& warnings) {
   std::map<int, bool> area;  // glTF mesh -> some primitive has area
   for (const Primitive& p : scene.primitives) area[p.mesh] = area[p.mesh] || has_area(p);
@@ -39,7 +39,11 @@ std::unique_ptr<Scene> without_flat_meshes(const Scene& scene, std::vector<std::
   if (flat.empty()) return nullptr;
   auto kept = std::make_unique<Scene>(scene);
   std::erase_if(kept->primitives, [&](const Primitive& p) { return !area[p.mesh]; });
-  if (kept->primitives.empty()) return nullptr;  // nothing else to build: the caller reports it
+  if (kept->primitives.empty()) {
+    std::size_t triangles = 0;
+    for (const Primitive& p : scene.primitives) triangles += p.indices.size() / 3;
+    throw Failure("no triangles to simplify (all " + std::to_string(triangles) + " triangles have zero area)");
+  }
   warnings.push_back("mesh " + flat + ": no triangle has area, passed through unsimplified");
   return kept;
 }

@@ -40,17 +40,6 @@ std::vector<float> parse_fractions(const std::string& text) {
   return out;
 }
 
-// True when some triangle has a non-zero area as stored (relative to its longest edge).
-bool has_area(const pm::Scene& scene) {
-  for (const pm::Primitive& p : scene.primitives)
-    for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
-      const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
-      const double longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
-      if (glm::length(glm::cross(b - a, c - a)) > 1e-12 * longest * longest) return true;
-    }
-  return false;
-}
-
 // Ctrl-C (SIGINT), SIGTERM and SIGHUP keep their default action (exit by the signal) while
 // loading and building: nothing has been written then. Around the final writes they are held, so
 // an interrupt there either comes before any file is created (nothing is written) or after the
@@ -196,12 +185,8 @@ int main(int argc, char** argv) {
     std::cerr << "pmbuild: " << input << ": no triangles to simplify (the input has no triangle primitive that a node instances)\n";
     return 1;
   }
-  // A mesh with no area at all has no shape to keep: refused rather than written unsimplified.
-  if (!has_area(*scene)) {
-    std::cerr << "pmbuild: " << input << ": no triangles to simplify (all " << imported_tris
-              << " triangles have zero area)\n";
-    return 1;
-  }
+  // A mesh without area passes through unsimplified; a file with nothing else is refused by the
+  // builder ("no triangles to simplify").
   auto result = pm::build_progressive_meshes(*scene, opt);
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!result) {
