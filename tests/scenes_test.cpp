@@ -219,3 +219,27 @@ TEST(Scenes, RemovedTrianglesAndAnUnreachableRatioAreNamed) {
 
 }  // namespace
 }  // namespace pm
+
+namespace pm {
+namespace {
+
+// An animation without channels (exporters write them) is left out, never written as null.
+TEST(Scenes, AnimationWithoutChannelsIsLeftOut) {
+  Glb g = fox();
+  const std::size_t clips = g.doc["animations"].size();
+  json empty = {{"name", "empty"}, {"channels", json::array()}, {"samplers", json::array()}};
+  g.doc["animations"].push_back(empty);
+  const std::string in = write_glb(g, "empty_animation.glb");
+  build_both(in, 1);
+  const Glb out = read_glb(in + ".pm.glb");
+  ASSERT_TRUE(out.doc["animations"].is_array()) << out.doc["animations"];
+  EXPECT_EQ(out.doc["animations"].size(), clips);
+  // The only animation empty: no "animations": null (build_both checks the validator).
+  g.doc["animations"] = json::array({empty});
+  const std::string only = write_glb(g, "only_empty_animation.glb");
+  build_both(only, 1);
+  EXPECT_FALSE(read_glb(only + ".pm.glb").doc.contains("animations"));
+}
+
+}  // namespace
+}  // namespace pm

@@ -256,8 +256,9 @@ class DocumentWriter {
       }
       mesh.weights.clear();
     }
-    if (morphed.empty()) return;
     // Morph weights of the meshes that lost their targets: node defaults and animation channels.
+    // An animation left without channels goes (glTF needs one; tinygltf would write it as null),
+    // and the pose records' clip indices follow.
     std::set<int> morph_nodes;
     for (std::size_t n = 0; n < m_.nodes.size(); ++n)
       if (morphed.count(m_.nodes[n].mesh)) {
@@ -270,8 +271,8 @@ class DocumentWriter {
       std::erase_if(anim.channels, [&](const tinygltf::AnimationChannel& c) {
         return c.target_path == "weights" && morph_nodes.count(c.target_node);
       });
-      if (anim.channels.empty() && !m_.animations[a].channels.empty()) {
-        removed_animations_.push_back(int(a));  // an animation needs at least one channel
+      if (anim.channels.empty()) {
+        removed_animations_.push_back(int(a));
         continue;
       }
       // Samplers only the removed channels used go too.
