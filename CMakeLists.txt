@@ -34,6 +34,9 @@ endif()
 
 find_package(glm REQUIRED)
 find_package(TinyGLTF REQUIRED)
+# Compressed input (KHR_draco_mesh_compression, EXT_meshopt_compression) is decoded on import.
+find_package(draco REQUIRED)
+find_package(meshoptimizer REQUIRED)
 
 add_subdirectory(pm)
 # The evaluation library serves the tools, tests and benchmarks only.
@@ -56,8 +59,8 @@ endif()
 
 # The package: find_package(skelpm CONFIG) gives skelpm::runtime (STL + GLM) and skelpm::pm (the
 # builder and the container loader). The libraries are static by default (BUILD_SHARED_LIBS=ON
-# makes them shared); a static libpm's private dependency TinyGLTF must be linked by the consumer
-# too, so skelpmConfig.cmake finds it, but only when the pm component is asked for:
+# makes them shared); a static libpm's private dependencies (TinyGLTF, draco, meshoptimizer) must be
+# linked by the consumer too, so skelpmConfig.cmake finds them, but only when the pm component is asked for:
 # find_package(skelpm COMPONENTS runtime) needs GLM alone.
 if(PM_INSTALL)
   include(GNUInstallDirs)
