@@ -46,23 +46,6 @@ struct Fail {
 };
 
 // Whether the glTF at `path` (.glb or .gltf) lists the progressive-mesh extension as used.
-bool is_container(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  std::string text = bytes;
-  if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
-    uint32_t length = 0;
-    std::memcpy(&length, bytes.data() + 12, 4);
-    if (bytes.compare(16, 4, "JSON") != 0 || length > bytes.size() - 20) return false;
-    text = bytes.substr(20, length);
-  }
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object() || !j.contains("extensionsUsed") || !j["extensionsUsed"].is_array())
-    return false;
-  for (const auto& e : j["extensionsUsed"])
-    if (e.is_string() && e.get<std::string>() == kExtensionName) return true;
-  return false;
-}
 
 template <class T>
 std::vector<T> parse_list(const std::string& text, const std::string& option) {
@@ -198,13 +181,15 @@ int run(int argc, char** argv) {
   const SkinnedMesh original_mesh = domain_mesh(*original, skin);
 
   // RESULT: a container (every requested level) or a plain glTF (one mesh).
-  const bool container = is_container(result_path);
+  // Read once (pm::open_model): a file listing the extension must pass the container's checks.
+  auto opened = open_model(result_path);
+  if (!opened) throw Fail{opened.error().message};
+  const bool container = has_container_extension(opened->scene);
   Scene result_scene;
   std::vector<ProgressiveMesh> domains;
   std::vector<ClipTime> exclude;
   if (container) {
-    auto c = load_container(result_path);
-    if (!c) throw Fail{c.error().message};
+    auto& c = opened;
     result_scene = std::move(c->scene);
     domains = std::move(c->domains);
     // Training frames name the container's clips; ORIGINAL's are matched by name, else by index.
@@ -222,9 +207,7 @@ int run(int argc, char** argv) {
   } else {
     if (!levels_text.empty() || !tris_text.empty() || !ratios_text.empty())
       throw Fail{result_path + " is not a progressive-mesh container: --levels, --tris and --ratios do not apply"};
-    auto s = load_scene(result_path);
-    if (!s) throw Fail{s.error().message};
-    result_scene = std::move(*s);
+    result_scene = std::move(opened->scene);
   }
   const int domain = container ? skinned_domain(domains) : -1;
   const int result_skin = container ? (domain >= 0 ? domains[std::size_t(domain)].skin : -1) : main_skin(result_scene);
@@ -397,7 +380,7 @@ int run(int argc, char** argv) {
     const std::string tmp = json_path + ".tmp";
     {
       std::ofstream f(tmp);
-      f << out.dump(1) << "\n";
+      f << out.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
       if (!f) {
         std::remove(tmp.c_str());
         throw Fail{"cannot write " + json_path};
@@ -420,6 +403,8 @@ int main(int argc, char** argv) {
     std::cerr << "pmeval: " << f.message << "\n";
   } catch (const std::exception& e) {
     std::cerr << "pmeval: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "pmeval: unexpected error\n";
   }
   return 1;
 }

@@ -1,4 +1,6 @@
 add_library(pm
+  src/document_gate.cpp
+  src/file_access.cpp
   src/gltf_import.cpp
   src/skeleton.cpp
   src/poses.cpp

@@ -236,11 +236,99 @@ def gltf_cases():
         d.j["extensionsRequired"] = ["EXT_meshopt_compression"]
     case("gltf_meshopt_required.glb", meshopt)
 
+    # Second round (issue 9): the JSON parse, numbers that overflow floats, dangling references.
+    def deep_extras(d):
+        d.j["extras"] = "@DEEP@"
+        return reframe(d.glb(), lambda text: text.replace(b'"@DEEP@"', b"[" * 15000 + b"]" * 15000))
+    case("gltf_json_deep_nesting.glb", deep_extras)
+    case("gltf_negative_byteoffset.glb", lambda d: d.j["bufferViews"][ids["nrm"]].update(byteOffset=-12))
+    case("gltf_node_translation_1e300.glb", lambda d: d.j["nodes"][2].update(translation=[1e300, 0.0, 0.0]))
+    case("gltf_node_matrix_1e300.glb", lambda d: d.j["nodes"][1].update(
+        matrix=[1e300, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]))
+
+    def scale_chain(d):
+        d.j["nodes"][1]["scale"] = [1e30, 1e30, 1e30]
+        d.j["nodes"][2]["scale"] = [1e30, 1e30, 1e30]
+    case("gltf_scale_chain_overflow.glb", scale_chain)
+    case("gltf_position_3e38.glb", lambda d: d.patch_view(ids["pos"], "f", 9, 3e38))
+
+    def anim_translation(d):
+        # The tip slides by 3e38 on top of a root at 3e38: finite at rest, infinite in the clip.
+        d.j["nodes"][1]["translation"] = [3e38, 0.0, 0.0]
+        out = d.floats([0.0, 0.0, 0.0, 3e38, 0.0, 0.0], "VEC3", 3)
+        d.j["animations"][0]["channels"][0]["target"]["path"] = "translation"
+        d.j["animations"][0]["samplers"][0]["output"] = out
+    case("gltf_anim_translation_overflow.glb", anim_translation)
+
+    def anim_times(d):
+        t = d.floats([-3e38, 3e38], "SCALAR", 1, minmax=True)
+        d.j["animations"][0]["samplers"][0]["input"] = t
+    case("gltf_anim_times_3e38.glb", anim_times)
+
+    def cubic_tangents(d):
+        # CUBICSPLINE translation keys (in-tangent, value, out-tangent) 1e30 s apart with tangents
+        # of 3e38: the tangent scaled by the key interval overflows, and inf - inf is NaN.
+        out = d.floats([3e38, 0.0, 0.0, 0.5, 0.0, 0.0, 3e38, 0.0, 0.0,
+                        3e38, 0.0, 0.0, 0.5, 0.0, 0.0, 3e38, 0.0, 0.0], "VEC3", 3)
+        t = d.floats([0.0, 1e30], "SCALAR", 1, minmax=True)
+        d.j["animations"][0]["channels"][0]["target"]["path"] = "translation"
+        smp = d.j["animations"][0]["samplers"][0]
+        smp.update(input=t, output=out, interpolation="CUBICSPLINE")
+    case("gltf_anim_cubic_tangents_3e38.glb", cubic_tangents)
+
+    case("gltf_skin_skeleton_missing.glb", lambda d: d.j["skins"][0].update(skeleton=9))
+    case("gltf_node_camera_missing.glb", lambda d: d.j["nodes"][0].update(camera=4))
+
+    def texture_source(d):
+        d.j["textures"] = [{"source": 5}]
+        d.j["materials"] = [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]
+        prim(d)["material"] = 0
+    case("gltf_texture_source_missing.glb", texture_source)
+
+    def material_texture(d):
+        d.j["materials"] = [{"normalTexture": {"index": 3}}]
+        prim(d)["material"] = 0
+    case("gltf_material_texture_missing.glb", material_texture)
+
+    def light(d):
+        d.j["extensionsUsed"] = ["KHR_lights_punctual"]
+        d.j["extensions"] = {"KHR_lights_punctual": {"lights": [{"type": "point"}]}}
+        d.j["nodes"][1]["extensions"] = {"KHR_lights_punctual": {"light": 2}}
+    case("gltf_light_missing.glb", light)
+
     # Nothing to simplify.
     def points_only(d):
         prim(d)["mode"] = 0
     case("gltf_no_triangles_points.glb", points_only)
     case("gltf_no_meshes.glb", lambda d: [d.j.pop("meshes"), d.j["nodes"][0].pop("mesh")])
+    return cases
+
+
+def external_cases():
+    """.gltf files whose buffer or image names a file the importer must not read (or cannot)."""
+    base, ids = skinned_grid()
+    cases = {}
+    import base64
+
+    def gltf(buffer_uri=None, image_uri=None):
+        d = base.copy()
+        d.glb()  # pads the buffer, sets byteLength
+        d.j["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bytes(d.bin)).decode()
+        if buffer_uri is not None:
+            d.j["buffers"].append({"uri": buffer_uri, "byteLength": 16})
+            d.j["bufferViews"].append({"buffer": 1, "byteOffset": 0, "byteLength": 16})
+            d.j["images"] = [{"bufferView": len(d.j["bufferViews"]) - 1, "mimeType": "image/png"}]
+        if image_uri is not None:
+            d.j["images"] = [{"uri": image_uri}]
+        return json.dumps(d.j, separators=(",", ":")).encode()
+    cases["gltf_uri_parent_dirs.gltf"] = gltf("../../../../../../../../etc/passwd")
+    cases["gltf_uri_percent_encoded.gltf"] = gltf("%2e%2e%2f%2e%2e%2f%2e%2e%2f%2e%2e%2f%2e%2e%2f%2e%2e%2fetc%2fpasswd")
+    cases["gltf_uri_absolute.gltf"] = gltf("/etc/passwd")
+    cases["gltf_uri_file_scheme.gltf"] = gltf("file:///etc/passwd")
+    cases["gltf_uri_directory.gltf"] = gltf(".")
+    cases["gltf_uri_missing.gltf"] = gltf("missing.bin")
+    cases["gltf_uri_bad_percent.gltf"] = gltf("a%zz.bin")
+    cases["gltf_image_uri_outside.gltf"] = gltf(image_uri="../../../secret.png")
     return cases
 
 
@@ -256,6 +344,17 @@ def absurd_sparse(d, ids):
     val = d.view(struct.pack("<3f", 0.0, 0.0, 0.0))
     d.j["accessors"][ids["pos"]]["sparse"] = {
         "count": 1500000000, "indices": {"bufferView": idx, "componentType": USHORT}, "values": {"bufferView": val}}
+
+
+def reframe(glb, edit):
+    """The GLB with its JSON chunk replaced by edit(JSON text), lengths recomputed."""
+    jlen = struct.unpack_from("<I", glb, 12)[0]
+    text = edit(glb[20:20 + jlen].rstrip(b" "))
+    while len(text) % 4:
+        text += b" "
+    rest = glb[20 + jlen:]
+    return (struct.pack("<III", 0x46546C67, 2, 20 + len(text) + len(rest)) +
+            struct.pack("<II", len(text), 0x4E4F534A) + text + rest)
 
 
 def absurd_buffer(d):
@@ -347,6 +446,8 @@ def container_cases():
     case("pm_version_major_2.glb", lambda d: ext(d).update(version="2.0"))
     case("pm_version_not_major_minor.glb", lambda d: ext(d).update(version="1"))
     case("pm_version_missing.glb", lambda d: ext(d).pop("version"))
+    case("pm_version_trailing_space.glb", lambda d: ext(d).update(version="1.0 "))
+    case("pm_version_plus_sign.glb", lambda d: ext(d).update(version="+1.0"))
     case("pm_skin_out_of_range.glb", lambda d: dom(d).update(skin=5))
     case("pm_skin_disagrees.glb", lambda d: dom(d).update(skin=-1))
     case("pm_vsplit_count_negative.glb", lambda d: dom(d).update(vsplitCount=-3))
@@ -430,7 +531,7 @@ def main():
     root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "tests", "data")
     odd, zero_area = odd_cases()
     # A zero-area mesh is rejected (nothing to simplify), so it belongs to the bad catalogue.
-    bad = {**gltf_cases(), **container_cases(), "gltf_zero_area_mesh.glb": zero_area}
+    bad = {**gltf_cases(), **external_cases(), **container_cases(), "gltf_zero_area_mesh.glb": zero_area}
     for sub, cases in (("bad", bad), ("odd", odd)):
         folder = os.path.join(root, sub)
         os.makedirs(folder, exist_ok=True)

@@ -29,6 +29,12 @@ target_compile_definitions(pm_tests PRIVATE
   PM_ASSIMP_MODELS="${PM_ASSIMP_MODELS}"
   PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   PM_PMBUILD="$<TARGET_FILE:pmbuild>")
+target_compile_definitions(pm_tests PRIVATE PM_PMEVAL="$<TARGET_FILE:pmeval>")
+if(PM_BUILD_VIEWER)
+  # The catalogue also runs through pmview --headless (the viewer is added after tests/).
+  target_compile_definitions(pm_tests PRIVATE PM_PMVIEW="$<TARGET_FILE:pmview>")
+  add_dependencies(pm_tests pmview)
+endif()
 add_dependencies(pm_tests pmbuild pmeval)
 gtest_discover_tests(pm_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 

@@ -8,10 +8,13 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -23,6 +26,7 @@
 #include <nlohmann/json.hpp>
 
 #include "gltf_text.h"
+#include "pm/build.h"
 #include "pm/container.h"
 #include "pm/gltf_import.h"
 #include "test_data.h"
@@ -32,9 +36,14 @@ namespace fs = std::filesystem;
 namespace pm::test {
 namespace {
 
+// Where a file is refused: on loading (pmbuild, pmview --headless and pmeval all refuse it with
+// the same message) or only by pmbuild (it loads, but there is nothing to build from it).
+enum Stage { kLoad, kBuilder };
+
 struct Case {
   const char* file;
-  const char* message;  // what pmbuild prints after "pmbuild: <path>: "
+  const char* message;  // what the tools print after "TOOL: <path>: "
+  Stage stage = kLoad;
 };
 
 // One row per file in tests/data/bad/ (CatalogueIsComplete checks both ways).
@@ -71,8 +80,8 @@ const Case kBad[] = {
     {"gltf_nan_normal.glb", "accessor 1 (mesh 0 primitive 0 NORMAL): non-finite value at element 0"},
     {"gltf_nan_position.glb", "accessor 0 (mesh 0 primitive 0 POSITION): non-finite value at element 1"},
     {"gltf_nan_weight.glb", "accessor 3 (mesh 0 primitive 0 WEIGHTS_0): non-finite value at element 2"},
-    {"gltf_no_meshes.glb", "no triangles to simplify (the input has no triangle primitive that a node instances)"},
-    {"gltf_no_triangles_points.glb", "no triangles to simplify (the input has no triangle primitive that a node instances)"},
+    {"gltf_no_meshes.glb", "no triangles to simplify (the input has no triangle primitive that a node instances)", kBuilder},
+    {"gltf_no_triangles_points.glb", "no triangles to simplify (the input has no triangle primitive that a node instances)", kBuilder},
     {"gltf_node_child_missing.glb", "node 1: child 12 does not exist"},
     {"gltf_node_own_child.glb", "node 2 is its own child"},
     {"gltf_node_skin_missing.glb", "node 0: skin 3 does not exist"},
@@ -93,9 +102,35 @@ const Case kBad[] = {
     {"gltf_weight_negative.glb", "mesh 0 primitive 0 vertex 5: negative weight -0.250000"},
     {"gltf_weights_sum_zero.glb", "mesh 0 primitive 0 vertex 3: weights sum to 0"},
     {"gltf_wrong_magic.glb", "not a glTF file: no GLB magic 'glTF' and no JSON object"},
-    {"gltf_zero_area_mesh.glb", "no triangles to simplify (all 72 triangles have zero area)"},
+    {"gltf_zero_area_mesh.glb", "no triangles to simplify (all 72 triangles have zero area)", kBuilder},
     // Found by fuzz_import (UBSan: memcpy from an empty POSITION accessor).
     {"fuzz_position_count_zero.glb", "accessor 1 (mesh 0 primitive 0 JOINTS_0): count 5 differs from POSITION count 0"},
+    // Second round (issue 9): the JSON parse, external files, numbers that overflow floats,
+    // dangling references.
+    {"gltf_json_deep_nesting.glb", "JSON nests arrays/objects deeper than 128 levels"},
+    {"gltf_negative_byteoffset.glb", "bufferView 1: byteOffset -12 is negative"},
+    {"gltf_node_translation_1e300.glb", "node 2 translation has a value too large for a float (1e+300)"},
+    {"gltf_node_matrix_1e300.glb", "node 1 matrix has a value too large for a float (1e+300)"},
+    {"gltf_scale_chain_overflow.glb", "node 2: its world transform in the rest pose is not finite (the chain of node transforms overflows a float)"},
+    {"gltf_position_3e38.glb", "accessor 0 (mesh 0 primitive 0 POSITION): coordinate 3e+38 at element 3 is beyond +-1e18"},
+    {"gltf_anim_translation_overflow.glb", "training pose 2 (animation 0 'bend' at 0.1875 s): the skinning matrix of joint node 2 'tip' is not finite (the pose overflows a float)", kBuilder},
+    {"gltf_anim_cubic_tangents_3e38.glb", "training pose 1 (animation 0 'bend' at 6.25e+28 s): the skinning matrix of joint node 2 'tip' is not finite (the pose overflows a float)", kBuilder},
+    {"gltf_anim_times_3e38.glb", "animation 0: key times span -3e+38 to 3e+38 s, which overflows a float"},
+    {"gltf_skin_skeleton_missing.glb", "skin 0 skeleton: node 9 does not exist"},
+    {"gltf_node_camera_missing.glb", "node 0: camera 4 does not exist"},
+    {"gltf_texture_source_missing.glb", "texture 0: image 5 does not exist"},
+    {"gltf_material_texture_missing.glb", "material 0 normalTexture: texture 3 does not exist"},
+    {"gltf_light_missing.glb", "node 1 KHR_lights_punctual: light 2 does not exist"},
+    {"gltf_uri_parent_dirs.gltf", "buffer 1 uri '../../../../../../../../etc/passwd': leaves the input's folder"},
+    {"gltf_uri_percent_encoded.gltf", "buffer 1 uri '%2e%2e%2f%2e%2e%2f%2e%2e%2f%2e%2e%2f%2e%2e%2f%2e%2e%2fetc%2fpasswd': leaves the input's folder"},
+    {"gltf_uri_absolute.gltf", "buffer 1 uri '/etc/passwd': absolute path; only files inside the input's folder are read"},
+    {"gltf_uri_file_scheme.gltf", "buffer 1 uri 'file:///etc/passwd': names a scheme or drive ('file:'); only relative paths are read"},
+    {"gltf_uri_directory.gltf", "buffer 1 uri '.': is a directory, not a regular file"},
+    {"gltf_uri_missing.gltf", "buffer 1 uri 'missing.bin': cannot be resolved in the input's folder (No such file or directory)"},
+    {"gltf_uri_bad_percent.gltf", "buffer 1 uri 'a%zz.bin': '%' not followed by two hex digits"},
+    {"gltf_image_uri_outside.gltf", "image 0 uri '../../../secret.png': leaves the input's folder"},
+    {"pm_version_trailing_space.glb", "SKELPM_progressive_mesh.version: '1.0 ' is not MAJOR.MINOR"},
+    {"pm_version_plus_sign.glb", "SKELPM_progressive_mesh.version: '+1.0' is not MAJOR.MINOR"},
     {"pm_base_faces_missing.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].baseFaces: missing"},
     {"pm_base_faces_past_faces.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].baseFaces: 4 out of range [0, 3]"},
     {"pm_base_index_outside_primitive.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: base_indices[5]: wedge 9 outside primitive 0 [0, 5)"},
@@ -255,11 +290,52 @@ TEST_P(BadInput, LibraryRefusesWithTheSameMessage) {
     EXPECT_EQ(from_memory.error().message, std::string("mem.glb: ") + c.message);
   } else {
     auto scene = load_scene(input);
-    // Files the importer accepts are refused by pmbuild itself (nothing to simplify).
-    if (scene) EXPECT_NE(std::string(c.message).find("no triangles to simplify"), std::string::npos) << c.file;
-    else EXPECT_EQ(scene.error().message, expected);
+    // Files the importer accepts are refused by pmbuild itself (nothing to build from them).
+    if (c.stage == kBuilder) EXPECT_TRUE(scene) << c.file << ": " << scene.error().message;
+    else if (!scene) EXPECT_EQ(scene.error().message, expected);
+    else ADD_FAILURE() << c.file << " loaded";
+  }
+  // The tools' one load path gives the same message.
+  auto opened = open_model(input);
+  if (c.stage == kLoad) {
+    ASSERT_FALSE(opened) << c.file << " opened";
+    EXPECT_EQ(opened.error().message, expected);
   }
 }
+
+// pmeval ORIGINAL RESULT with the file as both: refused on loading, exit 1; never a signal or a hang.
+TEST_P(BadInput, PmevalRefusesWithTheSameMessage) {
+  const Case& c = GetParam();
+  const std::string input = bad_dir() + "/" + c.file;
+  Spawned run = spawn({PM_PMEVAL, "--samples", "10", "--frames", "1", "--random", "0", input, input});
+  ASSERT_FALSE(run.timed_out) << c.file << ": pmeval hung";
+  ASSERT_TRUE(run.exited) << c.file << ": pmeval died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.output.find("AddressSanitizer"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("runtime error"), std::string::npos) << run.output;
+  if (c.stage != kLoad) return;  // loads: what pmeval makes of it is not a refusal
+  EXPECT_EQ(run.status, 1) << run.output;
+  const std::string expected = "pmeval: " + input + ": " + c.message;
+  EXPECT_NE(run.output.find(expected), std::string::npos) << "expected: " << expected << "\ngot: " << run.output;
+}
+
+#ifdef PM_PMVIEW
+// pmview --headless: a file that fails to load (a damaged container included) is an error with
+// the reader's message, the file named once; a file only pmbuild refuses is shown without a crash.
+TEST_P(BadInput, PmviewHeadlessRefusesWithTheSameMessage) {
+  const Case& c = GetParam();
+  const std::string input = bad_dir() + "/" + c.file;
+  Spawned run = spawn({PM_PMVIEW, "--headless", "--frames", "2", "--size", "32x32", input});
+  ASSERT_FALSE(run.timed_out) << c.file << ": pmview hung";
+  ASSERT_TRUE(run.exited) << c.file << ": pmview died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.output.find("AddressSanitizer"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("runtime error"), std::string::npos) << run.output;
+  if (c.stage != kLoad) return;
+  EXPECT_EQ(run.status, 1) << run.output;
+  const std::string expected = "pmview: " + input + ": " + c.message;
+  EXPECT_NE(run.output.find(expected), std::string::npos) << "expected: " << expected << "\ngot: " << run.output;
+  EXPECT_EQ(run.output.find(input), run.output.rfind(input)) << "file named twice: " << run.output;
+}
+#endif
 
 INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, testing::ValuesIn(kBad), case_name);
 
@@ -310,8 +386,10 @@ INSTANTIATE_TEST_SUITE_P(Catalogue, OddInput,
                            return info.param.substr(4, info.param.size() - 8);
                          });
 
-// A skinned grid of n x n quads (2 joints) as .gltf text, written to `path`.
-void write_grid(const std::string& path, int n) {
+// A skinned grid of n x n quads (2 joints) as .gltf text, written to `path`; with `uri`, its
+// buffer is that external file (written beside it unless `write_bin` is false). Returns the
+// buffer's bytes.
+std::string write_grid(const std::string& path, int n, const std::string& uri = "", bool write_bin = true) {
   GltfText g;
   std::vector<float> pos, nrm, wgt;
   std::vector<uint8_t> jnt;
@@ -333,12 +411,16 @@ void write_grid(const std::string& path, int n) {
             w = g.floats(wgt, "VEC4"), i = g.data(idx, GltfText::kUInt, "SCALAR");
   const int ibm = g.floats({1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, -0.5f, 0, 0, 1},
                            "MAT4");
-  std::ofstream(path) << g.json(
+  const std::string body =
       "\"scene\":0,\"scenes\":[{\"nodes\":[0,1]}],\"nodes\":[{\"mesh\":0,\"skin\":0},{\"children\":[2]},"
       "{\"translation\":[0.5,0,0]}],\"skins\":[{\"joints\":[1,2],\"inverseBindMatrices\":" + std::to_string(ibm) +
       "}],\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":" + std::to_string(p) + ",\"NORMAL\":" +
       std::to_string(no) + ",\"JOINTS_0\":" + std::to_string(j) + ",\"WEIGHTS_0\":" + std::to_string(w) +
-      "},\"indices\":" + std::to_string(i) + "}]}]");
+      "},\"indices\":" + std::to_string(i) + "}]}]";
+  std::ofstream(path) << (uri.empty() ? g.json(body) : g.json_external(body, uri));
+  if (!uri.empty() && write_bin)
+    std::ofstream(fs::path(path).parent_path() / uri, std::ios::binary) << g.bin();
+  return g.bin();
 }
 
 TEST(ResourceLimits, MemoryBudgetOptionRefusesBeforeAllocating) {
@@ -366,6 +448,205 @@ TEST(ResourceLimits, MemoryBudgetOptionRefusesBeforeAllocating) {
   std::set<std::string> left;
   for (const std::string& f : folder_entries(dir)) left.insert(f);
   EXPECT_EQ(left, std::set<std::string>{"declared.gltf"});
+}
+
+// ---------------------------------------------------------------------------- the filesystem
+
+// A fresh folder under the test temp dir.
+std::string fresh_dir(const std::string& name) {
+  const std::string dir = temp_path(name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(ExternalFiles, AnExternalBufferInsideTheFolderLoads) {
+  const std::string dir = fresh_dir("ext_ok");
+  fs::create_directories(dir + "/sub");
+  const std::string bin = write_grid(dir + "/sub/model.gltf", 4, "..%2Fsub%2Fgrid%20data.bin", false);
+  std::ofstream(dir + "/sub/grid data.bin", std::ios::binary) << bin;  // %20: the decoded name has a space
+  auto scene = load_scene(dir + "/sub/model.gltf");
+  ASSERT_TRUE(scene) << scene.error().message;
+  EXPECT_EQ(scene->primitives.at(0).positions.size(), 25u);
+  // A symlink inside the folder to a file inside it is followed (real paths compared).
+  fs::create_symlink("grid data.bin", dir + "/sub/link.bin");
+  write_grid(dir + "/sub/linked.gltf", 4, "link.bin", false);
+  EXPECT_TRUE(load_scene(dir + "/sub/linked.gltf"));
+}
+
+TEST(ExternalFiles, ASymlinkLeavingTheFolderIsRefused) {
+  const std::string dir = fresh_dir("ext_symlink");
+  fs::create_directories(dir + "/in");
+  const std::string bin = write_grid(dir + "/in/model.gltf", 4, "escape.bin", false);
+  std::ofstream(dir + "/outside.bin", std::ios::binary) << bin;
+  fs::create_symlink("../outside.bin", dir + "/in/escape.bin");
+  auto scene = load_scene(dir + "/in/model.gltf");
+  ASSERT_FALSE(scene);
+  EXPECT_EQ(scene.error().message, dir + "/in/model.gltf: buffer 0 uri 'escape.bin': leaves the input's folder");
+}
+
+TEST(ExternalFiles, AFifoIsRefusedWithoutBlocking) {
+  const std::string dir = fresh_dir("ext_fifo");
+  write_grid(dir + "/model.gltf", 4, "pipe.bin", false);
+  ASSERT_EQ(mkfifo((dir + "/pipe.bin").c_str(), 0600), 0);
+  Spawned run = spawn({PM_PMBUILD, "-q", "-i", dir + "/model.gltf", "-o", dir + "/out.glb"}, 20);
+  ASSERT_FALSE(run.timed_out) << "pmbuild blocked on the FIFO";
+  EXPECT_EQ(run.status, 1);
+  EXPECT_NE(run.output.find("buffer 0 uri 'pipe.bin': is a FIFO (named pipe), not a regular file"), std::string::npos)
+      << run.output;
+  EXPECT_FALSE(fs::exists(dir + "/out.glb"));
+}
+
+TEST(ExternalFiles, OnlyTheDeclaredBytesOfAHugeFileAreRead) {
+  // A 6 GiB sparse file whose first bytes are the buffer: only byteLength bytes may be read.
+  const std::string dir = fresh_dir("ext_sparse");
+  const std::string bin = write_grid(dir + "/model.gltf", 4, "huge.bin");
+  fs::resize_file(dir + "/huge.bin", uintmax_t(6) << 30);
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);
+  auto scene = load_scene(dir + "/model.gltf");
+  getrusage(RUSAGE_SELF, &after);
+  ASSERT_TRUE(scene) << scene.error().message;
+  EXPECT_EQ(scene->primitives.at(0).positions.size(), 25u);
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 512 * 1024) << "KB of peak memory grew while loading";
+  // The declared length is charged against the budget before anything is read.
+  LoadOptions tight;
+  const std::size_t document = std::size_t(fs::file_size(dir + "/model.gltf"));
+  tight.memory_budget = document + 100;
+  auto refused = load_scene(dir + "/model.gltf", tight);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().message, dir + "/model.gltf: buffer 0 uri 'huge.bin': byteLength " + std::to_string(bin.size()) +
+                                         " is over the memory budget (100 bytes left)");
+}
+
+TEST(ExternalFiles, AShorterFileThanDeclaredIsRefused) {
+  const std::string dir = fresh_dir("ext_short");
+  const std::string bin = write_grid(dir + "/model.gltf", 4, "short.bin", false);
+  std::ofstream(dir + "/short.bin", std::ios::binary) << bin.substr(0, 100);
+  auto scene = load_scene(dir + "/model.gltf");
+  ASSERT_FALSE(scene);
+  EXPECT_EQ(scene.error().message, dir + "/model.gltf: buffer 0 uri 'short.bin': the file has 100 bytes, the document declares " +
+                                       std::to_string(bin.size()));
+}
+
+TEST(ExternalFiles, InMemoryInputReadsNoFile) {
+  const std::string dir = fresh_dir("ext_memory");
+  write_grid(dir + "/model.gltf", 4, "grid.bin");
+  std::ifstream in(dir + "/model.gltf");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto scene = load_scene_from_memory(text.data(), text.size(), "mem.gltf");
+  ASSERT_FALSE(scene);
+  EXPECT_EQ(scene.error().message, "mem.gltf: buffer 0 uri 'grid.bin': external file, not read for in-memory input");
+}
+
+TEST(ExternalFiles, ToolsRefuseAFolderAsInput) {
+  const std::string dir = fresh_dir("ext_folder_input");
+  Spawned build = spawn({PM_PMBUILD, "-q", "-i", dir, "-o", dir + "/out.glb"});
+  EXPECT_EQ(build.status, 1);
+  EXPECT_NE(build.output.find("pmbuild: " + dir + ": is a directory, not a regular file"), std::string::npos) << build.output;
+  Spawned eval = spawn({PM_PMEVAL, dir, dir});
+  EXPECT_EQ(eval.status, 1);
+  EXPECT_NE(eval.output.find("pmeval: " + dir + ": is a directory, not a regular file"), std::string::npos) << eval.output;
+#ifdef PM_PMVIEW
+  Spawned view = spawn({PM_PMVIEW, "--headless", "--frames", "1", dir});
+  EXPECT_EQ(view.status, 1);
+  EXPECT_EQ(view.output, "pmview: " + dir + ": is a directory, not a regular file\n");
+#endif
+}
+
+// ---------------------------------------------------------------------------- pmbuild's outputs
+
+TEST(Outputs, ReportEdgeCasesCommitBothOrNothing) {
+  const std::string dir = fresh_dir("report_edges");
+  const std::string input = dir + "/grid.gltf";
+  write_grid(input, 4);
+  auto left = [&] {
+    std::set<std::string> names;
+    for (const std::string& f : folder_entries(dir)) names.insert(f);
+    return names;
+  };
+  // A report path naming a folder (trailing slash or existing): refused before anything is written.
+  fs::create_directories(dir + "/existing_dir");
+  for (const std::string& report : {dir + "/newdir/", dir + "/existing_dir"}) {
+    Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb", "--report", report});
+    EXPECT_EQ(run.status, 1) << report;
+    EXPECT_NE(run.output.find("is a folder, not a file name for the report"), std::string::npos) << run.output;
+    EXPECT_EQ(left(), (std::set<std::string>{"grid.gltf", "existing_dir"})) << report;
+    EXPECT_TRUE(fs::is_empty(dir + "/existing_dir"));
+  }
+  // An unwritable report (its folder does not exist): no output either.
+  Spawned missing = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb", "--report", dir + "/no/such/r.json"});
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.output.find("cannot write report " + dir + "/no/such/r.json"), std::string::npos) << missing.output;
+  EXPECT_EQ(left(), (std::set<std::string>{"grid.gltf", "existing_dir"}));
+  // The report and the output the same file.
+  Spawned same = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb", "--report", dir + "/out.glb"});
+  EXPECT_EQ(same.status, 1) << same.output;
+  EXPECT_EQ(left(), (std::set<std::string>{"grid.gltf", "existing_dir"}));
+  // Both written.
+  Spawned ok = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb", "--report", dir + "/r.json"});
+  EXPECT_EQ(ok.status, 0) << ok.output;
+  EXPECT_EQ(left(), (std::set<std::string>{"grid.gltf", "existing_dir", "out.glb", "r.json"}));
+}
+
+TEST(Outputs, NonUtf8PathsGiveAValidReport) {
+  const std::string dir = fresh_dir("utf8");
+  const std::string input = dir + "/in\xff.gltf";
+  write_grid(input, 4);
+  Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/o\xfe.glb", "--report", dir + "/r.json"});
+  ASSERT_TRUE(run.exited) << "signal " << run.status << "\n" << run.output;
+  ASSERT_EQ(run.status, 0) << run.output;
+  std::ifstream in(dir + "/r.json");
+  const nlohmann::json report = nlohmann::json::parse(in);  // valid UTF-8, else this throws
+  EXPECT_EQ(report["input"].get<std::string>(), dir + "/in\xef\xbf\xbd.gltf");  // U+FFFD
+  EXPECT_TRUE(load_container(dir + "/o\xfe.glb"));
+}
+
+TEST(Outputs, ContainerListingItsExtensionAsRequiredIsAccepted) {
+  // Our own extension in extensionsRequired: our tools read it.
+  std::ifstream in(bad_dir() + "/pm_valid.glb", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string from = "\"extensionsUsed\":[\"SKELPM_progressive_mesh\"]";
+  const std::string to = "\"extensionsRequired\":[\"SKELPM_progressive_mesh\"]";  // same length as ..Used + 4
+  const std::size_t at = bytes.find(from);
+  ASSERT_NE(at, std::string::npos);
+  std::string with_required = bytes;
+  with_required.insert(at + from.size(), "," + to);
+  // The JSON chunk grew: re-frame it (pad with spaces to 4 bytes, update both lengths).
+  uint32_t json_length = 0;
+  std::memcpy(&json_length, bytes.data() + 12, 4);
+  uint32_t grown = json_length + uint32_t(to.size() + 1);
+  std::string pad((4 - grown % 4) % 4, ' ');
+  with_required.insert(20 + grown, pad);
+  grown += uint32_t(pad.size());
+  const uint32_t total = uint32_t(with_required.size());
+  std::memcpy(with_required.data() + 8, &total, 4);
+  std::memcpy(with_required.data() + 12, &grown, 4);
+  auto c = load_container_from_memory(with_required.data(), with_required.size(), "required.glb");
+  EXPECT_TRUE(c) << c.error().message;
+}
+
+TEST(Outputs, TrainingPosesAreCappedAndTheSummarySaysSo) {
+  const std::string dir = fresh_dir("pose_cap");
+  write_grid(dir + "/grid.gltf", 4);
+  // The grid has no clip: per-joint extremes (6 per joint, 2 joints) + bind = 13 poses; cap 5.
+  Spawned run = spawn({PM_PMBUILD, "-i", dir + "/grid.gltf", "-o", dir + "/out.glb", "--extremes", "per-joint",
+                       "--max-poses", "5"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("= 5 poses) (capped by --max-poses 5 from 13)"), std::string::npos) << run.output;
+}
+
+TEST(ResourceLimits, TheBuildIsEstimatedBeforeItAllocates) {
+  const std::string dir = fresh_dir("build_budget");
+  write_grid(dir + "/grid.gltf", 60);  // 3721 vertices
+  // 3721 vertices x 13 poses x 200 B is about 9 MB: refused under a 4 MB budget, before building.
+  Spawned run = spawn({PM_PMBUILD, "-q", "--memory-budget", "4", "-i", dir + "/grid.gltf", "-o", dir + "/out.glb",
+                       "--extremes", "per-joint"});
+  EXPECT_EQ(run.status, 1);
+  EXPECT_NE(run.output.find("vertices x 13 training poses), over the memory budget of 4 MB"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(dir + "/out.glb"));
+  EXPECT_LT(build_memory_estimate(3721, 7200, 13, 2), std::size_t(16) << 20);
+  EXPECT_GT(build_memory_estimate(3721, 7200, 13, 2), std::size_t(9) << 20);
 }
 
 // SIGINT at several moments of a build (loading, building, near the end): pmbuild dies by the

@@ -70,6 +70,14 @@ class GltfText {
     return j + "}";
   }
 
+  // The same document with its buffer as the external file `uri` (the caller writes bin() there).
+  std::string json_external(const std::string& body, const std::string& uri) const {
+    std::string j = json(body);
+    const std::string embedded = "\"uri\":\"data:application/octet-stream;base64," + base64(bin_) + "\"";
+    return j.replace(j.find(embedded), embedded.size(), "\"uri\":\"" + uri + "\"");
+  }
+  const std::string& bin() const { return bin_; }
+
   Expected<Scene> load(const std::string& body, const LoadOptions& options = {}) const {
     const std::string j = json(body);
     return load_scene_from_memory(j.data(), j.size(), "test.gltf", options);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "pm/container.h"
 #include "pm/gltf_import.h"
 
 namespace pmview {
@@ -151,15 +152,23 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
   return true;
 }
 
-std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error) {
-  auto c = pm::load_container(path);
-  if (c) return std::make_unique<ViewModel>(std::move(*c), geomorph_seconds);
-  auto s = pm::load_scene(path);
-  if (!s) {
-    *error = path + ": " + s.error().message;
+std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
+                                      std::string* note) {
+  // The one load path (pm::open_model): a file that lists the extension and fails validation is
+  // an error with the reader's message, never shown at full detail as plain glTF.
+  auto c = pm::open_model(path);
+  if (!c) {
+    *error = c.error().message;  // names the file already
     return nullptr;
   }
-  return std::make_unique<ViewModel>(std::move(*s));
+  if (c->domains.empty()) {
+    if (note)
+      *note = path + " has no " + std::string(pm::kExtensionName) +
+              " extension: shown as it is, without continuous LOD (make a container with pmbuild -i " + path +
+              " -o OUT.glb)";
+    return std::make_unique<ViewModel>(std::move(c->scene));
+  }
+  return std::make_unique<ViewModel>(std::move(*c), geomorph_seconds);
 }
 
 int find_clip(const pm::Scene& scene, const std::string& name) {
@@ -174,15 +183,25 @@ float lod_distance(const ViewModel& model, const Camera& camera) {
   return std::max(camera.distance - model.radius(), 0.01f * model.radius());
 }
 
+std::string numbered_path(const std::string& pattern, int frame) {
+  // Only the first "%d" is replaced; the pattern is never a printf format (a user's "%n" or "%x"
+  // stays as it is).
+  const std::size_t at = pattern.find("%d");
+  if (at == std::string::npos) return pattern;
+  return pattern.substr(0, at) + std::to_string(frame) + pattern.substr(at + 2);
+}
+
 bool write_png(const std::string& path, int width, int height, const std::vector<uint8_t>& rgba) {
   return stbi_write_png(path.c_str(), width, height, 4, rgba.data(), width * 4) != 0;
 }
 
 bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error) {
+  std::string note;
+  std::unique_ptr<ViewModel> model = load_model(o.file, o.geomorph_seconds, error, &note);
+  if (!model) return false;
+  if (!note.empty()) std::fprintf(stderr, "pmview: note: %s\n", note.c_str());
   std::unique_ptr<GlContext> ctx = create_osmesa_context(o.width, o.height, error);
   if (!ctx) return false;
-  std::unique_ptr<ViewModel> model = load_model(o.file, o.geomorph_seconds, error);
-  if (!model) return false;
   int clip = find_clip(model->scene(), o.clip);
   if (clip == -2) {
     *error = "no clip named '" + o.clip + "'";
@@ -235,12 +254,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
           << st.lod_ms << ',' << st.draw_ms << ',' << st.draw_wall_ms << '\n';
     bool shot = !o.screenshot.empty() && (o.screenshot_every > 0 ? f % o.screenshot_every == 0 : f == o.frames - 1);
     if (shot) {
-      std::string path = o.screenshot;
-      if (o.screenshot_every > 0 && path.find("%d") != std::string::npos) {
-        char buf[1024];
-        std::snprintf(buf, sizeof buf, path.c_str(), f);
-        path = buf;
-      }
+      const std::string path = o.screenshot_every > 0 ? numbered_path(o.screenshot, f) : o.screenshot;
       if (!write_png(path, o.width, o.height, r.read_pixels(o.width, o.height))) {
         *error = "cannot write " + path;
         return false;

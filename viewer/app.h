@@ -33,7 +33,12 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
 std::string usage();
 
 // A container (or, failing that, a plain glTF drawn at full detail).
-std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error);
+// Loads FILE through pm::open_model. `note` (optional) gets a hint for a plain glTF (no LOD).
+std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
+                                      std::string* note = nullptr);
+
+// FILE for frame `frame`: the first "%d" of `pattern` replaced by the frame number.
+std::string numbered_path(const std::string& pattern, int frame);
 
 // Clip index for a name ("" = 0 when there are clips, "none" = -1); -2 when not found.
 int find_clip(const pm::Scene& scene, const std::string& name);

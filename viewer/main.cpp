@@ -1,5 +1,6 @@
 // pmview FILE: the window (GLFW + Dear ImGui inspector) or --headless (OSMesa).
 #include <cstdio>
+#include <exception>
 
 #include "app.h"
 
@@ -7,7 +8,9 @@ namespace pmview {
 int run_window(const Options& o);  // window.cpp
 }
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   pmview::Options o;
   bool help = false;
   std::string error;
@@ -31,4 +34,18 @@ int main(int argc, char** argv) {
   std::printf("pmview: %zu frames %dx%d, mean %.0f triangles, draw %.3f ms (timer query) %.3f ms (wall), LOD update %.4f ms per frame\n",
               stats.size(), o.width, o.height, tris / n, draw / n, wall / n, lod / n);
   return 0;
+}
+
+}  // namespace
+
+// No exception leaves main(): whatever escapes is an error (exit 1), never an abort.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pmview: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "pmview: unexpected error\n");
+  }
+  return 1;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "pm/skeleton.h"
 
@@ -20,15 +21,16 @@ ViewModel::ViewModel(pm::Scene scene) : c_(std::make_unique<pm::Container>()) {
 void ViewModel::init() {
   const pm::Scene& s = c_->scene;
   std::vector<uint8_t> in_pm(s.primitives.size(), 0);
+  std::map<std::pair<int, int>, int> by_key;  // (mesh, primitive) -> scene primitive: no scan per PM primitive
+  for (std::size_t i = 0; i < s.primitives.size(); ++i) by_key.emplace(std::pair{s.primitives[i].mesh, s.primitives[i].index}, int(i));
   for (const pm::ProgressiveMesh& pm : c_->domains) {
     DomainView d;
     d.pm = &pm;
     d.lod = std::make_unique<pm::LodState>(pm);
     d.morph = std::make_unique<pm::Geomorph>(pm, *d.lod, pm::GeomorphOptions{geomorph_seconds_});
     for (const pm::PmPrimitive& pp : pm.primitives) {
-      int found = -1;
-      for (std::size_t i = 0; i < s.primitives.size(); ++i)
-        if (s.primitives[i].mesh == pp.mesh && s.primitives[i].index == pp.primitive) found = int(i);
+      const auto it = by_key.find({pp.mesh, pp.primitive});
+      const int found = it == by_key.end() ? -1 : it->second;
       d.scene_primitive.push_back(found);
       if (found >= 0) in_pm[std::size_t(found)] = 1;
     }

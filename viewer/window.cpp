@@ -80,20 +80,43 @@ int run_window(const Options& opt) {
   glfwMakeContextCurrent(win);
   glfwSwapInterval(1);
   GlfwContext ctx(win);
-  std::string error;
-  std::unique_ptr<ViewModel> model = load_model(o.file, o.geomorph_seconds, &error);
-  Renderer r;
-  if (!model || !r.init(ctx, &error)) {
-    std::fprintf(stderr, "pmview: %s\n", error.c_str());
-    glfwDestroyWindow(win);
-    glfwTerminate();
-    return 1;
-  }
-  r.upload(*model);
+  std::string error, note;
+  std::unique_ptr<ViewModel> model = load_model(o.file, o.geomorph_seconds, &error, &note);
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGui_ImplGlfw_InitForOpenGL(win, true);
   ImGui_ImplOpenGL3_Init("#version 330 core");
+  Renderer r;
+  if (!model || !r.init(ctx, &error)) {
+    // The reader's message on screen (and on stderr), until the window is closed: a damaged file
+    // is never shown as if it were sound.
+    std::fprintf(stderr, "pmview: %s\n", error.c_str());
+    const auto clear = reinterpret_cast<void (*)(unsigned)>(glfwGetProcAddress("glClear"));
+    while (!glfwWindowShouldClose(win) && !ImGui::IsKeyPressed(ImGuiKey_Escape)) {
+      glfwWaitEventsTimeout(0.1);
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      ImGui::SetNextWindowPos(ImVec2(10, 10));
+      ImGui::SetNextWindowSize(ImVec2(float(o.width) - 20, 0));
+      ImGui::Begin("cannot show this file", nullptr, ImGuiWindowFlags_NoCollapse);
+      ImGui::TextWrapped("%s", error.c_str());
+      ImGui::TextUnformatted("Esc or close the window to quit.");
+      ImGui::End();
+      ImGui::Render();
+      if (clear) clear(0x00004000);  // GL_COLOR_BUFFER_BIT (glad is not loaded without a renderer)
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+      ctx.present();
+    }
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    glfwDestroyWindow(win);
+    glfwTerminate();
+    return 1;
+  }
+  if (!note.empty()) std::fprintf(stderr, "pmview: note: %s\n", note.c_str());
+  r.upload(*model);
 
   State st;
   st.cam.target = model->center();

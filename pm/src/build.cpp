@@ -1,5 +1,8 @@
 // build_progressive_meshes: domains -> training poses -> collapses -> stream, per domain.
 #include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
 
 #include "build_internal.h"
 #include "pm/build.h"
@@ -14,7 +17,50 @@ detail::Affine to_affine(const glm::mat4& m) {
   return a;
 }
 
+// Saturating a * b.
+std::size_t mul(std::size_t a, std::size_t b) {
+  return b != 0 && a > std::numeric_limits<std::size_t>::max() / b ? std::numeric_limits<std::size_t>::max() : a * b;
+}
+std::size_t add(std::size_t a, std::size_t b) {
+  return a > std::numeric_limits<std::size_t>::max() - b ? std::numeric_limits<std::size_t>::max() : a + b;
+}
+
+std::string describe_pose(const Scene& scene, std::size_t index, const PoseSpec& p) {
+  std::ostringstream s;
+  s << "training pose " << index;
+  if (p.kind == PoseSpec::Kind::kFrame) {
+    s << " (animation " << p.clip;
+    if (p.clip >= 0 && std::size_t(p.clip) < scene.clips.size() && !scene.clips[std::size_t(p.clip)].name.empty())
+      s << " '" << scene.clips[std::size_t(p.clip)].name << "'";
+    s << " at " << p.time << " s)";
+  } else if (p.kind == PoseSpec::Kind::kExtreme) {
+    s << " (extreme rotation of " << (p.joint < 0 ? std::string("every joint") : "joint " + std::to_string(p.joint)) << ")";
+  }
+  return s.str();
+}
+
+// A pose evaluated from finite inputs can still overflow (huge translations, scale chains, cubic
+// tangents): refused here, naming what overflowed, rather than simplified as NaN.
+void check_pose(const Scene& scene, int skin, std::size_t index, const PoseSpec& spec, const std::vector<glm::mat4>& joints) {
+  for (std::size_t j = 0; j < joints.size(); ++j)
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r)
+        if (!std::isfinite(joints[j][c][r])) {
+          const int node = scene.skins[std::size_t(skin)].joints[j];
+          const std::string& name = scene.nodes[std::size_t(node)].name;
+          throw Failure(describe_pose(scene, index, spec) + ": the skinning matrix of joint node " + std::to_string(node) +
+                        (name.empty() ? "" : " '" + name + "'") + " is not finite (the pose overflows a float)");
+        }
+}
+
 }  // namespace
+
+std::size_t build_memory_estimate(std::size_t vertices, std::size_t faces, std::size_t poses, std::size_t joints) {
+  // Per vertex and pose: the posed position and its quadric (measured about 200 B); per pose and
+  // joint: the affine matrix (96 B) and its float source (64 B); per face and vertex: the
+  // connectivity, queue and stream (a few hundred bytes).
+  return add(add(mul(mul(vertices, poses), 200), mul(mul(poses, joints), 160)), mul(add(vertices, faces), 400));
+}
 
 Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOptions& options) {
   try {
@@ -28,14 +74,25 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
         break;
       }
     for (const detail::Domain& d : domains) {
+      const std::size_t pose_count = d.skin < 0 ? 1 : result.poses.size();
+      const std::size_t joints = d.skin < 0 ? 1 : scene.skins[std::size_t(d.skin)].joints.size();
+      const std::size_t need = build_memory_estimate(d.positions.size(), d.face_wedges.size(), pose_count, joints);
+      if (need > options.memory_budget)
+        return Error{"the build needs about " + std::to_string(need >> 20) + " MB (" + std::to_string(d.positions.size()) +
+                     " vertices x " + std::to_string(pose_count) + " training poses), over the memory budget of " +
+                     std::to_string(options.memory_budget >> 20) + " MB (use fewer training poses or a larger budget)"};
+    }
+    for (const detail::Domain& d : domains) {
       detail::PoseJoints poses;
       if (d.skin < 0) {
         poses.push_back({to_affine(glm::mat4(1.0f))});
       } else {
         if (result.poses.empty()) return Error{"no training poses selected (enable the bind pose, frames or extremes)"};
-        for (const PoseSpec& spec : result.poses) {
+        for (std::size_t i = 0; i < result.poses.size(); ++i) {
+          const std::vector<glm::mat4> matrices = pose_joint_matrices(scene, d.skin, result.poses[i]);
+          check_pose(scene, d.skin, i, result.poses[i], matrices);
           std::vector<detail::Affine> joints;
-          for (const glm::mat4& m : pose_joint_matrices(scene, d.skin, spec)) joints.push_back(to_affine(m));
+          for (const glm::mat4& m : matrices) joints.push_back(to_affine(m));
           poses.push_back(std::move(joints));
         }
       }

@@ -3,6 +3,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -133,7 +134,8 @@ PoseSpec parse_pose(const Value& v, const std::string& where, const Scene& scene
 }
 
 ProgressiveMesh parse_domain(const Value& v, const std::string& where, const Scene& scene, Reader& reader,
-                             std::set<std::pair<int, int>>& claimed) {
+                             std::set<std::pair<int, int>>& claimed,
+                             const std::map<std::pair<int, int>, const Primitive*>& imported) {
   if (!v.IsObject()) fail(where, ": not an object");
   const tinygltf::Model& model = scene.source->model;
   ProgressiveMesh pm;
@@ -154,9 +156,8 @@ ProgressiveMesh parse_domain(const Value& v, const std::string& where, const Sce
     p.primitive = get_int(pv, "primitive", pw, 0, int(model.meshes[p.mesh].primitives.size()) - 1);
     if (!claimed.insert({p.mesh, p.primitive}).second)
       fail(pw, ": mesh ", p.mesh, " primitive ", p.primitive, " is listed twice");
-    const Primitive* src = nullptr;
-    for (const Primitive& sp : scene.primitives)
-      if (sp.mesh == p.mesh && sp.index == p.primitive) src = &sp;
+    const auto found = imported.find({p.mesh, p.primitive});
+    const Primitive* src = found == imported.end() ? nullptr : found->second;
     if (!src) fail(pw, ": mesh ", p.mesh, " primitive ", p.primitive, " was not imported (not a triangle primitive instanced by a node?)");
     if (src->indices.size() % 3 != 0) fail(pw, ": ", src->indices.size(), " indices, not whole triangles");
     if (src->skin != pm.skin) fail(pw, ": the primitive is skinned with skin ", src->skin, ", the domain says ", pm.skin);
@@ -236,11 +237,14 @@ Expected<Container> parse_container(Scene scene, const std::string& name) {
     const Value& version = required(ext, "version", root);
     if (!version.IsString()) fail(root, ".version: not a string");
     const std::string text = version.Get<std::string>();
-    int major = -1, minor = -1;
-    char dot = 0, extra = 0;
-    std::istringstream vs(text);
-    if (!(vs >> major >> dot >> minor) || dot != '.' || major < 0 || minor < 0 || (vs >> extra))
+    // Digits, one dot, digits: nothing else (no sign, no space), each part at most 9 digits.
+    const std::size_t dot = text.find('.');
+    const auto digits = [](const std::string& part) {
+      return !part.empty() && part.size() <= 9 && part.find_first_not_of("0123456789") == std::string::npos;
+    };
+    if (dot == std::string::npos || !digits(text.substr(0, dot)) || !digits(text.substr(dot + 1)))
       fail(root, ".version: '", text, "' is not MAJOR.MINOR");
+    const int major = std::stoi(text.substr(0, dot));
     if (major != kFormatMajor)
       fail("unsupported ", root, " version ", text, " (this reader supports ", kFormatMajor, ".x)");
 
@@ -251,9 +255,11 @@ Expected<Container> parse_container(Scene scene, const std::string& name) {
 
     Reader reader(model);
     std::set<std::pair<int, int>> claimed;
+    std::map<std::pair<int, int>, const Primitive*> imported;  // (mesh, primitive) -> imported
+    for (const Primitive& sp : scene.primitives) imported[{sp.mesh, sp.index}] = &sp;
     const Value::Array& domains = optional_array(ext, "domains", root);
     for (std::size_t d = 0; d < domains.size(); ++d)
-      out.domains.push_back(parse_domain(domains[d], root + ".domains[" + std::to_string(d) + "]", scene, reader, claimed));
+      out.domains.push_back(parse_domain(domains[d], root + ".domains[" + std::to_string(d) + "]", scene, reader, claimed, imported));
     out.scene = std::move(scene);
     return out;
   } catch (const Failure& f) {
@@ -269,6 +275,19 @@ Expected<Container> load_container(const std::string& path, const LoadOptions& o
   auto scene = load_scene(path, options);
   if (!scene) return scene.error();
   return parse_container(std::move(*scene), path);
+}
+
+Expected<Container> container_from_scene(Scene scene, const std::string& name) {
+  return parse_container(std::move(scene), name);
+}
+
+Expected<Container> open_model(const std::string& path, const LoadOptions& options) {
+  auto scene = load_scene(path, options);
+  if (!scene) return scene.error();
+  if (has_container_extension(*scene)) return parse_container(std::move(*scene), path);
+  Container plain;
+  plain.scene = std::move(*scene);
+  return plain;
 }
 
 Expected<Container> load_container_from_memory(const void* data, std::size_t size, const std::string& name,

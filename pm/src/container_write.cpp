@@ -36,6 +36,13 @@ template <class... Args>
   throw Failure(s.str());
 }
 
+// JSON has no inf or NaN (tinygltf would write null, which no reader takes back): every number
+// written must be finite.
+Value finite(double v, const char* what) {
+  if (!std::isfinite(v)) fail(what, " ", v, " is not finite");
+  return Value(v);
+}
+
 // One glTF primitive as written: its wedges (local ids) and triangles.
 struct PrimitiveOut {
   std::vector<glm::vec3> positions, normals;
@@ -534,13 +541,13 @@ class DocumentWriter {
             if (removed < pose.clip) --clip;
           o["kind"] = Value(std::string("frame"));
           o["clip"] = Value(clip);
-          o["time"] = Value(double(pose.time));
+          o["time"] = finite(pose.time, "training pose time");
         } break;
         case PoseSpec::Kind::kExtreme:
           o["kind"] = Value(std::string("extreme"));
           o["joint"] = Value(pose.joint);
           o["axis"] = Value(pose.axis);
-          o["angle"] = Value(double(pose.angle));
+          o["angle"] = finite(pose.angle, "training pose angle");
           break;
       }
       poses.push_back(Value(std::move(o)));
@@ -647,8 +654,32 @@ bool ends_with_glb(const std::string& path) {
   return ext == ".glb";
 }
 
-// Serialises to a temporary file beside `path`, then renames it over `path`.
-void write_atomically(const tinygltf::Model& model, const std::string& path) {
+// What was serialised must load again with the reader the tools use, or it is not written: a
+// file we cannot read back would fail every later step.
+void check_reads_back(const std::string& bytes, bool container) {
+  LoadOptions generous;
+  generous.memory_budget = std::numeric_limits<std::size_t>::max() / 4;
+  if (container) {
+    auto back = load_container_from_memory(bytes.data(), bytes.size(), "the output", generous);
+    if (!back) fail("the written container does not read back (", back.error().message, "); nothing written");
+  } else {
+    auto back = load_scene_from_memory(bytes.data(), bytes.size(), "the output", generous);
+    if (!back) fail("the written file does not read back (", back.error().message, "); nothing written");
+  }
+}
+
+// Serialises, checks the bytes read back, writes them to a temporary file beside `path`, then
+// renames it over `path`.
+void write_atomically(const tinygltf::Model& model, const std::string& path, bool container) {
+  const bool binary = ends_with_glb(path);
+  std::ostringstream serialised;
+  {
+    tinygltf::TinyGLTF gltf;
+    gltf.SetImageWriter(keep_image_uri, nullptr);
+    if (!gltf.WriteGltfSceneToStream(&model, serialised, !binary, binary)) fail("tinygltf could not serialise");
+  }
+  const std::string bytes = serialised.str();
+  check_reads_back(bytes, container);
   std::string tmp = path + ".tmp-XXXXXX";
   int fd = mkstemp(tmp.data());
   if (fd < 0) fail("cannot create a temporary file beside it: ", std::strerror(errno));
@@ -657,10 +688,7 @@ void write_atomically(const tinygltf::Model& model, const std::string& path) {
     {
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
       if (!out) fail(tmp, ": cannot open for writing");
-      tinygltf::TinyGLTF gltf;
-      gltf.SetImageWriter(keep_image_uri, nullptr);
-      const bool binary = ends_with_glb(path);
-      if (!gltf.WriteGltfSceneToStream(&model, out, !binary, binary)) fail(tmp, ": tinygltf could not serialise");
+      out.write(bytes.data(), std::streamsize(bytes.size()));
       out.flush();
       if (!out) fail(tmp, ": write failed (disk full?)");
     }
@@ -690,7 +718,7 @@ Expected<bool> write_document(const Scene& scene, const BuildResult& result, Doc
                               const std::string& path) {
   try {
     DocumentWriter writer(scene, result, mode, levels, options);
-    write_atomically(writer.build(), path);
+    write_atomically(writer.build(), path, mode == DocumentWriter::Mode::kContainer);
   } catch (const Failure& f) {
     return Error{path + ": " + f.what()};
   } catch (const std::exception& e) {

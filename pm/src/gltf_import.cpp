@@ -17,12 +17,22 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
 
+#include "document_gate.h"
+#include "pm/file_access.h"
+#include "pm/skeleton.h"
 #include "source_document.h"
 
 namespace pm {
 namespace {
 
 [[noreturn]] void fail(const std::string& message) { throw Failure(message); }
+
+// Shortest readable form (3e+38, not 300000000000000000000000000000000000000.000000).
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
 
 // A component type with its normalized flag: the unit of what an attribute may be stored as.
 struct Format {
@@ -124,39 +134,6 @@ double load_component(const unsigned char* p, int component, bool normalized) {
 // a + b <= limit without overflow.
 bool fits(uint64_t a, uint64_t b, uint64_t limit) { return a <= limit && b <= limit - a; }
 
-bool supported_required_extension(const std::string& name) {
-  // These only change how materials look; the geometry and skin are readable without them.
-  return name.rfind("KHR_materials_", 0) == 0 || name == "KHR_texture_transform";
-}
-
-void check_required_extensions(const std::vector<std::string>& required) {
-  for (const std::string& ext : required)
-    if (!supported_required_extension(ext)) fail("extensionsRequired lists " + ext + ", which is not supported");
-}
-
-// extensionsRequired read straight from the JSON, for when tinygltf rejects the document: an
-// unsupported extension (Draco leaves accessors without bufferViews) is the cause worth naming.
-std::vector<std::string> declared_required_extensions(const unsigned char* data, std::size_t size, bool binary) {
-  const unsigned char* begin = data;
-  const unsigned char* end = data + size;
-  if (binary) {
-    uint32_t json_length = 0;
-    if (size < 20) return {};
-    std::memcpy(&json_length, data + 12, 4);
-    if (json_length > size - 20) return {};
-    begin = data + 20;
-    end = begin + json_length;
-  }
-  const nlohmann::json doc = nlohmann::json::parse(begin, end, nullptr, /*allow_exceptions=*/false);
-  std::vector<std::string> out;
-  if (!doc.is_object()) return out;
-  const auto it = doc.find("extensionsRequired");
-  if (it == doc.end() || !it->is_array()) return out;
-  for (const nlohmann::json& e : *it)
-    if (e.is_string()) out.push_back(e.get<std::string>());
-  return out;
-}
-
 // The GLB framing (header, JSON chunk, optional BIN chunk), checked before tinygltf sees it:
 // tinygltf answers every framing fault with "Invalid glTF binary.", which names nothing.
 void check_glb_framing(const unsigned char* data, std::size_t size) {
@@ -200,8 +177,10 @@ class Importer {
 
   Scene run() {
     check_required_extensions(m_.extensionsRequired);
+    check_references();
     Scene scene;
     import_nodes(scene);
+    check_rest_transforms(scene);
     import_roots(scene);
     import_skins(scene);
     import_primitives(scene);
@@ -320,9 +299,59 @@ class Importer {
     return base + offset;
   }
 
+  // Finite as double is not enough: the Scene holds floats (1e300 becomes inf).
   static void check_finite(const std::vector<double>& values, const std::string& what) {
     for (double v : values)
       if (!std::isfinite(v)) fail(what + " has a non-finite value");
+      else if (!std::isfinite(float(v))) fail(what + " has a value too large for a float (" + num(v) + ")");
+  }
+
+  // Indices the container writer copies into its output: each must name an object that exists.
+  void check_references() const {
+    auto check = [](int index, std::size_t count, const std::string& what, const char* kind) {
+      if (index < -1 || (index >= 0 && std::size_t(index) >= count))
+        fail(what + ": " + kind + " " + std::to_string(index) + " does not exist");
+    };
+    for (size_t i = 0; i < m_.skins.size(); ++i)
+      check(m_.skins[i].skeleton, m_.nodes.size(), "skin " + std::to_string(i) + " skeleton", "node");
+    size_t lights = m_.lights.size();
+    for (size_t i = 0; i < m_.nodes.size(); ++i) {
+      const std::string label = "node " + std::to_string(i);
+      check(m_.nodes[i].camera, m_.cameras.size(), label, "camera");
+      const auto ext = m_.nodes[i].extensions.find("KHR_lights_punctual");
+      if (ext != m_.nodes[i].extensions.end() && ext->second.Has("light")) {
+        const tinygltf::Value& light = ext->second.Get("light");
+        if (!light.IsInt()) fail(label + ": KHR_lights_punctual light is not an index");
+        check(light.GetNumberAsInt(), lights, label + " KHR_lights_punctual", "light");
+      }
+    }
+    for (size_t i = 0; i < m_.textures.size(); ++i) {
+      check(m_.textures[i].source, m_.images.size(), "texture " + std::to_string(i), "image");
+      check(m_.textures[i].sampler, m_.samplers.size(), "texture " + std::to_string(i), "sampler");
+    }
+    for (size_t i = 0; i < m_.materials.size(); ++i) {
+      const tinygltf::Material& mat = m_.materials[i];
+      const std::string label = "material " + std::to_string(i);
+      for (const auto& [slot, index] : {std::pair{"baseColorTexture", mat.pbrMetallicRoughness.baseColorTexture.index},
+                                        {"metallicRoughnessTexture", mat.pbrMetallicRoughness.metallicRoughnessTexture.index},
+                                        {"normalTexture", mat.normalTexture.index},
+                                        {"occlusionTexture", mat.occlusionTexture.index},
+                                        {"emissiveTexture", mat.emissiveTexture.index}})
+        check(index, m_.textures.size(), label + " " + slot, "texture");
+    }
+    for (size_t i = 0; i < m_.images.size(); ++i)
+      if (m_.images[i].bufferView < -1 || m_.images[i].bufferView >= int(m_.bufferViews.size()))
+        check(m_.images[i].bufferView, m_.bufferViews.size(), "image " + std::to_string(i), "bufferView");
+  }
+
+  // A chain of finite transforms can still overflow (scales of 1e30 on three levels).
+  static void check_rest_transforms(const Scene& scene) {
+    const std::vector<glm::mat4> globals = global_transforms(scene, rest_pose(scene));
+    for (size_t i = 0; i < globals.size(); ++i)
+      for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+          if (!std::isfinite(globals[i][c][r]))
+            fail("node " + std::to_string(i) + ": its world transform in the rest pose is not finite (the chain of node transforms overflows a float)");
   }
 
   void import_nodes(Scene& scene) {
@@ -436,18 +465,23 @@ class Importer {
   }
 
   void import_primitives(Scene& scene) {
-    for (size_t mesh = 0; mesh < m_.meshes.size(); ++mesh) {
-      // The first instancing node decides; a skinned instance wins over an unskinned one.
-      int node = -1, skinned_node = -1;
-      std::set<int> skins;
-      for (size_t i = 0; i < scene.nodes.size(); ++i) {
-        if (scene.nodes[i].mesh != int(mesh)) continue;
-        if (node < 0) node = int(i);
-        if (scene.nodes[i].skin >= 0) {
-          if (skinned_node < 0) skinned_node = int(i);
-          skins.insert(scene.nodes[i].skin);
-        }
+    // The first instancing node decides; a skinned instance wins over an unskinned one. One pass
+    // over the nodes (not one per mesh: 20k meshes x 200k nodes must not take seconds).
+    std::vector<int> first_node(m_.meshes.size(), -1), first_skinned(m_.meshes.size(), -1);
+    std::vector<std::set<int>> mesh_skins(m_.meshes.size());
+    for (size_t i = 0; i < scene.nodes.size(); ++i) {
+      const int mesh = scene.nodes[i].mesh;
+      if (mesh < 0) continue;
+      if (first_node[size_t(mesh)] < 0) first_node[size_t(mesh)] = int(i);
+      if (scene.nodes[i].skin >= 0) {
+        if (first_skinned[size_t(mesh)] < 0) first_skinned[size_t(mesh)] = int(i);
+        mesh_skins[size_t(mesh)].insert(scene.nodes[i].skin);
       }
+    }
+    for (size_t mesh = 0; mesh < m_.meshes.size(); ++mesh) {
+      int node = first_node[mesh];
+      const int skinned_node = first_skinned[mesh];
+      const std::set<int>& skins = mesh_skins[mesh];
       if (node < 0) continue;  // not instanced: not part of what is drawn
       if (skinned_node >= 0) node = skinned_node;
       const int skin = skinned_node >= 0 ? scene.nodes[size_t(skinned_node)].skin : -1;
@@ -490,6 +524,12 @@ class Importer {
     const std::vector<float> pos =
         read<float>(attribute("POSITION"), TINYGLTF_TYPE_VEC3, {kFloat}, label + " POSITION");
     const size_t n = pos.size() / 3;
+    // Beyond this, squared lengths and quadrics overflow floats: such a mesh has no usable shape.
+    constexpr float kMaxCoordinate = 1e18f;
+    for (size_t k = 0; k < pos.size(); ++k)
+      if (std::abs(pos[k]) > kMaxCoordinate)
+        fail("accessor " + std::to_string(attribute("POSITION")) + " (" + label + " POSITION): coordinate " +
+             num(pos[k]) + " at element " + std::to_string(k / 3) + " is beyond +-1e18");
     auto read_vertex = [&](const std::string& name, int type, std::initializer_list<Format> formats) {
       const int accessor = attribute(name);
       std::vector<float> values = read<float>(accessor, type, formats, label + " " + name);
@@ -670,6 +710,9 @@ class Importer {
         any = true;
         clip.channels.push_back(std::move(out));
       }
+      if (any && !std::isfinite(clip.end - clip.start))
+        fail(label + ": key times span " + num(clip.start) + " to " + num(clip.end) +
+             " s, which overflows a float");
       if (morph_channels > 0)
         scene.warnings.push_back(label + ": " + std::to_string(morph_channels) + " morph weight channel(s) dropped");
       scene.clips.push_back(std::move(clip));
@@ -691,16 +734,6 @@ bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::stri
   return true;
 }
 
-// In-memory input has no folder: refuse external buffers and images instead of reading paths
-// chosen by the document.
-bool no_file_exists(const std::string&, void*) { return false; }
-std::string same_path(const std::string& path, void*) { return path; }
-bool no_file_read(std::vector<unsigned char>*, std::string* err, const std::string& path, void*) {
-  if (err) *err += "external file '" + path + "' is not read for in-memory input\n";
-  return false;
-}
-bool no_file_write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) { return false; }
-
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;
   std::istringstream in(text);
@@ -710,27 +743,30 @@ std::vector<std::string> lines(const std::string& text) {
 }
 
 Expected<Scene> load(const unsigned char* data, std::size_t size, const std::string& name,
-                     const std::string& base_dir, bool allow_files, const LoadOptions& options) {
+                     const std::string& base_dir, const LoadOptions& options) {
   try {
     if (size == 0) fail("empty file");
     if (size > options.memory_budget) fail("file size " + std::to_string(size) + " is over the memory budget");
     if (size > std::numeric_limits<uint32_t>::max()) fail("files of 4 GiB or more are not supported");
     auto doc = std::make_shared<SourceDocument>();
     doc->path = name;
-    tinygltf::TinyGLTF loader;
-    loader.SetImageLoader(&keep_image_bytes, nullptr);
-    if (!allow_files) loader.SetFsCallbacks({&no_file_exists, &same_path, &no_file_read, &no_file_write, nullptr});
-    std::string err, warn;
     const bool binary = size >= 4 && std::memcmp(data, "glTF", 4) == 0;
     if (binary)
       check_glb_framing(data, size);
     else
       check_json_start(data, size);
+    uint32_t json_length = uint32_t(size);
+    if (binary) std::memcpy(&json_length, data + 12, 4);
+    DocumentGate gate(binary ? data + 20 : data, json_length, base_dir, options.memory_budget - size);
+    tinygltf::TinyGLTF loader;
+    loader.SetImageLoader(&keep_image_bytes, nullptr);
+    loader.SetFsCallbacks(gate.callbacks());
+    std::string err, warn;
     const bool ok = binary ? loader.LoadBinaryFromMemory(&doc->model, &err, &warn, data, unsigned(size), base_dir)
                            : loader.LoadASCIIFromString(&doc->model, &err, &warn, reinterpret_cast<const char*>(data),
                                                         unsigned(size), base_dir);
     if (!ok) {
-      check_required_extensions(declared_required_extensions(data, size, binary));
+      if (!gate.read_error().empty()) fail(gate.read_error());
       std::string message;
       for (const std::string& line : lines(err)) message += (message.empty() ? "" : "; ") + line;
       fail(message.empty() ? "not a readable glTF document" : message);
@@ -754,28 +790,15 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
 }  // namespace
 
 Expected<Scene> load_scene(const std::string& path, const LoadOptions& options) {
-  std::vector<unsigned char> bytes;
-  try {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return Error{path + ": cannot open file"};
-    in.seekg(0, std::ios::end);
-    const std::streamoff size = in.tellg();
-    if (size < 0) return Error{path + ": cannot read file"};
-    if (uint64_t(size) > options.memory_budget)
-      return Error{path + ": file size " + std::to_string(size) + " is over the memory budget"};
-    bytes.resize(size_t(size));
-    in.seekg(0);
-    if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) return Error{path + ": cannot read file"};
-  } catch (const std::exception& e) {
-    return Error{path + ": " + e.what()};
-  }
+  auto bytes = read_input_file(path, options.memory_budget);
+  if (!bytes) return bytes.error();
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return load(bytes.data(), bytes.size(), path, dir.empty() ? "." : dir, true, options);
+  return load(bytes->data(), bytes->size(), path, dir.empty() ? "." : dir, options);
 }
 
 Expected<Scene> load_scene_from_memory(const void* data, std::size_t size, const std::string& name,
                                        const LoadOptions& options) {
-  return load(static_cast<const unsigned char*>(data), size, name, "", false, options);
+  return load(static_cast<const unsigned char*>(data), size, name, "", options);
 }
 
 }  // namespace pm

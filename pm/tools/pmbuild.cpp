@@ -2,8 +2,13 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -75,9 +80,49 @@ class HoldSignals {
   sigset_t held_, old_;
 };
 
-}  // namespace
+// Writes `text` to a new temporary file beside `path` (mkstemp: never an existing file); "" on failure.
+std::string write_temporary(const std::string& path, const std::string& text) {
+  std::string tmp = path + ".tmp-XXXXXX";
+  const int fd = mkstemp(tmp.data());
+  if (fd < 0) return "";
+  bool ok = true;
+  for (std::size_t done = 0; ok && done < text.size();) {
+    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+    ok = n > 0;
+    if (ok) done += std::size_t(n);
+  }
+  const mode_t mask = umask(0);
+  umask(mask);
+  ok = fchmod(fd, 0666 & ~mask) == 0 && ok;  // mkstemp makes it private; a plain create would not
+  ok = close(fd) == 0 && ok;
+  if (!ok) {
+    std::remove(tmp.c_str());
+    return "";
+  }
+  return tmp;
+}
 
-int main(int argc, char** argv) {
+// " (capped at N of M by --max-poses)" when the cap thinned the training poses, else "".
+std::string capped_note(const pm::Scene& scene, const pm::BuildResult& result, const pm::BuildOptions& opt) {
+  if (opt.poses.max_poses <= 0) return "";
+  for (const pm::ProgressiveMesh& d : result.domains)
+    if (d.skin >= 0) {
+      pm::PoseOptions all = opt.poses;
+      all.max_poses = 0;
+      const std::size_t uncapped = pm::choose_poses(scene, d.skin, all).size();
+      if (uncapped <= result.poses.size()) return "";
+      return " (capped by --max-poses " + std::to_string(opt.poses.max_poses) + " from " + std::to_string(uncapped) + ")";
+    }
+  return "";
+}
+
+// A path that names a folder (existing, or ending in '/') cannot take a file.
+bool names_folder(const std::string& path) {
+  std::error_code ec;
+  return path.empty() || path.back() == '/' || std::filesystem::is_directory(path, ec);
+}
+
+int run(int argc, char** argv) {
   CLI::App app{"pmbuild: multi-pose progressive meshes for skinned glTF 2.0 models"};
   app.set_help_flag("-h,--help", "Print this help and exit");
   std::string input, output, report, lods, extremes = "all", placement = "joint", combine = "sum",
@@ -87,12 +132,13 @@ int main(int argc, char** argv) {
   long target_tris = -1;
   bool bind_only = false, no_bind = false, quiet = false;
   std::size_t budget_mb = 4096;
+  opt.poses.max_poses = 256;
   app.add_option("-i,--input", input, "Input .glb/.gltf (skinned or static)")->required();
   app.add_option("-o,--output", output, "Output .glb (progressive mesh container) or .gltf")->required();
   app.add_option("--frames", opt.poses.frames_per_clip, "Training frames per animation clip")->capture_default_str()->check(CLI::Range(0, 10000));
   app.add_option("--extremes", extremes, "Extreme joint poses: all (6 poses, every joint at once), per-joint (6 per joint), none")->capture_default_str()->check(CLI::IsMember({"all", "per-joint", "none"}));
   app.add_option("--extreme-deg", opt.poses.extreme_degrees, "Rotation of the extreme poses, degrees")->capture_default_str()->check(CLI::Range(0.0f, 180.0f));
-  app.add_option("--max-poses", opt.poses.max_poses, "Cap on the number of poses (frames thinned to fit), 0 = none")->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--max-poses", opt.poses.max_poses, "Cap on the number of training poses (frames thinned, spread over the clips; then extremes), 0 = none")->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_flag("--no-bind", no_bind, "Leave the bind pose out of the training poses");
   app.add_flag("--bind-only", bind_only, "Train on the bind pose alone (the single-pose setting of Houle and Poulin)");
   app.add_option("--placement", placement, "New vertex position: joint (one optimum over all poses) or paper (best single pose, Eq. 1)")->capture_default_str()->check(CLI::IsMember({"joint", "paper"}));
@@ -102,7 +148,7 @@ int main(int argc, char** argv) {
   auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead")->check(CLI::Range(0.0, 1.0));
   app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
   app.add_option("--report", report, "Write triangles and error per level as JSON");
-  app.add_option("--memory-budget", budget_mb, "Refuse inputs whose declared sizes need more memory than this, MB")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
+  app.add_option("--memory-budget", budget_mb, "Memory budget, MB: the input file, its external files, every array the file's counts size and the build's estimated peak (about 200 B per vertex and training pose) must fit, or pmbuild refuses before allocating")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
   app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
   try {
     app.parse(argc, argv);
@@ -140,20 +186,30 @@ int main(int argc, char** argv) {
 
   pm::LoadOptions load_options;
   load_options.memory_budget = budget_mb << 20;
-  auto scene = pm::load_scene(input, load_options);
-  if (!scene) {
-    std::cerr << "pmbuild: " << scene.error().message << "\n";
+  opt.memory_budget = budget_mb << 20;
+  if (names_folder(output)) {
+    std::cerr << "pmbuild: " << output << ": is a folder, not a file name for the output\n";
     return 1;
   }
-  // A container as input is rebuilt from its finest level, but only when its extension is sound:
-  // a damaged one is reported rather than silently replaced.
-  if (pm::has_container_extension(*scene)) {
-    auto container = pm::load_container(input, load_options);
-    if (!container) {
-      std::cerr << "pmbuild: " << container.error().message << "\n";
+  if (!report.empty() && names_folder(report)) {
+    std::cerr << "pmbuild: --report " << report << ": is a folder, not a file name for the report\n";
+    return 1;
+  }
+  {
+    std::error_code ec1, ec2;
+    if (!report.empty() && std::filesystem::weakly_canonical(report, ec1) == std::filesystem::weakly_canonical(output, ec2)) {
+      std::cerr << "pmbuild: --report and -o name the same file (" << report << ")\n";
       return 1;
     }
   }
+  // Read once: a container as input is rebuilt from its finest level, but only when its
+  // extension is sound (a damaged one is reported rather than silently replaced).
+  auto opened = pm::open_model(input, load_options);
+  if (!opened) {
+    std::cerr << "pmbuild: " << opened.error().message << "\n";
+    return 1;
+  }
+  pm::Scene* scene = &opened->scene;
   std::size_t imported_tris = 0;
   for (const pm::Primitive& p : scene->primitives) imported_tris += p.indices.size() / 3;
   if (imported_tris == 0) {
@@ -183,28 +239,7 @@ int main(int argc, char** argv) {
     tris_base += d.base_face_count();
     levels += d.vsplit_count();
   }
-  HoldSignals hold;
-  if (hold.interrupted()) return 1;  // the destructor delivers the signal: exit by it, nothing written
-  pm::Expected<bool> written = true;
-  if (ratio > 0.0 || target_tris >= 0) {
-    double r = ratio > 0.0 ? ratio : double(target_tris) / double(std::max<std::size_t>(tris_in, 1));
-    std::vector<std::size_t> chosen;
-    for (const pm::ProgressiveMesh& d : result->domains) {
-      chosen.push_back(level_for_ratio(d, r));
-      tris_out += d.base_face_count() + d.face_offsets[chosen.back()];
-    }
-    written = pm::write_single_level(*scene, *result, chosen, output);
-  } else {
-    pm::WriteOptions wo;
-    wo.lods = lod_fractions;
-    written = pm::write_container(*scene, *result, output, wo);
-    tris_out = tris_in;
-  }
-  if (!written) {
-    std::cerr << "pmbuild: " << output << ": " << written.error().message << "\n";
-    return 1;
-  }
-
+  std::string report_text;
   if (!report.empty()) {
     nlohmann::json j;
     j["input"] = input;
@@ -224,25 +259,73 @@ int main(int argc, char** argv) {
       dj["levels"] = levels_j;
       j["domains"].push_back(dj);
     }
-    std::string tmp = report + ".tmp";
-    {
-      std::ofstream f(tmp);
-      f << j.dump(1) << "\n";
-      if (!f) {
-        std::cerr << "pmbuild: cannot write report " << report << "\n";
-        std::remove(tmp.c_str());
-        return 1;
-      }
+    // Paths need not be UTF-8; JSON must be (invalid bytes become U+FFFD).
+    report_text = j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  }
+
+  // The output and the report are committed together or not at all: the report goes to a
+  // temporary file first, then the output is written (atomically), then the report is renamed;
+  // if that fails the output is removed again.
+  HoldSignals hold;
+  if (hold.interrupted()) return 1;  // the destructor delivers the signal: exit by it, nothing written
+  std::string report_tmp;
+  if (!report.empty()) {
+    report_tmp = write_temporary(report, report_text);
+    if (report_tmp.empty()) {
+      std::cerr << "pmbuild: cannot write report " << report << " (" << std::strerror(errno) << ")\n";
+      return 1;
     }
-    std::rename(tmp.c_str(), report.c_str());
+  }
+  pm::Expected<bool> written = true;
+  if (ratio > 0.0 || target_tris >= 0) {
+    double r = ratio > 0.0 ? ratio : double(target_tris) / double(std::max<std::size_t>(tris_in, 1));
+    std::vector<std::size_t> chosen;
+    for (const pm::ProgressiveMesh& d : result->domains) {
+      chosen.push_back(level_for_ratio(d, r));
+      tris_out += d.base_face_count() + d.face_offsets[chosen.back()];
+    }
+    written = pm::write_single_level(*scene, *result, chosen, output);
+  } else {
+    pm::WriteOptions wo;
+    wo.lods = lod_fractions;
+    written = pm::write_container(*scene, *result, output, wo);
+    tris_out = tris_in;
+  }
+  if (!written) {
+    if (!report_tmp.empty()) std::remove(report_tmp.c_str());
+    std::cerr << "pmbuild: " << output << ": " << written.error().message << "\n";
+    return 1;
+  }
+  if (!report_tmp.empty() && std::rename(report_tmp.c_str(), report.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(report_tmp.c_str());
+    std::remove(output.c_str());
+    std::cerr << "pmbuild: cannot write report " << report << " (" << why << "); the output was removed\n";
+    return 1;
   }
   const std::string poses = result->poses.empty()
                                 ? std::string("static meshes, bind pose only")
                                 : std::to_string(result->poses.size()) + " poses (" +
                                       pm::describe_poses(*scene, result->poses) + ")";
   if (!quiet)
-    std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %s, %.0f ms\n",
+    std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %s%s, %.0f ms\n",
                 input.c_str(), output.c_str(), tris_in, tris_out, tris_base, result->domains.size(), levels,
-                poses.c_str(), result->milliseconds);
+                poses.c_str(), capped_note(*scene, *result, opt).c_str(), result->milliseconds);
   return 0;
+}
+
+}  // namespace
+
+// No exception leaves main(): whatever escapes is reported as an error (exit 1), never an abort.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::cerr << "pmbuild: out of memory\n";
+  } catch (const std::exception& e) {
+    std::cerr << "pmbuild: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "pmbuild: unexpected error\n";
+  }
+  return 1;
 }

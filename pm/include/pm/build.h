@@ -35,6 +35,9 @@ struct BuildOptions {
   // Stop after this many collapses per domain (tests compare the builder's own mesh at that
   // point with the stream's level); the stream then starts from that mesh.
   std::size_t max_collapses = std::numeric_limits<std::size_t>::max();
+  // Refuse a build whose estimated peak memory (about 200 bytes per vertex and training pose,
+  // build_memory_estimate()) is over this many bytes, before allocating it.
+  std::size_t memory_budget = std::size_t(4) << 30;
   // Called now and then with (collapses done, collapses possible at most); may be empty.
   std::function<void(std::size_t, std::size_t)> progress;
 };
@@ -54,7 +57,12 @@ struct BuildResult {
   double milliseconds = 0.0;
 };
 
-// Builds the whole progressive mesh of every domain of `scene`.
+// The builder's peak memory for `vertices` welded vertices, `faces` faces, `poses` training poses
+// and `joints` joints, bytes (an estimate from the counts, made before anything is allocated).
+std::size_t build_memory_estimate(std::size_t vertices, std::size_t faces, std::size_t poses, std::size_t joints);
+
+// Builds the whole progressive mesh of every domain of `scene`. Errors: over the memory budget,
+// a training pose whose skinning matrices are not finite (naming the pose and joint node), ...
 Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOptions& options);
 
 }  // namespace pm
