@@ -152,25 +152,6 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
   return true;
 }
 
-std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
-                                      std::string* note) {
-  // The one load path (pm::open_model): a file that lists the extension and fails validation is
-  // an error with the reader's message, never shown at full detail as plain glTF.
-  auto c = pm::open_model(path);
-  if (!c) {
-    *error = c.error().message;  // names the file already
-    return nullptr;
-  }
-  if (c->domains.empty()) {
-    if (note)
-      *note = path + " has no " + std::string(pm::kExtensionName) +
-              " extension: shown as it is, without continuous LOD (make a container with pmbuild -i " + path +
-              " -o OUT.glb)";
-    return std::make_unique<ViewModel>(std::move(c->scene));
-  }
-  return std::make_unique<ViewModel>(std::move(*c), geomorph_seconds);
-}
-
 int find_clip(const pm::Scene& scene, const std::string& name) {
   if (name == "none") return -1;
   if (name.empty()) return scene.clips.empty() ? -1 : 0;

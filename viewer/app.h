@@ -33,10 +33,6 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
 std::string usage();
 
 // A container (or, failing that, a plain glTF drawn at full detail).
-// Loads FILE through pm::open_model. `note` (optional) gets a hint for a plain glTF (no LOD).
-std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
-                                      std::string* note = nullptr);
-
 // FILE for frame `frame`: the first "%d" of `pattern` replaced by the frame number.
 std::string numbered_path(const std::string& pattern, int frame);
 

@@ -119,4 +119,23 @@ std::size_t ViewModel::full_triangles() const {
   return n;
 }
 
+std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
+                                      std::string* note) {
+  // The one load path (pm::open_model): a file that lists the extension and fails validation is
+  // an error with the reader's message, never shown at full detail as plain glTF.
+  auto c = pm::open_model(path);
+  if (!c) {
+    *error = c.error().message;  // names the file already
+    return nullptr;
+  }
+  if (c->domains.empty()) {
+    if (note)
+      *note = path + " has no " + std::string(pm::kExtensionName) +
+              " extension: shown as it is, without continuous LOD (make a container with pmbuild -i " + path +
+              " -o OUT.glb)";
+    return std::make_unique<ViewModel>(std::move(c->scene));
+  }
+  return std::make_unique<ViewModel>(std::move(*c), geomorph_seconds);
+}
+
 }  // namespace pmview

@@ -75,4 +75,8 @@ class ViewModel {
   float geomorph_seconds_ = 0.3f;
 };
 
+// Loads FILE through pm::open_model. `note` (optional) gets a hint for a plain glTF (no LOD).
+std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
+                                      std::string* note = nullptr);
+
 }  // namespace pmview

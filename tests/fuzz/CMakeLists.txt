@@ -4,8 +4,16 @@
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "PM_FUZZ needs clang (cmake -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang)")
 endif()
-foreach(target fuzz_import fuzz_container)
-  add_executable(${target} ${target}.cpp)
+add_executable(fuzz_import fuzz_import.cpp)
+add_executable(fuzz_container fuzz_container.cpp)
+# External URIs in a sandbox folder; looks into the loaded document (pm's internal header).
+add_executable(fuzz_gltf_files fuzz_gltf_files.cpp)
+target_include_directories(fuzz_gltf_files PRIVATE ${PROJECT_SOURCE_DIR}/pm/src)
+target_link_libraries(fuzz_gltf_files PRIVATE TinyGLTF::TinyGLTF)
+# pmview's load path: the viewer's model (no GL) compiled in.
+add_executable(fuzz_view fuzz_view.cpp ${PROJECT_SOURCE_DIR}/viewer/view_model.cpp)
+target_include_directories(fuzz_view PRIVATE ${PROJECT_SOURCE_DIR}/viewer)
+foreach(target fuzz_import fuzz_container fuzz_gltf_files fuzz_view)
   target_link_libraries(${target} PRIVATE pm)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   target_compile_options(${target} PRIVATE -Wall -Wextra)

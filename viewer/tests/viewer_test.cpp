@@ -279,6 +279,32 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   EXPECT_TRUE(std::filesystem::file_size(png) > 1000);
 }
 
+// The screenshot pattern is never a printf format: only "%d" becomes the frame number, "%n" and
+// "%x" stay in the file name as they are.
+TEST(Viewer, ScreenshotPatternIsNotAFormat) {
+  EXPECT_EQ(numbered_path("s%d%n%x.png", 12), "s12%n%x.png");
+  EXPECT_EQ(numbered_path("plain.png", 3), "plain.png");
+  const std::string dir = tmp("pattern");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::string cmd = std::string(PMVIEW) + " --headless " + hand_container() + " --frames 2 --every 1 --size 32x32 --screenshot '" +
+                    dir + "/s%d%n%x%s.png' > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/s0%n%x%s.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/s1%n%x%s.png"));
+}
+
+// A plain glTF (no extension) is shown as it is, with a hint to run pmbuild.
+TEST(Viewer, PlainGltfIsShownWithAHint) {
+  const std::string out = tmp("plain_hint.txt");
+  std::string cmd = std::string(PMVIEW) + " --headless --frames 1 --size 32x32 " + PM_SOURCE_DIR + "/assets/hand.glb 2> " + out + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(out);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("has no SKELPM_progressive_mesh extension: shown as it is, without continuous LOD (make a container with pmbuild -i"),
+            std::string::npos) << text;
+}
+
 TEST(Viewer, BadOptionsFail) {
   std::string out = std::string(PMVIEW) + " --headless --bogus x.glb > /dev/null 2>&1";
   EXPECT_NE(std::system(out.c_str()), 0);
