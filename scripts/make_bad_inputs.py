@@ -218,6 +218,8 @@ def gltf_cases():
     case("gltf_absurd_accessor_count.glb", lambda d: d.j["accessors"][ids["pos"]].update(count=2000000000))
     case("gltf_absurd_index_count.glb", lambda d: d.j["accessors"][ids["idx"]].update(count=4294967295))
     case("gltf_absurd_sparse_count.glb", lambda d: absurd_sparse(d, ids))
+    # Within the budget (1.2 GB) but not within its bufferView: refused before the array exists.
+    case("gltf_count_past_view_within_budget.glb", lambda d: d.j["accessors"][ids["pos"]].update(count=100000000))
     case("gltf_absurd_buffer_length.glb", lambda d: d.j["buffers"][0].update(byteLength=1 << 40) or
          absurd_buffer(d))
 

@@ -107,6 +107,7 @@ const Case kBad[] = {
     {"fuzz_position_count_zero.glb", "accessor 1 (mesh 0 primitive 0 JOINTS_0): count 5 differs from POSITION count 0"},
     // Second round (issue 9): the JSON parse, external files, numbers that overflow floats,
     // dangling references.
+    {"gltf_count_past_view_within_budget.glb", "accessor 0 (mesh 0 primitive 0 POSITION): byteOffset 0 + 100000000 elements of stride 12 run past bufferView 0 (300 bytes)"},
     {"gltf_json_deep_nesting.glb", "JSON nests arrays/objects deeper than 128 levels"},
     {"gltf_negative_byteoffset.glb", "bufferView 1: byteOffset -12 is negative"},
     {"gltf_node_translation_1e300.glb", "node 2 translation has a value too large for a float (1e+300)"},

@@ -220,6 +220,26 @@ class Importer {
     if (a.count > budget_left_ / (components * sizeof(T)))
       fail(label + ": count " + std::to_string(a.count) + " is over the memory budget");
     charge(a.count * components * sizeof(T), label);
+
+    // The accessor must fit its bufferView before its array is allocated: a tiny file must not
+    // make us zero gigabytes only to find that out.
+    const unsigned char* base = nullptr;
+    uint64_t stride = elem;
+    if (a.bufferView >= 0 && a.count > 0) {
+      base = view_bytes(a.bufferView, label);
+      const tinygltf::BufferView& view = m_.bufferViews[size_t(a.bufferView)];
+      stride = view.byteStride ? uint64_t(view.byteStride) : elem;
+      if (stride < elem)
+        fail(label + ": byteStride " + std::to_string(stride) + " is smaller than an element (" +
+             std::to_string(elem) + " bytes)");
+      const uint64_t span = (a.count - 1) * stride;  // count is budget-bounded: no overflow
+      if (!fits(a.byteOffset, span, view.byteLength) || !fits(a.byteOffset + span, elem, view.byteLength))
+        fail(label + ": byteOffset " + std::to_string(a.byteOffset) + " + " + std::to_string(a.count) +
+             " elements of stride " + std::to_string(stride) + " run past bufferView " +
+             std::to_string(a.bufferView) + " (" + std::to_string(view.byteLength) + " bytes)");
+    } else if (a.bufferView < -1) {
+      fail(label + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
+    }
     std::vector<T> out(size_t(a.count * components), T(0));
 
     auto store = [&](size_t element, const unsigned char* p) {
@@ -229,23 +249,8 @@ class Importer {
         out[size_t(element * components + c)] = T(v);
       }
     };
-
-    if (a.bufferView >= 0 && a.count > 0) {
-      const unsigned char* base = view_bytes(a.bufferView, label);
-      const tinygltf::BufferView& view = m_.bufferViews[size_t(a.bufferView)];
-      const uint64_t stride = view.byteStride ? uint64_t(view.byteStride) : elem;
-      if (stride < elem)
-        fail(label + ": byteStride " + std::to_string(stride) + " is smaller than an element (" +
-             std::to_string(elem) + " bytes)");
-      const uint64_t span = (a.count - 1) * stride;  // count is budget-bounded: no overflow
-      if (!fits(a.byteOffset, span, view.byteLength) || !fits(a.byteOffset + span, elem, view.byteLength))
-        fail(label + ": byteOffset " + std::to_string(a.byteOffset) + " + " + std::to_string(a.count) +
-             " elements of stride " + std::to_string(stride) + " run past bufferView " +
-             std::to_string(a.bufferView) + " (" + std::to_string(view.byteLength) + " bytes)");
+    if (base)
       for (size_t i = 0; i < a.count; ++i) store(i, base + a.byteOffset + i * stride);
-    } else if (a.bufferView < -1) {
-      fail(label + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
-    }
     // No bufferView: the base is zeros (glTF), usually replaced by sparse values.
 
     if (a.sparse.isSparse) {
