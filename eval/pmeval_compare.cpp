@@ -325,7 +325,7 @@ int run_compare(const CompareOptions& o) {
     }
     fs::rename(tmp, p);
   };
-  write(dir / "compare.json", j.dump(1) + "\n");
+  write(dir / "compare.json", j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   write(dir / "compare.md", markdown(reports, o));
   const int columns = reports.size() > 1 ? 2 : 1;
   std::string error;

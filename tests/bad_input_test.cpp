@@ -627,6 +627,29 @@ TEST(Outputs, ContainerListingItsExtensionAsRequiredIsAccepted) {
   EXPECT_TRUE(c) << c.error().message;
 }
 
+// The writer refuses to write what its reader would refuse: a non-finite number (JSON has none;
+// tinygltf would write null), or anything else the reader rejects (read back before the rename).
+TEST(Outputs, TheWriterWritesOnlyWhatItsReaderTakesBack) {
+  auto c = load_container(bad_dir() + "/pm_valid.glb");
+  ASSERT_TRUE(c) << c.error().message;
+  const std::string dir = fresh_dir("writer_checks");
+  BuildResult result;
+  result.domains = c->domains;
+  result.poses = c->training_poses;
+  ASSERT_TRUE(write_container(c->scene, result, dir + "/ok.glb"));
+  result.poses.at(1).angle = std::nanf("");
+  auto nan_angle = write_container(c->scene, result, dir + "/nan.glb");
+  ASSERT_FALSE(nan_angle);
+  EXPECT_EQ(nan_angle.error().message, dir + "/nan.glb: training pose angle nan is not finite");
+  result.poses = c->training_poses;
+  result.domains.at(0).positions.at(4).x = 3e38f;  // finite, but the reader refuses it
+  auto huge = write_container(c->scene, result, dir + "/huge.glb");
+  ASSERT_FALSE(huge);
+  EXPECT_EQ(huge.error().message, dir + "/huge.glb: the written container does not read back (the output: accessor 1 "
+                                        "(mesh 0 primitive 0 POSITION): coordinate 3e+38 at element 4 is beyond +-1e18); nothing written");
+  EXPECT_EQ(folder_entries(dir), std::vector<std::string>{"ok.glb"});
+}
+
 TEST(Outputs, TrainingPosesAreCappedAndTheSummarySaysSo) {
   const std::string dir = fresh_dir("pose_cap");
   write_grid(dir + "/grid.gltf", 4);

@@ -120,10 +120,10 @@ std::size_t ViewModel::full_triangles() const {
 }
 
 std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
-                                      std::string* note) {
+                                      std::string* note, const pm::LoadOptions& options) {
   // The one load path (pm::open_model): a file that lists the extension and fails validation is
   // an error with the reader's message, never shown at full detail as plain glTF.
-  auto c = pm::open_model(path);
+  auto c = pm::open_model(path, options);
   if (!c) {
     *error = c.error().message;  // names the file already
     return nullptr;

@@ -77,6 +77,6 @@ class ViewModel {
 
 // Loads FILE through pm::open_model. `note` (optional) gets a hint for a plain glTF (no LOD).
 std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
-                                      std::string* note = nullptr);
+                                      std::string* note = nullptr, const pm::LoadOptions& options = {});
 
 }  // namespace pmview

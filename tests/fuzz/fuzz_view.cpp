@@ -16,7 +16,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       (std::filesystem::temp_directory_path() / ("skelpm_fuzz_view_" + std::to_string(getpid()) + ".glb")).string();
   std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(data), std::streamsize(size));
   std::string error, note;
-  std::unique_ptr<pmview::ViewModel> model = pmview::load_model(path, 0.3f, &error, &note);
+  pm::LoadOptions options;
+  options.memory_budget = std::size_t(64) << 20;  // well under libFuzzer's 2 GB RSS limit
+  std::unique_ptr<pmview::ViewModel> model = pmview::load_model(path, 0.3f, &error, &note, options);
   if (!model) {
     if (error.empty()) __builtin_trap();
     return 0;
