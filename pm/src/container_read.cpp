@@ -245,8 +245,9 @@ Expected<Container> parse_container(Scene scene, const std::string& name) {
     if (dot == std::string::npos || !digits(text.substr(0, dot)) || !digits(text.substr(dot + 1)))
       fail(root, ".version: '", text, "' is not MAJOR.MINOR");
     const int major = std::stoi(text.substr(0, dot));
-    if (major != kFormatMajor)
-      fail("unsupported ", root, " version ", text, " (this reader supports ", kFormatMajor, ".x)");
+    if (major < kOldestFormatMajor || major > kFormatMajor)
+      fail("unsupported ", root, " version ", text, " (this reader supports ", kOldestFormatMajor, ".x to ",
+           kFormatMajor, ".x)");
 
     Container out;
     const Value::Array& poses = optional_array(ext, "poses", root);
