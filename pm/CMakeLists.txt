@@ -17,6 +17,8 @@ target_compile_options(runtime PRIVATE -Wall -Wextra)
 
 # The builder, the glTF importer and the container reader/writer (tinygltf, private).
 add_library(pm
+  src/document_gate.cpp
+  src/file_access.cpp
   src/gltf_import.cpp
   src/decode.cpp
   src/skeleton.cpp

@@ -1,5 +1,6 @@
 // pmview FILE: the window (GLFW + Dear ImGui inspector) or --headless (OSMesa).
 #include <cstdio>
+#include <exception>
 
 #include "app.h"
 
@@ -7,7 +8,9 @@ namespace pmview {
 int run_window(const Options& o);  // window.cpp
 }
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   pmview::Options o;
   bool help = false;
   std::string error;
@@ -36,4 +39,18 @@ int main(int argc, char** argv) {
                 "%zu bytes GPU shared (vertex buffers)\n",
                 o.instances, sum.instance_cpu_bytes, sum.instance_gpu_bytes, sum.shared_gpu_bytes);
   return 0;
+}
+
+}  // namespace
+
+// No exception leaves main(): whatever escapes is an error (exit 1), never an abort.
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "pmview: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "pmview: unexpected error\n");
+  }
+  return 1;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "pm/skeleton.h"
 
@@ -28,6 +29,8 @@ void ViewModel::init() {
   const pm::Scene& s = c_->scene;
   order_ = pm::SplitOrder(c_->domains);
   std::vector<uint8_t> in_pm(s.primitives.size(), 0);
+  std::map<std::pair<int, int>, int> by_key;  // (mesh, primitive) -> scene primitive: no scan per PM primitive
+  for (std::size_t i = 0; i < s.primitives.size(); ++i) by_key.emplace(std::pair{s.primitives[i].mesh, s.primitives[i].index}, int(i));
   for (const pm::ProgressiveMesh& pm : c_->domains) {
     const std::size_t di = domains_.size();
     DomainView d;
@@ -35,9 +38,8 @@ void ViewModel::init() {
     d.lod = std::make_unique<pm::LodState>(pm);
     if (geomorph_seconds_ >= 0) d.morph = std::make_unique<pm::Geomorph>(pm, *d.lod, pm::GeomorphOptions{geomorph_seconds_});
     for (const pm::PmPrimitive& pp : pm.primitives) {
-      int found = -1;
-      for (std::size_t i = 0; i < s.primitives.size(); ++i)
-        if (s.primitives[i].mesh == pp.mesh && s.primitives[i].index == pp.primitive) found = int(i);
+      const auto it = by_key.find({pp.mesh, pp.primitive});
+      const int found = it == by_key.end() ? -1 : it->second;
       d.scene_primitive.push_back(found);
       if (found >= 0) in_pm[std::size_t(found)] = 1;
     }
@@ -155,6 +157,25 @@ std::size_t ViewModel::full_triangles() const {
   for (const DomainView& d : domains_) n += d.pm->face_count();
   for (int p : plain_) n += c_->scene.primitives[std::size_t(p)].indices.size() / 3;
   return n;
+}
+
+std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
+                                      std::string* note, const pm::LoadOptions& options) {
+  // The one load path (pm::open_model): a file that lists the extension and fails validation is
+  // an error with the reader's message, never shown at full detail as plain glTF.
+  auto c = pm::open_model(path, options);
+  if (!c) {
+    *error = c.error().message;  // names the file already
+    return nullptr;
+  }
+  if (c->domains.empty()) {
+    if (note)
+      *note = path + " has no " + std::string(pm::kExtensionName) +
+              " extension: shown as it is, without continuous LOD (make a container with pmbuild -i " + path +
+              " -o OUT.glb)";
+    return std::make_unique<ViewModel>(std::move(c->scene));
+  }
+  return std::make_unique<ViewModel>(std::move(*c), geomorph_seconds);
 }
 
 }  // namespace pmview

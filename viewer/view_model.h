@@ -100,4 +100,8 @@ class ViewModel {
   bool started_ = false;  // the first update jumps to its level (no geomorph up from the base mesh)
 };
 
+// Loads FILE through pm::open_model. `note` (optional) gets a hint for a plain glTF (no LOD).
+std::unique_ptr<ViewModel> load_model(const std::string& path, float geomorph_seconds, std::string* error,
+                                      std::string* note = nullptr, const pm::LoadOptions& options = {});
+
 }  // namespace pmview

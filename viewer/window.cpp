@@ -123,25 +123,12 @@ Session make_session(const std::string& path, std::unique_ptr<ViewModel> m, bool
 }
 
 bool open_file(const std::string& path, const Options& o, Session* s, pm::Scene* plain_scene, std::string* error) {
-  auto c = pm::load_container(path);
-  std::unique_ptr<ViewModel> m;
-  bool plain = false;
-  if (c) {
-    m = std::make_unique<ViewModel>(std::move(*c), o.geomorph_seconds);
-  } else {
-    auto sc = pm::load_scene(path);
-    if (!sc) {
-      *error = path + ": " + sc.error().message;
-      return false;
-    }
-    if (pm::has_container_extension(*sc)) {  // the extension is there but broken: say why
-      *error = path + ": " + c.error().message;
-      return false;
-    }
-    *plain_scene = *sc;
-    m = std::make_unique<ViewModel>(std::move(*sc));
-    plain = true;
-  }
+  // The one load path (load_model -> pm::open_model): a file that lists the extension and fails
+  // validation is an error, never shown at full detail as plain glTF.
+  std::unique_ptr<ViewModel> m = load_model(path, o.geomorph_seconds, error);
+  if (!m) return false;
+  const bool plain = m->domains().empty();
+  if (plain) *plain_scene = m->scene();
   *s = make_session(path, std::move(m), plain, o);
   return true;
 }
@@ -186,8 +173,37 @@ int run_window(const Options& opt) {
   pm::Scene plain_scene;
   Builder builder;
   Renderer r, ref_renderer;
-  if (!open_file(o.file, o, &session, &plain_scene, &error) || !r.init(ctx, &error) || !ref_renderer.init(ctx, &error)) {
+  const bool opened =
+      open_file(o.file, o, &session, &plain_scene, &error) && r.init(ctx, &error) && ref_renderer.init(ctx, &error);
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;  // the panel is docked every frame: nothing to remember
+  ImGui_ImplGlfw_InitForOpenGL(win, true);
+  ImGui_ImplOpenGL3_Init("#version 330 core");
+  if (!opened) {
+    // The reader's message on screen (and on stderr), until the window is closed: a damaged file
+    // is never shown as if it were sound.
     std::fprintf(stderr, "pmview: %s\n", error.c_str());
+    const auto clear = reinterpret_cast<void (*)(unsigned)>(glfwGetProcAddress("glClear"));
+    while (!glfwWindowShouldClose(win) && !ImGui::IsKeyPressed(ImGuiKey_Escape)) {
+      glfwWaitEventsTimeout(0.1);
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      ImGui::SetNextWindowPos(ImVec2(10, 10));
+      ImGui::SetNextWindowSize(ImVec2(float(o.width) - 20, 0));
+      ImGui::Begin("cannot show this file", nullptr, ImGuiWindowFlags_NoCollapse);
+      ImGui::TextWrapped("%s", error.c_str());
+      ImGui::TextUnformatted("Esc or close the window to quit.");
+      ImGui::End();
+      ImGui::Render();
+      if (clear) clear(0x00004000);  // GL_COLOR_BUFFER_BIT (glad may not be loaded without a renderer)
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+      ctx.present();
+    }
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
     glfwDestroyWindow(win);
     glfwTerminate();
     return 1;
@@ -202,11 +218,6 @@ int run_window(const Options& opt) {
     }
   };
   after_open();
-  IMGUI_CHECKVERSION();
-  ImGui::CreateContext();
-  ImGui::GetIO().IniFilename = nullptr;  // the panel is docked every frame: nothing to remember
-  ImGui_ImplGlfw_InitForOpenGL(win, true);
-  ImGui_ImplOpenGL3_Init("#version 330 core");
 
   Input in;
   glfwSetWindowUserPointer(win, &in);
