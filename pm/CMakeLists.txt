@@ -4,6 +4,7 @@ add_library(pm
   src/poses.cpp
   src/build.cpp
   src/domain.cpp
+  src/wedge_attributes.cpp
   src/quadric.cpp
   src/collapse.cpp
   src/stream.cpp

@@ -8,6 +8,7 @@
 
 #include "pm/build.h"
 #include "pm/scene.h"
+#include "wedge_attributes.h"
 
 namespace pm::detail {
 
@@ -32,6 +33,7 @@ struct DomainWedge {
   uint16_t primitive = 0;  // index into Domain::primitives
   glm::vec3 normal{0.0f};
   glm::vec2 uv{0.0f};
+  std::vector<float> attrs;  // Domain::attributes layout
 };
 
 // The primitives sharing one skin, welded into one connectivity domain.
@@ -41,6 +43,7 @@ struct Domain {
   bool has_normals = false, has_uvs = false;
   int influence_sets = 0;                 // output JOINTS_n sets (0 static)
   int influence_limit = 0;                // 4 * influence_sets
+  AttributeLayout attributes;             // everything else the wedges carry
   // Welded vertices.
   std::vector<glm::dvec3> positions;
   std::vector<JointSet> joints;           // pruned to influence_limit, sorted by weight
@@ -75,6 +78,7 @@ struct FullWedge {
   JointSet joints{};
   WeightSet weights{};
   uint16_t primitive = 0;
+  std::vector<float> attrs;  // Domain::attributes layout
 };
 
 struct Simplified {

@@ -129,10 +129,13 @@ class Simplifier {
   void neighbours(uint32_t v, std::vector<uint32_t>* out) const;
 
   // A discontinuity across which a vertex may not move freely: another primitive (material)
-  // always, another uv chart in strict mode (uv = true). Normals alone may differ across an edge
-  // (flat shading, creases) without constraining it.
+  // always, another uv chart or any other attribute seam (attribute_seam) in strict mode
+  // (uv = true). Normals alone may differ across an edge (flat shading, creases) without
+  // constraining it.
   bool seam_between(uint32_t w1, uint32_t w2, bool uv) const {
-    return w1 != w2 && (wedges_[w1].primitive != wedges_[w2].primitive || (uv && wedges_[w1].uv != wedges_[w2].uv));
+    return w1 != w2 && (wedges_[w1].primitive != wedges_[w2].primitive ||
+                        (uv && (wedges_[w1].uv != wedges_[w2].uv ||
+                                attribute_seam(d_.attributes, wedges_[w1].attrs, wedges_[w2].attrs))));
   }
   Kind classify_vertex(uint32_t v, bool uv) const;
 
@@ -209,6 +212,7 @@ void Simplifier::init_mesh() {
     o.position = glm::vec3(d_.positions[w.vertex]);
     o.normal = w.normal;
     o.uv = w.uv;
+    o.attrs = w.attrs;
     o.joints = d_.joints[w.vertex];
     o.weights = d_.weights[w.vertex];
     o.primitive = w.primitive;
@@ -926,8 +930,9 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
     float len = glm::length(mixed.normal);
     mixed.normal = len > 0.0f ? mixed.normal / len : B.normal;
     mixed.uv = glm::mix(A.uv, B.uv, t);
+    if (!d_.attributes.empty()) mixed.attrs = mix_attributes(d_.attributes, A.attrs, B.attrs, t, mixed.normal);
     uint32_t c;
-    if (!moved && mixed.normal == B.normal && mixed.uv == B.uv)
+    if (!moved && mixed.normal == B.normal && mixed.uv == B.uv && mixed.attrs == B.attrs)
       c = wb;  // b stays exactly as it was: keep its wedge
     else
       c = new_wedge(mixed);

@@ -11,6 +11,7 @@
 #include "pm/container.h"
 #include "pm/gltf_import.h"
 #include "source_document.h"
+#include "wedge_attributes.h"
 
 namespace pm {
 namespace {
@@ -192,6 +193,20 @@ ProgressiveMesh parse_domain(const Value& v, const std::string& where, const Sce
     }
     pm.primitives.push_back(p);
     sources.push_back(src);
+  }
+
+  // Every other attribute and morph delta of the PM primitives is in PM order (format 1.1).
+  const detail::AttributeLayout layout = detail::attribute_layout(sources);
+  pm.attributes = layout.slots;
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    const std::vector<int> from = detail::attribute_sources(layout, *sources[i]);
+    for (int f : from) pm.primitives[i].has_attribute.push_back(f >= 0);
+    for (std::size_t w = 0; w < sources[i]->positions.size(); ++w) {
+      const std::vector<float> x = detail::gather_attributes(layout, *sources[i], from, w);
+      for (std::size_t a = 0; a < layout.slots.size(); ++a)
+        pm.attributes[a].values.insert(pm.attributes[a].values.end(), x.begin() + layout.offset[a],
+                                       x.begin() + layout.offset[a] + layout.slots[a].components);
+    }
   }
 
   pm.base_indices = reader.array<uint32_t>(v, "baseIndices", where, 3 * base_faces);

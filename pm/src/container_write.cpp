@@ -44,6 +44,7 @@ struct PrimitiveOut {
   std::vector<JointSet> joints;
   std::vector<WeightSet> weights;
   std::vector<uint32_t> indices;
+  std::vector<VertexAttribute> attributes;  // those the primitive has, vertex ones and morph deltas
 };
 
 // Primitive p of `pm` at the level `lm`: every wedge of the primitive (`compact` false, the
@@ -77,6 +78,15 @@ PrimitiveOut primitive_out(const ProgressiveMesh& pm, std::size_t p, const Level
       out.joints.push_back(pm.joints[w]);
       out.weights.push_back(pm.weights[w]);
     }
+  }
+  for (std::size_t a = 0; a < pm.attributes.size(); ++a) {
+    if (a < prim.has_attribute.size() && !prim.has_attribute[a]) continue;
+    VertexAttribute attr = pm.attributes[a];
+    const std::size_t c = std::size_t(attr.components);
+    attr.values.clear();
+    for (uint32_t w : wedges)
+      attr.values.insert(attr.values.end(), pm.attributes[a].values.begin() + w * c, pm.attributes[a].values.begin() + (w + 1) * c);
+    out.attributes.push_back(std::move(attr));
   }
   out.indices.resize(corners);
   for (std::size_t c = 0; c < corners; ++c) out.indices[c] = local[tri[c] - prim.wedge_begin];
@@ -225,24 +235,23 @@ class DocumentWriter {
     }
   }
 
-  // Clears the accessors of every rewritten primitive (remembering them as candidates to drop)
-  // and the morph targets of the meshes they belong to: the PM carries no targets, and glTF wants
-  // every primitive of a mesh to have as many targets as mesh.weights has entries.
+  // Clears the accessors of every rewritten primitive, its morph targets' too (the PM carries
+  // them; the primitive keeps its target count), remembering them as candidates to drop. Mesh and
+  // node weights and weight animations stay as they are.
   void strip_rewritten() {
     replaced_.assign(m_.accessors.size(), false);
     auto mark = [&](int a) {
       if (a >= 0 && std::size_t(a) < replaced_.size()) replaced_[a] = true;
     };
-    std::set<int> morphed;
     for (int mi : touched_meshes_) {
       tinygltf::Mesh& mesh = m_.meshes[mi];
       for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
         tinygltf::Primitive& prim = mesh.primitives[pi];
-        if (!prim.targets.empty()) morphed.insert(mi);
-        for (auto& target : prim.targets)
-          for (auto& [name, a] : target) mark(a);
-        prim.targets.clear();
         if (!out_.count({mi, int(pi)})) continue;
+        for (auto& target : prim.targets) {
+          for (auto& [name, a] : target) mark(a);
+          target.clear();
+        }
         for (auto& [name, a] : prim.attributes) mark(a);
         mark(prim.indices);
         prim.attributes.clear();
@@ -252,40 +261,7 @@ class DocumentWriter {
         prim.extensions.erase("KHR_draco_mesh_compression");
         prim.extensions.erase("FB_ngon_encoding");
       }
-      mesh.weights.clear();
     }
-    if (morphed.empty()) return;
-    // Morph weights of the meshes that lost their targets: node defaults and animation channels.
-    std::set<int> morph_nodes;
-    for (std::size_t n = 0; n < m_.nodes.size(); ++n)
-      if (morphed.count(m_.nodes[n].mesh)) {
-        m_.nodes[n].weights.clear();
-        morph_nodes.insert(int(n));
-      }
-    std::vector<tinygltf::Animation> kept;
-    for (std::size_t a = 0; a < m_.animations.size(); ++a) {
-      tinygltf::Animation anim = m_.animations[a];
-      std::erase_if(anim.channels, [&](const tinygltf::AnimationChannel& c) {
-        return c.target_path == "weights" && morph_nodes.count(c.target_node);
-      });
-      if (anim.channels.empty() && !m_.animations[a].channels.empty()) {
-        removed_animations_.push_back(int(a));  // an animation needs at least one channel
-        continue;
-      }
-      // Samplers only the removed channels used go too.
-      std::vector<int> remap(anim.samplers.size(), -1);
-      std::vector<tinygltf::AnimationSampler> samplers;
-      for (auto& c : anim.channels)
-        if (c.sampler >= 0 && std::size_t(c.sampler) < remap.size() && remap[c.sampler] < 0) {
-          remap[c.sampler] = int(samplers.size());
-          samplers.push_back(anim.samplers[c.sampler]);
-        }
-      for (auto& c : anim.channels)
-        if (c.sampler >= 0 && std::size_t(c.sampler) < remap.size()) c.sampler = remap[c.sampler];
-      anim.samplers = std::move(samplers);
-      kept.push_back(std::move(anim));
-    }
-    m_.animations = std::move(kept);
   }
 
   void add_lod_meshes() {
@@ -427,6 +403,69 @@ class DocumentWriter {
     return Value(add_view(items.data(), items.size() * sizeof(T), 0));
   }
 
+  // A carried attribute as float, except an application-specific one stored as integers: written
+  // back in its own component type (each element padded to 4 bytes, as vertex data must be).
+  int add_attribute(const VertexAttribute& a) {
+    static const int kTypes[] = {TINYGLTF_TYPE_SCALAR, TINYGLTF_TYPE_VEC2, TINYGLTF_TYPE_VEC3, TINYGLTF_TYPE_VEC4};
+    const int type = kTypes[std::clamp(a.components, 1, 4) - 1];
+    std::vector<float> values = a.values;
+    if (a.kind == AttributeKind::kTangent && a.components == 4)
+      for (std::size_t i = 0; i + 3 < values.size(); i += 4) {
+        glm::vec3 t = unit_normal({values[i], values[i + 1], values[i + 2]});
+        values[i] = t.x, values[i + 1] = t.y, values[i + 2] = t.z;
+        values[i + 3] = values[i + 3] < 0.0f ? -1.0f : 1.0f;
+      }
+    int accessor;
+    if (a.kind != AttributeKind::kOther || a.component_type == TINYGLTF_COMPONENT_TYPE_FLOAT) {
+      accessor = add_accessor(values, TINYGLTF_COMPONENT_TYPE_FLOAT, type, TINYGLTF_TARGET_ARRAY_BUFFER);
+    } else {
+      const int csize = tinygltf::GetComponentSizeInBytes(uint32_t(a.component_type));
+      const std::size_t elem = std::size_t(csize * a.components), stride = (elem + 3) / 4 * 4;
+      const std::size_t count = values.size() / std::size_t(a.components);
+      std::vector<unsigned char> bytes(count * stride, 0);
+      for (std::size_t i = 0; i < values.size(); ++i)
+        store_component(values[i], a.component_type, a.normalized,
+                        &bytes[i / std::size_t(a.components) * stride + i % std::size_t(a.components) * std::size_t(csize)]);
+      tinygltf::Accessor acc;
+      acc.bufferView = add_view(bytes.data(), bytes.size(), TINYGLTF_TARGET_ARRAY_BUFFER);
+      if (stride != elem) m_.bufferViews.back().byteStride = stride;
+      acc.componentType = a.component_type;
+      acc.normalized = a.normalized;
+      acc.type = type;
+      acc.count = count;
+      m_.accessors.push_back(std::move(acc));
+      accessor = int(m_.accessors.size() - 1);
+    }
+    if (a.target >= 0 && a.name == "POSITION") set_bounds(accessor, values);
+    return accessor;
+  }
+
+  // The inverse of the importer's normalisation: round to the nearest stored value, clamped.
+  static void store_component(float x, int component, bool normalized, unsigned char* out) {
+    auto put = [&](auto lo, auto hi, double scale) {
+      using T = decltype(lo);
+      const T v = T(std::clamp(std::round(double(x) * scale), double(lo), double(hi)));
+      std::memcpy(out, &v, sizeof(T));
+    };
+    switch (component) {
+      case TINYGLTF_COMPONENT_TYPE_BYTE: put(int8_t(-127), int8_t(127), normalized ? 127.0 : 1.0); break;
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: put(uint8_t(0), uint8_t(255), normalized ? 255.0 : 1.0); break;
+      case TINYGLTF_COMPONENT_TYPE_SHORT: put(int16_t(-32767), int16_t(32767), normalized ? 32767.0 : 1.0); break;
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: put(uint16_t(0), uint16_t(65535), normalized ? 65535.0 : 1.0); break;
+      default: put(uint32_t(0), uint32_t(0xffffffffu), 1.0); break;
+    }
+  }
+
+  void set_bounds(int accessor, const std::vector<float>& xyz) {
+    glm::vec3 lo(std::numeric_limits<float>::max()), hi(std::numeric_limits<float>::lowest());
+    for (std::size_t i = 0; i + 2 < xyz.size(); i += 3) {
+      lo = glm::min(lo, glm::vec3(xyz[i], xyz[i + 1], xyz[i + 2]));
+      hi = glm::max(hi, glm::vec3(xyz[i], xyz[i + 1], xyz[i + 2]));
+    }
+    m_.accessors[accessor].minValues = {lo.x, lo.y, lo.z};
+    m_.accessors[accessor].maxValues = {hi.x, hi.y, hi.z};
+  }
+
   void write_primitive(tinygltf::Primitive& prim, const PrimitiveOut& out) {
     auto& attrs = prim.attributes;
     int pos = add_accessor(out.positions, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, TINYGLTF_TARGET_ARRAY_BUFFER);
@@ -470,6 +509,15 @@ class DocumentWriter {
                 : add_accessor(j16, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
         attrs["WEIGHTS_" + suffix] =
             add_accessor(wv, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
+      }
+    }
+    for (const VertexAttribute& a : out.attributes) {
+      const int accessor = add_attribute(a);
+      if (a.target < 0) {
+        attrs[a.name] = accessor;
+      } else {
+        if (std::size_t(a.target) >= prim.targets.size()) prim.targets.resize(std::size_t(a.target) + 1);
+        prim.targets[std::size_t(a.target)][a.name] = accessor;
       }
     }
     // 16-bit indices where they fit (65535 is the primitive-restart value, never an index).
@@ -529,11 +577,8 @@ class DocumentWriter {
           o["kind"] = Value(std::string("bind"));
           break;
         case PoseSpec::Kind::kFrame: {
-          int clip = pose.clip;
-          for (int removed : removed_animations_)
-            if (removed < pose.clip) --clip;
           o["kind"] = Value(std::string("frame"));
-          o["clip"] = Value(clip);
+          o["clip"] = Value(pose.clip);
           o["time"] = Value(double(pose.time));
         } break;
         case PoseSpec::Kind::kExtreme:
@@ -638,7 +683,6 @@ class DocumentWriter {
   std::set<int> touched_meshes_;
   std::map<std::pair<int, int>, int> lod_mesh_;        // (fraction, source mesh) -> LOD mesh
   std::vector<bool> replaced_;
-  std::vector<int> removed_animations_;
 };
 
 bool ends_with_glb(const std::string& path) {

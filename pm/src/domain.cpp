@@ -83,6 +83,9 @@ std::vector<Domain> make_domains(const Scene& scene) {
       d.influence_sets = std::max(d.influence_sets, p.influence_sets);
     }
     if (d.skin >= 0) d.influence_sets = std::max(d.influence_sets, 1);
+    std::vector<const Primitive*> members;
+    for (int pi : prims) members.push_back(&scene.primitives[pi]);
+    d.attributes = attribute_layout(members);
     // Static meshes use one implicit joint whose matrix is the identity in every pose.
     d.influence_limit = d.skin >= 0 ? 4 * d.influence_sets : 1;
 
@@ -90,6 +93,7 @@ std::vector<Domain> make_domains(const Scene& scene) {
     for (std::size_t slot = 0; slot < prims.size(); ++slot) {
       const Primitive& p = scene.primitives[prims[slot]];
       std::vector<uint32_t> local(p.positions.size());
+      const std::vector<int> sources = attribute_sources(d.attributes, p);
       for (std::size_t v = 0; v < p.positions.size(); ++v) {
         JointSet joints{};
         WeightSet weights{};
@@ -99,10 +103,12 @@ std::vector<Domain> make_domains(const Scene& scene) {
           weights = p.weights[v];
         }
         prune_influences(joints, weights, d.influence_limit);
+        std::vector<float> attrs = gather_attributes(d.attributes, p, sources, v);
         std::string vkey;
         append_bytes(vkey, p.positions[v]);
         append_bytes(vkey, joints);
         append_bytes(vkey, weights);
+        for (float x : position_deltas(d.attributes, attrs)) append_bytes(vkey, x);  // a morph moves the vertex
         auto [vit, vnew] = vertex_of.try_emplace(vkey, uint32_t(d.positions.size()));
         if (vnew) {
           d.positions.push_back(glm::dvec3(p.positions[v]));
@@ -118,6 +124,8 @@ std::vector<Domain> make_domains(const Scene& scene) {
         append_bytes(wkey, w.primitive);
         append_bytes(wkey, w.normal);
         append_bytes(wkey, w.uv);
+        for (float x : attrs) append_bytes(wkey, x);
+        w.attrs = std::move(attrs);
         auto [wit, wnew] = wedge_of.try_emplace(wkey, uint32_t(d.wedges.size()));
         if (wnew) d.wedges.push_back(w);
         local[v] = wit->second;

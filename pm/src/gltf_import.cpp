@@ -552,9 +552,9 @@ class Importer {
         if (!(sum > 0.0f)) fail(label + " vertex " + std::to_string(v) + ": weights sum to 0");
       }
     }
+    import_attributes(prim, src, label, carried);
     for (const auto& [name, accessor] : src.attributes)
       if (!carried.count(name)) prim.dropped.push_back(name);
-    if (!src.targets.empty()) prim.dropped.push_back("morph targets");
 
     std::vector<uint32_t> corners;
     if (src.indices >= 0) {
@@ -571,6 +571,74 @@ class Importer {
     }
     prim.indices = triangulate(corners, mode, label);
     scene.primitives.push_back(std::move(prim));
+  }
+
+  // TANGENT, COLOR_n, TEXCOORD_n (n >= 1), _NAME and every morph target's deltas: read as floats
+  // (normalised integers as their values), each recorded with how it was stored.
+  void import_attributes(Primitive& prim, const tinygltf::Primitive& src, const std::string& label,
+                         std::set<std::string>& carried) {
+    const std::size_t n = prim.positions.size();
+    const std::initializer_list<Format> unit = {kFloat, kByteN, kUByteN, kShortN, kUShortN};
+    auto add = [&](const std::string& name, int target, int accessor, AttributeKind kind) {
+      const std::string what = label + (target >= 0 ? " target " + std::to_string(target) + " " : " ") + name;
+      if (accessor < 0 || size_t(accessor) >= m_.accessors.size())
+        fail(what + ": accessor " + std::to_string(accessor) + " does not exist");
+      const tinygltf::Accessor& a = m_.accessors[size_t(accessor)];
+      int type = a.type;
+      std::vector<float> values;
+      if (kind == AttributeKind::kTangent) {
+        type = TINYGLTF_TYPE_VEC4;
+        values = read<float>(accessor, type, {kFloat, kByteN, kShortN}, what);
+      } else if (kind == AttributeKind::kColor) {
+        if (type != TINYGLTF_TYPE_VEC4) type = TINYGLTF_TYPE_VEC3;
+        values = read<float>(accessor, type, {kFloat, kUByteN, kUShortN}, what);
+      } else if (kind == AttributeKind::kTexcoord) {
+        type = TINYGLTF_TYPE_VEC2;
+        values = read<float>(accessor, type, unit, what);
+      } else {
+        if (type_components(type) < 1 || type_components(type) > 4)
+          fail("accessor " + std::to_string(accessor) + " (" + what + "): type " + type_name(type) +
+               " is not SCALAR or VEC2..VEC4");
+        values = read<float>(accessor, type,
+                             {kFloat, kByteN, kUByteN, kShortN, kUShortN, kUByte, kUShort, kUInt,
+                              Format{TINYGLTF_COMPONENT_TYPE_BYTE, false}, Format{TINYGLTF_COMPONENT_TYPE_SHORT, false}},
+                             what);
+      }
+      const int components = type_components(type);
+      if (values.size() != n * size_t(components))
+        fail("accessor " + std::to_string(accessor) + " (" + what + "): count " +
+             std::to_string(values.size() / size_t(components)) + " differs from POSITION count " + std::to_string(n));
+      VertexAttribute out;
+      out.name = name;
+      out.target = target;
+      out.kind = kind;
+      out.components = components;
+      out.component_type = a.componentType;
+      out.normalized = a.normalized;
+      out.values = std::move(values);
+      prim.attributes.push_back(std::move(out));
+    };
+    auto numbered = [](const std::string& name, const char* prefix) {
+      const std::size_t len = std::strlen(prefix);
+      return name.size() > len && name.compare(0, len, prefix) == 0 &&
+             std::all_of(name.begin() + long(len), name.end(), [](char c) { return c >= '0' && c <= '9'; });
+    };
+    for (const auto& [name, accessor] : src.attributes) {
+      if (carried.count(name)) continue;
+      if (name == "TANGENT")
+        add(name, -1, accessor, AttributeKind::kTangent);
+      else if (numbered(name, "COLOR_"))
+        add(name, -1, accessor, AttributeKind::kColor);
+      else if (numbered(name, "TEXCOORD_"))
+        add(name, -1, accessor, AttributeKind::kTexcoord);
+      else if (name.rfind("_", 0) == 0)
+        add(name, -1, accessor, AttributeKind::kOther);
+      else
+        continue;  // JOINTS_n / WEIGHTS_n past the carried sets, unknown names: listed as dropped
+      carried.insert(name);
+    }
+    for (size_t t = 0; t < src.targets.size(); ++t)
+      for (const auto& [name, accessor] : src.targets[t]) add(name, int(t), accessor, AttributeKind::kMorph);
   }
 
   std::vector<uint32_t> triangulate(std::vector<uint32_t>& corners, int mode, const std::string& label) {

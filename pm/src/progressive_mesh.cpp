@@ -71,6 +71,18 @@ void check_wedges(const ProgressiveMesh& pm) {
     fail("normals: ", pm.normals.size(), " entries for ", n, " wedges");
   if (!pm.uvs.empty() && pm.uvs.size() != n) fail("uvs: ", pm.uvs.size(), " entries for ", n, " wedges");
   if (pm.parent.size() != n) fail("parent: ", pm.parent.size(), " entries for ", n, " wedges");
+  for (std::size_t a = 0; a < pm.attributes.size(); ++a) {
+    const VertexAttribute& attr = pm.attributes[a];
+    if (attr.components < 1 || attr.components > 4)
+      fail("attributes[", a, "] (", attr.name, "): ", attr.components, " components (expected 1 .. 4)");
+    if (attr.values.size() != n * std::size_t(attr.components))
+      fail("attributes[", a, "] (", attr.name, "): ", attr.values.size(), " values for ", n, " wedges of ",
+           attr.components);
+  }
+  for (std::size_t i = 0; i < pm.primitives.size(); ++i)
+    if (!pm.primitives[i].has_attribute.empty() && pm.primitives[i].has_attribute.size() != pm.attributes.size())
+      fail("primitives[", i, "].has_attribute: ", pm.primitives[i].has_attribute.size(), " entries for ",
+           pm.attributes.size(), " attributes");
   for (std::size_t w = 0; w < n; ++w)
     if (pm.parent[w] != kNoParent && pm.parent[w] >= n)
       fail("parent[", w, "]: wedge ", pm.parent[w], " out of range (", n, " wedges)");

@@ -34,6 +34,7 @@ ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simp
     pp.face_begin = face_begin;
     pp.face_count = uint32_t(prim_faces[p].size());
     pp.base_faces = base_faces[p];
+    for (int source : attribute_sources(domain.attributes, src)) pp.has_attribute.push_back(source >= 0);
     for (uint32_t k = 0; k < pp.face_count; ++k) slot[prim_faces[p][k]] = face_begin + k;
     face_begin += pp.face_count;
   }
@@ -76,6 +77,9 @@ ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simp
     pm.weights.resize(W);
   }
   pm.parent.assign(W, kNoParent);
+  const AttributeLayout& layout = domain.attributes;
+  pm.attributes = layout.slots;
+  for (VertexAttribute& a : pm.attributes) a.values.resize(W * std::size_t(a.components));
   for (uint32_t w = 0; w < s.wedges.size(); ++w) {
     uint32_t g = global[w];
     if (g == ~0u) continue;  // never referenced by any level (duplicates merged away)
@@ -86,6 +90,10 @@ ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simp
     if (pm.influence_sets > 0) {
       pm.joints[g] = fw.joints;
       pm.weights[g] = fw.weights;
+    }
+    for (std::size_t a = 0; a < layout.slots.size(); ++a) {
+      const std::size_t c = std::size_t(pm.attributes[a].components);
+      std::copy_n(fw.attrs.begin() + layout.offset[a], c, pm.attributes[a].values.begin() + g * c);
     }
   }
 

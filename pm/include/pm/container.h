@@ -13,7 +13,7 @@ namespace pm {
 
 constexpr const char* kExtensionName = "SKELPM_progressive_mesh";
 constexpr int kFormatMajor = 1;
-constexpr int kFormatMinor = 0;
+constexpr int kFormatMinor = 1;
 
 struct WriteOptions {
   // Extra discrete levels as fractions of the finest triangle count, written as MSFT_lod chains.

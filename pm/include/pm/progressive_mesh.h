@@ -24,6 +24,9 @@ struct PmPrimitive {
   int material = -1;
   uint32_t wedge_begin = 0, wedge_count = 0, base_wedges = 0;
   uint32_t face_begin = 0, face_count = 0, base_faces = 0;
+  // Per entry of ProgressiveMesh::attributes: 1 if this primitive has it (its wedges hold
+  // defaults for the ones it lacks, which outputs do not write).
+  std::vector<uint8_t> has_attribute;
 };
 
 // One corner whose wedge differs between the coarse and the fine side of a split.
@@ -44,6 +47,9 @@ struct ProgressiveMesh {
   int influence_sets = 0;          // 0, 1 or 2 (4 influences each)
   std::vector<JointSet> joints;    // per wedge (empty if static)
   std::vector<WeightSet> weights;  // per wedge, sum 1, at most 4 * influence_sets non-zero
+  // Every other attribute and morph target delta of the domain's primitives (the union), each
+  // with `components` values per wedge.
+  std::vector<VertexAttribute> attributes;
   // Per wedge: the wedge it splits from (for a new face's apex corner that no coarser face uses,
   // a drawn wedge of the same vertex; itself where the coarser mesh has nothing there, as when a
   // small closed piece collapsed away), kNoParent for base wedges.

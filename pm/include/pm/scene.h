@@ -59,6 +59,27 @@ struct Clip {
   float end = 0.0f;               // latest key time
 };
 
+// How a carried vertex attribute is interpolated when a collapse makes a new wedge (wedge_attributes.h).
+enum class AttributeKind : uint8_t {
+  kTangent,   // TANGENT: xyz re-orthogonalised to the normal and renormalised, w (handedness) kept
+  kColor,     // COLOR_n: clamped to [0, 1]
+  kTexcoord,  // TEXCOORD_n, n >= 1
+  kOther,     // application-specific _NAME
+  kMorph,     // a morph target's delta (POSITION, NORMAL, TANGENT, ...): plain interpolation
+};
+
+// A vertex attribute other than POSITION, NORMAL, TEXCOORD_0, JOINTS_n and WEIGHTS_n, or one
+// morph target's delta, per wedge. Carried through simplification and into every output.
+struct VertexAttribute {
+  std::string name;     // glTF semantic ("TANGENT", "COLOR_0", "TEXCOORD_1", "_ID"); in a target, its key
+  int target = -1;      // morph target index, -1 for a vertex attribute
+  AttributeKind kind = AttributeKind::kOther;
+  int components = 0;   // 1 .. 4
+  int component_type = 5126;  // as stored in the source (glTF componentType), for the writer
+  bool normalized = false;
+  std::vector<float> values;  // components per wedge (normalised integers as floats)
+};
+
 // One glTF primitive, triangulated, every wedge (glTF vertex) kept as stored.
 struct Primitive {
   int mesh = -1;        // glTF mesh index
@@ -73,7 +94,8 @@ struct Primitive {
   std::vector<JointSet> joints;      // per wedge, unused slots 0
   std::vector<WeightSet> weights;    // per wedge, unused slots 0; as stored (not renormalised)
   std::vector<uint32_t> indices;     // 3 per triangle (strips and fans are converted on import)
-  std::vector<std::string> dropped;  // attributes present in the file but not carried (e.g. TANGENT)
+  std::vector<VertexAttribute> attributes;  // the rest, vertex attributes first, then morph targets
+  std::vector<std::string> dropped;  // attributes present in the file but not carried
 };
 
 // Opaque handle on the parsed source document, kept so the container writer can copy
