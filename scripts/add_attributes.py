@@ -8,8 +8,9 @@ TEXCOORD_0 (tightly packed or strided), appended as new float accessors:
 
   * TEXCOORD_1 = 0.5 * TEXCOORD_0 + 0.25 (a second, lightmap-like set whose seams are TEXCOORD_0's);
   * COLOR_0 = (0.25 + 0.5 u, 0.25 + 0.5 v, 0.5, 1) from TEXCOORD_0 = (u, v), in [0, 1] when u, v are;
-  * TANGENT = a unit vector orthogonal to NORMAL, w = +1 where u < 0.5 and -1 elsewhere (mirrored
-    charts: a handedness seam wherever a vertex's wedges straddle u = 0.5 in different charts).
+  * TANGENT = a unit vector orthogonal to NORMAL, w = +1 in even-numbered charts (faces connected
+    through shared vertices) and -1 in odd ones, as mirrored charts have: a handedness seam where
+    charts meet.
 
 Both derived attributes are affine in TEXCOORD_0, so a simplifier that interpolates every
 attribute with the same t keeps the relations exactly (tests/attributes_test.cpp checks them).
@@ -80,12 +81,37 @@ def add_accessor(doc, bin_chunk, rows, kind):
     return len(doc["accessors"]) - 1
 
 
-def tangent_of(n, u):
+def chart_signs(doc, bin_chunk, prim, count):
+    """+1 / -1 per vertex by the parity of its chart (union-find over the triangles' vertices)."""
+    if "indices" in prim:
+        a = doc["accessors"][prim["indices"]]
+        view = doc["bufferViews"][a["bufferView"]]
+        fmt = {5121: "B", 5123: "H", 5125: "I"}[a["componentType"]]
+        corners = struct.unpack_from("<%d%s" % (a["count"], fmt), bin_chunk, view.get("byteOffset", 0) + a.get("byteOffset", 0))
+    else:
+        corners = range(count)
+    parent = list(range(count))
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for i in range(0, len(corners) - 2, 3):
+        r = find(corners[i])
+        for c in corners[i + 1:i + 3]:
+            parent[find(c)] = r
+    chart = {}
+    return [1.0 if chart.setdefault(find(v), len(chart)) % 2 == 0 else -1.0 for v in range(count)]
+
+
+def tangent_of(n, w):
     # Orthogonal to n: cross with the axis n is least aligned with.
     axis = (1.0, 0.0, 0.0) if abs(n[0]) < 0.9 else (0.0, 1.0, 0.0)
     t = (n[1] * axis[2] - n[2] * axis[1], n[2] * axis[0] - n[0] * axis[2], n[0] * axis[1] - n[1] * axis[0])
     length = math.sqrt(sum(c * c for c in t)) or 1.0
-    return (t[0] / length, t[1] / length, t[2] / length, 1.0 if u < 0.5 else -1.0)
+    return (t[0] / length, t[1] / length, t[2] / length, w)
 
 
 def main():
@@ -108,7 +134,8 @@ def main():
             attrs["COLOR_0"] = add_accessor(
                 doc, bin_chunk, [(0.25 + 0.5 * u, 0.25 + 0.5 * v, 0.5, 1.0) for u, v in uvs], "VEC4")
             attrs["TANGENT"] = add_accessor(
-                doc, bin_chunk, [tangent_of(n, uv[0]) for n, uv in zip(normals, uvs)], "VEC4")
+                doc, bin_chunk, [tangent_of(n, w) for n, w in zip(normals, chart_signs(doc, bin_chunk, prim, len(normals)))],
+                "VEC4")
             changed += 1
     if changed == 0:
         sys.exit(sys.argv[1] + ": no primitive with float POSITION, NORMAL and TEXCOORD_0")

@@ -9,6 +9,7 @@ add_executable(pm_tests
   test_main.cpp
   test_data.cpp
   import_test.cpp
+  attributes_test.cpp
   skeleton_test.cpp
   build_test.cpp
   container_test.cpp

@@ -33,8 +33,8 @@ ProgressiveMesh hand_made() {
   ProgressiveMesh pm;
   pm.skin = 0;
   pm.primitives = {
-      PmPrimitive{0, 0, -1, 0, 5, 4, 0, 4, 2},
-      PmPrimitive{0, 1, -1, 5, 4, 3, 4, 2, 1},
+      PmPrimitive{0, 0, -1, 0, 5, 4, 0, 4, 2, {}},
+      PmPrimitive{0, 1, -1, 5, 4, 3, 4, 2, 1, {}},
   };
   pm.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5f, 0.5f, 0},
                   {2, 0, 0}, {3, 0, 0}, {3, 1, 0}, {2, 1, 0}};
@@ -242,7 +242,7 @@ TEST(ValidateTest, RejectsBadWedgeArrays) {
 
 TEST(ValidateTest, StaticMeshWithoutSplitsIsValid) {
   ProgressiveMesh pm;
-  pm.primitives = {PmPrimitive{0, 0, -1, 0, 3, 3, 0, 1, 1}};
+  pm.primitives = {PmPrimitive{0, 0, -1, 0, 3, 3, 0, 1, 1, {}}};
   pm.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   pm.parent = {K, K, K};
   pm.base_indices = {0, 1, 2};
@@ -369,6 +369,13 @@ ProgressiveMesh synthetic_pm(const Scene& scene) {
       pm.joints.push_back(src.joints[w]);
       pm.weights.push_back(weights);
     }
+    if (pm.primitives.empty()) {  // the first primitive's other attributes (later ones may differ)
+      pm.attributes = src.attributes;
+      p.has_attribute.assign(src.attributes.size(), 1);
+    } else {
+      p.has_attribute.assign(pm.attributes.size(), 0);
+      for (VertexAttribute& a : pm.attributes) a.values.resize(a.values.size() + src.positions.size() * a.components, 0.0f);
+    }
     pm.primitives.push_back(p);
   }
   for (std::size_t w = 0; w < pm.positions.size(); ++w) pm.parent.push_back(w % 5 == 0 ? kNoParent : uint32_t(w - 1));
@@ -428,6 +435,12 @@ void expect_same_pm(const ProgressiveMesh& a, const ProgressiveMesh& b) {
     }
   }
   EXPECT_EQ(a.uvs, b.uvs);
+  ASSERT_EQ(a.attributes.size(), b.attributes.size());
+  for (std::size_t i = 0; i < a.attributes.size(); ++i) {
+    EXPECT_EQ(a.attributes[i].name, b.attributes[i].name);
+    EXPECT_EQ(a.attributes[i].target, b.attributes[i].target);
+    EXPECT_EQ(a.attributes[i].values, b.attributes[i].values) << a.attributes[i].name;
+  }
   EXPECT_EQ(a.influence_sets, b.influence_sets);
   ASSERT_EQ(a.weights.size(), b.weights.size());
   ASSERT_EQ(a.joints.size(), b.joints.size());
@@ -754,8 +767,9 @@ TEST_F(ContainerTest, SingleLevelIsPlainGltf) {
 
 using test::base64;
 
-// A static quad with attributes the PM does not carry (TANGENT, COLOR_0, TEXCOORD_1), a morph
-// target animated by a weights channel, and an animation that animates only those weights.
+// A static quad with attributes besides position, normal and TEXCOORD_0 (TANGENT, COLOR_0,
+// TEXCOORD_1), a morph target animated by a weights channel, and an animation that animates only
+// those weights.
 std::string morphing_quad_gltf() {
   std::string bin;
   json views = json::array(), accessors = json::array();
@@ -772,7 +786,7 @@ std::string morphing_quad_gltf() {
   int pos = add(std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, kFloat, "VEC3", 4,
                 {{"min", {0, 0, 0}}, {"max", {1, 1, 0}}});
   int nrm = add(std::vector<float>{0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1}, kFloat, "VEC3", 4);
-  int tan = add(std::vector<float>(16, 1.0f), kFloat, "VEC4", 4);
+  int tan = add(std::vector<float>{1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, -1, 1, 0, 0, -1}, kFloat, "VEC4", 4);
   int col = add(std::vector<float>(16, 0.5f), kFloat, "VEC4", 4);
   int uv0 = add(std::vector<float>{0, 0, 1, 0, 1, 1, 0, 1}, kFloat, "VEC2", 4);
   int uv1 = add(std::vector<float>{0, 0, 1, 0, 1, 1, 0, 1}, kFloat, "VEC2", 4);
@@ -808,7 +822,7 @@ std::string morphing_quad_gltf() {
   return doc.dump();
 }
 
-TEST_F(ContainerTest, DropsAttributesAndMorphTargetsOfRewrittenPrimitives) {
+TEST_F(ContainerTest, KeepsAttributesAndMorphTargetsOfRewrittenPrimitives) {
   const std::string text = morphing_quad_gltf();
   auto scene = load_scene_from_memory(text.data(), text.size(), "quad.gltf");
   ASSERT_TRUE(scene.ok()) << scene.error().message;
@@ -816,6 +830,7 @@ TEST_F(ContainerTest, DropsAttributesAndMorphTargetsOfRewrittenPrimitives) {
   result.domains.push_back(synthetic_pm(*scene));
   ASSERT_EQ(result.domains[0].skin, -1);
   ASSERT_EQ(result.domains[0].vsplit_count(), 1u);
+  ASSERT_EQ(result.domains[0].attributes.size(), 4u);  // COLOR_0, TANGENT, TEXCOORD_1, target 0 POSITION
   std::string path = test::temp_path("quad.glb");
   auto w = write_container(*scene, result, path);
   ASSERT_TRUE(w.ok()) << w.error().message;
@@ -824,16 +839,17 @@ TEST_F(ContainerTest, DropsAttributesAndMorphTargetsOfRewrittenPrimitives) {
   json& prim = g.doc["meshes"][0]["primitives"][0];
   std::vector<std::string> attributes;
   for (auto& [name, a] : prim["attributes"].items()) attributes.push_back(name);
-  EXPECT_EQ(attributes, (std::vector<std::string>{"NORMAL", "POSITION", "TEXCOORD_0"}));
-  EXPECT_FALSE(prim.contains("targets"));
-  EXPECT_FALSE(g.doc["meshes"][0].contains("weights"));
-  EXPECT_FALSE(g.doc["nodes"][0].contains("weights"));
-  // The weights-only animation is gone, the other keeps its translation channel.
-  ASSERT_EQ(g.doc["animations"].size(), 1u);
-  ASSERT_EQ(g.doc["animations"][0]["channels"].size(), 1u);
-  EXPECT_EQ(g.doc["animations"][0]["channels"][0]["target"]["path"], "translation");
-  // Old vertex data is dropped: three animation accessors kept, plus the new primitive's four.
-  EXPECT_EQ(g.doc["accessors"].size(), 3u + 4u);
+  EXPECT_EQ(attributes, (std::vector<std::string>{"COLOR_0", "NORMAL", "POSITION", "TANGENT", "TEXCOORD_0", "TEXCOORD_1"}));
+  ASSERT_EQ(prim["targets"].size(), 1u);
+  EXPECT_TRUE(prim["targets"][0].contains("POSITION"));
+  EXPECT_EQ(g.doc["meshes"][0]["weights"], json::array({0.5}));
+  EXPECT_EQ(g.doc["nodes"][0]["weights"], json::array({0.25}));
+  // Both animations keep their channels, weights included.
+  ASSERT_EQ(g.doc["animations"].size(), 2u);
+  ASSERT_EQ(g.doc["animations"][0]["channels"].size(), 2u);
+  EXPECT_EQ(g.doc["animations"][1]["channels"][0]["target"]["path"], "weights");
+  // Old vertex data is dropped: three animation accessors kept, plus the new primitive's eight.
+  EXPECT_EQ(g.doc["accessors"].size(), 3u + 8u);
   Container c = expect_load(path);
   ASSERT_EQ(c.domains.size(), 1u);
   expect_same_pm(result.domains[0], c.domains[0]);

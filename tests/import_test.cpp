@@ -339,9 +339,19 @@ TEST(Import, TwoInfluenceSetsAndInterleavedStride) {
   EXPECT_FLOAT_EQ(p.weights[0][4], 0.25f);
   EXPECT_EQ(p.joints[0][5], 1);
   EXPECT_EQ(p.indices, (std::vector<uint32_t>{1, 2, 0, 2, 3, 0}));
-  EXPECT_NE(std::find(p.dropped.begin(), p.dropped.end(), "TANGENT"), p.dropped.end());
-  EXPECT_NE(std::find(p.dropped.begin(), p.dropped.end(), "COLOR_0"), p.dropped.end());
-  EXPECT_NE(std::find(p.dropped.begin(), p.dropped.end(), "morph targets"), p.dropped.end());
+  EXPECT_TRUE(p.dropped.empty());
+  // Carried: vertex attributes by name, then the morph target's deltas.
+  ASSERT_EQ(p.attributes.size(), 3u);
+  EXPECT_EQ(p.attributes[0].name, "COLOR_0");
+  EXPECT_EQ(p.attributes[0].kind, AttributeKind::kColor);
+  EXPECT_EQ(p.attributes[0].components, 4);
+  EXPECT_EQ(p.attributes[1].name, "TANGENT");
+  EXPECT_EQ(p.attributes[1].kind, AttributeKind::kTangent);
+  EXPECT_EQ(p.attributes[1].values, std::vector<float>(16, 0.5f));
+  EXPECT_EQ(p.attributes[2].name, "POSITION");
+  EXPECT_EQ(p.attributes[2].target, 0);
+  EXPECT_EQ(p.attributes[2].kind, AttributeKind::kMorph);
+  EXPECT_EQ(p.attributes[2].values[6], 1.0f);  // the quad's own positions as deltas: vertex 2 = (1, 1, 0)
 }
 
 TEST(Import, NonIndexedTrianglesAndStrips) {

@@ -1,0 +1,210 @@
+// Every vertex attribute survives: Testwuson given TEXCOORD_1, COLOR_0 and TANGENT (and a
+// material reading TEXCOORD_1) by scripts/add_attributes.py, through the container, --ratio and
+// --lods. The derived attributes are affine in TEXCOORD_0, so interpolating with one t keeps the
+// relations exactly; tangents stay unit, orthogonal to the normal, and never blend handedness.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "pm/build.h"
+#include "pm/container.h"
+#include "pm/gltf_import.h"
+#include "test_data.h"
+
+namespace pm {
+namespace {
+
+using json = nlohmann::json;
+
+// Testwuson with the attributes added, made once per run.
+const std::string& augmented_testwuson() {
+  static const std::string path = [] {
+    const std::string out = test::temp_path("testwuson_attributes.glb");
+    std::string log;
+    const int rc = test::run_command("python3 '" PM_SOURCE_DIR "/scripts/add_attributes.py' '" +
+                                         test::test_model("Testwuson.glb") + "' '" + out + "'",
+                                     &log);
+    if (rc != 0) throw std::runtime_error("add_attributes.py failed: " + log);
+    return out;
+  }();
+  return path;
+}
+
+int pmbuild(const std::string& args, std::string* out) {
+  return test::run_command(std::string("'") + PM_PMBUILD + "' " + args, out);
+}
+
+void expect_validator_clean(const std::string& path) {
+  std::string log;
+  test::run_command("'" PM_SOURCE_DIR "/scripts/validate_gltf.sh' '" + path + "'", &log);
+  EXPECT_NE(log.find("\"numErrors\":0"), std::string::npos) << path << ": " << log;
+}
+
+Scene load(const std::string& path) {
+  auto s = load_scene(path);
+  if (!s) throw std::runtime_error(s.error().message);
+  return std::move(*s);
+}
+
+const VertexAttribute* find(const std::vector<VertexAttribute>& list, const std::string& name) {
+  for (const VertexAttribute& a : list)
+    if (a.target < 0 && a.name == name) return &a;
+  return nullptr;
+}
+
+// The relations add_attributes.py sets up, checked on every wedge of a primitive, and no face
+// whose corners disagree in handedness.
+void expect_attribute_relations(const Primitive& p, const std::string& where) {
+  SCOPED_TRACE(where);
+  const VertexAttribute* uv1 = find(p.attributes, "TEXCOORD_1");
+  const VertexAttribute* color = find(p.attributes, "COLOR_0");
+  const VertexAttribute* tangent = find(p.attributes, "TANGENT");
+  ASSERT_TRUE(uv1 && color && tangent);
+  ASSERT_EQ(p.uvs.size(), p.positions.size());
+  ASSERT_EQ(p.normals.size(), p.positions.size());
+  ASSERT_EQ(uv1->components, 2);
+  ASSERT_EQ(color->components, 4);
+  ASSERT_EQ(tangent->components, 4);
+  std::size_t bad_uv = 0, bad_color = 0, bad_tangent = 0;
+  for (std::size_t v = 0; v < p.positions.size(); ++v) {
+    const glm::vec2 uv = p.uvs[v];
+    const float* t1 = &uv1->values[2 * v];
+    const float* c = &color->values[4 * v];
+    const float* t = &tangent->values[4 * v];
+    bad_uv += std::abs(t1[0] - (0.5f * uv.x + 0.25f)) > 1e-5f || std::abs(t1[1] - (0.5f * uv.y + 0.25f)) > 1e-5f;
+    bad_color += std::abs(c[0] - (0.25f + 0.5f * uv.x)) > 1e-5f || std::abs(c[1] - (0.25f + 0.5f * uv.y)) > 1e-5f ||
+                 std::abs(c[2] - 0.5f) > 1e-6f || std::abs(c[3] - 1.0f) > 1e-6f;
+    const glm::vec3 tv(t[0], t[1], t[2]);
+    bad_tangent += std::abs(glm::length(tv) - 1.0f) > 1e-4f ||
+                   std::abs(glm::dot(tv, glm::normalize(p.normals[v]))) > 1e-3f || std::abs(t[3]) != 1.0f;
+  }
+  EXPECT_EQ(bad_uv, 0u) << "TEXCOORD_1 not interpolated with TEXCOORD_0's t";
+  EXPECT_EQ(bad_color, 0u) << "COLOR_0 not interpolated with TEXCOORD_0's t";
+  EXPECT_EQ(bad_tangent, 0u) << "tangents not unit, orthogonal to the normal, w = +-1";
+  std::size_t mixed = 0;
+  for (std::size_t f = 0; f + 2 < p.indices.size(); f += 3) {
+    const float w0 = tangent->values[4 * p.indices[f] + 3];
+    mixed += tangent->values[4 * p.indices[f + 1] + 3] != w0 || tangent->values[4 * p.indices[f + 2] + 3] != w0;
+  }
+  EXPECT_EQ(mixed, 0u) << "faces whose corners differ in handedness";
+}
+
+// The material add_attributes.py gave an occlusion texture on TEXCOORD_1 finds it on every
+// primitive that uses the material.
+void expect_texcoord1_found(const std::string& path, const Scene& scene) {
+  for (const Primitive& p : scene.primitives) {
+    ASSERT_GE(p.material, 0);
+    EXPECT_NE(find(p.attributes, "TEXCOORD_1"), nullptr) << path << " mesh " << p.mesh;
+  }
+}
+
+TEST(Attributes, ImportedFromTheAugmentedModel) {
+  Scene s = load(augmented_testwuson());
+  ASSERT_EQ(s.primitives.size(), 1u);
+  EXPECT_TRUE(s.primitives[0].dropped.empty());
+  ASSERT_EQ(s.primitives[0].attributes.size(), 3u);
+  expect_attribute_relations(s.primitives[0], "input");
+}
+
+// Finest level of the container = the input, corner by corner, every attribute included.
+TEST(Attributes, ContainerFinestLevelEqualsInput) {
+  Scene scene = load(augmented_testwuson());
+  auto result = build_progressive_meshes(scene, BuildOptions{});
+  ASSERT_TRUE(result) << result.error().message;
+  const std::string path = test::temp_path("testwuson_attributes.pm.glb");
+  auto w = write_container(scene, *result, path);
+  ASSERT_TRUE(w) << w.error().message;
+  expect_validator_clean(path);
+  auto c = load_container(path);
+  ASSERT_TRUE(c) << c.error().message;
+  ASSERT_EQ(c->domains.size(), 1u);
+  const ProgressiveMesh& pm = c->domains[0];
+  ASSERT_EQ(pm.attributes.size(), 3u);  // COLOR_0, TANGENT, TEXCOORD_1
+
+  // Faces keyed by their corner positions (rotated to start at the smallest), valued by every
+  // corner's attributes, in both.
+  using Corner = std::array<float, 3>;
+  using Key = std::array<Corner, 3>;
+  auto canonical = [](Key k, std::vector<float>* attrs) {
+    const int start = int(std::min_element(k.begin(), k.end()) - k.begin());
+    std::rotate(k.begin(), k.begin() + start, k.end());
+    const std::size_t per = attrs->size() / 3;
+    std::rotate(attrs->begin(), attrs->begin() + long(start * per), attrs->end());
+    return k;
+  };
+  std::map<Key, std::vector<std::vector<float>>> input, finest;
+  const Primitive& src = scene.primitives[0];
+  for (std::size_t f = 0; f + 2 < src.indices.size(); f += 3) {
+    Key k;
+    std::vector<float> attrs;
+    for (int j = 0; j < 3; ++j) {
+      const uint32_t v = src.indices[f + j];
+      k[j] = {src.positions[v].x, src.positions[v].y, src.positions[v].z};
+      for (const char* name : {"COLOR_0", "TANGENT", "TEXCOORD_1"}) {
+        const VertexAttribute* a = find(src.attributes, name);
+        attrs.insert(attrs.end(), a->values.begin() + v * a->components, a->values.begin() + (v + 1) * a->components);
+      }
+    }
+    if (k[0] == k[1] || k[1] == k[2] || k[0] == k[2]) continue;  // degenerate: not part of the PM
+    Key key = canonical(k, &attrs);
+    input[key].push_back(attrs);
+  }
+  const LevelMesh lm = level_mesh(pm, pm.vsplit_count());
+  for (std::size_t f = 0; f < pm.face_count(); ++f) {
+    Key k;
+    std::vector<float> attrs;
+    for (int j = 0; j < 3; ++j) {
+      const uint32_t w = lm.indices[3 * f + j];
+      k[j] = {pm.positions[w].x, pm.positions[w].y, pm.positions[w].z};
+      for (const VertexAttribute& a : pm.attributes)
+        attrs.insert(attrs.end(), a.values.begin() + w * a.components, a.values.begin() + (w + 1) * a.components);
+    }
+    Key key = canonical(k, &attrs);
+    finest[key].push_back(attrs);
+  }
+  ASSERT_EQ(input.size(), finest.size());
+  std::size_t differ = 0;
+  for (auto& [key, list] : input) {
+    auto it = finest.find(key);
+    ASSERT_NE(it, finest.end());
+    ASSERT_EQ(list.size(), it->second.size());
+    std::sort(list.begin(), list.end());
+    std::sort(it->second.begin(), it->second.end());
+    for (std::size_t i = 0; i < list.size(); ++i)
+      for (std::size_t x = 0; x < list[i].size(); ++x) differ += std::abs(list[i][x] - it->second[i][x]) > 1e-6f;
+  }
+  EXPECT_EQ(differ, 0u);
+}
+
+TEST(Attributes, RatioOutputKeepsEveryAttribute) {
+  const std::string out = test::temp_path("testwuson_attributes.r25.glb");
+  std::string log;
+  ASSERT_EQ(pmbuild("-i '" + augmented_testwuson() + "' -o '" + out + "' --ratio 0.25", &log), 0) << log;
+  expect_validator_clean(out);
+  Scene s = load(out);
+  ASSERT_EQ(s.primitives.size(), 1u);
+  EXPECT_LT(s.primitives[0].indices.size(), 3u * 3732u / 3u);
+  expect_attribute_relations(s.primitives[0], "--ratio 0.25");
+  expect_texcoord1_found(out, s);
+}
+
+TEST(Attributes, LodOutputsKeepEveryAttribute) {
+  const std::string out = test::temp_path("testwuson_attributes.lods.glb");
+  std::string log;
+  ASSERT_EQ(pmbuild("-i '" + augmented_testwuson() + "' -o '" + out + "' --lods 0.5,0.1", &log), 0) << log;
+  expect_validator_clean(out);
+  // The LOD nodes are orphans, but the importer reads every mesh a node instances.
+  Scene s = load(out);
+  ASSERT_EQ(s.primitives.size(), 3u);  // the mesh and its two levels
+  EXPECT_GT(s.primitives[1].indices.size(), s.primitives[2].indices.size());
+  for (const Primitive& p : s.primitives) expect_attribute_relations(p, "--lods mesh " + std::to_string(p.mesh));
+  expect_texcoord1_found(out, s);
+}
+
+}  // namespace
+}  // namespace pm
