@@ -14,6 +14,9 @@ TEXCOORD_0 (tightly packed or strided), appended as new float accessors:
 
 Both derived attributes are affine in TEXCOORD_0, so a simplifier that interpolates every
 attribute with the same t keeps the relations exactly (tests/attributes_test.cpp checks them).
+Each such primitive also gets a morph target ("swell": POSITION delta 0.1 * POSITION, the same at
+every wedge of a vertex), its mesh `weights` [0], and a new animation "swell" animates it from 0
+to 1 on every node that instances the mesh.
 Every material gets an occlusion texture (a 1x1 PNG embedded in the buffer) read through
 TEXCOORD_1, so a lost TEXCOORD_1 leaves a dangling reference.
 """
@@ -121,14 +124,16 @@ def main():
     if len(doc.get("buffers", [])) != 1 or "uri" in doc["buffers"][0]:
         sys.exit(sys.argv[1] + ": expected one buffer in the BIN chunk")
     changed = 0
+    morphed = set()
     for mesh in doc.get("meshes", []):
         for prim in mesh["primitives"]:
             attrs = prim["attributes"]
             if prim.get("mode", 4) != 4 or not all(k in attrs for k in ("POSITION", "NORMAL", "TEXCOORD_0")):
                 continue
+            positions = floats(doc, bin_chunk, attrs["POSITION"], 3)
             normals = floats(doc, bin_chunk, attrs["NORMAL"], 3)
             uvs = floats(doc, bin_chunk, attrs["TEXCOORD_0"], 2)
-            if normals is None or uvs is None:
+            if positions is None or normals is None or uvs is None or prim.get("targets"):
                 continue
             attrs["TEXCOORD_1"] = add_accessor(doc, bin_chunk, [(0.5 * u + 0.25, 0.5 * v + 0.25) for u, v in uvs], "VEC2")
             attrs["COLOR_0"] = add_accessor(
@@ -136,9 +141,25 @@ def main():
             attrs["TANGENT"] = add_accessor(
                 doc, bin_chunk, [tangent_of(n, w) for n, w in zip(normals, chart_signs(doc, bin_chunk, prim, len(normals)))],
                 "VEC4")
+            swell = [(0.1 * x, 0.1 * y, 0.1 * z) for x, y, z in positions]
+            delta = add_accessor(doc, bin_chunk, swell, "VEC3")
+            doc["accessors"][delta]["min"] = [min(d[i] for d in swell) for i in range(3)]
+            doc["accessors"][delta]["max"] = [max(d[i] for d in swell) for i in range(3)]
+            prim["targets"] = [{"POSITION": delta}]
+            mesh["weights"] = [0.0]
+            morphed.add(id(mesh))
             changed += 1
     if changed == 0:
         sys.exit(sys.argv[1] + ": no primitive with float POSITION, NORMAL and TEXCOORD_0")
+    nodes = [i for i, n in enumerate(doc.get("nodes", [])) if "mesh" in n and id(doc["meshes"][n["mesh"]]) in morphed]
+    times = add_accessor(doc, bin_chunk, [(0.0,), (1.0,)], "SCALAR")
+    doc["accessors"][times].update({"min": [0.0], "max": [1.0]})
+    doc["bufferViews"][-1].pop("target")
+    weights = add_accessor(doc, bin_chunk, [(0.0,), (1.0,)], "SCALAR")
+    doc["bufferViews"][-1].pop("target")
+    doc.setdefault("animations", []).append({
+        "name": "swell", "samplers": [{"input": times, "output": weights}],
+        "channels": [{"sampler": 0, "target": {"node": n, "path": "weights"}} for n in nodes]})
     image_view = append(doc, bin_chunk, PNG_1X1)
     doc.setdefault("images", []).append({"bufferView": image_view, "mimeType": "image/png"})
     doc.setdefault("textures", []).append({"source": len(doc["images"]) - 1})

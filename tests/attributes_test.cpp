@@ -92,6 +92,37 @@ void expect_attribute_relations(const Primitive& p, const std::string& where) {
     mixed += tangent->values[4 * p.indices[f + 1] + 3] != w0 || tangent->values[4 * p.indices[f + 2] + 3] != w0;
   }
   EXPECT_EQ(mixed, 0u) << "faces whose corners differ in handedness";
+  // The morph target: 0.1 * POSITION at the input's wedges, so every interpolated delta lies in
+  // 0.1 * the input's bounding box (Testwuson's: add_attributes.py's input).
+  ASSERT_EQ(p.attributes.size(), 4u);
+  const VertexAttribute& swell = p.attributes[3];
+  ASSERT_EQ(swell.target, 0);
+  ASSERT_EQ(swell.name, "POSITION");
+  const glm::vec3 lo(-0.4599760f, -0.0005660f, -1.6222420f), hi(0.4599760f, 1.5152510f, 1.6222420f);
+  std::size_t outside = 0;
+  for (std::size_t v = 0; v < p.positions.size(); ++v)
+    for (int c = 0; c < 3; ++c)
+      outside += swell.values[3 * v + c] < 0.1f * lo[c] - 1e-6f || swell.values[3 * v + c] > 0.1f * hi[c] + 1e-6f;
+  EXPECT_EQ(outside, 0u) << "morph deltas outside the input's";
+}
+
+// Mesh weights and the weights animation are kept, and every primitive has the mesh's target.
+void expect_morph_kept(const std::string& path) {
+  std::string log;
+  ASSERT_EQ(test::run_command("python3 -c \"import json,struct,sys;b=open(sys.argv[1],'rb').read();"
+                              "n=struct.unpack('<I',b[12:16])[0];d=json.loads(b[20:20+n]);"
+                              "print(json.dumps({'weights':[m.get('weights') for m in d['meshes']],"
+                              "'targets':[len(p.get('targets',[])) for m in d['meshes'] for p in m['primitives']],"
+                              "'paths':[c['target']['path'] for a in d['animations'] if a.get('name')=='swell' "
+                              "for c in a['channels']]}))\" '" +
+                                  path + "'",
+                              &log),
+            0)
+      << log;
+  const json j = json::parse(log);
+  for (const json& w : j["weights"]) EXPECT_EQ(w, json::array({0.0})) << log;
+  for (const json& t : j["targets"]) EXPECT_EQ(t, 1) << log;
+  EXPECT_EQ(j["paths"], json::array({"weights"})) << log;
 }
 
 // The material add_attributes.py gave an occlusion texture on TEXCOORD_1 finds it on every
@@ -107,7 +138,8 @@ TEST(Attributes, ImportedFromTheAugmentedModel) {
   Scene s = load(augmented_testwuson());
   ASSERT_EQ(s.primitives.size(), 1u);
   EXPECT_TRUE(s.primitives[0].dropped.empty());
-  ASSERT_EQ(s.primitives[0].attributes.size(), 3u);
+  ASSERT_EQ(s.primitives[0].attributes.size(), 4u);
+  EXPECT_EQ(s.primitives[0].attributes[3].target, 0);
   expect_attribute_relations(s.primitives[0], "input");
 }
 
@@ -124,7 +156,7 @@ TEST(Attributes, ContainerFinestLevelEqualsInput) {
   ASSERT_TRUE(c) << c.error().message;
   ASSERT_EQ(c->domains.size(), 1u);
   const ProgressiveMesh& pm = c->domains[0];
-  ASSERT_EQ(pm.attributes.size(), 3u);  // COLOR_0, TANGENT, TEXCOORD_1
+  ASSERT_EQ(pm.attributes.size(), 4u);  // COLOR_0, TANGENT, TEXCOORD_1, target 0 POSITION
 
   // Faces keyed by their corner positions (rotated to start at the smallest), valued by every
   // corner's attributes, in both.
@@ -145,10 +177,8 @@ TEST(Attributes, ContainerFinestLevelEqualsInput) {
     for (int j = 0; j < 3; ++j) {
       const uint32_t v = src.indices[f + j];
       k[j] = {src.positions[v].x, src.positions[v].y, src.positions[v].z};
-      for (const char* name : {"COLOR_0", "TANGENT", "TEXCOORD_1"}) {
-        const VertexAttribute* a = find(src.attributes, name);
-        attrs.insert(attrs.end(), a->values.begin() + v * a->components, a->values.begin() + (v + 1) * a->components);
-      }
+      for (const VertexAttribute& a : src.attributes)  // the layout's order: (target, name)
+        attrs.insert(attrs.end(), a.values.begin() + v * a.components, a.values.begin() + (v + 1) * a.components);
     }
     if (k[0] == k[1] || k[1] == k[2] || k[0] == k[2]) continue;  // degenerate: not part of the PM
     Key key = canonical(k, &attrs);
@@ -191,6 +221,7 @@ TEST(Attributes, RatioOutputKeepsEveryAttribute) {
   EXPECT_LT(s.primitives[0].indices.size(), 3u * 3732u / 3u);
   expect_attribute_relations(s.primitives[0], "--ratio 0.25");
   expect_texcoord1_found(out, s);
+  expect_morph_kept(out);
 }
 
 TEST(Attributes, LodOutputsKeepEveryAttribute) {
@@ -204,6 +235,7 @@ TEST(Attributes, LodOutputsKeepEveryAttribute) {
   EXPECT_GT(s.primitives[1].indices.size(), s.primitives[2].indices.size());
   for (const Primitive& p : s.primitives) expect_attribute_relations(p, "--lods mesh " + std::to_string(p.mesh));
   expect_texcoord1_found(out, s);
+  expect_morph_kept(out);
 }
 
 }  // namespace
