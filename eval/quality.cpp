@@ -217,6 +217,7 @@ BuildOptions method_options(Method method) {
       o.poses.bind = true;
       o.poses.frames_per_clip = 0;
       o.poses.extremes = 0;
+      o.poses.morphs = false;
       break;
     case Method::kSkelpmBarycentric: o.weights = WeightRule::kBarycentric; break;
     case Method::kSkelpmPrinted: o.weights = WeightRule::kPrinted; break;

@@ -14,9 +14,10 @@ TEXCOORD_0 (tightly packed or strided), appended as new float accessors:
 
 Both derived attributes are affine in TEXCOORD_0, so a simplifier that interpolates every
 attribute with the same t keeps the relations exactly (tests/attributes_test.cpp checks them).
-Each such primitive also gets a morph target ("swell": POSITION delta 0.1 * POSITION, the same at
-every wedge of a vertex), its mesh `weights` [0], and a new animation "swell" animates it from 0
-to 1 on every node that instances the mesh.
+Each such primitive also gets a morph target ("swell": bumps along the vertex normal averaged
+over the wedges at its position, 0.08 * (0.5 + 0.5 sin 6y) long, the same at every wedge of a
+vertex), its mesh `weights` [0], and a new animation "swell" animates it from 0 to 1 on every node
+that instances the mesh.
 Every material gets an occlusion texture (a 1x1 PNG embedded in the buffer) read through
 TEXCOORD_1, so a lost TEXCOORD_1 leaves a dangling reference.
 """
@@ -141,7 +142,17 @@ def main():
             attrs["TANGENT"] = add_accessor(
                 doc, bin_chunk, [tangent_of(n, w) for n, w in zip(normals, chart_signs(doc, bin_chunk, prim, len(normals)))],
                 "VEC4")
-            swell = [(0.1 * x, 0.1 * y, 0.1 * z) for x, y, z in positions]
+            summed = {}
+            for x, n in zip(positions, normals):
+                a = summed.setdefault(x, [0.0, 0.0, 0.0])
+                for i in range(3):
+                    a[i] += n[i]
+            swell = []
+            for x in positions:
+                n = summed[x]
+                length = math.sqrt(sum(c * c for c in n)) or 1.0
+                k = 0.08 * (0.5 + 0.5 * math.sin(6.0 * x[1])) / length
+                swell.append((k * n[0], k * n[1], k * n[2]))
             delta = add_accessor(doc, bin_chunk, swell, "VEC3")
             doc["accessors"][delta]["min"] = [min(d[i] for d in swell) for i in range(3)]
             doc["accessors"][delta]["max"] = [max(d[i] for d in swell) for i in range(3)]

@@ -1,6 +1,6 @@
-// Every vertex attribute survives: Testwuson given TEXCOORD_1, COLOR_0 and TANGENT (and a
-// material reading TEXCOORD_1) by scripts/add_attributes.py, through the container, --ratio and
-// --lods. The derived attributes are affine in TEXCOORD_0, so interpolating with one t keeps the
+// Every vertex attribute survives: Testwuson given TEXCOORD_1, COLOR_0, TANGENT and a morph
+// target (and a material reading TEXCOORD_1) by scripts/add_attributes.py, through the
+// container, --ratio and --lods; morph poses make a collapse that ruins the morph pay. The derived attributes are affine in TEXCOORD_0, so interpolating with one t keeps the
 // relations exactly; tangents stay unit, orthogonal to the normal, and never blend handedness.
 #include <gtest/gtest.h>
 
@@ -14,6 +14,8 @@
 #include "pm/build.h"
 #include "pm/container.h"
 #include "pm/gltf_import.h"
+#include "pm/select.h"
+#include "eval/metric.h"
 #include "test_data.h"
 
 namespace pm {
@@ -92,17 +94,14 @@ void expect_attribute_relations(const Primitive& p, const std::string& where) {
     mixed += tangent->values[4 * p.indices[f + 1] + 3] != w0 || tangent->values[4 * p.indices[f + 2] + 3] != w0;
   }
   EXPECT_EQ(mixed, 0u) << "faces whose corners differ in handedness";
-  // The morph target: 0.1 * POSITION at the input's wedges, so every interpolated delta lies in
-  // 0.1 * the input's bounding box (Testwuson's: add_attributes.py's input).
+  // The morph target: deltas at most 0.08 long at the input's wedges, so at every interpolated one.
   ASSERT_EQ(p.attributes.size(), 4u);
   const VertexAttribute& swell = p.attributes[3];
   ASSERT_EQ(swell.target, 0);
   ASSERT_EQ(swell.name, "POSITION");
-  const glm::vec3 lo(-0.4599760f, -0.0005660f, -1.6222420f), hi(0.4599760f, 1.5152510f, 1.6222420f);
   std::size_t outside = 0;
   for (std::size_t v = 0; v < p.positions.size(); ++v)
-    for (int c = 0; c < 3; ++c)
-      outside += swell.values[3 * v + c] < 0.1f * lo[c] - 1e-6f || swell.values[3 * v + c] > 0.1f * hi[c] + 1e-6f;
+    outside += glm::length(glm::vec3(swell.values[3 * v], swell.values[3 * v + 1], swell.values[3 * v + 2])) > 0.08f + 1e-6f;
   EXPECT_EQ(outside, 0u) << "morph deltas outside the input's";
 }
 
@@ -236,6 +235,62 @@ TEST(Attributes, LodOutputsKeepEveryAttribute) {
   for (const Primitive& p : s.primitives) expect_attribute_relations(p, "--lods mesh " + std::to_string(p.mesh));
   expect_texcoord1_found(out, s);
   expect_morph_kept(out);
+}
+
+// Mean RMS/B between the input and `pm` at `triangles` over held-out swell weights in the bind
+// skeleton (the swell clip's training frames sit at weights (i + 0.5) / 8).
+double held_out_morph_error(const Scene& scene, const ProgressiveMesh& pm, std::size_t triangles) {
+  const Primitive& src = scene.primitives.at(0);
+  const VertexAttribute& delta = src.attributes.at(3);
+  const VertexAttribute* pm_delta = nullptr;
+  for (const VertexAttribute& a : pm.attributes)
+    if (a.target == 0 && a.name == "POSITION") pm_delta = &a;
+  EXPECT_NE(pm_delta, nullptr);
+  if (!pm_delta) return 0.0;
+  const LevelMesh lm = level_mesh(pm, level_for_triangles(pm, triangles));
+  double sum = 0.0;
+  const std::vector<float> held_out = {0.2f, 0.45f, 0.7f, 1.0f};
+  for (float w : held_out) {
+    eval::TriangleMesh original, simplified;
+    for (std::size_t v = 0; v < src.positions.size(); ++v)
+      original.positions.push_back(src.positions[v] + w * glm::vec3(delta.values[3 * v], delta.values[3 * v + 1], delta.values[3 * v + 2]));
+    original.indices = src.indices;
+    for (std::size_t v = 0; v < pm.positions.size(); ++v)
+      simplified.positions.push_back(pm.positions[v] + w * glm::vec3(pm_delta->values[3 * v], pm_delta->values[3 * v + 1],
+                                                                     pm_delta->values[3 * v + 2]));
+    simplified.indices.assign(lm.indices.begin(), lm.indices.begin() + 3 * long(lm.active_faces[0]));
+    sum += eval::surface_error(original, simplified, 10000).rms;
+  }
+  return sum / double(held_out.size());
+}
+
+// Trained with the morph pose and the swell clip's frames (their morph weights applied) against
+// trained with no morph information at all (the same scene without weight channels, no morph
+// poses): the morph-aware simplification keeps the swell better at 25% and 10% of the triangles.
+TEST(MorphPoses, LowerTheErrorInHeldOutMorphFrames) {
+  const Scene scene = load(augmented_testwuson());
+  auto with = build_progressive_meshes(scene, BuildOptions{});
+  ASSERT_TRUE(with) << with.error().message;
+  int morph_poses = 0;
+  for (const PoseSpec& p : with->poses) morph_poses += p.kind == PoseSpec::Kind::kMorph;
+  EXPECT_EQ(morph_poses, 1);
+  EXPECT_NE(describe_poses(scene, with->poses).find("1 morph target"), std::string::npos);
+
+  Scene blind = scene;
+  for (Clip& c : blind.clips) c.weight_channels.clear();
+  BuildOptions no_morphs;
+  no_morphs.poses.morphs = false;
+  auto without = build_progressive_meshes(blind, no_morphs);
+  ASSERT_TRUE(without) << without.error().message;
+  ASSERT_LT(without->poses.size(), with->poses.size());
+
+  for (std::size_t triangles : {std::size_t(3732 / 4), std::size_t(3732 / 10)}) {
+    const double e_with = held_out_morph_error(scene, with->domains[0], triangles);
+    const double e_without = held_out_morph_error(scene, without->domains[0], triangles);
+    std::printf("held-out swell frames at %zu triangles: RMS/B %.3e with morph poses, %.3e without\n", triangles, e_with,
+                e_without);
+    EXPECT_LT(e_with, e_without) << triangles << " triangles";
+  }
 }
 
 }  // namespace

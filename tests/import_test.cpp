@@ -465,7 +465,7 @@ TEST(Import, Animations) {
   ASSERT_EQ(s->clips.size(), 2u);
   const Clip& c = s->clips[0];
   EXPECT_EQ(c.name, "walk");
-  ASSERT_EQ(c.channels.size(), 3u);  // the weights channel is dropped
+  ASSERT_EQ(c.channels.size(), 3u);  // the weights channel (its node's mesh has no targets) is ignored
   EXPECT_FLOAT_EQ(c.start, 0.5f);
   EXPECT_FLOAT_EQ(c.end, 2.0f);
   EXPECT_EQ(c.channels[0].path, AnimPath::kTranslation);

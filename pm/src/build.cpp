@@ -3,6 +3,7 @@
 
 #include "build_internal.h"
 #include "pm/build.h"
+#include "pm/poses.h"
 
 namespace pm {
 namespace {
@@ -12,6 +13,37 @@ detail::Affine to_affine(const glm::mat4& m) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 4; ++c) a.m[r * 4 + c] = double(m[c][r]);
   return a;
+}
+
+// Bind-space morph displacement of every vertex of `d` in every pose (vertex * poses + pose):
+// the primitive's node's morph weights in that pose times the vertex's POSITION deltas. Empty when
+// the domain has no POSITION deltas.
+std::vector<glm::dvec3> morph_offsets(const Scene& scene, const detail::Domain& d, const std::vector<PoseSpec>& poses) {
+  const detail::AttributeLayout& layout = d.attributes;
+  std::vector<std::size_t> slots;
+  for (std::size_t s = 0; s < layout.slots.size(); ++s)
+    if (layout.slots[s].kind == AttributeKind::kMorph && layout.slots[s].name == "POSITION" && layout.slots[s].components == 3)
+      slots.push_back(s);
+  if (slots.empty()) return {};
+  const std::size_t P = poses.size();
+  std::vector<std::vector<std::vector<float>>> weights(P);  // pose, domain primitive, target
+  for (std::size_t p = 0; p < P; ++p)
+    for (int pi : d.primitives) weights[p].push_back(pose_morph_weights(scene, scene.primitives[std::size_t(pi)].node, poses[p]));
+  std::vector<glm::dvec3> out(d.positions.size() * P, glm::dvec3(0.0));
+  std::vector<char> done(d.positions.size(), 0);
+  for (const detail::DomainWedge& w : d.wedges) {  // a vertex's wedges share their POSITION deltas
+    if (done[w.vertex]) continue;
+    done[w.vertex] = 1;
+    for (std::size_t p = 0; p < P; ++p)
+      for (std::size_t s : slots) {
+        const std::vector<float>& tw = weights[p][w.primitive];
+        const auto target = std::size_t(layout.slots[s].target);
+        if (target >= tw.size() || tw[target] == 0.0f) continue;
+        const float* delta = w.attrs.data() + layout.offset[s];
+        out[w.vertex * P + p] += double(tw[target]) * glm::dvec3(delta[0], delta[1], delta[2]);
+      }
+  }
+  return out;
 }
 
 }  // namespace
@@ -39,7 +71,8 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
           poses.push_back(std::move(joints));
         }
       }
-      detail::Simplified s = detail::simplify(d, poses, options);
+      detail::Simplified s =
+          detail::simplify(d, poses, options, d.skin >= 0 ? morph_offsets(scene, d, result.poses) : std::vector<glm::dvec3>{});
       DomainStats st;
       st.triangles_in = d.face_wedges.size();
       st.degenerate_dropped = d.degenerate_dropped;

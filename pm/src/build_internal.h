@@ -94,7 +94,10 @@ struct Simplified {
 // Skinning matrices per pose for the domain's skin, as affine 3x4 (bind = identity).
 using PoseJoints = std::vector<std::vector<Affine>>;
 
-Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options);
+// `morph`: each vertex's morph displacement in each pose (vertex * poses + pose, bind space, added
+// before skinning), empty for none.
+Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options,
+                    const std::vector<glm::dvec3>& morph = {});
 
 // Turns the collapse record into the coarse-to-fine vertex-split stream.
 ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simplified& s);

@@ -92,8 +92,8 @@ struct HeapEntry {
 
 class Simplifier {
  public:
-  Simplifier(const Domain& d, const PoseJoints& poses, const BuildOptions& options)
-      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())) {}
+  Simplifier(const Domain& d, const PoseJoints& poses, const BuildOptions& options, const std::vector<glm::dvec3>& morph)
+      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())), morph_(morph) {}
 
   Simplified run();
 
@@ -102,6 +102,8 @@ class Simplifier {
   void classify();
   void init_quadrics();
   Affine skin_matrix(int p, const JointSet& j, const WeightSet& w) const;
+  // skin_matrix applied after a morph displacement: S [x + d; 1]. d = (1-t) of a + t of b in pose p.
+  Affine morphed(Affine s, uint32_t a, uint32_t b, double t, int p) const;
   void blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) const;
   double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
   double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const;
@@ -143,6 +145,7 @@ class Simplifier {
   const PoseJoints& poses_;
   const BuildOptions& opt_;
   int P_;
+  std::vector<glm::dvec3> morph_;  // vertex * P + p, see simplify(); empty without morph targets
 
   std::vector<std::array<uint32_t, 3>> fv_, fw_;
   std::vector<uint8_t> face_alive_;
@@ -192,6 +195,14 @@ Affine Simplifier::skin_matrix(int p, const JointSet& j, const WeightSet& w) con
     for (int i = 0; i < 12; ++i) r.m[i] += double(w[k]) * m.m[i];
   }
   return r;
+}
+
+Affine Simplifier::morphed(Affine s, uint32_t a, uint32_t b, double t, int p) const {
+  if (morph_.empty()) return s;
+  const glm::dvec3 d = (1.0 - t) * morph_[a * P_ + p] + t * morph_[b * P_ + p];
+  double* m = s.m;
+  for (int r = 0; r < 3; ++r) m[4 * r + 3] += m[4 * r] * d.x + m[4 * r + 1] * d.y + m[4 * r + 2] * d.z;
+  return s;
 }
 
 void Simplifier::init_mesh() {
@@ -328,7 +339,7 @@ void Simplifier::init_quadrics() {
   y_.resize(V * P_);
   for (std::size_t v = 0; v < V; ++v)
     for (int p = 0; p < P_; ++p) {
-      s_[v * P_ + p] = skin_matrix(p, joints_[v], weights_[v]);
+      s_[v * P_ + p] = morphed(skin_matrix(p, joints_[v], weights_[v]), uint32_t(v), uint32_t(v), 0.0, p);
       y_[v * P_ + p] = apply(s_[v * P_ + p], x_[v]);
     }
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
@@ -488,7 +499,7 @@ void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place
   if (!exact) blend_weights(a, b, tw, &j, &w, &exact);
   double total = 0.0;
   for (int p = 0; p < P_; ++p) {
-    Affine s = exact ? blend(s_[a * P_ + p], s_[b * P_ + p], tw) : skin_matrix(p, j, w);
+    Affine s = exact ? blend(s_[a * P_ + p], s_[b * P_ + p], tw) : morphed(skin_matrix(p, j, w), a, b, tw, p);
     double e = std::max(0.0, qsum_[p].eval(apply(s, x)));
     total = opt_.combine == PoseCombine::kSum ? total + e : std::max(total, e);
   }
@@ -859,7 +870,7 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
   // Geometry in every pose: no surviving face flips or turns into a needle.
   std::vector<glm::dvec3>& yc = yc_;
   yc.resize(P_);
-  for (int p = 0; p < P_; ++p) yc[p] = apply(skin_matrix(p, j, w), place.x);
+  for (int p = 0; p < P_; ++p) yc[p] = apply(morphed(skin_matrix(p, j, w), a, b, place.t_attr, p), place.x);
   for (uint32_t v : {a, b})
     for (uint32_t f : vf_[v]) {
       if (std::find(tmp_faces_.begin(), tmp_faces_.end(), f) != tmp_faces_.end()) continue;
@@ -1018,7 +1029,8 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
   joints_[b] = j;
   weights_[b] = w;
   for (int p = 0; p < P_; ++p) {
-    s_[b * P_ + p] = skin_matrix(p, j, w);
+    s_[b * P_ + p] = morphed(skin_matrix(p, j, w), a, b, place.t_attr, p);
+    if (!morph_.empty()) morph_[b * P_ + p] = (1.0 - place.t_attr) * morph_[a * P_ + p] + place.t_attr * morph_[b * P_ + p];
     y_[b * P_ + p] = yc_[p];
   }
   alive_[a] = 0;
@@ -1113,9 +1125,13 @@ Simplified Simplifier::run() {
 
 }  // namespace
 
-Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options) {
+Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options,
+                    const std::vector<glm::dvec3>& morph) {
   if (poses.empty()) throw Failure("no training poses");
-  Simplifier s(domain, poses, options);
+  if (!morph.empty() && morph.size() != domain.positions.size() * poses.size())
+    throw Failure("morph displacements: " + std::to_string(morph.size()) + " for " +
+                  std::to_string(domain.positions.size()) + " vertices in " + std::to_string(poses.size()) + " poses");
+  Simplifier s(domain, poses, options, morph);
   return s.run();
 }
 

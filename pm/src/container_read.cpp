@@ -127,6 +127,9 @@ PoseSpec parse_pose(const Value& v, const std::string& where, const Scene& scene
     pose.joint = get_int(v, "joint", where, -1, int(std::min<std::size_t>(joints, kIntMax)) - 1);
     pose.axis = get_int(v, "axis", where, 0, 2);
     pose.angle = get_float(v, "angle", where);
+  } else if (k == "morph") {
+    pose.kind = PoseSpec::Kind::kMorph;
+    pose.target = get_int(v, "target", where, 0, kIntMax - 1);
   } else {
     fail(where, ".kind: unknown pose kind '", k, "'");
   }

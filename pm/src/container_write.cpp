@@ -587,6 +587,10 @@ class DocumentWriter {
           o["axis"] = Value(pose.axis);
           o["angle"] = Value(double(pose.angle));
           break;
+        case PoseSpec::Kind::kMorph:
+          o["kind"] = Value(std::string("morph"));
+          o["target"] = Value(pose.target);
+          break;
       }
       poses.push_back(Value(std::move(o)));
     }

@@ -339,6 +339,9 @@ class Importer {
         fail(label + ": skin " + std::to_string(src.skin) + " does not exist");
       node.mesh = src.mesh;
       node.skin = src.skin;
+      const std::vector<double>& weights = !src.weights.empty() || src.mesh < 0 ? src.weights : m_.meshes[size_t(src.mesh)].weights;
+      check_finite(weights, label + " weights");
+      node.weights.assign(weights.begin(), weights.end());
       if (!src.matrix.empty()) {
         if (src.matrix.size() != 16) fail(label + ": matrix has " + std::to_string(src.matrix.size()) + " values");
         check_finite(src.matrix, label + " matrix");
@@ -696,13 +699,22 @@ class Importer {
         } else if (ch.target_path == "scale") {
           out.path = AnimPath::kScale;
         } else if (ch.target_path == "weights") {
-          ++morph_channels;
-          continue;
+          const tinygltf::Node& node = m_.nodes[size_t(ch.target_node)];
+          const size_t targets = node.mesh >= 0 && size_t(node.mesh) < m_.meshes.size() &&
+                                         !m_.meshes[size_t(node.mesh)].primitives.empty()
+                                     ? m_.meshes[size_t(node.mesh)].primitives[0].targets.size()
+                                     : 0;
+          if (targets == 0) {
+            ++morph_channels;  // nothing to weigh: ignored
+            continue;
+          }
+          type = int(targets);  // components per key, see below
         } else {
           scene.warnings.push_back(clabel + ": target path '" + ch.target_path + "' dropped");
           continue;
         }
-        if (scene.nodes[size_t(ch.target_node)].has_matrix) {
+        const bool weights = ch.target_path == "weights";
+        if (!weights && scene.nodes[size_t(ch.target_node)].has_matrix) {
           scene.warnings.push_back(clabel + " animates node " + std::to_string(ch.target_node) +
                                    ", which has a matrix (glTF forbids it): dropped");
           continue;
@@ -723,6 +735,20 @@ class Importer {
         for (size_t k = 1; k < out.times.size(); ++k)
           if (out.times[k] < out.times[k - 1])
             fail(slabel + ": key times decrease at key " + std::to_string(k));
+        if (weights) {
+          const size_t targets = size_t(type);
+          type = TINYGLTF_TYPE_SCALAR;
+          out.values = read<float>(sampler.output, type, {kFloat, kByteN, kUByteN, kShortN, kUShortN}, slabel + " output");
+          const size_t per_key = targets * (out.interpolation == Interpolation::kCubicSpline ? 3 : 1);
+          if (out.values.size() != out.times.size() * per_key)
+            fail(slabel + ": output has " + std::to_string(out.values.size()) + " weights for " +
+                 std::to_string(out.times.size()) + " keys of " + std::to_string(targets) + " targets");
+          clip.start = any ? std::min(clip.start, out.times.front()) : out.times.front();
+          clip.end = any ? std::max(clip.end, out.times.back()) : out.times.back();
+          any = true;
+          clip.weight_channels.push_back(std::move(out));
+          continue;
+        }
         if (out.path == AnimPath::kRotation)
           out.values =
               read<float>(sampler.output, type, {kFloat, kByteN, kUByteN, kShortN, kUShortN}, slabel + " output");
@@ -739,7 +765,8 @@ class Importer {
         clip.channels.push_back(std::move(out));
       }
       if (morph_channels > 0)
-        scene.warnings.push_back(label + ": " + std::to_string(morph_channels) + " morph weight channel(s) dropped");
+        scene.warnings.push_back(label + ": " + std::to_string(morph_channels) +
+                                 " weight channel(s) animate nodes without morph targets: ignored");
       scene.clips.push_back(std::move(clip));
     }
   }

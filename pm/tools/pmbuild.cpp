@@ -127,6 +127,7 @@ int main(int argc, char** argv) {
     opt.poses.bind = true;
     opt.poses.frames_per_clip = 0;
     opt.poses.extremes = 0;
+    opt.poses.morphs = false;
   }
   opt.placement = placement == "joint" ? pm::Placement::kJoint : pm::Placement::kPerPose;
   opt.combine = combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;

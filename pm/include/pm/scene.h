@@ -31,6 +31,7 @@ struct Node {
   glm::vec3 scale{1.0f};
   int mesh = -1;  // glTF mesh index, -1 if none
   int skin = -1;  // glTF skin index, -1 if none
+  std::vector<float> weights;  // default morph target weights: the node's, else its mesh's
 };
 
 struct Skin {
@@ -54,7 +55,10 @@ struct Channel {
 
 struct Clip {
   std::string name;
-  std::vector<Channel> channels;  // weights (morph) channels are dropped on import
+  std::vector<Channel> channels;  // translation, rotation, scale
+  // Morph target weights of a node (path "weights"): each key holds one value per target of the
+  // node's mesh (3 x that for CUBICSPLINE), `path` unused.
+  std::vector<Channel> weight_channels;
   float start = 0.0f;             // earliest key time
   float end = 0.0f;               // latest key time
 };
