@@ -86,6 +86,7 @@ struct PosePair {
   int clip = -1;
   float time = 0.0f;
   std::vector<glm::mat4> original, result;
+  MorphWeights morph;  // per glTF mesh, both sides (a result keeps the input's mesh indices)
 };
 
 // The skinned domain of a scene with the most triangles.
@@ -289,6 +290,7 @@ int run(int argc, char** argv) {
     bind.kind = "bind";
     bind.original.assign(original->skins[std::size_t(skin)].joints.size(), glm::mat4(1.0f));
     bind.result = matched_bind_matrices(*original, skin, rskin, matched);
+    bind.morph = morph_weights(*original, PoseSpec{});
     poses.push_back(std::move(bind));
   }
   std::size_t frame_count = 0, random_count = 0;
@@ -306,13 +308,14 @@ int run(int argc, char** argv) {
       p.time = e.time;
       p.original = std::move(e.joints);
       p.result = matched_joint_matrices(rskin, matched, e.globals);
+      p.morph = std::move(e.morph);
       poses.push_back(std::move(p));
     }
   }
 
   // Score every (candidate, pose) pair, spread over the cores. Each original pose is posed once.
   std::vector<TriangleMesh> posed_original(poses.size());
-  for (std::size_t p = 0; p < poses.size(); ++p) posed_original[p] = pose(original_mesh, poses[p].original);
+  for (std::size_t p = 0; p < poses.size(); ++p) posed_original[p] = pose(original_mesh, poses[p].original, poses[p].morph);
   std::vector<std::vector<SurfaceError>> errors(candidates.size(), std::vector<SurfaceError>(poses.size()));
   const std::size_t jobs = candidates.size() * poses.size();
   std::size_t workers = threads > 0 ? std::size_t(threads) : std::max(1u, std::thread::hardware_concurrency());
@@ -321,7 +324,7 @@ int run(int argc, char** argv) {
   auto work = [&] {
     for (std::size_t i; (i = next.fetch_add(1)) < jobs;) {
       const std::size_t c = i / poses.size(), p = i % poses.size();
-      errors[c][p] = surface_error(posed_original[p], pose(candidates[c].mesh, poses[p].result), samples);
+      errors[c][p] = surface_error(posed_original[p], pose(candidates[c].mesh, poses[p].result, poses[p].morph), samples);
     }
   };
   std::vector<std::thread> pool;

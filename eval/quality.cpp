@@ -57,6 +57,9 @@ std::vector<int> animated_clips(const Scene& scene, int skin) {
     if (!(clip.end > clip.start)) continue;  // one instant: the builder trains on it
     const bool moves = std::any_of(clip.channels.begin(), clip.channels.end(), [&](const Channel& ch) {
       return ch.node >= 0 && std::size_t(ch.node) < drives.size() && drives[std::size_t(ch.node)];
+    }) || std::any_of(clip.weight_channels.begin(), clip.weight_channels.end(), [&](const Channel& ch) {
+      return std::any_of(scene.primitives.begin(), scene.primitives.end(),
+                         [&](const Primitive& p) { return p.skin == skin && p.node == ch.node; });
     });
     if (moves) out.push_back(int(c));
   }
@@ -89,6 +92,11 @@ std::vector<EvalPose> held_out_frames(const Scene& scene, int skin, int per_clip
       p.time = t;
       p.globals = global_transforms(scene, sample_clip(scene, c, t));
       p.joints = joint_matrices(scene, skin, p.globals);
+      PoseSpec frame;
+      frame.kind = PoseSpec::Kind::kFrame;
+      frame.clip = c;
+      frame.time = t;
+      p.morph = morph_weights(scene, frame);
       out.push_back(std::move(p));
     }
   }
@@ -126,6 +134,7 @@ std::vector<EvalPose> random_poses(const Scene& scene, int skin, int count, floa
     p.label = "random#" + std::to_string(k);
     p.globals = global_transforms(skeleton, local);
     p.joints = joint_matrices(scene, skin, p.globals);
+    p.morph = morph_weights(scene, PoseSpec{});  // the default weights
     out.push_back(std::move(p));
   }
   return out;
@@ -134,6 +143,7 @@ std::vector<EvalPose> random_poses(const Scene& scene, int skin, int count, floa
 EvalPose bind_pose(const Scene& scene, int skin) {
   EvalPose p;
   p.label = "bind";
+  p.morph = morph_weights(scene, PoseSpec{});
   if (skin >= 0 && std::size_t(skin) < scene.skins.size())
     p.joints.assign(scene.skins[std::size_t(skin)].joints.size(), glm::mat4(1.0f));
   return p;
@@ -171,9 +181,9 @@ ErrorSummary pose_error(const SkinnedMesh& original, const SkinnedMesh& simplifi
   std::atomic<std::size_t> next{0};
   auto work = [&] {
     for (std::size_t i; (i = next.fetch_add(1)) < poses.size();)
-      per_pose[i] = surface_error(pose(original, poses[i].joints),
-                                  pose(simplified, i < simplified_joints.size() ? simplified_joints[i] : poses[i].joints),
-                                  samples);
+      per_pose[i] = surface_error(
+          pose(original, poses[i].joints, poses[i].morph),
+          pose(simplified, i < simplified_joints.size() ? simplified_joints[i] : poses[i].joints, poses[i].morph), samples);
   };
   if (workers <= 1) {
     work();

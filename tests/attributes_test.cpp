@@ -16,6 +16,8 @@
 #include "pm/gltf_import.h"
 #include "pm/select.h"
 #include "eval/metric.h"
+#include "eval/posing.h"
+#include "eval/quality.h"
 #include "test_data.h"
 
 namespace pm {
@@ -291,6 +293,29 @@ TEST(MorphPoses, LowerTheErrorInHeldOutMorphFrames) {
                 e_without);
     EXPECT_LT(e_with, e_without) << triangles << " triangles";
   }
+}
+
+// pmeval's poses apply morph weights: the swell clip's held-out frames carry their weights, and
+// posing applies them before skinning, so a mesh without the target scores an error there.
+TEST(MorphPoses, EvaluationPosesApplyMorphWeights) {
+  const Scene scene = load(augmented_testwuson());
+  const int skin = scene.primitives[0].skin;
+  const eval::SkinnedMesh mesh = eval::domain_mesh(scene, skin);
+  ASSERT_EQ(mesh.targets.size(), 1u);
+  const eval::TriangleMesh swollen = eval::pose(mesh, {}, eval::MorphWeights{{1.0f}});
+  const VertexAttribute& delta = scene.primitives[0].attributes.at(3);
+  for (std::size_t v = 0; v < mesh.positions.size(); v += 97)
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(swollen.positions[v][c], mesh.positions[v][c] + delta.values[3 * v + c]);
+
+  std::vector<eval::EvalPose> swell;
+  for (eval::EvalPose& p : eval::held_out_frames(scene, skin))
+    if (p.label.rfind("swell@", 0) == 0) swell.push_back(std::move(p));
+  ASSERT_EQ(swell.size(), 10u);
+  EXPECT_FLOAT_EQ(swell[3].morph.at(0).at(0), 0.325f);  // (3 + 1/4) / 10 of a 0 -> 1 ramp over 1 s
+  eval::SkinnedMesh unmorphed = mesh;
+  unmorphed.targets.clear();
+  EXPECT_LT(eval::pose_error(mesh, mesh, swell).mean_rms, 1e-9);
+  EXPECT_GT(eval::pose_error(mesh, unmorphed, swell).mean_rms, 1e-3);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include "eval/metric.h"
 #include "pm/lod_state.h"
+#include "pm/poses.h"
 #include "pm/scene.h"
 
 namespace pm::eval {
@@ -15,7 +16,16 @@ struct SkinnedMesh {
   std::vector<WeightSet> weights;
   int influences = 4;           // used slots of joints/weights
   std::vector<uint32_t> indices;
+  // Morph targets: POSITION deltas per target per vertex, and each vertex's glTF mesh (whose
+  // morph weights move it); empty without targets.
+  std::vector<std::vector<glm::vec3>> targets;
+  std::vector<int> mesh;
 };
+
+// Morph target weights per glTF mesh (those of the node the importer instanced it with) in one
+// pose; an empty entry moves nothing.
+using MorphWeights = std::vector<std::vector<float>>;
+MorphWeights morph_weights(const Scene& scene, const PoseSpec& pose);
 
 // The primitives of `scene` that use `skin`, concatenated (indices offset accordingly).
 SkinnedMesh domain_mesh(const Scene& scene, int skin);
@@ -23,7 +33,8 @@ SkinnedMesh domain_mesh(const Scene& scene, int skin);
 // The mesh of a progressive mesh at the cursor's level (all primitives).
 SkinnedMesh level_mesh(const ProgressiveMesh& pm, const LodState& state);
 
-// Positions after skinning with `joint_matrices` (identity list = bind pose).
-TriangleMesh pose(const SkinnedMesh& mesh, const std::vector<glm::mat4>& joint_matrices);
+// Positions after the morph (weights per glTF mesh), then skinning with `joint_matrices`
+// (identity list = bind pose), in glTF order.
+TriangleMesh pose(const SkinnedMesh& mesh, const std::vector<glm::mat4>& joint_matrices, const MorphWeights& morph = {});
 
 }  // namespace pm::eval

@@ -25,10 +25,12 @@ struct EvalPose {
   // World matrix of every node of the scene the pose was made for (empty for the bind pose), so
   // another skin on the same skeleton (matched by node name, as pmeval does) can be posed alike.
   std::vector<glm::mat4> globals;
+  MorphWeights morph;  // morph target weights per glTF mesh (defaults, or the frame's)
 };
 
-// The clips of `scene` that move `skin` (a channel targets one of its joints or their ancestors)
-// and last longer than an instant.
+// The clips of `scene` that move `skin` (a channel targets one of its joints or their ancestors,
+// or animates the morph weights of a node instancing one of its meshes) and last longer than an
+// instant.
 std::vector<int> animated_clips(const Scene& scene, int skin);
 
 // `per_clip` frames of each animated clip at start + (i + offset) * (end - start) / per_clip.
