@@ -14,6 +14,14 @@ uniform mat4 u_model;      // applied after skinning
 uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform int u_heat_joint;  // joint whose weight is shown as a heat map, -1 for none
+// Morph targets (applied before skinning, as glTF orders them): POSITION deltas in a texture
+// buffer of RGBA32F texels (w unused), target k's delta of vertex v at k * u_morph_stride + v; the up to 8
+// targets with a non-zero weight are listed with their weights.
+uniform samplerBuffer u_morph;
+uniform int u_morph_count;
+uniform int u_morph_stride;
+uniform int u_morph_target[8];
+uniform float u_morph_weight[8];
 
 out vec3 v_view_pos;
 out vec3 v_normal;
@@ -37,8 +45,11 @@ void main() {
       if (int(a_joints1[k]) == u_heat_joint) v_heat += a_weights1[k];
     }
   }
+  vec3 position = a_position;
+  for (int k = 0; k < u_morph_count; ++k)
+    position += u_morph_weight[k] * texelFetch(u_morph, u_morph_target[k] * u_morph_stride + gl_VertexID).xyz;
   mat4 model_view = u_view * u_model * skin;
-  vec4 p = model_view * vec4(a_position, 1.0);
+  vec4 p = model_view * vec4(position, 1.0);
   v_view_pos = p.xyz;
   v_normal = mat3(model_view) * a_normal;
   gl_Position = u_proj * p;

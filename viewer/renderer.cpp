@@ -86,6 +86,11 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   u_color_ = glGetUniformLocation(program_, "u_color");
   u_face_value_ = glGetUniformLocation(program_, "u_face_value");
   u_face_begin_ = glGetUniformLocation(program_, "u_face_begin");
+  u_morph_ = glGetUniformLocation(program_, "u_morph");
+  u_morph_count_ = glGetUniformLocation(program_, "u_morph_count");
+  u_morph_stride_ = glGetUniformLocation(program_, "u_morph_stride");
+  u_morph_target_ = glGetUniformLocation(program_, "u_morph_target");
+  u_morph_weight_ = glGetUniformLocation(program_, "u_morph_weight");
   glGenBuffers(1, &palette_buffer_);
   glBindBuffer(GL_TEXTURE_BUFFER, palette_buffer_);
   glBufferData(GL_TEXTURE_BUFFER, 64, nullptr, GL_STREAM_DRAW);
@@ -99,8 +104,28 @@ bool Renderer::init(const GlContext& context, std::string* error) {
 
 Renderer::Mesh Renderer::make_mesh(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
                                    const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                                   const std::vector<uint32_t>& indices, const std::vector<float>& face_values) {
+                                   const std::vector<uint32_t>& indices, const std::vector<float>& face_values,
+                                   const std::vector<pm::VertexAttribute>& attributes) {
   Mesh m;
+  // Morph POSITION deltas, target by target (a target the mesh lacks is zeros), as RGBA32F (GL 3.3
+  // texture buffers have no RGB32F).
+  std::vector<glm::vec4> deltas;
+  for (const pm::VertexAttribute& a : attributes) {
+    if (a.target < 0 || a.name != "POSITION" || a.components != 3 || a.values.size() != 3 * positions.size()) continue;
+    m.targets = std::max(m.targets, std::size_t(a.target) + 1);
+    deltas.resize(m.targets * positions.size(), glm::vec4(0.0f));
+    for (std::size_t v = 0; v < positions.size(); ++v)
+      deltas[std::size_t(a.target) * positions.size() + v] = glm::vec4(a.values[3 * v], a.values[3 * v + 1], a.values[3 * v + 2], 0.0f);
+  }
+  m.vertex_count = positions.size();
+  if (!deltas.empty()) {
+    glGenBuffers(1, &m.morph_buffer);
+    glBindBuffer(GL_TEXTURE_BUFFER, m.morph_buffer);
+    glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(deltas.size() * sizeof(glm::vec4)), deltas.data(), GL_STATIC_DRAW);
+    glGenTextures(1, &m.morph_texture);
+    glBindTexture(GL_TEXTURE_BUFFER, m.morph_texture);
+    glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, m.morph_buffer);
+  }
   glGenVertexArrays(1, &m.vao);
   glBindVertexArray(m.vao);
   auto array = [](unsigned& buffer, const void* data, std::size_t bytes) {
@@ -147,10 +172,11 @@ Renderer::Mesh Renderer::make_mesh(const std::vector<glm::vec3>& positions, cons
 }
 
 void Renderer::free_mesh(Mesh& m) {
-  unsigned b[] = {m.positions, m.normals, m.joints, m.weights, m.indices, m.face_buffer};
+  unsigned b[] = {m.positions, m.normals, m.joints, m.weights, m.indices, m.face_buffer, m.morph_buffer};
   for (unsigned x : b)
     if (x) glDeleteBuffers(1, &x);
   glDeleteTextures(1, &m.face_texture);
+  if (m.morph_texture) glDeleteTextures(1, &m.morph_texture);
   glDeleteVertexArrays(1, &m.vao);
   m = Mesh{};
 }
@@ -162,13 +188,14 @@ void Renderer::upload(const ViewModel& model) {
   plain_meshes_.clear();
   for (const DomainView& d : model.domains()) {
     const pm::Geomorph& g = *d.morph;
-    domain_meshes_.push_back(make_mesh(g.positions(), g.normals(), g.joints(), g.weights(), d.lod->indices(), d.face_level));
+    domain_meshes_.push_back(
+        make_mesh(g.positions(), g.normals(), g.joints(), g.weights(), d.lod->indices(), d.face_level, d.pm->attributes));
     d.lod->clear_dirty();
     d.morph->clear_dirty();
   }
   for (int i : model.plain_primitives()) {
     const pm::Primitive& p = model.scene().primitives[std::size_t(i)];
-    plain_meshes_.push_back(make_mesh(p.positions, p.normals, p.joints, p.weights, p.indices, {}));
+    plain_meshes_.push_back(make_mesh(p.positions, p.normals, p.joints, p.weights, p.indices, {}, p.attributes));
   }
 }
 
@@ -205,6 +232,25 @@ void Renderer::set_face_values(std::size_t domain, const std::vector<float>& val
   glBufferSubData(GL_TEXTURE_BUFFER, 0, GLsizeiptr(values.size() * 4), values.data());
 }
 
+// The (up to 8) targets of `m` with a non-zero weight, on texture unit 2.
+void Renderer::set_morph(const Mesh& m, const std::vector<float>& weights) {
+  int targets[8], count = 0;
+  float w[8];
+  for (std::size_t k = 0; k < weights.size() && k < m.targets && count < 8; ++k)
+    if (weights[k] != 0.0f) {
+      targets[count] = int(k);
+      w[count++] = weights[k];
+    }
+  glUniform1i(u_morph_count_, count);
+  if (count == 0) return;
+  glUniform1i(u_morph_stride_, int(m.vertex_count));
+  glUniform1iv(u_morph_target_, count, targets);
+  glUniform1fv(u_morph_weight_, count, w);
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_BUFFER, m.morph_texture);
+  glActiveTexture(GL_TEXTURE0);
+}
+
 void Renderer::set_palette(const std::vector<glm::mat4>& joints) {
   glBindBuffer(GL_TEXTURE_BUFFER, palette_buffer_);
   glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(1, joints.size()) * sizeof(glm::mat4)), nullptr, GL_STREAM_DRAW);
@@ -225,6 +271,7 @@ double Renderer::draw(const ViewModel& model, const Camera& camera, const DrawOp
   glUniformMatrix4fv(u_proj_, 1, GL_FALSE, glm::value_ptr(proj));
   glUniform1i(u_palette_, 0);
   glUniform1i(u_face_value_, 1);
+  glUniform1i(u_morph_, 2);
   glUniform1i(u_heat_, o.heat_joint);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
@@ -239,6 +286,7 @@ double Renderer::draw(const ViewModel& model, const Camera& camera, const DrawOp
       glm::mat4 mm = sp.skin >= 0 ? glm::mat4(1) : node;
       glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(mm));
       glUniform1i(u_face_begin_, int(first_face));
+      set_morph(m, model.morph_weights(sp.node));
       glActiveTexture(GL_TEXTURE1);
       glBindTexture(GL_TEXTURE_BUFFER, m.face_texture);
       glActiveTexture(GL_TEXTURE0);

@@ -64,16 +64,20 @@ class Renderer {
   struct Mesh {
     unsigned vao = 0, positions = 0, normals = 0, joints = 0, weights = 0, indices = 0;
     unsigned face_buffer = 0, face_texture = 0;
-    std::size_t index_count = 0;
+    unsigned morph_buffer = 0, morph_texture = 0;  // POSITION deltas, target after target
+    std::size_t index_count = 0, vertex_count = 0, targets = 0;
   };
   Mesh make_mesh(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
                  const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                 const std::vector<uint32_t>& indices, const std::vector<float>& face_values);
+                 const std::vector<uint32_t>& indices, const std::vector<float>& face_values,
+                 const std::vector<pm::VertexAttribute>& attributes);
+  void set_morph(const Mesh& m, const std::vector<float>& weights);
   void free_mesh(Mesh& m);
   void set_palette(const std::vector<glm::mat4>& joints);
   unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0;
   int u_palette_ = -1, u_skinned_ = -1, u_model_ = -1, u_view_ = -1, u_proj_ = -1, u_heat_ = -1, u_mode_ = -1, u_color_ = -1,
-      u_face_value_ = -1, u_face_begin_ = -1;
+      u_face_value_ = -1, u_face_begin_ = -1, u_morph_ = -1, u_morph_count_ = -1, u_morph_stride_ = -1,
+      u_morph_target_ = -1, u_morph_weight_ = -1;
   std::vector<Mesh> domain_meshes_, plain_meshes_;
   bool ready_ = false;
 };

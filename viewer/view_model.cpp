@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pm/poses.h"
 #include "pm/skeleton.h"
 
 namespace pmview {
@@ -66,6 +67,14 @@ void ViewModel::set_pose(int clip, float t) {
   const pm::Scene& s = c_->scene;
   pm::LocalPose pose = clip >= 0 && clip < int(s.clips.size()) ? pm::sample_clip(s, clip, t) : pm::rest_pose(s);
   set_node_globals(pm::global_transforms(s, pose));
+  pm::PoseSpec spec;  // the rest pose: default weights
+  if (clip >= 0 && clip < int(s.clips.size())) {
+    spec.kind = pm::PoseSpec::Kind::kFrame;
+    spec.clip = clip;
+    spec.time = t;
+  }
+  morph_.resize(s.nodes.size());
+  for (std::size_t n = 0; n < s.nodes.size(); ++n) morph_[n] = pm::pose_morph_weights(s, int(n), spec);
 }
 
 void ViewModel::set_node_globals(std::vector<glm::mat4> globals) {

@@ -54,6 +54,12 @@ class ViewModel {
   // Replaces one skin's palette for the current pose (a training pose, a test's matrices).
   void set_skin_palette(int skin, std::vector<glm::mat4> joints) { palettes_[std::size_t(skin)] = std::move(joints); }
   const std::vector<glm::mat4>& node_globals() const { return globals_; }
+  // Morph target weights of a node's mesh in the current pose (empty: none).
+  const std::vector<float>& morph_weights(int node) const {
+    static const std::vector<float> none;
+    return node >= 0 && std::size_t(node) < morph_.size() ? morph_[std::size_t(node)] : none;
+  }
+  void set_morph_weights(int node, std::vector<float> weights) { morph_.at(std::size_t(node)) = std::move(weights); }
   // Joint palette of a skin (J_j = G(joint_j) * IBM_j) for the current pose.
   const std::vector<glm::mat4>& palette(int skin) const { return palettes_[std::size_t(skin)]; }
 
@@ -72,6 +78,7 @@ class ViewModel {
   float radius_ = 1;
   std::vector<glm::mat4> globals_;
   std::vector<std::vector<glm::mat4>> palettes_;
+  std::vector<std::vector<float>> morph_;  // per node
   float geomorph_seconds_ = 0.3f;
 };
 

@@ -173,6 +173,57 @@ TEST(Viewer, GpuSkinningMatchesCpuSkinning) {
   EXPECT_GT(covered(gpu), std::size_t(kW * kH / 20));
 }
 
+// Morph targets on the GPU (morph, then skin) against the CPU path (eval::pose with the same
+// weights): Testwuson with a swell target (scripts/add_attributes.py), its container at the
+// finest level, the swell clip's last frame (weight 1).
+TEST(Viewer, GpuMorphTargetsMatchCpuMorphTargets) {
+  const std::string input = tmp("testwuson_morph.glb"), container = tmp("testwuson_morph.pm.glb");
+  const std::string cmd = "python3 " + std::string(PM_SOURCE_DIR) + "/scripts/add_attributes.py " + PM_TEST_MODELS +
+                          "/Testwuson.glb " + input + " && " + PMBUILD + " -i " + input + " -o " + container + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto m = load(container);
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  full.geomorph = false;
+  m->update_lod(full, 1.0f, 0.0f);
+  int swell = -1;
+  for (std::size_t c = 0; c < m->scene().clips.size(); ++c)
+    if (m->scene().clips[c].name == "swell") swell = int(c);
+  ASSERT_GE(swell, 0);
+  m->set_pose(swell, 1.0f);
+  const int node = m->scene().primitives[0].node;
+  ASSERT_EQ(m->morph_weights(node), std::vector<float>{1.0f});
+  Camera c = camera_for(*m);
+  auto gpu = render(*m, c, Shading::kFacets);
+  m->set_morph_weights(node, {0.0f});
+  auto unmorphed = render(*m, c, Shading::kFacets);
+
+  pm::Scene s = m->scene();
+  const int skin = s.primitives[0].skin;
+  pm::eval::SkinnedMesh mesh = pm::eval::domain_mesh(s, skin);
+  pm::eval::MorphWeights weights(std::size_t(s.primitives[0].mesh) + 1);
+  weights.back() = {1.0f};
+  pm::eval::TriangleMesh posed = pm::eval::pose(mesh, m->palette(skin), weights);
+  pm::Scene cpu = s;
+  cpu.primitives.resize(1);
+  pm::Primitive& p = cpu.primitives[0];
+  p.positions = posed.positions;
+  p.indices = posed.indices;
+  p.normals.clear();
+  p.joints.clear();
+  p.weights.clear();
+  p.attributes.clear();
+  p.influence_sets = 0;
+  p.skin = -1;
+  p.node = -1;
+  ViewModel cm(std::move(cpu));
+  auto ref = render(cm, c, Shading::kFacets);
+  const double d = differing(gpu, ref, 12), moved = differing(unmorphed, ref, 12);
+  std::printf("GPU vs CPU morph targets: %.4f%% pixels differ (%.2f%% without the morph)\n", 100 * d, 100 * moved);
+  EXPECT_LE(d, 0.002);
+  EXPECT_GT(moved, 0.02);  // the swell is visible: the comparison can fail
+}
+
 TEST(Viewer, SilhouetteOverlapRisesWithLevel) {
   auto m = load(hand_container());
   pose_mid_clip(*m);
