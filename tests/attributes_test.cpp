@@ -158,6 +158,15 @@ TEST(Attributes, ContainerFinestLevelEqualsInput) {
   ASSERT_EQ(c->domains.size(), 1u);
   const ProgressiveMesh& pm = c->domains[0];
   ASSERT_EQ(pm.attributes.size(), 4u);  // COLOR_0, TANGENT, TEXCOORD_1, target 0 POSITION
+  std::string log;
+  ASSERT_EQ(test::run_command("python3 -c \"import json,struct,sys;b=open(sys.argv[1],'rb').read();"
+                              "n=struct.unpack('<I',b[12:16])[0];"
+                              "print(json.loads(b[20:20+n])['extensions']['SKELPM_progressive_mesh']['version'])\" '" +
+                                  path + "'",
+                              &log),
+            0)
+      << log;
+  EXPECT_EQ(log, "1.1\n");  // it uses 1.1's fields
 
   // Faces keyed by their corner positions (rotated to start at the smallest), valued by every
   // corner's attributes, in both.

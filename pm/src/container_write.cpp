@@ -568,7 +568,12 @@ class DocumentWriter {
 
   void write_extension() {
     Value::Object ext;
-    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(kFormatMinor));
+    // The lowest version whose fields are used (docs/format.md): 1.1 for carried attributes or
+    // morph targets (and morph poses), else 1.0.
+    bool uses_1_1 = false;
+    for (const ProgressiveMesh& pm : result_.domains) uses_1_1 = uses_1_1 || !pm.attributes.empty();
+    for (const PoseSpec& pose : result_.poses) uses_1_1 = uses_1_1 || pose.kind == PoseSpec::Kind::kMorph;
+    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(uses_1_1 ? kFormatMinor : 0));
     Value::Array poses;
     for (const PoseSpec& pose : result_.poses) {
       Value::Object o;
