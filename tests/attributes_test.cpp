@@ -248,6 +248,30 @@ TEST(Attributes, LodOutputsKeepEveryAttribute) {
   expect_morph_kept(out);
 }
 
+// A static mesh with two morph targets (POSITION, NORMAL, TANGENT deltas) and a weights clip, as
+// Khronos ships it: trained on its rest shape and each target, every output validator-clean
+// with both targets, the mesh weights and the weights animation kept.
+TEST(MorphPoses, StaticMorphCubeFromTheSampleModels) {
+  const std::string in = test::assimp_file("glTF2/glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf");
+  for (const std::string option : {"", "--ratio 0.5", "--lods 0.5"}) {
+    SCOPED_TRACE(option);
+    const std::string out = test::temp_path("morph_cube.glb");
+    std::string log;
+    ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + out + "' " + option, &log), 0) << log;
+    EXPECT_NE(log.find("3 poses (bind + 2 morph targets = 3 poses)"), std::string::npos) << log;
+    expect_validator_clean(out);
+    Scene s = load(out);
+    for (const Primitive& p : s.primitives) {
+      std::size_t deltas = 0;
+      for (const VertexAttribute& a : p.attributes) deltas += a.target >= 0;
+      EXPECT_EQ(deltas, 6u) << "mesh " << p.mesh;  // 2 targets x POSITION, NORMAL, TANGENT
+    }
+    EXPECT_FALSE(s.clips.empty());
+    EXPECT_FALSE(s.clips[0].weight_channels.empty());
+    EXPECT_EQ(s.nodes[s.primitives[0].node].weights.size(), 2u);
+  }
+}
+
 // Mean RMS/B between the input and `pm` at `triangles` over held-out swell weights in the bind
 // skeleton (the swell clip's training frames sit at weights (i + 0.5) / 8).
 double held_out_morph_error(const Scene& scene, const ProgressiveMesh& pm, std::size_t triangles) {

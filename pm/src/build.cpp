@@ -61,8 +61,20 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
       }
     for (const detail::Domain& d : domains) {
       detail::PoseJoints poses;
+      std::vector<glm::dvec3> morph;
       if (d.skin < 0) {
-        poses.push_back({to_affine(glm::mat4(1.0f))});
+        // A static mesh's shapes: as it rests, and with each morph target at weight 1.
+        std::vector<PoseSpec> specs(1);
+        for (const VertexAttribute& a : d.attributes.slots)
+          for (int k = int(specs.size()) - 1; options.poses.morphs && a.kind == AttributeKind::kMorph && k <= a.target; ++k) {
+            PoseSpec p;
+            p.kind = PoseSpec::Kind::kMorph;
+            p.target = k;
+            specs.push_back(p);
+          }
+        poses.assign(specs.size(), {to_affine(glm::mat4(1.0f))});
+        morph = morph_offsets(scene, d, specs);
+        if (specs.size() > 1 && result.poses.empty()) result.poses = specs;  // no skin: these are the poses
       } else {
         if (result.poses.empty()) return Error{"no training poses selected (enable the bind pose, frames or extremes)"};
         for (const PoseSpec& spec : result.poses) {
@@ -70,9 +82,9 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
           for (const glm::mat4& m : pose_joint_matrices(scene, d.skin, spec)) joints.push_back(to_affine(m));
           poses.push_back(std::move(joints));
         }
+        morph = morph_offsets(scene, d, result.poses);
       }
-      detail::Simplified s =
-          detail::simplify(d, poses, options, d.skin >= 0 ? morph_offsets(scene, d, result.poses) : std::vector<glm::dvec3>{});
+      detail::Simplified s = detail::simplify(d, poses, options, morph);
       DomainStats st;
       st.triangles_in = d.face_wedges.size();
       st.degenerate_dropped = d.degenerate_dropped;
