@@ -59,6 +59,7 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
         result.poses = choose_poses(scene, d.skin, options.poses);
         break;
       }
+    const std::vector<std::vector<glm::mat4>> scale_poses = detail::scale_poses(scene, result.poses);
     for (const detail::Domain& d : domains) {
       detail::PoseJoints poses;
       std::vector<glm::dvec3> morph;
@@ -91,6 +92,9 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
       st.locked_vertices = s.locked_vertices;
       st.non_manifold_faces = s.non_manifold_faces;
       result.domains.push_back(detail::make_stream(scene, d, s));
+      // Errors in world units, so one pixel budget and one split order serve every domain.
+      st.world_scale = detail::world_scale(scene, d, scale_poses);
+      for (float& e : result.domains.back().errors) e *= float(st.world_scale);
       st.triangles_base = result.domains.back().base_face_count();
       result.stats.push_back(st);
     }
