@@ -18,6 +18,7 @@ target_compile_options(runtime PRIVATE -Wall -Wextra)
 # The builder, the glTF importer and the container reader/writer (tinygltf, private).
 add_library(pm
   src/gltf_import.cpp
+  src/decode.cpp
   src/skeleton.cpp
   src/poses.cpp
   src/build.cpp
@@ -35,7 +36,7 @@ set_target_properties(pm PROPERTIES EXPORT_NAME pm POSITION_INDEPENDENT_CODE ON)
 target_include_directories(pm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(pm PUBLIC runtime glm::glm PRIVATE TinyGLTF::TinyGLTF)
+target_link_libraries(pm PUBLIC runtime glm::glm PRIVATE TinyGLTF::TinyGLTF draco::draco meshoptimizer::meshoptimizer)
 target_compile_options(pm PRIVATE -Wall -Wextra)
 
 if(PM_BUILD_TOOLS)

@@ -17,6 +17,7 @@
 #include <glm/gtc/type_ptr.hpp>
 #include <nlohmann/json.hpp>
 
+#include "decode.h"
 #include "source_document.h"
 
 namespace pm {
@@ -38,6 +39,15 @@ constexpr Format kUShortN{TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, true};
 constexpr Format kUByte{TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, false};
 constexpr Format kUShort{TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, false};
 constexpr Format kUInt{TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, false};
+constexpr Format kByte{TINYGLTF_COMPONENT_TYPE_BYTE, false};
+constexpr Format kShort{TINYGLTF_COMPONENT_TYPE_SHORT, false};
+
+// Vertex attribute forms: the core ones plus those KHR_mesh_quantization adds (the dequantising
+// scale then sits in the node transform, the inverse bind matrices or KHR_texture_transform).
+constexpr std::initializer_list<Format> kPositionFormats = {kFloat, kByte, kByteN, kUByte, kUByteN,
+                                                            kShort, kShortN, kUShort, kUShortN};
+constexpr std::initializer_list<Format> kNormalFormats = {kFloat, kByteN, kShortN};
+constexpr std::initializer_list<Format> kTexcoordFormats = kPositionFormats;
 
 int component_size(int component) {
   switch (component) {
@@ -126,7 +136,9 @@ bool fits(uint64_t a, uint64_t b, uint64_t limit) { return a <= limit && b <= li
 
 bool supported_required_extension(const std::string& name) {
   // These only change how materials look; the geometry and skin are readable without them.
-  return name.rfind("KHR_materials_", 0) == 0 || name == "KHR_texture_transform";
+  // KHR_mesh_quantization only widens the accessor forms the reader accepts.
+  return name.rfind("KHR_materials_", 0) == 0 || name == "KHR_texture_transform" ||
+         name == "KHR_mesh_quantization";
 }
 
 void check_required_extensions(const std::vector<std::string>& required) {
@@ -157,6 +169,22 @@ std::vector<std::string> declared_required_extensions(const unsigned char* data,
   return out;
 }
 
+// glTF 1.0 (asset.version "1.x", or dictionaries where 2.0 has arrays) gets that said, not the
+// 2.0 parser's complaint about what it lacks.
+bool is_gltf1(const unsigned char* data, std::size_t size, bool binary) {
+  if (binary) return false;  // a version 1 GLB is caught by its header
+  const nlohmann::json doc = nlohmann::json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);
+  if (!doc.is_object()) return false;
+  const auto asset = doc.find("asset");
+  if (asset != doc.end() && asset->is_object() && asset->contains("version") && (*asset)["version"].is_string())
+    return (*asset)["version"].get<std::string>().rfind("1", 0) == 0;
+  for (const char* list : {"meshes", "accessors", "nodes", "buffers"}) {
+    const auto it = doc.find(list);
+    if (it != doc.end() && it->is_object()) return true;
+  }
+  return false;
+}
+
 // The GLB framing (header, JSON chunk, optional BIN chunk), checked before tinygltf sees it:
 // tinygltf answers every framing fault with "Invalid glTF binary.", which names nothing.
 void check_glb_framing(const unsigned char* data, std::size_t size) {
@@ -166,6 +194,7 @@ void check_glb_framing(const unsigned char* data, std::size_t size) {
     return v;
   };
   if (size < 12) fail("GLB header needs 12 bytes, the file has " + std::to_string(size));
+  if (u32(4) == 1) fail("glTF 1.0 is not supported (GLB version 1; only glTF 2.0 is read)");
   if (u32(4) != 2) fail("GLB version " + std::to_string(u32(4)) + " (only version 2 is supported)");
   const uint64_t length = u32(8);
   if (length > size)
@@ -454,13 +483,93 @@ class Importer {
       if (node < 0) continue;  // not instanced: not part of what is drawn
       if (skinned_node >= 0) node = skinned_node;
       const int skin = skinned_node >= 0 ? scene.nodes[size_t(skinned_node)].skin : -1;
+      for (size_t i = 0; i < scene.nodes.size(); ++i) {
+        const Node& n = scene.nodes[i];
+        if (n.mesh != int(mesh) || n.skin < 0) continue;
+        const bool moved = n.has_matrix ? n.matrix != glm::mat4(1.0f)
+                                        : n.translation != glm::vec3(0.0f) || n.scale != glm::vec3(1.0f) ||
+                                              n.rotation != glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
+        if (moved)
+          scene.warnings.push_back("node " + std::to_string(i) + " skins mesh " + std::to_string(mesh) +
+                                   " and has a transform of its own, which glTF ignores (its joints place it)");
+      }
       if (skins.size() > 1)
         scene.warnings.push_back("mesh " + std::to_string(mesh) + " is instanced with " +
                                  std::to_string(skins.size()) + " skins; using skin " + std::to_string(skin) +
                                  " of node " + std::to_string(node));
+      const size_t first = scene.primitives.size();
       for (size_t p = 0; p < m_.meshes[mesh].primitives.size(); ++p)
         import_primitive(scene, int(mesh), int(p), node, skin);
+      if (skin >= 0) fill_zero_weights(scene, first, int(mesh));
     }
+  }
+
+  // Vertices whose weights sum to 0 (the spec forbids it, exporters write it) take the weights of
+  // the nearest weighted vertex of their mesh. A uniform grid over the weighted vertices keeps
+  // the search near-linear.
+  void fill_zero_weights(Scene& scene, size_t first, int mesh) {
+    struct Ref {
+      size_t prim;
+      size_t vertex;
+    };
+    std::vector<Ref> weighted, zero;
+    for (size_t p = first; p < scene.primitives.size(); ++p) {
+      const Primitive& prim = scene.primitives[p];
+      for (size_t v = 0; v < prim.weights.size(); ++v) {
+        float sum = 0.0f;
+        for (float w : prim.weights[v]) sum += w;
+        (sum > 0.0f ? weighted : zero).push_back({p, v});
+      }
+    }
+    if (zero.empty()) return;
+    if (weighted.empty())
+      fail("mesh " + std::to_string(mesh) + ": the weights of every vertex sum to 0 (no vertex is bound to a joint)");
+    auto pos = [&](const Ref& r) { return glm::dvec3(scene.primitives[r.prim].positions[r.vertex]); };
+    glm::dvec3 lo(std::numeric_limits<double>::max()), hi(std::numeric_limits<double>::lowest());
+    for (const Ref& r : weighted) {
+      lo = glm::min(lo, pos(r));
+      hi = glm::max(hi, pos(r));
+    }
+    const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z, 1e-30});
+    const int cells = std::max(1, std::min(256, int(std::cbrt(double(weighted.size())))));
+    const double size = extent / cells;
+    auto cell_of = [&](const glm::dvec3& p) {
+      glm::ivec3 c;
+      for (int k = 0; k < 3; ++k) c[k] = std::clamp(int((p[k] - lo[k]) / size), 0, cells - 1);
+      return c;
+    };
+    auto key = [&](const glm::ivec3& c) { return (size_t(c.x) * size_t(cells) + size_t(c.y)) * size_t(cells) + size_t(c.z); };
+    std::vector<std::vector<size_t>> grid(size_t(cells) * size_t(cells) * size_t(cells));
+    for (size_t i = 0; i < weighted.size(); ++i) grid[key(cell_of(pos(weighted[i])))].push_back(i);
+    for (const Ref& z : zero) {
+      const glm::dvec3 p = pos(z);
+      const glm::ivec3 c = cell_of(p);
+      double best = std::numeric_limits<double>::max();
+      size_t best_i = 0;
+      // Rings of cells around c until the ring's nearest possible point is farther than the best.
+      for (int ring = 0; ring < cells; ++ring) {
+        if (best < std::numeric_limits<double>::max() && (ring - 1) * size > std::sqrt(best)) break;
+        for (int x = c.x - ring; x <= c.x + ring; ++x)
+          for (int y = c.y - ring; y <= c.y + ring; ++y)
+            for (int zc = c.z - ring; zc <= c.z + ring; ++zc) {
+              if (std::max({std::abs(x - c.x), std::abs(y - c.y), std::abs(zc - c.z)}) != ring) continue;
+              if (x < 0 || y < 0 || zc < 0 || x >= cells || y >= cells || zc >= cells) continue;
+              for (size_t i : grid[key({x, y, zc})]) {
+                const glm::dvec3 d = pos(weighted[i]) - p;
+                const double d2 = glm::dot(d, d);
+                if (d2 < best || (d2 == best && i < best_i)) {
+                  best = d2;
+                  best_i = i;
+                }
+              }
+            }
+      }
+      const Ref& from = weighted[best_i];
+      scene.primitives[z.prim].joints[z.vertex] = scene.primitives[from.prim].joints[from.vertex];
+      scene.primitives[z.prim].weights[z.vertex] = scene.primitives[from.prim].weights[from.vertex];
+    }
+    scene.warnings.push_back("mesh " + std::to_string(mesh) + ": " + std::to_string(zero.size()) +
+                             " vertices with weights summing to 0 took the weights of their nearest weighted vertex");
   }
 
   void import_primitive(Scene& scene, int mesh, int index, int node, int skin) {
@@ -491,7 +600,7 @@ class Importer {
     prim.node = node;
 
     const std::vector<float> pos =
-        read<float>(attribute("POSITION"), TINYGLTF_TYPE_VEC3, {kFloat}, label + " POSITION");
+        read<float>(attribute("POSITION"), TINYGLTF_TYPE_VEC3, kPositionFormats, label + " POSITION");
     const size_t n = pos.size() / 3;
     auto read_vertex = [&](const std::string& name, int type, std::initializer_list<Format> formats) {
       const int accessor = attribute(name);
@@ -506,12 +615,12 @@ class Importer {
     prim.positions.resize(n);
     if (n != 0) std::memcpy(prim.positions.data(), pos.data(), n * sizeof(glm::vec3));
     if (attribute("NORMAL") >= 0) {
-      const std::vector<float> v = read_vertex("NORMAL", TINYGLTF_TYPE_VEC3, {kFloat});
+      const std::vector<float> v = read_vertex("NORMAL", TINYGLTF_TYPE_VEC3, kNormalFormats);
       prim.normals.resize(n);
       if (n != 0) std::memcpy(prim.normals.data(), v.data(), n * sizeof(glm::vec3));
     }
     if (attribute("TEXCOORD_0") >= 0) {
-      const std::vector<float> v = read_vertex("TEXCOORD_0", TINYGLTF_TYPE_VEC2, {kFloat, kUByteN, kUShortN});
+      const std::vector<float> v = read_vertex("TEXCOORD_0", TINYGLTF_TYPE_VEC2, kTexcoordFormats);
       prim.uvs.resize(n);
       if (n != 0) std::memcpy(prim.uvs.data(), v.data(), n * sizeof(glm::vec2));
     }
@@ -552,7 +661,7 @@ class Importer {
           if (w < 0.0f) fail(label + " vertex " + std::to_string(v) + ": negative weight " + std::to_string(w));
           sum += w;
         }
-        if (!(sum > 0.0f)) fail(label + " vertex " + std::to_string(v) + ": weights sum to 0");
+        (void)sum;  // a zero sum is filled in by fill_zero_weights once the whole mesh is read
       }
     }
     import_attributes(prim, src, label, carried);
@@ -812,6 +921,7 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
     if (size > std::numeric_limits<uint32_t>::max()) fail("files of 4 GiB or more are not supported");
     auto doc = std::make_shared<SourceDocument>();
     doc->path = name;
+    doc->base_dir = allow_files ? base_dir : std::string();
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(&keep_image_bytes, nullptr);
     if (!allow_files) loader.SetFsCallbacks({&no_file_exists, &same_path, &no_file_read, &no_file_write, nullptr});
@@ -821,20 +931,29 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
       check_glb_framing(data, size);
     else
       check_json_start(data, size);
+    const std::vector<unsigned char> prepared = prepare_compressed(data, size, binary);
+    if (!prepared.empty()) {
+      data = prepared.data();
+      size = prepared.size();
+    }
     const bool ok = binary ? loader.LoadBinaryFromMemory(&doc->model, &err, &warn, data, unsigned(size), base_dir)
                            : loader.LoadASCIIFromString(&doc->model, &err, &warn, reinterpret_cast<const char*>(data),
                                                         unsigned(size), base_dir);
     if (!ok) {
+      if (is_gltf1(data, size, binary)) fail("glTF 1.0 is not supported (only glTF 2.0 is read)");
       check_required_extensions(declared_required_extensions(data, size, binary));
       std::string message;
       for (const std::string& line : lines(err)) message += (message.empty() ? "" : "; ") + line;
       fail(message.empty() ? "not a readable glTF document" : message);
     }
+    if (doc->model.asset.version.rfind("1", 0) == 0) fail("glTF 1.0 is not supported (only glTF 2.0 is read)");
     // The document is held whole (the container writer copies it): charge its buffers.
     uint64_t held = size;
     for (const tinygltf::Buffer& b : doc->model.buffers) held += b.data.size();
     if (held > options.memory_budget) fail("buffers are over the memory budget");
-    Scene scene = Importer(doc->model, options.memory_budget - held).run();
+    uint64_t budget_left = options.memory_budget - held;
+    doc->decoded_views = decode_compressed(doc->model, budget_left);
+    Scene scene = Importer(doc->model, budget_left).run();
     for (std::string& line : lines(warn)) scene.warnings.push_back(std::move(line));
     for (std::string& line : lines(err)) scene.warnings.push_back(std::move(line));
     scene.source = std::move(doc);

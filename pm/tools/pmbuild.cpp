@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
@@ -29,17 +30,6 @@ std::vector<float> parse_fractions(const std::string& text) {
     out.push_back(f);
   }
   return out;
-}
-
-// True when some triangle has a non-zero area as stored (relative to its longest edge).
-bool has_area(const pm::Scene& scene) {
-  for (const pm::Primitive& p : scene.primitives)
-    for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
-      const glm::dvec3 a(p.positions[p.indices[t]]), b(p.positions[p.indices[t + 1]]), c(p.positions[p.indices[t + 2]]);
-      const double longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
-      if (glm::length(glm::cross(b - a, c - a)) > 1e-12 * longest * longest) return true;
-    }
-  return false;
 }
 
 // Ctrl-C (SIGINT), SIGTERM and SIGHUP keep their default action (exit by the signal) while
@@ -66,6 +56,41 @@ class HoldSignals {
  private:
   sigset_t held_, old_;
 };
+
+// "mesh 0", "meshes 0, 3": the glTF meshes a domain simplifies.
+std::string meshes_of(const pm::ProgressiveMesh& d) {
+  std::vector<int> meshes;
+  for (const pm::PmPrimitive& p : d.primitives)
+    if (std::find(meshes.begin(), meshes.end(), p.mesh) == meshes.end()) meshes.push_back(p.mesh);
+  std::string out = meshes.size() == 1 ? "mesh " : "meshes ";
+  for (std::size_t k = 0; k < meshes.size(); ++k) out += (k ? ", " : "") + std::to_string(meshes[k]);
+  return out;
+}
+
+// Everything the output does not keep, one line per kind: the importer's notes, attributes not
+// carried, meshes passed through, degenerate triangles removed.
+std::vector<std::string> loss_warnings(const pm::Scene& scene, const pm::BuildResult& result) {
+  std::vector<std::string> out = scene.warnings;
+  std::map<std::string, std::string> dropped;  // attribute -> where
+  for (const pm::Primitive& p : scene.primitives)
+    for (const std::string& name : p.dropped) {
+      std::string& where = dropped[name];
+      where += (where.empty() ? "" : ", ") + ("mesh " + std::to_string(p.mesh) + " primitive " + std::to_string(p.index));
+    }
+  for (const auto& [name, where] : dropped) out.push_back(name + " not carried into the output: " + where);
+  out.insert(out.end(), result.warnings.begin(), result.warnings.end());
+  std::size_t degenerate = 0;
+  std::string where;
+  for (std::size_t d = 0; d < result.domains.size() && d < result.stats.size(); ++d)
+    if (result.stats[d].degenerate_dropped > 0) {
+      degenerate += result.stats[d].degenerate_dropped;
+      where += (where.empty() ? "" : ", ") + meshes_of(result.domains[d]) + " (" +
+               std::to_string(result.stats[d].degenerate_dropped) + ")";
+    }
+  if (degenerate > 0)
+    out.push_back(std::to_string(degenerate) + " degenerate triangles (two corners on one vertex) removed: " + where);
+  return out;
+}
 
 }  // namespace
 
@@ -153,12 +178,8 @@ int main(int argc, char** argv) {
     std::cerr << "pmbuild: " << input << ": no triangles to simplify (the input has no triangle primitive that a node instances)\n";
     return 1;
   }
-  // A mesh with no area at all has no shape to keep: refused rather than written unsimplified.
-  if (!has_area(*scene)) {
-    std::cerr << "pmbuild: " << input << ": no triangles to simplify (all " << imported_tris
-              << " triangles have zero area)\n";
-    return 1;
-  }
+  // A mesh without area passes through unsimplified; a file with nothing else is refused by the
+  // builder ("no triangles to simplify").
   auto result = pm::build_progressive_meshes(*scene, opt);
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!result) {
@@ -170,6 +191,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
+  std::vector<std::string> warnings = loss_warnings(*scene, *result);
   std::size_t tris_in = 0, tris_base = 0, levels = 0, tris_out = 0;
   for (const pm::ProgressiveMesh& d : result->domains) {
     tris_in += d.face_count();
@@ -185,6 +207,23 @@ int main(int argc, char** argv) {
     const pm::SplitOrder order(result->domains);
     const std::size_t level = ratio > 0.0 ? order.level_with_fraction(ratio) : order.level_with_triangles(std::size_t(target_tris));
     tris_out = order.triangles(level);
+    const double r = ratio > 0.0 ? ratio : double(target_tris) / double(std::max<std::size_t>(tris_in, 1));
+    if (level == 0 && double(tris_out) > r * double(tris_in) + 0.5) {
+      // Even the coarsest model level is over the target: name the domains that stop short.
+      std::string short_of;
+      for (const pm::ProgressiveMesh& d : result->domains) {
+        if (double(d.base_face_count()) <= r * double(d.face_count()) + 0.5) continue;
+        char text[160];
+        std::snprintf(text, sizeof text, "%s%s stops at %.0f%% (%zu of %zu triangles)", short_of.empty() ? "" : "; ",
+                      meshes_of(d).c_str(), 100.0 * double(d.base_face_count()) / double(d.face_count()),
+                      d.base_face_count(), d.face_count());
+        short_of += text;
+      }
+      char text[128];
+      std::snprintf(text, sizeof text, "the requested %.4g%% of the triangles is below the coarsest level (%zu triangles): ",
+                    100.0 * r, tris_out);
+      warnings.push_back(text + short_of);
+    }
     written = pm::write_single_level(*scene, *result, order.domain_levels(level), output);
   } else {
     pm::WriteOptions wo;
@@ -203,6 +242,7 @@ int main(int argc, char** argv) {
     j["output"] = output;
     j["poses"] = pm::describe_poses(*scene, result->poses);
     j["milliseconds"] = result->milliseconds;
+    j["warnings"] = warnings;
     for (std::size_t di = 0; di < result->domains.size(); ++di) {
       const pm::ProgressiveMesh& d = result->domains[di];
       nlohmann::json dj;
@@ -237,6 +277,8 @@ int main(int argc, char** argv) {
     }
     std::rename(tmp.c_str(), report.c_str());
   }
+  if (!quiet)
+    for (const std::string& w : warnings) std::cerr << "pmbuild: warning: " << input << ": " << w << "\n";
   const std::string poses = result->poses.empty()
                                 ? std::string("static meshes, bind pose only")
                                 : std::to_string(result->poses.size()) + " poses (" +
