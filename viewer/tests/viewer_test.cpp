@@ -7,8 +7,13 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <thread>
+
+#include <stb_image.h>
 
 #include "app.h"
+#include "overlays.h"
+#include "pm/materials.h"
 #include "eval/posing.h"
 #include "pm/gltf_import.h"
 #include "pm/poses.h"
@@ -76,7 +81,7 @@ std::vector<uint8_t> render(ViewModel& m, const Camera& c, Shading s) {
   o.shading = s;
   o.color = glm::vec4(1);
   o.background = glm::vec4(0, 0, 0, 1);
-  r.draw(m, c, o, kW, kH);
+  r.draw(c, o, kW, kH);
   return r.read_pixels(kW, kH);
 }
 
@@ -262,7 +267,7 @@ TEST(Viewer, LiveGpuIndexBufferMatchesReconstruction) {
       case 1: d.lod->coarsen(rng() % 300); break;
       default: d.lod->set_level(rng() % (pm.vsplit_count() + 1)); break;
     }
-    r.sync(*m);
+    r.sync();
     if (step % 6) continue;
     std::vector<uint32_t> gpu = r.read_indices(0);
     pm::LevelMesh ref = pm::level_mesh(pm, d.lod->level());
@@ -330,11 +335,424 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   EXPECT_TRUE(std::filesystem::file_size(png) > 1000);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Materials: golden images (filament's practice). Each test renders a model headless with its
+// glTF materials and compares the frame with a committed reference (tests/data/golden); set
+// PMVIEW_UPDATE_GOLDEN=1 to rewrite the references after a deliberate change (and look at them).
+// Tolerance: at most 1% of the pixels may differ by more than 16 levels in a channel.
+
+const std::string kAssimp = "/usr/share/assimp/models/glTF2/";
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+
+std::vector<uint8_t> render_material(ViewModel& m, const Camera& c) {
+  Renderer& r = gl().r;
+  r.upload(m);
+  DrawOptions o;  // kMaterial, the default
+  r.draw(c, o, kW, kH);
+  return r.read_pixels(kW, kH);
+}
+
+void expect_golden(const std::string& name, const std::vector<uint8_t>& px) {
+  const std::string ref = std::string(PM_SOURCE_DIR) + "/tests/data/golden/" + name + ".png";
+  const std::string out = tmp(name + ".png");
+  ASSERT_TRUE(write_png(out, kW, kH, px));
+  if (std::getenv("PMVIEW_UPDATE_GOLDEN")) {
+    std::filesystem::create_directories(std::filesystem::path(ref).parent_path());
+    ASSERT_TRUE(write_png(ref, kW, kH, px));
+  }
+  int w = 0, h = 0, n = 0;
+  stbi_uc* data = stbi_load(ref.c_str(), &w, &h, &n, 4);
+  ASSERT_NE(data, nullptr) << "no reference " << ref << " (PMVIEW_UPDATE_GOLDEN=1 writes it)";
+  std::vector<uint8_t> want(data, data + std::size_t(w) * std::size_t(h) * 4);
+  stbi_image_free(data);
+  ASSERT_EQ(w, kW);
+  ASSERT_EQ(h, kH);
+  double d = differing(px, want, 16);
+  std::printf("%s: %.3f%% pixels differ from %s (this frame: %s)\n", name.c_str(), 100 * d, ref.c_str(), out.c_str());
+  EXPECT_LE(d, 0.01);
+}
+
+// Fraction of pixels whose colour is near `rgb` (within tol per channel).
+double colour_share(const std::vector<uint8_t>& px, glm::ivec3 rgb, int tol) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < px.size(); i += 4)
+    n += std::abs(px[i] - rgb.r) <= tol && std::abs(px[i + 1] - rgb.g) <= tol && std::abs(px[i + 2] - rgb.b) <= tol;
+  return double(n) / double(px.size() / 4);
+}
+
+const std::string& fox_container() {
+  static std::string path = [] {
+    std::string out = tmp("fox_pm.glb");
+    std::string cmd = std::string(PMBUILD) + " -i " + PM_TEST_MODELS + "/Fox.glb -o " + out + " > /dev/null";
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("pmbuild failed: " + cmd);
+    return out;
+  }();
+  return path;
+}
+
+TEST(Materials, SceneMaterialsReadFactorsTexturesAndTransforms) {
+  auto cc = pm::load_scene(kAssimp + "ClearCoat-glTF/ClearCoatTest.gltf");
+  ASSERT_TRUE(cc) << cc.error().message;
+  pm::SceneMaterials m = pm::scene_materials(*cc);
+  ASSERT_EQ(m.materials.size(), 19u);
+  ASSERT_EQ(m.images.size(), 6u);
+  int jpeg = 0, normal_maps = 0;
+  for (const pm::EncodedImage& im : m.images) {
+    int w = 0, h = 0, n = 0;
+    EXPECT_TRUE(stbi_info_from_memory(im.bytes.data(), int(im.bytes.size()), &w, &h, &n)) << im.name;  // external PNG and JPEG
+    jpeg += im.bytes.size() > 2 && im.bytes[0] == 0xff && im.bytes[1] == 0xd8;  // JPEG's SOI marker
+  }
+  for (const pm::Material& x : m.materials) normal_maps += x.normal_texture.present();
+  EXPECT_EQ(jpeg, 1);
+  EXPECT_GE(normal_maps, 4);
+  EXPECT_TRUE(m.materials[8].metallic_roughness_texture.present());  // RoughVariations_Coating
+
+  auto fox = pm::load_container(fox_container());
+  ASSERT_TRUE(fox) << fox.error().message;
+  pm::SceneMaterials f = pm::scene_materials(fox->scene);  // the container keeps the material and its image
+  ASSERT_EQ(f.materials.size(), 1u);
+  EXPECT_TRUE(f.materials[0].base_color_texture.present());
+  EXPECT_TRUE(f.materials[0].double_sided);
+  EXPECT_NEAR(f.materials[0].roughness, 0.8586f, 1e-3f);
+  EXPECT_GT(f.images.at(0).bytes.size(), 1000u);  // embedded in the binary chunk
+
+  auto tt = pm::load_scene(kAssimp + "textureTransform/TextureTransformTest.gltf");
+  ASSERT_TRUE(tt) << tt.error().message;
+  int transformed = 0;
+  for (const pm::Material& x : pm::scene_materials(*tt).materials) transformed += x.base_color_texture.transform != glm::mat3(1.0f);
+  EXPECT_GE(transformed, 6);
+}
+
+TEST(Materials, FoxTextureGolden) {
+  auto m = load(fox_container());
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  full.geomorph = false;
+  m->update_lod(full, 1.0f, 0.0f);
+  pose_mid_clip(*m);
+  auto px = render_material(*m, camera_for(*m, 2.8f));
+  // The texture's orange fur and white chest, not the flat grey of no material.
+  int orange = 0;
+  for (std::size_t i = 0; i < px.size(); i += 4) orange += px[i] > 150 && px[i] > px[i + 1] + 40 && px[i + 1] > px[i + 2] + 20;
+  EXPECT_GT(orange, kW * kH / 100);
+  expect_golden("fox_material", px);
+}
+
+TEST(Materials, ClearCoatMultiMaterialGolden) {
+  // 19 materials: factors, external PNG and JPEG textures, normal and metallic-roughness maps.
+  auto m = load(kAssimp + "ClearCoat-glTF/ClearCoatTest.gltf");
+  Camera c = camera_for(*m, 2.2f);
+  c.yaw = 0.0f;
+  c.pitch = 0.0f;
+  auto px = render_material(*m, c);
+  EXPECT_GT(colour_share(px, {0x1e, 0x1e, 0x24}, 3), 0.1);  // background shows around the panel
+  expect_golden("clearcoat_materials", px);
+}
+
+TEST(Materials, TextureTransformGolden) {
+  // KHR_texture_transform's test: every tile shows its check mark (or arrow) when offset,
+  // rotation and scale are applied, a red cross when not.
+  auto m = load(kAssimp + "textureTransform/TextureTransformTest.gltf");
+  Camera c = camera_for(*m, 2.0f);
+  c.yaw = 0.0f;
+  c.pitch = 0.0f;
+  auto px = render_material(*m, c);
+  expect_golden("texture_transform", px);
+}
+
+// BoxTextured (external PNG) with its material edited: alphaMode MASK and BLEND, doubleSided.
+std::string box_variant(const std::string& name, const std::string& material_extra, const std::string& pbr_extra) {
+  const std::string src = kAssimp + "BoxTextured-glTF/";
+  const std::string dir = tmp("box_" + name);
+  std::filesystem::create_directories(dir);
+  for (const char* f : {"BoxTextured0.bin", "CesiumLogoFlat.png"})
+    std::filesystem::copy_file(src + f, dir + "/" + f, std::filesystem::copy_options::overwrite_existing);
+  std::string text = slurp(src + "BoxTextured.gltf");
+  auto replace = [&](const std::string& from, const std::string& to) {
+    std::size_t at = text.find(from);
+    if (at == std::string::npos) throw std::runtime_error("BoxTextured.gltf changed: no " + from);
+    text.replace(at, from.size(), to);
+  };
+  replace("\"name\": \"Texture\"", "\"name\": \"Texture\"" + material_extra);
+  replace("\"metallicFactor\": 0.0", "\"metallicFactor\": 0.0" + pbr_extra);
+  std::ofstream(dir + "/box.gltf") << text;
+  return dir + "/box.gltf";
+}
+
+TEST(Materials, AlphaModesAndDoubleSided) {
+  const glm::ivec3 bg(0x1e, 0x1e, 0x24);
+  auto frame = [&](const std::string& path, float radii) {
+    auto m = load(path);
+    Camera c = camera_for(*m, radii);
+    return render_material(*m, c);
+  };
+  auto opaque = frame(box_variant("opaque", "", ""), 2.5f);
+  const double box = 1.0 - colour_share(opaque, bg, 2);
+  ASSERT_GT(box, 0.1);
+  // MASK with alpha 0.4 under a cutoff of 0.5: every fragment is discarded.
+  auto mask = frame(box_variant("mask", ", \"alphaMode\": \"MASK\"", ", \"baseColorFactor\": [1, 1, 1, 0.4]"), 2.5f);
+  EXPECT_GT(colour_share(mask, bg, 2), 0.999);
+  // The same alpha under a cutoff of 0.3 keeps them.
+  auto kept = frame(box_variant("mask_kept", ", \"alphaMode\": \"MASK\", \"alphaCutoff\": 0.3", ", \"baseColorFactor\": [1, 1, 1, 0.4]"), 2.5f);
+  EXPECT_LT(differing(kept, opaque), 0.01);
+  // BLEND: the box covers as much, in colours between the background and the opaque box.
+  auto blend = frame(box_variant("blend", ", \"alphaMode\": \"BLEND\"", ", \"baseColorFactor\": [1, 1, 1, 0.4]"), 2.5f);
+  double sum_o = 0, sum_b = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < opaque.size(); i += 4) {
+    bool on = std::abs(opaque[i] - bg.r) > 2 || std::abs(opaque[i + 1] - bg.g) > 2 || std::abs(opaque[i + 2] - bg.b) > 2;
+    if (!on) continue;
+    ++n;
+    sum_o += opaque[i] + opaque[i + 1] + opaque[i + 2];
+    sum_b += blend[i] + blend[i + 1] + blend[i + 2];
+  }
+  const double bg_sum = bg.r + bg.g + bg.b, mean_o = sum_o / double(n), mean_b = sum_b / double(n);
+  EXPECT_GT(mean_b, bg_sum + 0.2 * (mean_o - bg_sum));
+  EXPECT_LT(mean_b, bg_sum + 0.8 * (mean_o - bg_sum));
+  // From inside the box only back faces face the camera: culled unless doubleSided.
+  auto inside = frame(box_variant("single", "", ""), 0.05f);
+  auto inside2 = frame(box_variant("double", ", \"doubleSided\": true", ""), 0.05f);
+  EXPECT_GT(colour_share(inside, bg, 2), 0.999);
+  EXPECT_LT(colour_share(inside2, bg, 2), 0.01);
+}
+
+TEST(Materials, DebugColouringsStay) {
+  auto m = load(fox_container());
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  m->update_lod(full, 1.0f, 0.0f);
+  Camera c = camera_for(*m, 2.0f);
+  auto material = render_material(*m, c);
+  for (Shading s : {Shading::kShaded, Shading::kFacets, Shading::kFaceLevel, Shading::kHeat}) {
+    auto px = render(*m, c, s);
+    EXPECT_LT(colour_share(px, {0, 0, 0}, 0), 0.975) << int(s);  // the model covers the frame's centre
+    EXPECT_GT(differing(px, material), 0.02) << int(s);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Crowds and overlays.
+
+TEST(Crowd, InstancesShareVertexBuffersAndKeepTheirOwnLevels) {
+  auto first = load(hand_container());
+  Crowd crowd = make_crowd(std::move(first), 9);
+  ASSERT_EQ(crowd.models.size(), 9u);
+  const float r = crowd.models[0]->radius();
+  // A 3 x 3 grid 2.5 radii apart, centred on the model.
+  EXPECT_NEAR(glm::length(crowd.models[1]->offset() - crowd.models[0]->offset()), 2.5f * r, 1e-4f * r);
+  EXPECT_NEAR(glm::length(crowd.models[4]->offset()), 0.0f, 1e-5f);
+  for (auto& m : crowd.models) EXPECT_EQ(m->domains()[0].morph, nullptr);
+  EXPECT_EQ(crowd.models[0]->shared_container(), crowd.models[8]->shared_container());
+  Renderer& rr = gl().r;
+  rr.upload(crowd.list());
+  EXPECT_GT(rr.shared_bytes(), 0u);
+  // Each instance holds its index buffer and face values only.
+  const DomainView& d = crowd.models[0]->domains()[0];
+  EXPECT_EQ(rr.instance_bytes(0), d.pm->face_count() * 3 * 4 + d.pm->face_count() * 4);
+  // The camera close to one corner: near instances refine further than far ones.
+  Camera cam;
+  cam.target = crowd.models[0]->center() + crowd.models[0]->offset();
+  cam.distance = 2.0f * r;
+  LodSettings lod;
+  lod.geomorph = false;
+  lod.select.viewport_height = kH;
+  crowd.set_pose(0, 0.3f);
+  crowd.update_lod(lod, cam, 0.0f);
+  EXPECT_GT(crowd.models[0]->triangles(), crowd.models[8]->triangles());
+  rr.sync();
+  EXPECT_EQ(rr.read_indices(0), crowd.models[0]->domains()[0].lod->indices());
+  // Time offsets differ, so the instances are not posed alike.
+  EXPECT_NE(crowd.models[1]->palette(0)[3], crowd.models[2]->palette(0)[3]);
+}
+
+TEST(Crowd, HeadlessCrowdCapture) {
+  std::string csv = tmp("crowd.csv");
+  std::string cmd = std::string(PMVIEW) + " --headless " + hand_container() + " --instances 16 --frames 3 --distance 1.5 --size 320x240 --capture " + csv +
+                    " > " + tmp("crowd.txt");
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  int rows = 0;
+  auto full = load(hand_container());
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
+    ASSERT_EQ(v.size(), 9u);
+    const pm::ProgressiveMesh& pm = *full->domains()[0].pm;
+    EXPECT_GE(v[4], 16.0 * double(pm.base_face_count()));  // the total over the crowd
+    EXPECT_LT(v[4], 16.0 * 0.5 * double(pm.face_count()));  // seen from 1.5 crowd radii, all are coarse
+    EXPECT_GT(v[8], 0.0);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 3);
+  std::ifstream txt(tmp("crowd.txt"));
+  std::string all((std::istreambuf_iterator<char>(txt)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("16 instances; per instance"), std::string::npos) << all;
+}
+
+TEST(Overlays, DifferenceAndSkeleton) {
+  std::vector<uint8_t> a(4 * 4, 10), b = a;
+  b[4] = 200;  // pixel 1 differs
+  double f = difference_overlay(a, &b);
+  EXPECT_DOUBLE_EQ(f, 0.25);
+  EXPECT_EQ(b[4 + 3], 200);
+  EXPECT_EQ(b[3], 0);
+  auto m = load(std::string(PM_SOURCE_DIR) + "/assets/hand.glb");
+  auto lines = skeleton_lines(*m);
+  EXPECT_EQ(lines.size(), 2u * 16u);  // 17 joints, 16 bones
+  // The heat map starts on a joint that moves some of the skin, by name in the panel.
+  const int j = heaviest_joint(*m);
+  double w = 0;
+  for (std::size_t v = 0; v < m->scene().primitives[0].joints.size(); ++v)
+    for (int k = 0; k < 4; ++k)
+      if (m->scene().primitives[0].joints[v][std::size_t(k)] == j) w += m->scene().primitives[0].weights[v][std::size_t(k)];
+  EXPECT_GT(w, 0.05 * double(m->scene().primitives[0].positions.size()));
+  for (const glm::vec3& p : lines) EXPECT_LE(glm::length(p - m->center()), 1.5f * m->radius());
+}
+
+TEST(Viewer, FirstFrameStartsAtItsLevel) {
+  // The first update jumps to the level asked for instead of geomorphing up from the base mesh.
+  auto m = load(hand_container(), 0.3f);
+  LodSettings lod;
+  lod.mode = LodMode::kFull;
+  m->update_lod(lod, 1.0f, 1.0f / 30);
+  EXPECT_EQ(m->triangles(), m->full_triangles());
+  EXPECT_FALSE(m->domains()[0].morph->blending());
+}
+
+TEST(Viewer, MsftLodChainMeshesAreNotDrawnOnTop) {
+  std::string out = tmp("hand_lods.glb");
+  ASSERT_EQ(std::system((std::string(PMBUILD) + " -i " + PM_SOURCE_DIR + "/assets/hand.glb --lods 0.5,0.25 -o " + out + " > /dev/null").c_str()), 0);
+  auto m = load(out);
+  ASSERT_EQ(m->domains().size(), 1u);
+  EXPECT_TRUE(m->plain_primitives().empty());  // the chain's meshes hang from nodes outside the scene
+  EXPECT_EQ(m->full_triangles(), m->domains()[0].pm->face_count());
+}
+
+TEST(Viewer, ChainModeRoundsUpToTheChainsLevels) {
+  auto m = load(hand_container());
+  const pm::SplitOrder& order = m->order();
+  LodSettings lod;
+  lod.geomorph = false;
+  lod.select.viewport_height = kH;
+  lod.chain = {0.5f, 0.25f, 0.1f};
+  for (float radii : {2.0f, 6.0f, 20.0f, 80.0f}) {
+    const std::size_t level = pm::select_level(order, radii * m->radius(), lod.select);
+    lod.mode = LodMode::kLevel;
+    lod.value = level;
+    m->update_lod(lod, radii * m->radius(), 0);
+    const std::size_t tris = m->triangles();
+    lod.mode = LodMode::kChain;
+    m->update_lod(lod, radii * m->radius(), 0);
+    const std::size_t chain = m->level();
+    EXPECT_GE(chain, level);
+    EXPECT_GE(m->triangles(), tris);
+    bool on_chain = chain == order.max_level();
+    for (float f : lod.chain) on_chain |= chain == order.level_with_fraction(f);  // the writer's --lods levels
+    EXPECT_TRUE(on_chain) << chain;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The window, as a person uses it: pmview on an X server of the test's own (Xvfb picks a free
+// display and reports it through -displayfd; killed after), driven by keys with xdotool. The
+// window's own screenshot (P) of a fixed level must match the headless render of that level.
+
+
+std::vector<uint8_t> read_png(const std::string& path, int* w, int* h) {
+  int n = 0;
+  stbi_uc* data = stbi_load(path.c_str(), w, h, &n, 4);
+  if (!data) return {};
+  std::vector<uint8_t> px(data, data + std::size_t(*w) * std::size_t(*h) * 4);
+  stbi_image_free(data);
+  return px;
+}
+
+TEST(Window, KeysDriveTheLevelAndTheWindowShotMatchesHeadless) {
+  const std::string dir = tmp("window");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(std::system(("Xvfb -displayfd 3 -screen 0 800x600x24 -nolisten tcp 3>" + dir + "/display 2>" + dir +
+                         "/xvfb.log & echo $! > " + dir + "/xvfb.pid").c_str()), 0);
+  std::string display;
+  for (int i = 0; i < 100 && display.empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    display = slurp(dir + "/display");
+    while (!display.empty() && display.back() == '\n') display.pop_back();
+  }
+  struct Kill {  // the X server (and with it the window) goes whatever happens below
+    std::string pid_file;
+    ~Kill() { std::system(("kill $(cat " + pid_file + ") 2>/dev/null").c_str()); }
+  } kill_xvfb{dir + "/xvfb.pid"};
+  ASSERT_FALSE(display.empty()) << "Xvfb did not start (scripts/setup.sh installs it): " << slurp(dir + "/xvfb.log");
+  const std::string env = "DISPLAY=:" + display + " ";
+  ASSERT_EQ(std::system(("cd " + dir + " && " + env + PMVIEW + " --size 640x480 --clip none --geomorph 0 " + hand_container() +
+                         " > out.txt 2>&1 & echo $! > " + dir + "/pmview.pid").c_str()), 0);
+  Kill kill_pmview{dir + "/pmview.pid"};
+  std::string wid = dir + "/wid";
+  ASSERT_EQ(std::system(("timeout 60 env " + env + "xdotool search --sync --onlyvisible --name pmview > " + wid).c_str()), 0)
+      << slurp(dir + "/out.txt");
+  std::string w = slurp(wid);
+  w = w.substr(0, w.find('\n'));
+  auto keys = [&](const std::string& k) {
+    ASSERT_EQ(std::system(("env " + env + "xdotool key --window " + w + " --delay 150 " + k).c_str()), 0) << k;
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  };
+  keys("Tab h p");  // Tab moves no focus into a field: h hides the panel; a shot at the auto level
+  keys("l comma comma comma period n p");  // fixed level, 3 collapses, 1 split, no highlight
+  // Esc closes the window (xdotool may then fail on the window gone: its status is not the test's).
+  std::system(("env " + env + "xdotool key --window " + w + " Escape 2>/dev/null").c_str());
+  for (int i = 0; i < 100 && std::system(("kill -0 $(cat " + dir + "/pmview.pid) 2>/dev/null").c_str()) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const std::string out = slurp(dir + "/out.txt");
+  std::printf("%s", out.c_str());
+  std::size_t auto_level = 0, level = 0, levels = 0;
+  int sw = 0, sh = 0;
+  ASSERT_EQ(std::sscanf(out.c_str(), "pmview: wrote pmview-001.png (%dx%d, level %zu of %zu", &sw, &sh, &auto_level, &levels), 4) << out;
+  std::size_t second = out.find("pmview: wrote pmview-002.png");
+  ASSERT_NE(second, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + second, "pmview: wrote pmview-002.png (%dx%d, level %zu", &sw, &sh, &level), 3);
+  EXPECT_EQ(sw, 640);  // the panel hidden: the 3D view is the whole window
+  EXPECT_EQ(sh, 480);
+  ASSERT_GE(auto_level, 3u);
+  EXPECT_LT(auto_level, levels);
+  EXPECT_EQ(level, auto_level - 2) << "L keeps the level; , , , . moves it by -2";
+  EXPECT_FALSE(std::filesystem::exists(dir + "/imgui.ini")) << "nothing written to the working folder but the shots";
+  // The same frame headless.
+  const std::string ref = dir + "/headless.png";
+  ASSERT_EQ(std::system((std::string(PMVIEW) + " --headless --size 640x480 --clip none --frames 1 --lod level:" + std::to_string(level) +
+                         " --screenshot " + ref + " " + hand_container() + " > /dev/null").c_str()), 0);
+  int aw = 0, ah = 0, bw = 0, bh = 0;
+  auto a = read_png(dir + "/pmview-002.png", &aw, &ah), b = read_png(ref, &bw, &bh);
+  ASSERT_EQ(aw, bw);
+  ASSERT_EQ(ah, bh);
+  ASSERT_FALSE(a.empty());
+  EXPECT_LT(colour_share(a, {0x1e, 0x1e, 0x24}, 3), 0.97) << "the model is in view";
+  double d = differing(a, b, 8);
+  std::printf("window vs headless at level %zu: %.4f%% pixels differ\n", level, 100 * d);
+  EXPECT_LE(d, 0.002);
+  // The auto-level shot differs from the fixed one only by those few collapses: a small change.
+  auto first = read_png(dir + "/pmview-001.png", &aw, &ah);
+  EXPECT_LT(differing(first, a, 8), 0.05);
+}
+
 TEST(Viewer, BadOptionsFail) {
   std::string out = std::string(PMVIEW) + " --headless --bogus x.glb > /dev/null 2>&1";
   EXPECT_NE(std::system(out.c_str()), 0);
   out = std::string(PMVIEW) + " --headless --lod level:x " + hand_container() + " > /dev/null 2>&1";
   EXPECT_NE(std::system(out.c_str()), 0);
+  for (const char* bad : {"--instances 0", "--lod chain:", "--lod chain:0.5,2", "--shading glossy"}) {
+    out = std::string(PMVIEW) + " --headless " + bad + " " + hand_container() + " > /dev/null 2>&1";
+    EXPECT_NE(std::system(out.c_str()), 0) << bad;
+  }
 }
 
 // A model of many domains (assets/robot.glb): "level" is the model's level (one split order
