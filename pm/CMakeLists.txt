@@ -26,6 +26,7 @@ add_library(pm
   src/build.cpp
   src/world_scale.cpp
   src/domain.cpp
+  src/wedge_attributes.cpp
   src/quadric.cpp
   src/collapse.cpp
   src/stream.cpp

@@ -34,7 +34,7 @@ glm::mat4 Camera::proj(float aspect, float radius) const {
 
 namespace {
 
-enum TextureUnit { kPalette = 0, kFaceValues = 1, kMaterialTextures = 2 };
+enum TextureUnit { kPalette = 0, kFaceValues = 1, kMaterialTextures = 2 /* .. 6 */, kMorph = 7 };
 const char* const kTextureUniforms[5] = {"u_base_color_tex", "u_metal_rough_tex", "u_normal_tex", "u_occlusion_tex", "u_emissive_tex"};
 
 unsigned compile(GLenum type, const std::vector<const char*>& src, std::string* error) {
@@ -102,6 +102,11 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   u_face_begin_ = glGetUniformLocation(program_, "u_face_begin");
   u_light_dir_ = glGetUniformLocation(program_, "u_light_dir");
   u_up_ = glGetUniformLocation(program_, "u_up");
+  u_morph_ = glGetUniformLocation(program_, "u_morph");
+  u_morph_count_ = glGetUniformLocation(program_, "u_morph_count");
+  u_morph_stride_ = glGetUniformLocation(program_, "u_morph_stride");
+  u_morph_target_ = glGetUniformLocation(program_, "u_morph_target");
+  u_morph_weight_ = glGetUniformLocation(program_, "u_morph_weight");
   glUseProgram(program_);
   for (int t = 0; t < 5; ++t) glUniform1i(glGetUniformLocation(program_, kTextureUniforms[t]), kMaterialTextures + t);
   glUseProgram(0);
@@ -120,8 +125,28 @@ bool Renderer::init(const GlContext& context, std::string* error) {
 
 int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
                             const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                            const std::vector<glm::vec2>& uvs) {
+                            const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes) {
   Vertices v;
+  // Morph POSITION deltas, target by target (a target the mesh lacks is zeros), as RGBA32F (GL 3.3
+  // texture buffers have no RGB32F).
+  std::vector<glm::vec4> deltas;
+  for (const pm::VertexAttribute& a : attributes) {
+    if (a.target < 0 || a.name != "POSITION" || a.components != 3 || a.values.size() != 3 * positions.size()) continue;
+    v.targets = std::max(v.targets, std::size_t(a.target) + 1);
+    deltas.resize(v.targets * positions.size(), glm::vec4(0.0f));
+    for (std::size_t i = 0; i < positions.size(); ++i)
+      deltas[std::size_t(a.target) * positions.size() + i] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
+  }
+  v.vertex_count = positions.size();
+  if (!deltas.empty()) {
+    glGenBuffers(1, &v.morph_buffer);
+    glBindBuffer(GL_TEXTURE_BUFFER, v.morph_buffer);
+    glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(deltas.size() * sizeof(glm::vec4)), deltas.data(), GL_STATIC_DRAW);
+    glGenTextures(1, &v.morph_texture);
+    glBindTexture(GL_TEXTURE_BUFFER, v.morph_texture);
+    glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, v.morph_buffer);
+    v.bytes += deltas.size() * sizeof(glm::vec4);
+  }
   auto array = [&](unsigned& buffer, const void* data, std::size_t bytes) {
     glGenBuffers(1, &buffer);
     glBindBuffer(GL_ARRAY_BUFFER, buffer);
@@ -197,9 +222,10 @@ void Renderer::free_all() {
         glDeleteVertexArrays(1, &m.vao);
       }
   for (Vertices& v : vertices_) {
-    unsigned b[] = {v.positions, v.normals, v.joints, v.weights, v.uvs};
+    unsigned b[] = {v.positions, v.normals, v.joints, v.weights, v.uvs, v.morph_buffer};
     for (unsigned x : b)
       if (x) glDeleteBuffers(1, &x);
+    if (v.morph_texture) glDeleteTextures(1, &v.morph_texture);
   }
   if (!textures_.empty()) glDeleteTextures(GLsizei(textures_.size()), textures_.data());
   instances_.clear();
@@ -258,10 +284,11 @@ void Renderer::upload(const std::vector<ViewModel*>& models) {
       int v = -1;
       if (d.morph) {
         const pm::Geomorph& g = *d.morph;
-        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs);
+        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs, d.pm->attributes);
         d.morph->clear_dirty();
       } else {
-        if (shared[k] < 0) shared[k] = make_vertices(d.pm->positions, d.pm->normals, d.pm->joints, d.pm->weights, d.pm->uvs);
+        if (shared[k] < 0)
+          shared[k] = make_vertices(d.pm->positions, d.pm->normals, d.pm->joints, d.pm->weights, d.pm->uvs, d.pm->attributes);
         v = shared[k];
       }
       in.domains.push_back(make_mesh(v, d.lod->indices(), d.face_level));
@@ -269,7 +296,7 @@ void Renderer::upload(const std::vector<ViewModel*>& models) {
     }
     for (std::size_t k = 0; k < model->plain_primitives().size(); ++k) {
       const pm::Primitive& p = model->scene().primitives[std::size_t(model->plain_primitives()[k])];
-      if (shared_plain[k] < 0) shared_plain[k] = make_vertices(p.positions, p.normals, p.joints, p.weights, p.uvs);
+      if (shared_plain[k] < 0) shared_plain[k] = make_vertices(p.positions, p.normals, p.joints, p.weights, p.uvs, p.attributes);
       in.plain.push_back(make_mesh(shared_plain[k], p.indices, {}));
     }
     instances_.push_back(std::move(in));
@@ -333,6 +360,25 @@ void Renderer::sync() {
 void Renderer::set_face_values(std::size_t domain, const std::vector<float>& values) {
   glBindBuffer(GL_TEXTURE_BUFFER, instances_.at(0).domains.at(domain).face_buffer);
   glBufferSubData(GL_TEXTURE_BUFFER, 0, GLsizeiptr(values.size() * 4), values.data());
+}
+
+// The (up to 8) targets of `v` with a non-zero weight, on texture unit kMorph.
+void Renderer::set_morph(const Vertices& v, const std::vector<float>& weights) {
+  int targets[8], count = 0;
+  float w[8];
+  for (std::size_t k = 0; k < weights.size() && k < v.targets && count < 8; ++k)
+    if (weights[k] != 0.0f) {
+      targets[count] = int(k);
+      w[count++] = weights[k];
+    }
+  glUniform1i(u_morph_count_, count);
+  if (count == 0) return;
+  glUniform1i(u_morph_stride_, int(v.vertex_count));
+  glUniform1iv(u_morph_target_, count, targets);
+  glUniform1fv(u_morph_weight_, count, w);
+  glActiveTexture(GL_TEXTURE0 + kMorph);
+  glBindTexture(GL_TEXTURE_BUFFER, v.morph_texture);
+  glActiveTexture(GL_TEXTURE0);
 }
 
 void Renderer::set_palette(const std::vector<glm::mat4>& joints) {
@@ -417,6 +463,7 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
   const glm::mat4 view = camera.view();
   glUniform1i(u_palette_, kPalette);
   glUniform1i(u_face_value_, kFaceValues);
+  glUniform1i(u_morph_, kMorph);
   glUniform1i(u_heat_, o.heat_joint);
   const bool material_mode = o.shading == Shading::kMaterial;
   // Opaque and masked primitives first, then blended ones without depth writes.
@@ -475,6 +522,7 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
       glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(mm));
       glUniform1i(u_face_begin_, int(it.first_face));
       bind_material(it.prim->material, material_mode);
+      set_morph(vertices_[std::size_t(it.mesh->vertices)], it.model->morph_weights(it.prim->node));
       glActiveTexture(GL_TEXTURE0 + kFaceValues);
       glBindTexture(GL_TEXTURE_BUFFER, it.mesh->face_texture);
       glActiveTexture(GL_TEXTURE0 + kPalette);
@@ -528,6 +576,7 @@ void Renderer::draw_lines(const Camera& camera, const std::vector<glm::vec3>& po
   set_camera(camera, vp, glm::length(model.center() - camera.target) + model.radius());
   glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(glm::mat4(1)));
   glUniform1i(u_skinned_, 0);
+  glUniform1i(u_morph_count_, 0);
   glUniform1i(u_mode_, 5);
   glUniform4fv(u_color_, 1, glm::value_ptr(color));
   glBindVertexArray(line_vao_);

@@ -86,7 +86,8 @@ class Renderer {
  private:
   struct Vertices {  // one domain's (or plain primitive's) vertex attributes
     unsigned positions = 0, normals = 0, joints = 0, weights = 0, uvs = 0;
-    std::size_t bytes = 0;
+    unsigned morph_buffer = 0, morph_texture = 0;  // POSITION deltas, target after target
+    std::size_t bytes = 0, vertex_count = 0, targets = 0;
   };
   struct Mesh {
     unsigned vao = 0, indices = 0, face_buffer = 0, face_texture = 0;
@@ -103,7 +104,8 @@ class Renderer {
   };
   int make_vertices(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
                     const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                    const std::vector<glm::vec2>& uvs);
+                    const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes);
+  void set_morph(const Vertices& v, const std::vector<float>& weights);
   Mesh make_mesh(int vertices, const std::vector<uint32_t>& indices, const std::vector<float>& face_values);
   void free_all();
   void upload_materials(const pm::Scene& scene);
@@ -114,7 +116,8 @@ class Renderer {
   void set_camera(const Camera& camera, glm::ivec4 viewport, float radius);
   unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0, line_vao_ = 0, line_buffer_ = 0;
   int u_palette_ = -1, u_skinned_ = -1, u_model_ = -1, u_view_ = -1, u_proj_ = -1, u_heat_ = -1, u_mode_ = -1, u_color_ = -1,
-      u_face_value_ = -1, u_face_begin_ = -1, u_light_dir_ = -1, u_up_ = -1;
+      u_face_value_ = -1, u_face_begin_ = -1, u_light_dir_ = -1, u_up_ = -1, u_morph_ = -1, u_morph_count_ = -1,
+      u_morph_stride_ = -1, u_morph_target_ = -1, u_morph_weight_ = -1;
   std::vector<Vertices> vertices_;
   std::vector<Instance> instances_;
   std::vector<GpuMaterial> materials_;

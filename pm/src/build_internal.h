@@ -9,6 +9,7 @@
 #include "pm/build.h"
 #include "pm/poses.h"
 #include "pm/scene.h"
+#include "wedge_attributes.h"
 
 namespace pm::detail {
 
@@ -33,6 +34,7 @@ struct DomainWedge {
   uint16_t primitive = 0;  // index into Domain::primitives
   glm::vec3 normal{0.0f};
   glm::vec2 uv{0.0f};
+  std::vector<float> attrs;  // Domain::attributes layout
 };
 
 // The primitives sharing one skin, welded into one connectivity domain.
@@ -42,6 +44,7 @@ struct Domain {
   bool has_normals = false, has_uvs = false;
   int influence_sets = 0;                 // output JOINTS_n sets (0 static)
   int influence_limit = 0;                // 4 * influence_sets
+  AttributeLayout attributes;             // everything else the wedges carry
   // Welded vertices.
   std::vector<glm::dvec3> positions;
   std::vector<JointSet> joints;           // pruned to influence_limit, sorted by weight
@@ -76,6 +79,7 @@ struct FullWedge {
   JointSet joints{};
   WeightSet weights{};
   uint16_t primitive = 0;
+  std::vector<float> attrs;  // Domain::attributes layout
 };
 
 struct Simplified {
@@ -91,7 +95,10 @@ struct Simplified {
 // Skinning matrices per pose for the domain's skin, as affine 3x4 (bind = identity).
 using PoseJoints = std::vector<std::vector<Affine>>;
 
-Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options);
+// `morph`: each vertex's morph displacement in each pose (vertex * poses + pose, bind space, added
+// before skinning), empty for none.
+Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options,
+                    const std::vector<glm::dvec3>& morph = {});
 
 // Node world matrices of the poses that can stretch a domain: the rest pose and the training
 // frames among `poses`.

@@ -399,6 +399,9 @@ class Importer {
         fail(label + ": skin " + std::to_string(src.skin) + " does not exist");
       node.mesh = src.mesh;
       node.skin = src.skin;
+      const std::vector<double>& weights = !src.weights.empty() || src.mesh < 0 ? src.weights : m_.meshes[size_t(src.mesh)].weights;
+      check_finite(weights, label + " weights");
+      node.weights.assign(weights.begin(), weights.end());
       if (!src.matrix.empty()) {
         if (src.matrix.size() != 16) fail(label + ": matrix has " + std::to_string(src.matrix.size()) + " values");
         check_finite(src.matrix, label + " matrix");
@@ -703,9 +706,9 @@ class Importer {
         (void)sum;  // a zero sum is filled in by fill_zero_weights once the whole mesh is read
       }
     }
+    import_attributes(prim, src, label, carried);
     for (const auto& [name, accessor] : src.attributes)
       if (!carried.count(name)) prim.dropped.push_back(name);
-    if (!src.targets.empty()) prim.dropped.push_back("morph targets");
 
     std::vector<uint32_t> corners;
     if (src.indices >= 0) {
@@ -722,6 +725,74 @@ class Importer {
     }
     prim.indices = triangulate(corners, mode, label);
     scene.primitives.push_back(std::move(prim));
+  }
+
+  // TANGENT, COLOR_n, TEXCOORD_n (n >= 1), _NAME and every morph target's deltas: read as floats
+  // (normalised integers as their values), each recorded with how it was stored.
+  void import_attributes(Primitive& prim, const tinygltf::Primitive& src, const std::string& label,
+                         std::set<std::string>& carried) {
+    const std::size_t n = prim.positions.size();
+    const std::initializer_list<Format> unit = {kFloat, kByteN, kUByteN, kShortN, kUShortN};
+    auto add = [&](const std::string& name, int target, int accessor, AttributeKind kind) {
+      const std::string what = label + (target >= 0 ? " target " + std::to_string(target) + " " : " ") + name;
+      if (accessor < 0 || size_t(accessor) >= m_.accessors.size())
+        fail(what + ": accessor " + std::to_string(accessor) + " does not exist");
+      const tinygltf::Accessor& a = m_.accessors[size_t(accessor)];
+      int type = a.type;
+      std::vector<float> values;
+      if (kind == AttributeKind::kTangent) {
+        type = TINYGLTF_TYPE_VEC4;
+        values = read<float>(accessor, type, {kFloat, kByteN, kShortN}, what);
+      } else if (kind == AttributeKind::kColor) {
+        if (type != TINYGLTF_TYPE_VEC4) type = TINYGLTF_TYPE_VEC3;
+        values = read<float>(accessor, type, {kFloat, kUByteN, kUShortN}, what);
+      } else if (kind == AttributeKind::kTexcoord) {
+        type = TINYGLTF_TYPE_VEC2;
+        values = read<float>(accessor, type, unit, what);
+      } else {
+        if (type_components(type) < 1 || type_components(type) > 4)
+          fail("accessor " + std::to_string(accessor) + " (" + what + "): type " + type_name(type) +
+               " is not SCALAR or VEC2..VEC4");
+        values = read<float>(accessor, type,
+                             {kFloat, kByteN, kUByteN, kShortN, kUShortN, kUByte, kUShort, kUInt,
+                              Format{TINYGLTF_COMPONENT_TYPE_BYTE, false}, Format{TINYGLTF_COMPONENT_TYPE_SHORT, false}},
+                             what);
+      }
+      const int components = type_components(type);
+      if (values.size() != n * size_t(components))
+        fail("accessor " + std::to_string(accessor) + " (" + what + "): count " +
+             std::to_string(values.size() / size_t(components)) + " differs from POSITION count " + std::to_string(n));
+      VertexAttribute out;
+      out.name = name;
+      out.target = target;
+      out.kind = kind;
+      out.components = components;
+      out.component_type = a.componentType;
+      out.normalized = a.normalized;
+      out.values = std::move(values);
+      prim.attributes.push_back(std::move(out));
+    };
+    auto numbered = [](const std::string& name, const char* prefix) {
+      const std::size_t len = std::strlen(prefix);
+      return name.size() > len && name.compare(0, len, prefix) == 0 &&
+             std::all_of(name.begin() + long(len), name.end(), [](char c) { return c >= '0' && c <= '9'; });
+    };
+    for (const auto& [name, accessor] : src.attributes) {
+      if (carried.count(name)) continue;
+      if (name == "TANGENT")
+        add(name, -1, accessor, AttributeKind::kTangent);
+      else if (numbered(name, "COLOR_"))
+        add(name, -1, accessor, AttributeKind::kColor);
+      else if (numbered(name, "TEXCOORD_"))
+        add(name, -1, accessor, AttributeKind::kTexcoord);
+      else if (name.rfind("_", 0) == 0)
+        add(name, -1, accessor, AttributeKind::kOther);
+      else
+        continue;  // JOINTS_n / WEIGHTS_n past the carried sets, unknown names: listed as dropped
+      carried.insert(name);
+    }
+    for (size_t t = 0; t < src.targets.size(); ++t)
+      for (const auto& [name, accessor] : src.targets[t]) add(name, int(t), accessor, AttributeKind::kMorph);
   }
 
   std::vector<uint32_t> triangulate(std::vector<uint32_t>& corners, int mode, const std::string& label) {
@@ -779,13 +850,22 @@ class Importer {
         } else if (ch.target_path == "scale") {
           out.path = AnimPath::kScale;
         } else if (ch.target_path == "weights") {
-          ++morph_channels;
-          continue;
+          const tinygltf::Node& node = m_.nodes[size_t(ch.target_node)];
+          const size_t targets = node.mesh >= 0 && size_t(node.mesh) < m_.meshes.size() &&
+                                         !m_.meshes[size_t(node.mesh)].primitives.empty()
+                                     ? m_.meshes[size_t(node.mesh)].primitives[0].targets.size()
+                                     : 0;
+          if (targets == 0) {
+            ++morph_channels;  // nothing to weigh: ignored
+            continue;
+          }
+          type = int(targets);  // components per key, see below
         } else {
           scene.warnings.push_back(clabel + ": target path '" + ch.target_path + "' dropped");
           continue;
         }
-        if (scene.nodes[size_t(ch.target_node)].has_matrix) {
+        const bool weights = ch.target_path == "weights";
+        if (!weights && scene.nodes[size_t(ch.target_node)].has_matrix) {
           scene.warnings.push_back(clabel + " animates node " + std::to_string(ch.target_node) +
                                    ", which has a matrix (glTF forbids it): dropped");
           continue;
@@ -806,6 +886,20 @@ class Importer {
         for (size_t k = 1; k < out.times.size(); ++k)
           if (out.times[k] < out.times[k - 1])
             fail(slabel + ": key times decrease at key " + std::to_string(k));
+        if (weights) {
+          const size_t targets = size_t(type);
+          type = TINYGLTF_TYPE_SCALAR;
+          out.values = read<float>(sampler.output, type, {kFloat, kByteN, kUByteN, kShortN, kUShortN}, slabel + " output");
+          const size_t per_key = targets * (out.interpolation == Interpolation::kCubicSpline ? 3 : 1);
+          if (out.values.size() != out.times.size() * per_key)
+            fail(slabel + ": output has " + std::to_string(out.values.size()) + " weights for " +
+                 std::to_string(out.times.size()) + " keys of " + std::to_string(targets) + " targets");
+          clip.start = any ? std::min(clip.start, out.times.front()) : out.times.front();
+          clip.end = any ? std::max(clip.end, out.times.back()) : out.times.back();
+          any = true;
+          clip.weight_channels.push_back(std::move(out));
+          continue;
+        }
         if (out.path == AnimPath::kRotation)
           out.values =
               read<float>(sampler.output, type, {kFloat, kByteN, kUByteN, kShortN, kUShortN}, slabel + " output");
@@ -825,7 +919,8 @@ class Importer {
         fail(label + ": key times span " + num(clip.start) + " to " + num(clip.end) +
              " s, which overflows a float");
       if (morph_channels > 0)
-        scene.warnings.push_back(label + ": " + std::to_string(morph_channels) + " morph weight channel(s) dropped");
+        scene.warnings.push_back(label + ": " + std::to_string(morph_channels) +
+                                 " weight channel(s) animate nodes without morph targets: ignored");
       scene.clips.push_back(std::move(clip));
     }
   }
