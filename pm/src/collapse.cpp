@@ -83,12 +83,16 @@ struct Place {
 struct Candidate {
   Place place;  // kept so the winner is not evaluated twice
   uint32_t a, b, va, vb;
+  bool dirty;  // costed before a neighbouring collapse: evaluate again when it reaches the top
 };
+// Min-heap on cost; equal costs leave in the order they came (flat regions, where every cost is
+// zero, then collapse everywhere in turn instead of one vertex eating its ever-growing fan).
 struct HeapEntry {
   double cost;
   uint32_t candidate;
-  bool operator<(const HeapEntry& o) const { return cost > o.cost; }  // min-heap
+  bool operator<(const HeapEntry& o) const { return cost != o.cost ? cost > o.cost : candidate > o.candidate; }
 };
+uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
 
 class Simplifier {
  public:
@@ -114,6 +118,7 @@ class Simplifier {
   void probe(uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
   void build_form(uint32_t a, uint32_t b);
   void form_at(double t, double k[10]) const;
+  const std::array<double, 10>& own_form(uint32_t v);
   bool solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) const;
   void solve_per_pose(uint32_t a, uint32_t b, Place* best);
   void search_segment(uint32_t a, uint32_t b, Place* best);
@@ -122,9 +127,16 @@ class Simplifier {
   double seam_penalty(uint32_t a, uint32_t b) const;
   void collapse(uint32_t a, uint32_t b, const Place& place);
   void push_edges(uint32_t v);
-  void push(const Place& place, uint32_t a, uint32_t b) {
-    candidates_.push_back({place, a, b, version_[a], version_[b]});
+  void recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded);
+  void push(const Place& place, uint32_t a, uint32_t b, bool dirty = false) {
+    candidates_.push_back({place, a, b, version_[a], version_[b], dirty});
     heap_.push({place.cost, uint32_t(candidates_.size() - 1)});
+    last_cost_[edge_key(a, b)] = place.cost;
+  }
+  void evaluate_and_push(uint32_t a, uint32_t b) {
+    Place place;
+    if (evaluate(a, b, &place)) push(place, a, b);
+    else last_cost_.erase(edge_key(a, b));
   }
   void neighbours(uint32_t v, std::vector<uint32_t>* out) const;
 
@@ -161,13 +173,21 @@ class Simplifier {
   std::vector<uint32_t> wedge_vertex_;
   std::priority_queue<HeapEntry> heap_;
   std::vector<Candidate> candidates_;
+  // Per edge, the cost it was last queued at: after a collapse next to it, the edge waits in the
+  // queue at that cost (a lower bound: quadrics only grow) and is costed again only if it gets
+  // to the top, instead of at once (most are touched again before they get there).
+  std::unordered_map<uint64_t, double> last_cost_;
+  bool b_rekinded_ = false;  // the last collapse changed the kind of the vertex it kept
   bool pair_exact_ = true;  // the current pair's union of influences fits the output limit
   // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
   // E(x, t) = [x;1]^T ((1-t)^2 Kaa + 2t(1-t) Kab + t^2 Kbb) [x;1], exact while no influence is
   // pruned. Entries 00 01 02 03 11 12 13 22 23 33 of symmetric 4x4 matrices.
   bool use_form_ = false;
-  bool form_ready_ = false;  // kaa_/kab_/kbb_ hold the current pair's form
-  double kaa_[10], kab_[10], kbb_[10];
+  bool form_ready_ = false;  // k0_/k1_/k2_ hold the current pair's form
+  double k0_[10], k1_[10], k2_[10];
+  bool same_skin_ = false;  // the pair's endpoints have the same joints and weights
+  std::vector<std::array<double, 10>> own_form_;  // per vertex, see own_form()
+  std::vector<uint8_t> own_form_ready_;
   std::vector<Ecol> ecols_;
   std::size_t non_manifold_faces_ = 0;
 
@@ -380,9 +400,10 @@ void Simplifier::init_quadrics() {
       }
     }
   }
+  own_form_.resize(V);
+  own_form_ready_.assign(V, 0);
 }
 
-// Weight of b in the new vertex's skin weights (DESIGN.md: Eq. 2 corrected, or as printed).
 // Weight of b in the new vertex's skin weights from where it lands (DESIGN.md: Eq. 2 corrected,
 // or as printed). kOptimal picks t itself where it can and falls back to the corrected rule.
 double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const {
@@ -495,66 +516,98 @@ void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place
   }
 }
 
-// With T = [[A, t], [0, 1]] (bind space to pose p) and Q = [[M, m], [m^T, c]]:
-// T^T Q T = [[A^T M A, A^T v], [v^T A, t.v + m.t + c]] with v = M t + m, and the cross term
-// T_a^T Q T_b symmetrised the same way.
-void Simplifier::build_form(uint32_t a, uint32_t b) {
-  double aa[10] = {}, ab[10] = {}, bb[10] = {};
-  for (int p = 0; p < P_; ++p) {
-    const Quadric& q = qsum_[p];
-    const double M[3][3] = {{q.a00, q.a01, q.a02}, {q.a01, q.a11, q.a12}, {q.a02, q.a12, q.a22}};
-    const double m[3] = {q.b0, q.b1, q.b2};
-    const double* sa = s_[a * P_ + p].m;
-    const double* sb = s_[b * P_ + p].m;
-    double Aa[3][3], Ab[3][3], ta[3], tb[3];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        Aa[r][c] = sa[4 * r + c];
-        Ab[r][c] = sb[4 * r + c];
-      }
-      ta[r] = sa[4 * r + 3];
-      tb[r] = sb[4 * r + 3];
-    }
-    double MAa[3][3], MAb[3][3], va[3], vb[3];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        MAa[r][c] = M[r][0] * Aa[0][c] + M[r][1] * Aa[1][c] + M[r][2] * Aa[2][c];
-        MAb[r][c] = M[r][0] * Ab[0][c] + M[r][1] * Ab[1][c] + M[r][2] * Ab[2][c];
-      }
-      va[r] = M[r][0] * ta[0] + M[r][1] * ta[1] + M[r][2] * ta[2] + m[r];
-      vb[r] = M[r][0] * tb[0] + M[r][1] * tb[1] + M[r][2] * tb[2] + m[r];
-    }
-    auto colcol = [](const double X[3][3], int i, const double Y[3][3], int j) {
-      return X[0][i] * Y[0][j] + X[1][i] * Y[1][j] + X[2][i] * Y[2][j];
-    };
-    auto colvec = [](const double X[3][3], int i, const double* v) { return X[0][i] * v[0] + X[1][i] * v[1] + X[2][i] * v[2]; };
-    static const int kSym3[6][3] = {{0, 0, 0}, {0, 1, 1}, {0, 2, 2}, {1, 1, 4}, {1, 2, 5}, {2, 2, 7}};
-    for (const auto& e : kSym3) {
-      int i = e[0], j = e[1], k = e[2];
-      aa[k] += colcol(Aa, i, MAa, j);
-      bb[k] += colcol(Ab, i, MAb, j);
-      ab[k] += 0.5 * (colcol(Aa, i, MAb, j) + colcol(Aa, j, MAb, i));
-    }
-    static const int kLast[3] = {3, 6, 8};
-    for (int i = 0; i < 3; ++i) {
-      aa[kLast[i]] += colvec(Aa, i, va);
-      bb[kLast[i]] += colvec(Ab, i, vb);
-      ab[kLast[i]] += 0.5 * (colvec(Aa, i, vb) + colvec(Ab, i, va));
-    }
-    const double mta = m[0] * ta[0] + m[1] * ta[1] + m[2] * ta[2];
-    const double mtb = m[0] * tb[0] + m[1] * tb[1] + m[2] * tb[2];
-    aa[9] += ta[0] * va[0] + ta[1] * va[1] + ta[2] * va[2] + mta + q.c;
-    bb[9] += tb[0] * vb[0] + tb[1] * vb[1] + tb[2] * vb[2] + mtb + q.c;
-    ab[9] += ta[0] * vb[0] + ta[1] * vb[1] + ta[2] * vb[2] + mtb + q.c;
+// Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
+// error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
+// for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
+// poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
+// Adds pose p's forms: aa += T_a^T Q T_a, bb += T_b^T Q T_b, ab += sym(T_a^T Q T_b).
+void add_pose_forms(const Quadric& q, const double* A, const double* B, double aa[10], double ab[10], double bb[10]) {
+  double ga[12], gb[12], ua[4], ub[4];  // G = M T (3x4, row r, column c at 4r + c), u = T^T m
+  for (int c = 0; c < 4; ++c) {
+    ga[c] = q.a00 * A[c] + q.a01 * A[4 + c] + q.a02 * A[8 + c];
+    ga[4 + c] = q.a01 * A[c] + q.a11 * A[4 + c] + q.a12 * A[8 + c];
+    ga[8 + c] = q.a02 * A[c] + q.a12 * A[4 + c] + q.a22 * A[8 + c];
+    gb[c] = q.a00 * B[c] + q.a01 * B[4 + c] + q.a02 * B[8 + c];
+    gb[4 + c] = q.a01 * B[c] + q.a11 * B[4 + c] + q.a12 * B[8 + c];
+    gb[8 + c] = q.a02 * B[c] + q.a12 * B[4 + c] + q.a22 * B[8 + c];
+    ua[c] = q.b0 * A[c] + q.b1 * A[4 + c] + q.b2 * A[8 + c];
+    ub[c] = q.b0 * B[c] + q.b1 * B[4 + c] + q.b2 * B[8 + c];
   }
-  std::copy(aa, aa + 10, kaa_);
-  std::copy(ab, ab + 10, kab_);
-  std::copy(bb, bb + 10, kbb_);
+  // column i of X dotted with column j of G
+  auto dot = [](const double* X, int i, const double* G, int j) {
+    return X[i] * G[j] + X[4 + i] * G[4 + j] + X[8 + i] * G[8 + j];
+  };
+  int e = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i; j < 4; ++j, ++e) {
+      aa[e] += dot(A, i, ga, j);
+      bb[e] += dot(B, i, gb, j);
+      ab[e] += 0.5 * (dot(A, i, gb, j) + dot(A, j, gb, i));
+    }
+  static const int kLinear[3] = {3, 6, 8};
+  for (int i = 0; i < 3; ++i) {
+    aa[kLinear[i]] += ua[i];
+    bb[kLinear[i]] += ub[i];
+    ab[kLinear[i]] += 0.5 * (ua[i] + ub[i]);
+  }
+  aa[9] += 2.0 * ua[3] + q.c;
+  bb[9] += 2.0 * ub[3] + q.c;
+  ab[9] += ua[3] + ub[3] + q.c;
+}
+
+// Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
+// error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
+// for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
+// poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
+// Endpoints with the same weights (about half the edges of a real rig) share T in every pose:
+// the form is then the sum of their own forms, whatever the pose count, and t does not matter.
+void Simplifier::build_form(uint32_t a, uint32_t b) {
+  if (same_skin_) {
+    for (int i = 0; i < 10; ++i) {
+      k0_[i] = own_form(a)[i] + own_form(b)[i];
+      k1_[i] = k2_[i] = 0.0;
+    }
+    return;
+  }
+  double aa[10] = {}, ab[10] = {}, bb[10] = {};
+  for (int p = 0; p < P_; ++p) add_pose_forms(qsum_[p], s_[a * P_ + p].m, s_[b * P_ + p].m, aa, ab, bb);
+  // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
+  for (int i = 0; i < 10; ++i) {
+    k0_[i] = aa[i];
+    k1_[i] = 2.0 * (ab[i] - aa[i]);
+    k2_[i] = aa[i] - 2.0 * ab[i] + bb[i];
+  }
+}
+
+// sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
+const std::array<double, 10>& Simplifier::own_form(uint32_t v) {
+  if (own_form_ready_[v]) return own_form_[v];
+  double k[10] = {};
+  for (int p = 0; p < P_; ++p) {
+    const Quadric& q = q_[v * P_ + p];
+    const double* A = s_[v * P_ + p].m;
+    double g[12], u[4];
+    for (int c = 0; c < 4; ++c) {
+      g[c] = q.a00 * A[c] + q.a01 * A[4 + c] + q.a02 * A[8 + c];
+      g[4 + c] = q.a01 * A[c] + q.a11 * A[4 + c] + q.a12 * A[8 + c];
+      g[8 + c] = q.a02 * A[c] + q.a12 * A[4 + c] + q.a22 * A[8 + c];
+      u[c] = q.b0 * A[c] + q.b1 * A[4 + c] + q.b2 * A[8 + c];
+    }
+    int e = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i; j < 4; ++j, ++e) k[e] += A[i] * g[j] + A[4 + i] * g[4 + j] + A[8 + i] * g[8 + j];
+    k[3] += u[0];
+    k[6] += u[1];
+    k[8] += u[2];
+    k[9] += 2.0 * u[3] + q.c;
+  }
+  std::copy(k, k + 10, own_form_[v].begin());
+  own_form_ready_[v] = 1;
+  return own_form_[v];
 }
 
 void Simplifier::form_at(double t, double k[10]) const {
-  const double u = 1.0 - t, caa = u * u, cab = 2.0 * t * u, cbb = t * t;
-  for (int i = 0; i < 10; ++i) k[i] = caa * kaa_[i] + cab * kab_[i] + cbb * kbb_[i];
+  for (int i = 0; i < 10; ++i) k[i] = k0_[i] + t * (k1_[i] + t * k2_[i]);
 }
 
 // A candidate's cost: from the pair's form when it is valid (the winner is measured exactly
@@ -685,6 +738,7 @@ bool Simplifier::evaluate(uint32_t a, uint32_t b, Place* best) {
         if (m == n) u[n++] = joints_[v][k];
       }
     pair_exact_ = n <= d_.influence_limit;
+    same_skin_ = joints_[a] == joints_[b] && weights_[a] == weights_[b];
   }
   qsum_.resize(P_);
   for (int p = 0; p < P_; ++p) {
@@ -784,15 +838,18 @@ void Simplifier::place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* be
       };
       if (opt_.weights == WeightRule::kOptimal && use_form_) {
         // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
-        for (int i = 0; i <= kWeightSteps; ++i) {
+        // With the same weights at both ends t changes nothing: one solve gives the answer.
+        for (int i = 0; i <= (same_skin_ ? 0 : kWeightSteps); ++i) {
           double t = double(i) / kWeightSteps;
           if (solve_joint(a, b, t, &x)) {
             solved = true;
             probe(a, b, x, best, t);
           }
         }
-        fixed_points(WeightRule::kBarycentric);
-        fixed_points(WeightRule::kPrinted);
+        if (!same_skin_) {
+          fixed_points(WeightRule::kBarycentric);
+          fixed_points(WeightRule::kPrinted);
+        }
       } else {
         fixed_points(opt_.weights);
       }
@@ -1016,6 +1073,7 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
     s_[b * P_ + p] = skin_matrix(p, j, w);
     y_[b * P_ + p] = yc_[p];
   }
+  own_form_ready_[b] = 0;
   alive_[a] = 0;
   ++version_[b];
   ++version_[a];
@@ -1023,8 +1081,10 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
   neighbours(b, &tmp_verts_);
   tmp_verts_.push_back(b);
   rekinded_.clear();
+  b_rekinded_ = false;
   for (uint32_t v : tmp_verts_) {
     Kind k = classify_vertex(v, true), g = classify_vertex(v, false);
+    if (v == b) b_rekinded_ = k != kind_[v] || g != gkind_[v];
     if (v != b && (k != kind_[v] || g != gkind_[v])) {
       ++version_[v];  // its queued edges were costed under the old kind
       rekinded_.push_back(v);
@@ -1038,9 +1098,31 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
 void Simplifier::push_edges(uint32_t v) {
   neighbours(v, &tmp_verts_);
   std::vector<uint32_t> ns = tmp_verts_;
+  for (uint32_t n : ns) evaluate_and_push(v, n);
+}
+
+// The edges around b after `gone` collapsed into it. One whose kinds stayed and that was queued
+// before (as (b, n) or (gone, n)) waits at its old cost, marked dirty; the others (new kinds can
+// lower a cost: a seam broken frees a vertex) are costed now.
+void Simplifier::recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded) {
+  neighbours(b, &tmp_verts_);
+  std::vector<uint32_t> ns = tmp_verts_;
   for (uint32_t n : ns) {
-    Place place;
-    if (evaluate(v, n, &place)) push(place, v, n);
+    double bound = -1.0;
+    for (uint64_t key : {edge_key(b, n), edge_key(gone, n)}) {
+      auto it = last_cost_.find(key);
+      if (it != last_cost_.end()) bound = std::max(bound, it->second);
+    }
+    last_cost_.erase(edge_key(gone, n));
+    if (std::find(rekinded_.begin(), rekinded_.end(), n) != rekinded_.end()) continue;  // push_edges(n)
+    if (b_rekinded) bound = -1.0;
+    if (bound >= 0.0) {
+      Place p;
+      p.cost = bound;
+      push(p, b, n, true);
+    } else {
+      evaluate_and_push(b, n);
+    }
   }
 }
 
@@ -1056,6 +1138,7 @@ Simplified Simplifier::run() {
   for (int pass = 0; pass < 16 && done < limit; ++pass) {
     heap_ = {};
     candidates_.clear();
+    last_cost_.clear();
     std::vector<uint32_t> ns;
     for (uint32_t v = 0; v < V; ++v) {
       if (!alive_[v] || vf_[v].empty()) continue;
@@ -1071,6 +1154,10 @@ Simplified Simplifier::run() {
       const Candidate e = candidates_[heap_.top().candidate];
       heap_.pop();
       if (!alive_[e.a] || !alive_[e.b] || version_[e.a] != e.va || version_[e.b] != e.vb) continue;
+      if (e.dirty) {
+        evaluate_and_push(e.a, e.b);
+        continue;
+      }
       Place place = e.place;
       uint32_t a = e.a, b = e.b, fixed = b;
       if (mode(a, b, &fixed, !place.breaks_seam) == Mode::kFixed && fixed == a) std::swap(a, b);
@@ -1090,7 +1177,7 @@ Simplified Simplifier::run() {
       collapse(a, b, place);
       ++done;
       if (opt_.progress && done % 1024 == 0) opt_.progress(done, possible);
-      push_edges(b);
+      recost_after_collapse(b, a, b_rekinded_);
       for (uint32_t v : std::vector<uint32_t>(rekinded_)) push_edges(v);
     }
     if (done == before) break;
