@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <queue>
+#include <tuple>
 #include <unordered_map>
 
 #include "build_internal.h"
@@ -146,7 +147,7 @@ class Simplifier {
   bool seam_between(uint32_t w1, uint32_t w2, bool uv) const {
     return w1 != w2 && (wedges_[w1].primitive != wedges_[w2].primitive || (uv && wedges_[w1].uv != wedges_[w2].uv));
   }
-  Kind classify_vertex(uint32_t v, bool uv) const;
+  std::pair<Kind, Kind> classify_vertex(uint32_t v) const;
 
   const Domain& d_;
   const PoseJoints& poses_;
@@ -174,8 +175,8 @@ class Simplifier {
   std::priority_queue<HeapEntry> heap_;
   std::vector<Candidate> candidates_;
   // Per edge, the cost it was last queued at: after a collapse next to it, the edge waits in the
-  // queue at that cost (a lower bound: quadrics only grow) and is costed again only if it gets
-  // to the top, instead of at once (most are touched again before they get there).
+  // queue at that cost (about a lower bound: quadrics only grow) and is costed again only if it
+  // gets to the top, instead of at once (many are touched again before they get there).
   std::unordered_map<uint64_t, double> last_cost_;
   bool b_rekinded_ = false;  // the last collapse changed the kind of the vertex it kept
   bool pair_exact_ = true;  // the current pair's union of influences fits the output limit
@@ -297,44 +298,50 @@ void Simplifier::classify() {
   kind_.resize(V);
   gkind_.resize(V);
   for (uint32_t v = 0; v < V; ++v) {
-    kind_[v] = classify_vertex(v, true);
-    gkind_[v] = classify_vertex(v, false);
+    std::tie(kind_[v], gkind_[v]) = classify_vertex(v);
   }
   for (uint32_t f = 0; f < fv_.size(); ++f)
     non_manifold_faces_ += topo_locked_[fv_[f][0]] || topo_locked_[fv_[f][1]] || topo_locked_[fv_[f][2]];
 }
 
 // Manifold: interior, no seam; Border: on one border chain; Seam: on one seam chain; else Locked.
-Kind Simplifier::classify_vertex(uint32_t v, bool uv) const {
-  if (topo_locked_[v] || vf_[v].empty()) return Kind::kLocked;
+// Both kinds at once: with uv seams (strict) and without (geometric).
+std::pair<Kind, Kind> Simplifier::classify_vertex(uint32_t v) const {
+  if (topo_locked_[v] || vf_[v].empty()) return {Kind::kLocked, Kind::kLocked};
   // (neighbour, face, wedge at v, wedge at the neighbour) for both edges of each face at v
   std::array<std::array<uint32_t, 4>, 64> edges;
   std::size_t n = 0;
   for (uint32_t f : vf_[v]) {
     int k = fv_[f][0] == v ? 0 : fv_[f][1] == v ? 1 : 2;
     for (int d : {1, 2}) {
-      if (n == edges.size()) return Kind::kLocked;  // a vertex of degree > 32 stays as it is
+      if (n == edges.size()) return {Kind::kLocked, Kind::kLocked};  // a vertex of degree > 32 stays as it is
       int o = (k + d) % 3;
       edges[n++] = {fv_[f][o], f, fw_[f][k], fw_[f][o]};
     }
   }
   std::sort(edges.begin(), edges.begin() + n);
-  int border = 0, seam = 0;
+  int border = 0, seam_uv = 0, seam_geom = 0;
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i;
     while (j < n && edges[j][0] == edges[i][0]) ++j;
-    if (j - i == 1)
+    if (j - i == 1) {
       ++border;
-    else if (j - i == 2)
-      seam += seam_between(edges[i][2], edges[i + 1][2], uv) || seam_between(edges[i][3], edges[i + 1][3], uv);
-    else
-      return Kind::kLocked;
+    } else if (j - i == 2) {
+      for (bool uv : {true, false})
+        (uv ? seam_uv : seam_geom) += seam_between(edges[i][2], edges[i + 1][2], uv) ||
+                                      seam_between(edges[i][3], edges[i + 1][3], uv);
+    } else {
+      return {Kind::kLocked, Kind::kLocked};
+    }
     i = j;
   }
-  if (border == 0 && seam == 0) return Kind::kManifold;
-  if (border == 2 && seam == 0) return Kind::kBorder;
-  if (border == 0 && seam == 2) return Kind::kSeam;
-  return Kind::kLocked;
+  auto kind = [&](int seam) {
+    if (border == 0 && seam == 0) return Kind::kManifold;
+    if (border == 2 && seam == 0) return Kind::kBorder;
+    if (border == 0 && seam == 2) return Kind::kSeam;
+    return Kind::kLocked;
+  };
+  return {kind(seam_uv), kind(seam_geom)};
 }
 
 void Simplifier::init_quadrics() {
@@ -926,12 +933,13 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
           before[k] = y_[fv_[f][k] * P_ + p];
           after[k] = (fv_[f][k] == a || fv_[f][k] == b) ? yc[p] : before[k];
         }
-        glm::dvec3 n0, n1;
-        double q0 = quality2(before[0], before[1], before[2], &n0);
-        double q1 = quality2(after[0], after[1], after[2], &n1);
-        double d = glm::dot(n0, n1);
+        const glm::dvec3 n0 = glm::cross(before[1] - before[0], before[2] - before[0]);
+        glm::dvec3 n1;
+        const double q1 = quality2(after[0], after[1], after[2], &n1);
+        const double d = glm::dot(n0, n1);
         if (!(d > 0.0 && d * d > kMinNormalCos * kMinNormalCos * glm::dot(n0, n0) * glm::dot(n1, n1))) return false;
-        if (q1 < std::min(kMinQuality * kMinQuality, q0)) return false;
+        // A needle is refused unless the face was already one and gets no worse.
+        if (q1 < kMinQuality * kMinQuality && q1 < quality2(before[0], before[1], before[2], &n1)) return false;
       }
     }
   return true;
@@ -1083,7 +1091,7 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
   rekinded_.clear();
   b_rekinded_ = false;
   for (uint32_t v : tmp_verts_) {
-    Kind k = classify_vertex(v, true), g = classify_vertex(v, false);
+    const auto [k, g] = classify_vertex(v);
     if (v == b) b_rekinded_ = k != kind_[v] || g != gkind_[v];
     if (v != b && (k != kind_[v] || g != gkind_[v])) {
       ++version_[v];  // its queued edges were costed under the old kind
@@ -1102,7 +1110,8 @@ void Simplifier::push_edges(uint32_t v) {
 }
 
 // The edges around b after `gone` collapsed into it. One whose kinds stayed and that was queued
-// before (as (b, n) or (gone, n)) waits at its old cost, marked dirty; the others (new kinds can
+// before (as (b, n) or (gone, n)) waits at the lower of its old costs, marked dirty (the higher
+// is not a safe bound: it delays collapses that got cheaper, 8% worse on Fox at 10%); the others (new kinds can
 // lower a cost: a seam broken frees a vertex) are costed now.
 void Simplifier::recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded) {
   neighbours(b, &tmp_verts_);
@@ -1111,7 +1120,7 @@ void Simplifier::recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinde
     double bound = -1.0;
     for (uint64_t key : {edge_key(b, n), edge_key(gone, n)}) {
       auto it = last_cost_.find(key);
-      if (it != last_cost_.end()) bound = std::max(bound, it->second);
+      if (it != last_cost_.end()) bound = bound < 0.0 ? it->second : std::min(bound, it->second);
     }
     last_cost_.erase(edge_key(gone, n));
     if (std::find(rekinded_.begin(), rekinded_.end(), n) != rekinded_.end()) continue;  // push_edges(n)
