@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 
@@ -328,6 +330,65 @@ namespace pm {
 namespace {
 
 // JOINTS_1/WEIGHTS_1 in, JOINTS_1/WEIGHTS_1 out: the hand with 8 influences per vertex.
+std::string file_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+// Every field of a progressive mesh, as bytes, for exact comparison.
+std::string pm_bytes(const ProgressiveMesh& pm) {
+  std::string out;
+  auto add = [&](const auto& v) {
+    out.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v[0]));
+    out += '|';
+  };
+  add(pm.positions), add(pm.normals), add(pm.uvs), add(pm.joints), add(pm.weights), add(pm.parent);
+  add(pm.base_indices), add(pm.corner_offsets), add(pm.corners), add(pm.face_offsets), add(pm.face_wedges);
+  add(pm.errors);
+  return out;
+}
+
+// The thread count changes nothing: the container written after a build on one thread and on
+// several is the same file, and with several domains (built side by side) every domain matches.
+TEST(Build, OutputIsTheSameForAnyThreadCount) {
+  const Scene hand = load(test::asset("hand.glb"));
+  std::string one, many;
+  for (int threads : {1, 3}) {
+    BuildOptions o;
+    o.threads = threads;
+    const BuildResult r = build(hand, o);
+    const std::string out = test::temp_path("threads" + std::to_string(threads) + ".glb");
+    auto written = write_container(hand, r, out);
+    ASSERT_TRUE(written) << written.error().message;
+    (threads == 1 ? one : many) = file_bytes(out);
+  }
+  ASSERT_GT(one.size(), 1000u);
+  EXPECT_TRUE(one == many) << "container differs between 1 and 3 threads";
+
+  Scene several = hand;  // the hand, plus a static copy and a second static mesh: three domains
+  Primitive copy = several.primitives[0];
+  copy.skin = -1;
+  copy.joints.clear();
+  copy.weights.clear();
+  copy.influence_sets = 0;
+  copy.mesh = 1000;
+  several.primitives.push_back(copy);
+  copy.mesh = 1001;
+  for (glm::vec3& x : copy.positions) x.y *= 0.5f;
+  several.primitives.push_back(copy);
+  BuildOptions serial;
+  serial.threads = 1;
+  BuildOptions parallel;
+  parallel.threads = 4;
+  const BuildResult a = build(several, serial), b = build(several, parallel);
+  ASSERT_EQ(a.domains.size(), 3u);
+  ASSERT_EQ(b.domains.size(), 3u);
+  for (std::size_t d = 0; d < 3; ++d) {
+    EXPECT_GT(a.domains[d].vsplit_count(), 100u);
+    EXPECT_TRUE(pm_bytes(a.domains[d]) == pm_bytes(b.domains[d])) << "domain " << d;
+  }
+}
+
 TEST(Build, EightInfluencesUseBothJointSets) {
   Scene scene = load(test::asset("hand.glb"));
   ASSERT_EQ(scene.primitives.size(), 1u);

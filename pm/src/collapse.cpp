@@ -17,6 +17,7 @@
 #include <unordered_map>
 
 #include "build_internal.h"
+#include "parallel.h"
 
 namespace pm::detail {
 namespace {
@@ -88,6 +89,19 @@ struct Candidate {
 };
 // Min-heap on cost; equal costs leave in the order they came (flat regions, where every cost is
 // zero, then collapse everywhere in turn instead of one vertex eating its ever-growing fan).
+// What costing one edge needs besides the mesh: one per thread, so edges are costed in parallel.
+struct EdgeScratch {
+  std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
+  bool pair_exact = true;     // the pair's union of influences fits the output limit
+  bool same_skin = false;     // the endpoints have the same joints and weights
+  // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
+  // E(x, t) = [x;1]^T (K0 + t K1 + t^2 K2) [x;1], exact while no influence is pruned. Entries
+  // 00 01 02 03 11 12 13 22 23 33 of symmetric 4x4 matrices.
+  bool use_form = false;
+  bool form_ready = false;  // k0/k1/k2 hold the current pair's form
+  double k0[10], k1[10], k2[10];
+};
+
 struct HeapEntry {
   double cost;
   uint32_t candidate;
@@ -98,7 +112,7 @@ uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 
 class Simplifier {
  public:
   Simplifier(const Domain& d, const PoseJoints& poses, const BuildOptions& options)
-      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())) {}
+      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())), threads_(thread_count(options.threads)) {}
 
   Simplified run();
 
@@ -113,21 +127,22 @@ class Simplifier {
   double attr_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
   Mode mode(uint32_t a, uint32_t b, uint32_t* fixed, bool uv) const;
   void edge_faces(uint32_t a, uint32_t b, std::vector<uint32_t>* out) const;
-  bool evaluate(uint32_t a, uint32_t b, Place* best);
-  void place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best);
-  void try_point(uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
-  void probe(uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
-  void build_form(uint32_t a, uint32_t b);
-  void form_at(double t, double k[10]) const;
+  bool evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
+  void place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best);
+  void try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
+  void probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
+  void build_form(EdgeScratch& sc, uint32_t a, uint32_t b);
+  void form_at(EdgeScratch& sc, double t, double k[10]) const;
   const std::array<double, 10>& own_form(uint32_t v);
-  bool solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) const;
-  void solve_per_pose(uint32_t a, uint32_t b, Place* best);
-  void search_segment(uint32_t a, uint32_t b, Place* best);
+  bool solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const;
+  void solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
+  void search_segment(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
   bool legal(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w);
-  bool legal_alternative(uint32_t a, uint32_t b, const Place& refused, Place* out);
-  double seam_penalty(uint32_t a, uint32_t b) const;
+  bool legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out);
+  double seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const;
   void collapse(uint32_t a, uint32_t b, const Place& place);
   void push_edges(uint32_t v);
+  void push_all_edges();
   void recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded);
   void push(const Place& place, uint32_t a, uint32_t b, bool dirty = false) {
     candidates_.push_back({place, a, b, version_[a], version_[b], dirty});
@@ -136,7 +151,7 @@ class Simplifier {
   }
   void evaluate_and_push(uint32_t a, uint32_t b) {
     Place place;
-    if (evaluate(a, b, &place)) push(place, a, b);
+    if (evaluate(sc_, a, b, &place)) push(place, a, b);
     else last_cost_.erase(edge_key(a, b));
   }
   void neighbours(uint32_t v, std::vector<uint32_t>* out) const;
@@ -153,6 +168,7 @@ class Simplifier {
   const PoseJoints& poses_;
   const BuildOptions& opt_;
   int P_;
+  int threads_;
 
   std::vector<std::array<uint32_t, 3>> fv_, fw_;
   std::vector<uint8_t> face_alive_;
@@ -179,24 +195,14 @@ class Simplifier {
   // gets to the top, instead of at once (many are touched again before they get there).
   std::unordered_map<uint64_t, double> last_cost_;
   bool b_rekinded_ = false;  // the last collapse changed the kind of the vertex it kept
-  bool pair_exact_ = true;  // the current pair's union of influences fits the output limit
-  // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
-  // E(x, t) = [x;1]^T ((1-t)^2 Kaa + 2t(1-t) Kab + t^2 Kbb) [x;1], exact while no influence is
-  // pruned. Entries 00 01 02 03 11 12 13 22 23 33 of symmetric 4x4 matrices.
-  bool use_form_ = false;
-  bool form_ready_ = false;  // k0_/k1_/k2_ hold the current pair's form
-  double k0_[10], k1_[10], k2_[10];
-  bool same_skin_ = false;  // the pair's endpoints have the same joints and weights
+  EdgeScratch sc_;  // for the costing done between collapses
   std::vector<std::array<double, 10>> own_form_;  // per vertex, see own_form()
   std::vector<uint8_t> own_form_ready_;
   std::vector<Ecol> ecols_;
   std::size_t non_manifold_faces_ = 0;
 
   // scratch
-  std::vector<Quadric> qsum_;
-  std::vector<Affine> sa_;
   std::vector<uint32_t> tmp_faces_, tmp_verts_, na_, nb_;
-  mutable std::vector<uint32_t> mode_faces_;
   std::vector<uint32_t> rekinded_;  // neighbours whose kind the last collapse changed
   std::vector<glm::dvec3> yc_;  // the new vertex in every pose, from legal() for collapse()
 };
@@ -349,11 +355,12 @@ void Simplifier::init_quadrics() {
   q_.assign(V * P_, Quadric{});
   s_.resize(V * P_);
   y_.resize(V * P_);
-  for (std::size_t v = 0; v < V; ++v)
+  parallel_for(V, threads_, [&](std::size_t v, int) {
     for (int p = 0; p < P_; ++p) {
       s_[v * P_ + p] = skin_matrix(p, joints_[v], weights_[v]);
       y_[v * P_ + p] = apply(s_[v * P_ + p], x_[v]);
     }
+  });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   std::unordered_map<uint64_t, uint32_t> edge_count;
   std::unordered_map<uint64_t, uint8_t> edge_seam;
@@ -379,10 +386,13 @@ void Simplifier::init_quadrics() {
     }
     return false;
   };
-  for (uint32_t f = 0; f < fv_.size(); ++f) {
-    std::array<bool, 3> constrained{};
-    for (int k = 0; k < 3; ++k) constrained[k] = is_constrained(f, k);
-    for (int p = 0; p < P_; ++p) {
+  std::vector<std::array<bool, 3>> constrained(fv_.size());
+  for (uint32_t f = 0; f < fv_.size(); ++f)
+    for (int k = 0; k < 3; ++k) constrained[f][k] = is_constrained(f, k);
+  // One pose per item: each thread adds to its own poses' quadrics, faces in order.
+  parallel_for(std::size_t(P_), threads_, [&](std::size_t pose, int) {
+    const int p = int(pose);
+    for (uint32_t f = 0; f < fv_.size(); ++f) {
       glm::dvec3 y0 = y_[fv_[f][0] * P_ + p], y1 = y_[fv_[f][1] * P_ + p], y2 = y_[fv_[f][2] * P_ + p];
       glm::dvec3 n = glm::cross(y1 - y0, y2 - y0);
       double len = glm::length(n);
@@ -394,7 +404,7 @@ void Simplifier::init_quadrics() {
       for (int k = 0; k < 3; ++k) q_[fv_[f][k] * P_ + p].add(q);
       const glm::dvec3 ys[3] = {y0, y1, y2};
       for (int k = 0; k < 3; ++k) {
-        if (!constrained[k]) continue;
+        if (!constrained[f][k]) continue;
         glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
         glm::dvec3 m = glm::cross(e, n);
         double ml = glm::length(m);
@@ -406,7 +416,7 @@ void Simplifier::init_quadrics() {
         q_[fv_[f][(k + 1) % 3] * P_ + p].add(c);
       }
     }
-  }
+  });
   own_form_.resize(V);
   own_form_ready_.assign(V, 0);
 }
@@ -478,11 +488,16 @@ Mode Simplifier::mode(uint32_t a, uint32_t b, uint32_t* fixed, bool uv) const {
   if (ka == Kind::kManifold) { *fixed = b; return Mode::kFixed; }
   if (kb == Kind::kManifold) { *fixed = a; return Mode::kFixed; }
   // Both constrained: only along a border or seam edge of the matching kind.
-  std::vector<uint32_t>& faces = mode_faces_;
-  edge_faces(a, b, &faces);
-  bool border_edge = faces.size() == 1;
+  uint32_t faces[2];
+  std::size_t count = 0;
+  for (uint32_t f : vf_[a])
+    if (fv_[f][0] == b || fv_[f][1] == b || fv_[f][2] == b) {
+      if (count < 2) faces[count] = f;
+      ++count;
+    }
+  bool border_edge = count == 1;
   bool seam_edge = false;
-  if (faces.size() == 2) {
+  if (count == 2) {
     for (int k = 0; k < 3; ++k)
       for (int m = 0; m < 3; ++m)
         if (fv_[faces[0]][k] == fv_[faces[1]][m] && (fv_[faces[0]][k] == a || fv_[faces[0]][k] == b) &&
@@ -503,17 +518,17 @@ void Simplifier::edge_faces(uint32_t a, uint32_t b, std::vector<uint32_t>* out) 
 }
 
 // Cost of putting the new vertex at x (weights and skinning follow from x).
-void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
   glm::dvec3 x = glm::dvec3(glm::vec3(x_in));  // the stream stores floats: measure what it stores
   double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
   JointSet j;
   WeightSet w;
-  bool exact = pair_exact_ || tw <= 0.0 || tw >= 1.0;
+  bool exact = sc.pair_exact || tw <= 0.0 || tw >= 1.0;
   if (!exact) blend_weights(a, b, tw, &j, &w, &exact);
   double total = 0.0;
   for (int p = 0; p < P_; ++p) {
     Affine s = exact ? blend(s_[a * P_ + p], s_[b * P_ + p], tw) : skin_matrix(p, j, w);
-    double e = std::max(0.0, qsum_[p].eval(apply(s, x)));
+    double e = std::max(0.0, sc.qsum[p].eval(apply(s, x)));
     total = opt_.combine == PoseCombine::kSum ? total + e : std::max(total, e);
   }
   if (total < best->cost) {
@@ -568,21 +583,21 @@ void add_pose_forms(const Quadric& q, const double* A, const double* B, double a
 // poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
 // Endpoints with the same weights (about half the edges of a real rig) share T in every pose:
 // the form is then the sum of their own forms, whatever the pose count, and t does not matter.
-void Simplifier::build_form(uint32_t a, uint32_t b) {
-  if (same_skin_) {
+void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
+  if (sc.same_skin) {
     for (int i = 0; i < 10; ++i) {
-      k0_[i] = own_form(a)[i] + own_form(b)[i];
-      k1_[i] = k2_[i] = 0.0;
+      sc.k0[i] = own_form(a)[i] + own_form(b)[i];
+      sc.k1[i] = sc.k2[i] = 0.0;
     }
     return;
   }
   double aa[10] = {}, ab[10] = {}, bb[10] = {};
-  for (int p = 0; p < P_; ++p) add_pose_forms(qsum_[p], s_[a * P_ + p].m, s_[b * P_ + p].m, aa, ab, bb);
+  for (int p = 0; p < P_; ++p) add_pose_forms(sc.qsum[p], s_[a * P_ + p].m, s_[b * P_ + p].m, aa, ab, bb);
   // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
   for (int i = 0; i < 10; ++i) {
-    k0_[i] = aa[i];
-    k1_[i] = 2.0 * (ab[i] - aa[i]);
-    k2_[i] = aa[i] - 2.0 * ab[i] + bb[i];
+    sc.k0[i] = aa[i];
+    sc.k1[i] = 2.0 * (ab[i] - aa[i]);
+    sc.k2[i] = aa[i] - 2.0 * ab[i] + bb[i];
   }
 }
 
@@ -613,21 +628,21 @@ const std::array<double, 10>& Simplifier::own_form(uint32_t v) {
   return own_form_[v];
 }
 
-void Simplifier::form_at(double t, double k[10]) const {
-  for (int i = 0; i < 10; ++i) k[i] = k0_[i] + t * (k1_[i] + t * k2_[i]);
+void Simplifier::form_at(EdgeScratch& sc, double t, double k[10]) const {
+  for (int i = 0; i < 10; ++i) k[i] = sc.k0[i] + t * (sc.k1[i] + t * sc.k2[i]);
 }
 
 // A candidate's cost: from the pair's form when it is valid (the winner is measured exactly
 // afterwards), else exactly.
-void Simplifier::probe(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
-  if (!use_form_) {
-    try_point(a, b, x_in, best, tw_in);
+void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+  if (!sc.use_form) {
+    try_point(sc, a, b, x_in, best, tw_in);
     return;
   }
   glm::dvec3 x = glm::dvec3(glm::vec3(x_in));
   double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
   double k[10];
-  form_at(tw, k);
+  form_at(sc, tw, k);
   double cost = k[0] * x.x * x.x + k[4] * x.y * x.y + k[7] * x.z * x.z + k[9] +
                 2.0 * (k[1] * x.x * x.y + k[2] * x.x * x.z + k[5] * x.y * x.z + k[3] * x.x + k[6] * x.y + k[8] * x.z);
   cost = std::max(0.0, cost);
@@ -641,10 +656,10 @@ void Simplifier::probe(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* be
 // One optimum of sum_p E_p(S_p(w(t)) x) for a fixed t: H x = -g with H = sum A^T M A,
 // g = sum A^T (M b + m). The blend of the endpoints' skinning matrices is exact unless pruning
 // drops an influence; the cost of the answer is then measured exactly by try_point.
-bool Simplifier::solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) const {
-  if (use_form_) {
+bool Simplifier::solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const {
+  if (sc.use_form) {
     double k[10];
-    form_at(t, k);
+    form_at(sc, t, k);
     const double h[6] = {k[0], k[1], k[2], k[4], k[5], k[7]};
     return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
   }
@@ -653,7 +668,7 @@ bool Simplifier::solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) co
   static const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
   for (int p = 0; p < P_; ++p) {
     const Affine s = blend(s_[a * P_ + p], s_[b * P_ + p], t);
-    const Quadric& q = qsum_[p];
+    const Quadric& q = sc.qsum[p];
     const double M[3][3] = {{q.a00, q.a01, q.a02}, {q.a01, q.a11, q.a12}, {q.a02, q.a12, q.a22}};
     const double A[3][3] = {{s.m[0], s.m[1], s.m[2]}, {s.m[4], s.m[5], s.m[6]}, {s.m[8], s.m[9], s.m[10]}};
     const double bb[3] = {s.m[3], s.m[7], s.m[11]};
@@ -676,12 +691,12 @@ bool Simplifier::solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) co
 
 // The paper's placement: per pose, the optimum of that pose's quadric (Eq. 1); the pose with the
 // least error wins and its point, mapped back to bind space, is used in every pose.
-void Simplifier::solve_per_pose(uint32_t a, uint32_t b, Place* best) {
+void Simplifier::solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
   int best_pose = -1;
   double best_e = std::numeric_limits<double>::infinity();
   glm::dvec3 best_y(0.0);
   for (int p = 0; p < P_; ++p) {
-    const Quadric& q = qsum_[p];
+    const Quadric& q = sc.qsum[p];
     double h[6] = {q.a00, q.a01, q.a02, q.a11, q.a12, q.a22};
     glm::dvec3 y;
     if (!solve3(h, glm::dvec3(q.b0, q.b1, q.b2), &y)) continue;
@@ -693,7 +708,7 @@ void Simplifier::solve_per_pose(uint32_t a, uint32_t b, Place* best) {
     }
   }
   if (best_pose < 0) {
-    search_segment(a, b, best);
+    search_segment(sc, a, b, best);
     return;
   }
   double t = 0.5;
@@ -704,18 +719,18 @@ void Simplifier::solve_per_pose(uint32_t a, uint32_t b, Place* best) {
     if (!(std::abs(det) > 1e-12)) return;
     glm::dvec3 x = glm::inverse(A) * (best_y - glm::dvec3(s.m[3], s.m[7], s.m[11]));
     if (!std::isfinite(x.x + x.y + x.z)) return;
-    try_point(a, b, x, best);
+    try_point(sc, a, b, x, best);
     t = weight_t(a, b, glm::dvec3(glm::vec3(x)));
   }
 }
 
 // The best point on segment ab (borders and seams move only along themselves).
-void Simplifier::search_segment(uint32_t a, uint32_t b, Place* best) {
+void Simplifier::search_segment(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
   const int kSteps = 4;
   double costs[kSteps + 1];
   for (int i = 0; i <= kSteps; ++i) {
     Place p;
-    probe(a, b, glm::mix(x_[a], x_[b], double(i) / kSteps), &p);
+    probe(sc, a, b, glm::mix(x_[a], x_[b], double(i) / kSteps), &p);
     costs[i] = p.cost;
     if (p.cost < best->cost) *best = p;
   }
@@ -726,10 +741,10 @@ void Simplifier::search_segment(uint32_t a, uint32_t b, Place* best) {
   double denom = c0 - 2 * c1 + c2;
   if (!(denom > 0.0)) return;
   double offset = 0.5 * (c0 - c2) / denom;  // in steps, within [-0.5, 0.5]
-  probe(a, b, glm::mix(x_[a], x_[b], (i + offset) / kSteps), best);
+  probe(sc, a, b, glm::mix(x_[a], x_[b], (i + offset) / kSteps), best);
 }
 
-bool Simplifier::evaluate(uint32_t a, uint32_t b, Place* best) {
+bool Simplifier::evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
   uint32_t fixed_strict = 0, fixed_geom = 0;
   const Mode strict = mode(a, b, &fixed_strict, true);
   const Mode geom = mode(a, b, &fixed_geom, false);  // never more constrained than strict
@@ -744,38 +759,38 @@ bool Simplifier::evaluate(uint32_t a, uint32_t b, Place* best) {
         while (m < n && u[m] != joints_[v][k]) ++m;
         if (m == n) u[n++] = joints_[v][k];
       }
-    pair_exact_ = n <= d_.influence_limit;
-    same_skin_ = joints_[a] == joints_[b] && weights_[a] == weights_[b];
+    sc.pair_exact = n <= d_.influence_limit;
+    sc.same_skin = joints_[a] == joints_[b] && weights_[a] == weights_[b];
   }
-  qsum_.resize(P_);
+  sc.qsum.resize(P_);
   for (int p = 0; p < P_; ++p) {
-    qsum_[p] = q_[a * P_ + p];
-    qsum_[p].add(q_[b * P_ + p]);
+    sc.qsum[p] = q_[a * P_ + p];
+    sc.qsum[p].add(q_[b * P_ + p]);
   }
-  form_ready_ = false;  // built by the first placement that needs it
-  place(a, b, geom, fixed_geom, best);
+  sc.form_ready = false;  // built by the first placement that needs it
+  place(sc, a, b, geom, fixed_geom, best);
   if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {
     best->t_attr = attr_t(a, b, best->x);
     return std::isfinite(best->cost);
   }
   // The seam-keeping placement, if there is one, against the seam-breaking one plus its penalty.
   if (std::isfinite(best->cost)) {
-    best->cost += seam_penalty(a, b);
+    best->cost += seam_penalty(sc, a, b);
     best->breaks_seam = true;
   }
   if (strict != Mode::kIllegal) {
     Place keep;
-    place(a, b, strict, fixed_strict, &keep);
+    place(sc, a, b, strict, fixed_strict, &keep);
     if (keep.cost <= best->cost) *best = keep;
   }
   best->t_attr = attr_t(a, b, best->x);
   return std::isfinite(best->cost);
 }
 
-// Needs qsum_ of the pair.
-double Simplifier::seam_penalty(uint32_t a, uint32_t b) const {
+// Needs sc.qsum of the pair.
+double Simplifier::seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const {
   double area = 0.0;
-  for (int p = 0; p < P_; ++p) area += qsum_[p].area;
+  for (int p = 0; p < P_; ++p) area += sc.qsum[p].area;
   glm::dvec3 e = x_[b] - x_[a];
   return kSeamPenalty * area * glm::dot(e, e);
 }
@@ -783,20 +798,20 @@ double Simplifier::seam_penalty(uint32_t a, uint32_t b) const {
 // When the best placement of a free or sliding collapse is refused (a face would flip or turn
 // into a needle in some pose), the cheapest legal one among the endpoints, the midpoint and points
 // along the edge, costed exactly.
-bool Simplifier::legal_alternative(uint32_t a, uint32_t b, const Place& refused, Place* out) {
+bool Simplifier::legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out) {
   uint32_t fixed = 0;
   const Mode m = mode(a, b, &fixed, !refused.breaks_seam);
   if (m != Mode::kFree && m != Mode::kSegment) return false;
-  qsum_.resize(P_);
+  sc.qsum.resize(P_);
   for (int p = 0; p < P_; ++p) {
-    qsum_[p] = q_[a * P_ + p];
-    qsum_[p].add(q_[b * P_ + p]);
+    sc.qsum[p] = q_[a * P_ + p];
+    sc.qsum[p].add(q_[b * P_ + p]);
   }
-  const double penalty = refused.breaks_seam ? seam_penalty(a, b) : 0.0;
+  const double penalty = refused.breaks_seam ? seam_penalty(sc, a, b) : 0.0;
   std::vector<Place> options;
   for (int i = 0; i <= 8; ++i) {
     Place p;
-    try_point(a, b, glm::mix(x_[a], x_[b], i / 8.0), &p);
+    try_point(sc, a, b, glm::mix(x_[a], x_[b], i / 8.0), &p);
     if (!std::isfinite(p.cost) || p.x == refused.x) continue;
     p.t_attr = attr_t(a, b, p.x);
     p.cost += penalty;
@@ -817,19 +832,19 @@ bool Simplifier::legal_alternative(uint32_t a, uint32_t b, const Place& refused,
   return false;
 }
 
-void Simplifier::place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best) {
+void Simplifier::place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best) {
   *best = Place{};
   if (m == Mode::kFixed) {
-    try_point(a, b, x_[fixed], best);
+    try_point(sc, a, b, x_[fixed], best);
     return;
   }
-  use_form_ = opt_.combine == PoseCombine::kSum;
-  if (use_form_ && !form_ready_) {
-    build_form(a, b);
-    form_ready_ = true;
+  sc.use_form = opt_.combine == PoseCombine::kSum;
+  if (sc.use_form && !sc.form_ready) {
+    build_form(sc, a, b);
+    sc.form_ready = true;
   }
   if (m == Mode::kSegment) {
-    search_segment(a, b, best);
+    search_segment(sc, a, b, best);
   } else {
     if (opt_.placement == Placement::kJoint) {
       glm::dvec3 x;
@@ -837,46 +852,46 @@ void Simplifier::place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* be
       // Fixed point of t -> x(t) -> t(x) for a distance rule: the weights follow the position.
       auto fixed_points = [&](WeightRule rule) {
         double t = 0.5;
-        for (int iter = 0; iter < 3 && solve_joint(a, b, t, &x); ++iter) {
+        for (int iter = 0; iter < 3 && solve_joint(sc, a, b, t, &x); ++iter) {
           solved = true;
           t = weight_t(a, b, glm::dvec3(glm::vec3(x)), rule);
-          probe(a, b, x, best, t);
+          probe(sc, a, b, x, best, t);
         }
       };
-      if (opt_.weights == WeightRule::kOptimal && use_form_) {
+      if (opt_.weights == WeightRule::kOptimal && sc.use_form) {
         // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
         // With the same weights at both ends t changes nothing: one solve gives the answer.
-        for (int i = 0; i <= (same_skin_ ? 0 : kWeightSteps); ++i) {
+        for (int i = 0; i <= (sc.same_skin ? 0 : kWeightSteps); ++i) {
           double t = double(i) / kWeightSteps;
-          if (solve_joint(a, b, t, &x)) {
+          if (solve_joint(sc, a, b, t, &x)) {
             solved = true;
-            probe(a, b, x, best, t);
+            probe(sc, a, b, x, best, t);
           }
         }
-        if (!same_skin_) {
+        if (!sc.same_skin) {
           fixed_points(WeightRule::kBarycentric);
           fixed_points(WeightRule::kPrinted);
         }
       } else {
         fixed_points(opt_.weights);
       }
-      if (!solved || use_form_) search_segment(a, b, best);
+      if (!solved || sc.use_form) search_segment(sc, a, b, best);
     } else {
-      solve_per_pose(a, b, best);
+      solve_per_pose(sc, a, b, best);
     }
-    probe(a, b, x_[a], best);
-    probe(a, b, x_[b], best);
-    probe(a, b, 0.5 * (x_[a] + x_[b]), best);
+    probe(sc, a, b, x_[a], best);
+    probe(sc, a, b, x_[b], best);
+    probe(sc, a, b, 0.5 * (x_[a] + x_[b]), best);
   }
-  if (use_form_ && !pair_exact_ && std::isfinite(best->cost)) {
+  if (sc.use_form && !sc.pair_exact && std::isfinite(best->cost)) {
     // Pruning made the form approximate: measure the winner exactly.
     glm::dvec3 x = best->x;
     double tw = best->t_weight;
     *best = Place{};
-    use_form_ = false;
-    try_point(a, b, x, best, tw);
+    sc.use_form = false;
+    try_point(sc, a, b, x, best, tw);
   }
-  use_form_ = false;
+  sc.use_form = false;
 }
 
 void Simplifier::neighbours(uint32_t v, std::vector<uint32_t>* out) const {
@@ -1135,6 +1150,32 @@ void Simplifier::recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinde
   }
 }
 
+// Every edge costed, on every thread (each edge into its own slot), then queued in edge order:
+// the queue is the same whatever the thread count.
+void Simplifier::push_all_edges() {
+  const std::size_t V = x_.size();
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  std::vector<uint32_t> ns;
+  for (uint32_t v = 0; v < V; ++v) {
+    if (!alive_[v] || vf_[v].empty()) continue;
+    neighbours(v, &ns);
+    for (uint32_t n : ns)
+      if (n > v) edges.emplace_back(v, n);
+  }
+  // Own forms are made lazily; made here first so the threads only read them.
+  parallel_for(V, threads_, [&](std::size_t v, int) {
+    if (alive_[v] && !vf_[v].empty()) own_form(uint32_t(v));
+  });
+  std::vector<Place> places(edges.size());
+  std::vector<uint8_t> ok(edges.size());
+  std::vector<EdgeScratch> scratch(threads_);
+  parallel_for(edges.size(), threads_, [&](std::size_t i, int worker) {
+    ok[i] = evaluate(scratch[worker], edges[i].first, edges[i].second, &places[i]);
+  });
+  for (std::size_t i = 0; i < edges.size(); ++i)
+    if (ok[i]) push(places[i], edges[i].first, edges[i].second);
+}
+
 Simplified Simplifier::run() {
   init_mesh();
   classify();
@@ -1148,16 +1189,7 @@ Simplified Simplifier::run() {
     heap_ = {};
     candidates_.clear();
     last_cost_.clear();
-    std::vector<uint32_t> ns;
-    for (uint32_t v = 0; v < V; ++v) {
-      if (!alive_[v] || vf_[v].empty()) continue;
-      neighbours(v, &ns);
-      for (uint32_t n : ns) {
-        if (n < v) continue;
-        Place place;
-        if (evaluate(v, n, &place)) push(place, v, n);
-      }
-    }
+    push_all_edges();
     std::size_t before = done;
     while (!heap_.empty() && done < limit) {
       const Candidate e = candidates_[heap_.top().candidate];
@@ -1180,7 +1212,7 @@ Simplified Simplifier::run() {
       blend_weights(a, b, place.t_weight, &j, &w, &exact);
       if (!legal(a, b, place, j, w)) {
         Place alt;
-        if (a == e.a && legal_alternative(a, b, place, &alt)) push(alt, a, b);
+        if (a == e.a && legal_alternative(sc_, a, b, place, &alt)) push(alt, a, b);
         continue;
       }
       collapse(a, b, place);

@@ -103,6 +103,7 @@ int main(int argc, char** argv) {
   app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
   app.add_option("--report", report, "Write triangles and error per level as JSON");
   app.add_option("--memory-budget", budget_mb, "Refuse inputs whose declared sizes need more memory than this, MB")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
+  app.add_option("--threads", opt.threads, "Threads for the build, 0 = every core (the output is the same for any count)")->capture_default_str()->check(CLI::Range(0, 1024));
   app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
   try {
     app.parse(argc, argv);

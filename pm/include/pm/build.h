@@ -35,6 +35,8 @@ struct BuildOptions {
   // Stop after this many collapses per domain (tests compare the builder's own mesh at that
   // point with the stream's level); the stream then starts from that mesh.
   std::size_t max_collapses = std::numeric_limits<std::size_t>::max();
+  // Threads for the build (0 = every hardware thread). The output is the same for any count.
+  int threads = 0;
   // Called now and then with (collapses done, collapses possible at most); may be empty.
   std::function<void(std::size_t, std::size_t)> progress;
 };
