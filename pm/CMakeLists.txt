@@ -26,7 +26,7 @@ target_compile_definitions(pm PRIVATE _USE_MATH_DEFINES)
 
 if(PM_BUILD_TOOLS)
   find_package(CLI11 REQUIRED)
-  add_executable(pmbuild tools/pmbuild.cpp)
+  add_executable(pmbuild tools/pmbuild.cpp tools/batch.cpp)
   find_package(nlohmann_json REQUIRED)
   target_link_libraries(pmbuild PRIVATE pm CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(pmbuild PRIVATE -Wall -Wextra)

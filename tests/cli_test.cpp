@@ -2,6 +2,7 @@
 // errors, one summary line, a report, clear errors with exit status 1.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 
@@ -132,6 +133,47 @@ TEST(Cli, MissingOrUnwritableFilesFailCleanly) {
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(pmbuild("-i '" + test::asset("hand.glb") + "' -o /nonexistent/dir/out.glb", &log), 1) << log;
   EXPECT_NE(log.find("/nonexistent/dir/out.glb"), std::string::npos) << log;
+}
+
+// Batch mode: a folder (or a list) of inputs into an output folder, one bad file not stopping
+// the others, a summary naming it, exit 1; a second run skips what is up to date, and rebuilds
+// what changed: a newer input, other options.
+TEST(Cli, BatchBuildsAFolderAndSkipsWhatIsUpToDate) {
+  const std::string in = test::temp_path("batch_in"), out = test::temp_path("batch_out");
+  fs::create_directories(in);
+  fs::copy_file(test::test_model("Fox.glb"), in + "/Fox.glb");
+  fs::copy_file(test::asset("hand.glb"), in + "/hand.glb");
+  std::ofstream(in + "/broken.glb") << "not a model";
+  std::ofstream(in + "/notes.txt") << "not an input";
+  std::string log;
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 1) << log;
+  EXPECT_NE(log.find("3 file(s): 2 built, 0 up to date, 1 failed"), std::string::npos) << log;
+  EXPECT_NE(log.find("broken.glb: not a glTF file"), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(out + "/Fox.glb") && fs::exists(out + "/hand.glb"));
+  EXPECT_FALSE(fs::exists(out + "/broken.glb"));
+  expect_validator_clean(out + "/Fox.glb");
+  const auto built = fs::last_write_time(out + "/hand.glb");
+
+  fs::remove(in + "/broken.glb");
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 0 built, 2 up to date, 0 failed"), std::string::npos) << log;
+  EXPECT_EQ(fs::last_write_time(out + "/hand.glb"), built);
+
+  fs::last_write_time(in + "/Fox.glb", fs::file_time_type::clock::now() + std::chrono::seconds(5));
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "' --threads 2", &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 1 built, 1 up to date"), std::string::npos) << log;
+
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "' --frames 4", &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 2 built, 0 up to date"), std::string::npos) << log;
+
+  // A list file, with a missing input among real ones.
+  const std::string list = test::temp_path("batch_list.txt");
+  std::ofstream(list) << "# inputs\n" << in << "/hand.glb\n\n" << in << "/missing.glb\n";
+  EXPECT_EQ(pmbuild("--list '" + list + "' -o '" + out + "' --frames 4", &log), 1) << log;
+  EXPECT_NE(log.find("2 file(s): 0 built, 1 up to date, 1 failed"), std::string::npos) << log;
+  EXPECT_NE(log.find("missing.glb"), std::string::npos) << log;
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "' --report r.json", &log), 1) << log;
+  EXPECT_NE(log.find("--report takes a single input"), std::string::npos) << log;
 }
 
 }  // namespace

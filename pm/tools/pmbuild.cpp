@@ -7,6 +7,8 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <filesystem>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -14,6 +16,7 @@
 #include "pm/build.h"
 #include "pm/container.h"
 #include "pm/gltf_import.h"
+#include "batch.h"
 
 namespace {
 
@@ -75,6 +78,128 @@ class HoldSignals {
   sigset_t held_, old_;
 };
 
+// Everything that shapes an output besides its input (batch mode compares it to skip up-to-date files).
+struct Settings {
+  pm::BuildOptions build;
+  std::size_t budget_mb = 4096;
+  double ratio = 0.0;
+  long target_tris = -1;
+  std::vector<float> lod_fractions;
+  bool quiet = false, tty = false;
+};
+
+// Builds one file; errors go to `err`, each line starting "pmbuild: ". Returns the exit status.
+int build_file(const Settings& settings, const std::string& input, const std::string& output,
+               const std::string& report, std::ostream& err) {
+  pm::LoadOptions load_options;
+  load_options.memory_budget = settings.budget_mb << 20;
+  auto scene = pm::load_scene(input, load_options);
+  if (!scene) {
+    err << "pmbuild: " << scene.error().message << "\n";
+    return 1;
+  }
+  // A container as input is rebuilt from its finest level, but only when its extension is sound:
+  // a damaged one is reported rather than silently replaced.
+  if (pm::has_container_extension(*scene)) {
+    auto container = pm::load_container(input, load_options);
+    if (!container) {
+      err << "pmbuild: " << container.error().message << "\n";
+      return 1;
+    }
+  }
+  std::size_t imported_tris = 0;
+  for (const pm::Primitive& p : scene->primitives) imported_tris += p.indices.size() / 3;
+  if (imported_tris == 0) {
+    err << "pmbuild: " << input << ": no triangles to simplify (the input has no triangle primitive that a node instances)\n";
+    return 1;
+  }
+  // A mesh with no area at all has no shape to keep: refused rather than written unsimplified.
+  if (!has_area(*scene)) {
+    err << "pmbuild: " << input << ": no triangles to simplify (all " << imported_tris
+              << " triangles have zero area)\n";
+    return 1;
+  }
+  auto result = pm::build_progressive_meshes(*scene, settings.build);
+  if (settings.tty) std::fprintf(stderr, "\r\033[K");
+  if (!result) {
+    err << "pmbuild: " << input << ": " << result.error().message;
+    // The builder drops faces without area in every pose; if that was all of them, say so.
+    if (result.error().message == "no triangles to simplify")
+      err << " (all " << imported_tris << " imported triangles have zero area in every training pose)";
+    err << "\n";
+    return 1;
+  }
+
+  std::size_t tris_in = 0, tris_base = 0, levels = 0, tris_out = 0;
+  for (const pm::ProgressiveMesh& d : result->domains) {
+    tris_in += d.face_count();
+    tris_base += d.base_face_count();
+    levels += d.vsplit_count();
+  }
+  HoldSignals hold;
+  if (hold.interrupted()) return 1;  // the destructor delivers the signal: exit by it, nothing written
+  pm::Expected<bool> written = true;
+  if (settings.ratio > 0.0 || settings.target_tris >= 0) {
+    double r = settings.ratio > 0.0 ? settings.ratio : double(settings.target_tris) / double(std::max<std::size_t>(tris_in, 1));
+    std::vector<std::size_t> chosen;
+    for (const pm::ProgressiveMesh& d : result->domains) {
+      chosen.push_back(level_for_ratio(d, r));
+      tris_out += d.base_face_count() + d.face_offsets[chosen.back()];
+    }
+    written = pm::write_single_level(*scene, *result, chosen, output);
+  } else {
+    pm::WriteOptions wo;
+    wo.lods = settings.lod_fractions;
+    written = pm::write_container(*scene, *result, output, wo);
+    tris_out = tris_in;
+  }
+  if (!written) {
+    err << "pmbuild: " << output << ": " << written.error().message << "\n";
+    return 1;
+  }
+
+  if (!report.empty()) {
+    nlohmann::json j;
+    j["input"] = input;
+    j["output"] = output;
+    j["poses"] = pm::describe_poses(*scene, result->poses);
+    j["milliseconds"] = result->milliseconds;
+    for (const pm::ProgressiveMesh& d : result->domains) {
+      nlohmann::json dj;
+      dj["skin"] = d.skin;
+      dj["triangles_finest"] = d.face_count();
+      dj["triangles_base"] = d.base_face_count();
+      nlohmann::json levels_j = nlohmann::json::array();
+      for (std::size_t k = 0; k <= d.vsplit_count(); ++k)
+        levels_j.push_back({{"level", k},
+                            {"triangles", d.base_face_count() + d.face_offsets[k]},
+                            {"error", k < d.vsplit_count() ? d.errors[k] : 0.0f}});
+      dj["levels"] = levels_j;
+      j["domains"].push_back(dj);
+    }
+    std::string tmp = report + ".tmp";
+    {
+      std::ofstream f(tmp);
+      f << j.dump(1) << "\n";
+      if (!f) {
+        err << "pmbuild: cannot write report " << report << "\n";
+        std::remove(tmp.c_str());
+        return 1;
+      }
+    }
+    std::rename(tmp.c_str(), report.c_str());
+  }
+  const std::string poses = result->poses.empty()
+                                ? std::string("static meshes, bind pose only")
+                                : std::to_string(result->poses.size()) + " poses (" +
+                                      pm::describe_poses(*scene, result->poses) + ")";
+  if (!settings.quiet)
+    std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %s, %.0f ms\n",
+                input.c_str(), output.c_str(), tris_in, tris_out, tris_base, result->domains.size(), levels,
+                poses.c_str(), result->milliseconds);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -87,8 +212,12 @@ int main(int argc, char** argv) {
   long target_tris = -1;
   bool bind_only = false, no_bind = false, quiet = false;
   std::size_t budget_mb = 4096;
-  app.add_option("-i,--input", input, "Input .glb/.gltf (skinned or static)")->required();
-  app.add_option("-o,--output", output, "Output .glb (progressive mesh container) or .gltf")->required();
+  std::vector<std::string> inputs, lists;
+  bool force = false;
+  app.add_option("-i,--input", inputs, "Input .glb/.gltf (skinned or static); several, or a folder, build each into the output folder");
+  app.add_option("--list", lists, "A file naming one input per line (batch mode)");
+  app.add_option("-o,--output", output, "Output .glb (progressive mesh container) or .gltf; in batch mode a folder")->required();
+  app.add_flag("--force", force, "Batch mode: rebuild outputs that are up to date");
   app.add_option("--frames", opt.poses.frames_per_clip, "Training frames per animation clip")->capture_default_str()->check(CLI::Range(0, 10000));
   app.add_option("--extremes", extremes, "Extreme joint poses: all (6 poses, every joint at once), per-joint (6 per joint), none")->capture_default_str()->check(CLI::IsMember({"all", "per-joint", "none"}));
   app.add_option("--extreme-deg", opt.poses.extreme_degrees, "Rotation of the extreme poses, degrees")->capture_default_str()->check(CLI::Range(0.0f, 180.0f));
@@ -133,117 +262,54 @@ int main(int argc, char** argv) {
   opt.combine = combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;
   opt.weights = weights == "optimal" ? pm::WeightRule::kOptimal
                 : weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
-  const bool tty = !quiet && isatty(fileno(stderr));
+  if (inputs.empty() && lists.empty()) {
+    std::cerr << "pmbuild: --input is required (pmbuild -h lists the options)\n";
+    return 1;
+  }
+  std::error_code dir_error;
+  const bool batch = inputs.size() != 1 || !lists.empty() || std::filesystem::is_directory(inputs[0], dir_error);
+  if (!batch) input = inputs[0];
+  const bool tty = !batch && !quiet && isatty(fileno(stderr));
   if (tty)
     opt.progress = [](std::size_t done, std::size_t most) {
       std::fprintf(stderr, "\rpmbuild: %zu collapses (of at most %zu)", done, most);
     };
 
-  pm::LoadOptions load_options;
-  load_options.memory_budget = budget_mb << 20;
-  auto scene = pm::load_scene(input, load_options);
-  if (!scene) {
-    std::cerr << "pmbuild: " << scene.error().message << "\n";
-    return 1;
-  }
-  // A container as input is rebuilt from its finest level, but only when its extension is sound:
-  // a damaged one is reported rather than silently replaced.
-  if (pm::has_container_extension(*scene)) {
-    auto container = pm::load_container(input, load_options);
-    if (!container) {
-      std::cerr << "pmbuild: " << container.error().message << "\n";
-      return 1;
-    }
-  }
-  std::size_t imported_tris = 0;
-  for (const pm::Primitive& p : scene->primitives) imported_tris += p.indices.size() / 3;
-  if (imported_tris == 0) {
-    std::cerr << "pmbuild: " << input << ": no triangles to simplify (the input has no triangle primitive that a node instances)\n";
-    return 1;
-  }
-  // A mesh with no area at all has no shape to keep: refused rather than written unsimplified.
-  if (!has_area(*scene)) {
-    std::cerr << "pmbuild: " << input << ": no triangles to simplify (all " << imported_tris
-              << " triangles have zero area)\n";
-    return 1;
-  }
-  auto result = pm::build_progressive_meshes(*scene, opt);
-  if (tty) std::fprintf(stderr, "\r\033[K");
-  if (!result) {
-    std::cerr << "pmbuild: " << input << ": " << result.error().message;
-    // The builder drops faces without area in every pose; if that was all of them, say so.
-    if (result.error().message == "no triangles to simplify")
-      std::cerr << " (all " << imported_tris << " imported triangles have zero area in every training pose)";
-    std::cerr << "\n";
-    return 1;
-  }
-
-  std::size_t tris_in = 0, tris_base = 0, levels = 0, tris_out = 0;
-  for (const pm::ProgressiveMesh& d : result->domains) {
-    tris_in += d.face_count();
-    tris_base += d.base_face_count();
-    levels += d.vsplit_count();
-  }
-  HoldSignals hold;
-  if (hold.interrupted()) return 1;  // the destructor delivers the signal: exit by it, nothing written
-  pm::Expected<bool> written = true;
-  if (ratio > 0.0 || target_tris >= 0) {
-    double r = ratio > 0.0 ? ratio : double(target_tris) / double(std::max<std::size_t>(tris_in, 1));
-    std::vector<std::size_t> chosen;
-    for (const pm::ProgressiveMesh& d : result->domains) {
-      chosen.push_back(level_for_ratio(d, r));
-      tris_out += d.base_face_count() + d.face_offsets[chosen.back()];
-    }
-    written = pm::write_single_level(*scene, *result, chosen, output);
-  } else {
-    pm::WriteOptions wo;
-    wo.lods = lod_fractions;
-    written = pm::write_container(*scene, *result, output, wo);
-    tris_out = tris_in;
-  }
-  if (!written) {
-    std::cerr << "pmbuild: " << output << ": " << written.error().message << "\n";
-    return 1;
-  }
+  Settings settings;
+  settings.build = opt;
+  settings.budget_mb = budget_mb;
+  settings.ratio = ratio;
+  settings.target_tris = target_tris;
+  settings.lod_fractions = lod_fractions;
+  settings.quiet = quiet;
+  settings.tty = tty;
+  if (!batch) return build_file(settings, input, output, report, std::cerr);
 
   if (!report.empty()) {
-    nlohmann::json j;
-    j["input"] = input;
-    j["output"] = output;
-    j["poses"] = pm::describe_poses(*scene, result->poses);
-    j["milliseconds"] = result->milliseconds;
-    for (const pm::ProgressiveMesh& d : result->domains) {
-      nlohmann::json dj;
-      dj["skin"] = d.skin;
-      dj["triangles_finest"] = d.face_count();
-      dj["triangles_base"] = d.base_face_count();
-      nlohmann::json levels_j = nlohmann::json::array();
-      for (std::size_t k = 0; k <= d.vsplit_count(); ++k)
-        levels_j.push_back({{"level", k},
-                            {"triangles", d.base_face_count() + d.face_offsets[k]},
-                            {"error", k < d.vsplit_count() ? d.errors[k] : 0.0f}});
-      dj["levels"] = levels_j;
-      j["domains"].push_back(dj);
-    }
-    std::string tmp = report + ".tmp";
-    {
-      std::ofstream f(tmp);
-      f << j.dump(1) << "\n";
-      if (!f) {
-        std::cerr << "pmbuild: cannot write report " << report << "\n";
-        std::remove(tmp.c_str());
-        return 1;
-      }
-    }
-    std::rename(tmp.c_str(), report.c_str());
+    std::cerr << "pmbuild: --report takes a single input\n";
+    return 1;
   }
-  const std::string poses = result->poses.empty()
-                                ? std::string("static meshes, bind pose only")
-                                : std::to_string(result->poses.size()) + " poses (" +
-                                      pm::describe_poses(*scene, result->poses) + ")";
-  if (!quiet)
-    std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %s, %.0f ms\n",
-                input.c_str(), output.c_str(), tris_in, tris_out, tris_base, result->domains.size(), levels,
-                poses.c_str(), result->milliseconds);
-  return 0;
+  std::vector<pmbuild::BatchJob> jobs;
+  std::string error;
+  if (!pmbuild::batch_jobs(inputs, lists, output, &jobs, &error)) {
+    std::cerr << "pmbuild: " << error << "\n";
+    return 1;
+  }
+  // Files side by side, one thread each (a build's threads would only contend with the others').
+  pmbuild::BatchOptions bo;
+  bo.parallel = opt.threads > 0 ? opt.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  bo.quiet = quiet;
+  bo.force = force;
+  // Every option that shapes an output, as given (an output built otherwise is rebuilt).
+  std::ostringstream sig;
+  sig << "frames=" << opt.poses.frames_per_clip << " extremes=" << extremes << " deg=" << opt.poses.extreme_degrees
+      << " max-poses=" << opt.poses.max_poses << " bind=" << opt.poses.bind << " bind-only=" << bind_only
+      << " placement=" << placement << " combine=" << combine << " weights=" << weights << " lods=" << lods
+      << " ratio=" << ratio << " target-tris=" << target_tris << " budget=" << budget_mb;
+  bo.signature = sig.str();
+  settings.quiet = true;
+  settings.build.threads = 1;
+  return pmbuild::run_batch(jobs, output, bo, [&](const pmbuild::BatchJob& job, std::ostream& err) {
+    return build_file(settings, job.input, job.output, "", err);
+  });
 }

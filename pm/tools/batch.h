@@ -1,0 +1,37 @@
+// pmbuild's batch mode: many inputs into one output folder, files in parallel, incremental.
+#pragma once
+#include <functional>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace pmbuild {
+
+struct BatchJob {
+  std::string input;
+  std::string output;  // out_dir/<input's stem>.glb
+  std::string error;   // set when the job cannot run (e.g. two inputs with one output name)
+};
+
+// One job per input file, and one per .glb/.gltf file (sorted by name) directly inside an input
+// folder. Lines of each `lists` file name more inputs (blank lines and lines starting # skipped).
+// False with `error` set when an input or list cannot be read.
+bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::string>& lists,
+                const std::string& out_dir, std::vector<BatchJob>* jobs, std::string* error);
+
+struct BatchOptions {
+  int parallel = 1;       // files built at once
+  std::string signature;  // the options that shape an output: a change rebuilds every file
+  bool quiet = false;     // no progress bar, no summary (failures are still listed)
+  bool force = false;     // rebuild files that are up to date
+};
+
+// Builds every job with `build` (returns an exit status, writes its messages to the stream).
+// Skips a job whose output is newer than its input and was built with the same signature (as
+// recorded in out_dir/pmbuild-manifest.json). One failure does not stop the others. Shows a
+// progress bar on a terminal and ends with a summary naming each failure and why. Returns 1 when
+// any job failed, else 0.
+int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const BatchOptions& options,
+              const std::function<int(const BatchJob&, std::ostream&)>& build);
+
+}  // namespace pmbuild
