@@ -1,6 +1,7 @@
 // Models for the benchmarks: the repository's hand or a tests/data/models file by name, and a
 // subdivided copy for scaling checks.
 #pragma once
+#include <array>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -58,6 +59,62 @@ inline pm::Scene subdivided(const pm::Scene& in) {
     p.indices = std::move(idx);
   }
   return out;
+}
+
+// A static n x n grid of squares (2 n^2 triangles) in the plane z = 0, heights jittered by
+// `noise` x the cell size (0: exactly flat, every collapse cost zero: ties everywhere).
+inline pm::Scene flat_grid(int n, float noise = 0.0f) {
+  pm::Scene scene;
+  pm::Primitive p;
+  p.mesh = 0;
+  p.index = 0;
+  uint32_t seed = 12345;
+  auto jitter = [&] {
+    seed = seed * 1664525u + 1013904223u;
+    return noise * (float(seed >> 8) / float(1u << 24) - 0.5f) / float(n);
+  };
+  for (int y = 0; y <= n; ++y)
+    for (int x = 0; x <= n; ++x) p.positions.push_back({float(x) / n, float(y) / n, jitter()});
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      uint32_t a = uint32_t(y * (n + 1) + x), b = a + 1, c = a + uint32_t(n + 1), d = c + 1;
+      p.indices.insert(p.indices.end(), {a, b, d, a, d, c});
+    }
+  scene.primitives.push_back(std::move(p));
+  return scene;
+}
+
+// A closed box, each side an n x n grid: six coplanar regions meeting at sharp edges.
+inline pm::Scene grid_box(int n) {
+  pm::Scene scene;
+  pm::Primitive p;
+  p.mesh = 0;
+  p.index = 0;
+  std::map<std::array<int, 3>, uint32_t> ids;  // lattice point -> vertex, so the sides weld
+  auto vertex = [&](std::array<int, 3> q) {
+    auto [it, fresh] = ids.emplace(q, uint32_t(p.positions.size()));
+    if (fresh) p.positions.push_back(glm::vec3(q[0], q[1], q[2]) / float(n));
+    return it->second;
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side)
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          auto at = [&](int u, int v) {
+            std::array<int, 3> q{};
+            q[axis] = side * n;
+            q[(axis + 1) % 3] = u;
+            q[(axis + 2) % 3] = v;
+            return vertex(q);
+          };
+          uint32_t a = at(i, j), b = at(i + 1, j), c = at(i, j + 1), d = at(i + 1, j + 1);
+          if (side == 1)
+            p.indices.insert(p.indices.end(), {a, b, d, a, d, c});
+          else
+            p.indices.insert(p.indices.end(), {a, d, b, a, c, d});
+        }
+  scene.primitives.push_back(std::move(p));
+  return scene;
 }
 
 }  // namespace pm::bench

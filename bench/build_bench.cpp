@@ -30,6 +30,7 @@ pm::BuildOptions options_for(int poses, std::size_t clips) {
   int frames = poses - 1 - o.poses.extremes;
   o.poses.frames_per_clip = clips ? int((frames + clips - 1) / clips) : 0;
   o.poses.max_poses = poses;
+  o.threads = 1;  // one core: the figures the targets are stated in
   return o;
 }
 
@@ -58,9 +59,44 @@ void BM_Build_Hand4x(benchmark::State& s) {
   static pm::Scene big = subdivided(model("hand"));
   build_bench(s, big);
 }
+// Every core (BuildOptions::threads = 0), for the scaling figure.
+void BM_Build_BCN_AllThreads(benchmark::State& state) {
+  const pm::Scene& scene = model("BCN_Epileptic");
+  pm::BuildOptions o = options_for(int(state.range(0)), scene.clips.size());
+  o.threads = 0;
+  for (auto _ : state) {
+    auto r = pm::build_progressive_meshes(scene, o);
+    if (!r) {
+      state.SkipWithError(r.error().message.c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(r->domains.data());
+  }
+}
+BENCHMARK(BM_Build_BCN_AllThreads)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Build_Hand)->Arg(1)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Build_BCN)->Arg(1)->Arg(8)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Build_Hand4x)->Arg(1)->Arg(16)->Unit(benchmark::kMillisecond);
+
+// Scale: the hand subdivided to 88k and 353k triangles (16 poses), and the ties of issue 9: a flat
+// plane (every cost zero), the same with 1% height noise, and a box of six coplanar sides. Time
+// per triangle should stay flat as the count grows (the counters give it).
+void BM_Build_Hand16x(benchmark::State& s) {
+  static pm::Scene big = subdivided(subdivided(model("hand")));
+  build_bench(s, big);
+}
+void BM_Build_Hand64x(benchmark::State& s) {
+  static pm::Scene big = subdivided(subdivided(subdivided(model("hand"))));
+  build_bench(s, big);
+}
+void BM_Build_FlatPlane(benchmark::State& s) { build_bench(s, pm::bench::flat_grid(int(s.range(0)))); }
+void BM_Build_NoisyPlane(benchmark::State& s) { build_bench(s, pm::bench::flat_grid(int(s.range(0)), 0.01f)); }
+void BM_Build_GridBox(benchmark::State& s) { build_bench(s, pm::bench::grid_box(int(s.range(0)))); }
+BENCHMARK(BM_Build_Hand16x)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Build_Hand64x)->Arg(16)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Build_FlatPlane)->Arg(100)->Arg(200)->Arg(400)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Build_NoisyPlane)->Arg(100)->Arg(200)->Arg(400)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Build_GridBox)->Arg(40)->Arg(80)->Arg(160)->Unit(benchmark::kMillisecond);
 
 // The tools a user would otherwise pick, bind pose, to the same coarsest size skelpm reaches.
 void baseline_bench(benchmark::State& state, const pm::Scene& scene, bool meshopt) {

@@ -87,8 +87,9 @@ struct Candidate {
   uint32_t a, b, va, vb;
   bool dirty;  // costed before a neighbouring collapse: evaluate again when it reaches the top
 };
-// Min-heap on cost; equal costs leave in the order they came (flat regions, where every cost is
-// zero, then collapse everywhere in turn instead of one vertex eating its ever-growing fan).
+// Min-heap on cost. Equal costs (flat regions, where every cost is zero) go shortest edge first,
+// then in the order they came: collapses then spread over the region instead of one vertex eating
+// its ever-growing fan (quadratic), and the triangles that are left stay well shaped.
 // What costing one edge needs besides the mesh: one per thread, so edges are costed in parallel.
 struct EdgeScratch {
   std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
@@ -104,8 +105,13 @@ struct EdgeScratch {
 
 struct HeapEntry {
   double cost;
+  float length2;  // squared bind length: among equal costs the shortest edge goes first
   uint32_t candidate;
-  bool operator<(const HeapEntry& o) const { return cost != o.cost ? cost > o.cost : candidate > o.candidate; }
+  bool operator<(const HeapEntry& o) const {
+    if (cost != o.cost) return cost > o.cost;
+    if (length2 != o.length2) return length2 > o.length2;
+    return candidate > o.candidate;
+  }
 };
 uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
 
@@ -146,7 +152,8 @@ class Simplifier {
   void recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded);
   void push(const Place& place, uint32_t a, uint32_t b, bool dirty = false) {
     candidates_.push_back({place, a, b, version_[a], version_[b], dirty});
-    heap_.push({place.cost, uint32_t(candidates_.size() - 1)});
+    const glm::dvec3 e = x_[b] - x_[a];
+    heap_.push({place.cost, float(glm::dot(e, e)), uint32_t(candidates_.size() - 1)});
     last_cost_[edge_key(a, b)] = place.cost;
   }
   void evaluate_and_push(uint32_t a, uint32_t b) {
