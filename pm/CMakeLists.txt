@@ -6,6 +6,7 @@ add_library(pm
   src/domain.cpp
   src/quadric.cpp
   src/collapse.cpp
+  src/edge_form.cpp
   src/stream.cpp
   src/progressive_mesh.cpp
   src/lod_state.cpp

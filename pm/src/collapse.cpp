@@ -4,7 +4,13 @@
 // (a, b) into c with bind position x and weights w(t) = (1-t) w_a + t w_b puts c at
 // y_p = S_p(w) x in pose p, where S_p(w) = sum_j w_j J_pj is affine in x, so the error over all
 // poses is quadratic in x for a fixed t (DESIGN.md, Math). Per edge, three 4x4 forms in bind space
-// (build_form) give that error for any (x, t) in a few dozen flops, whatever the pose count.
+// (build_form, from edge_form.h) give that error for any (x, t) in a few dozen flops, whatever the
+// pose count.
+//
+// The pieces: per-edge forms and the candidate search (build_form, place, probe, solve_joint,
+// search_segment), legality (mode, legal, legal_alternative), the queue and re-costing (run,
+// push_all_edges on every thread, recost_after_collapse: lazy, an edge waits at its old cost),
+// and the collapse itself with its wedges (collapse).
 //
 // Legality: the link condition, no duplicate face, and no surviving face that flips or becomes a
 // needle in any training pose. Borders and material boundaries only slide along themselves; uv
@@ -17,6 +23,7 @@
 #include <unordered_map>
 
 #include "build_internal.h"
+#include "edge_form.h"
 #include "parallel.h"
 
 namespace pm::detail {
@@ -35,43 +42,6 @@ constexpr double kSeamPenalty = 0.001;
 constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
 
 const double kRuleT = std::numeric_limits<double>::quiet_NaN();  // t from the weight rule
-
-// y = S [x; 1]
-glm::dvec3 apply(const Affine& s, const glm::dvec3& x) {
-  const double* m = s.m;
-  return {m[0] * x.x + m[1] * x.y + m[2] * x.z + m[3], m[4] * x.x + m[5] * x.y + m[6] * x.z + m[7],
-          m[8] * x.x + m[9] * x.y + m[10] * x.z + m[11]};
-}
-
-Affine blend(const Affine& a, const Affine& b, double t) {
-  Affine r;
-  for (int i = 0; i < 12; ++i) r.m[i] = (1.0 - t) * a.m[i] + t * b.m[i];
-  return r;
-}
-
-// Squared shape quality: (4 sqrt(3) area / sum of squared edges)^2, 1 for equilateral.
-double quality2(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, glm::dvec3* normal) {
-  glm::dvec3 n = glm::cross(p1 - p0, p2 - p0);
-  *normal = n;
-  double edges = glm::dot(p1 - p0, p1 - p0) + glm::dot(p2 - p1, p2 - p1) + glm::dot(p0 - p2, p0 - p2);
-  if (!(edges > 0.0)) return 0.0;
-  return 12.0 * glm::dot(n, n) / (edges * edges);  // (2 sqrt(3) |n| / edges)^2
-}
-
-// Solves H x = -g; false when H is too ill-conditioned for the answer to mean anything.
-bool solve3(const double h[6], const glm::dvec3& g, glm::dvec3* x) {
-  // h: 00 01 02 11 12 22
-  double a = h[0], b = h[1], c = h[2], d = h[3], e = h[4], f = h[5];
-  double c00 = d * f - e * e, c01 = c * e - b * f, c02 = b * e - c * d;
-  double det = a * c00 + b * c01 + c * c02;
-  double trace = a + d + f;
-  if (!(trace > 0.0) || !(std::abs(det) > 1e-9 * trace * trace * trace)) return false;
-  double c11 = a * f - c * c, c12 = b * c - a * e, c22 = a * d - b * b;
-  glm::dvec3 r = -g;
-  *x = glm::dvec3(c00 * r.x + c01 * r.y + c02 * r.z, c01 * r.x + c11 * r.y + c12 * r.z,
-                  c02 * r.x + c12 * r.y + c22 * r.z) / det;
-  return std::isfinite(x->x) && std::isfinite(x->y) && std::isfinite(x->z);
-}
 
 struct Place {
   double cost = std::numeric_limits<double>::infinity();
@@ -549,41 +519,6 @@ void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::d
 // error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
 // for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
 // poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
-// Adds pose p's forms: aa += T_a^T Q T_a, bb += T_b^T Q T_b, ab += sym(T_a^T Q T_b).
-void add_pose_forms(const Quadric& q, const double* A, const double* B, double aa[10], double ab[10], double bb[10]) {
-  double ga[12], gb[12], ua[4], ub[4];  // G = M T (3x4, row r, column c at 4r + c), u = T^T m
-  for (int c = 0; c < 4; ++c) {
-    ga[c] = q.a00 * A[c] + q.a01 * A[4 + c] + q.a02 * A[8 + c];
-    ga[4 + c] = q.a01 * A[c] + q.a11 * A[4 + c] + q.a12 * A[8 + c];
-    ga[8 + c] = q.a02 * A[c] + q.a12 * A[4 + c] + q.a22 * A[8 + c];
-    gb[c] = q.a00 * B[c] + q.a01 * B[4 + c] + q.a02 * B[8 + c];
-    gb[4 + c] = q.a01 * B[c] + q.a11 * B[4 + c] + q.a12 * B[8 + c];
-    gb[8 + c] = q.a02 * B[c] + q.a12 * B[4 + c] + q.a22 * B[8 + c];
-    ua[c] = q.b0 * A[c] + q.b1 * A[4 + c] + q.b2 * A[8 + c];
-    ub[c] = q.b0 * B[c] + q.b1 * B[4 + c] + q.b2 * B[8 + c];
-  }
-  // column i of X dotted with column j of G
-  auto dot = [](const double* X, int i, const double* G, int j) {
-    return X[i] * G[j] + X[4 + i] * G[4 + j] + X[8 + i] * G[8 + j];
-  };
-  int e = 0;
-  for (int i = 0; i < 4; ++i)
-    for (int j = i; j < 4; ++j, ++e) {
-      aa[e] += dot(A, i, ga, j);
-      bb[e] += dot(B, i, gb, j);
-      ab[e] += 0.5 * (dot(A, i, gb, j) + dot(A, j, gb, i));
-    }
-  static const int kLinear[3] = {3, 6, 8};
-  for (int i = 0; i < 3; ++i) {
-    aa[kLinear[i]] += ua[i];
-    bb[kLinear[i]] += ub[i];
-    ab[kLinear[i]] += 0.5 * (ua[i] + ub[i]);
-  }
-  aa[9] += 2.0 * ua[3] + q.c;
-  bb[9] += 2.0 * ub[3] + q.c;
-  ab[9] += ua[3] + ub[3] + q.c;
-}
-
 // Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
 // error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
 // for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
@@ -612,24 +547,7 @@ void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
 const std::array<double, 10>& Simplifier::own_form(uint32_t v) {
   if (own_form_ready_[v]) return own_form_[v];
   double k[10] = {};
-  for (int p = 0; p < P_; ++p) {
-    const Quadric& q = q_[v * P_ + p];
-    const double* A = s_[v * P_ + p].m;
-    double g[12], u[4];
-    for (int c = 0; c < 4; ++c) {
-      g[c] = q.a00 * A[c] + q.a01 * A[4 + c] + q.a02 * A[8 + c];
-      g[4 + c] = q.a01 * A[c] + q.a11 * A[4 + c] + q.a12 * A[8 + c];
-      g[8 + c] = q.a02 * A[c] + q.a12 * A[4 + c] + q.a22 * A[8 + c];
-      u[c] = q.b0 * A[c] + q.b1 * A[4 + c] + q.b2 * A[8 + c];
-    }
-    int e = 0;
-    for (int i = 0; i < 4; ++i)
-      for (int j = i; j < 4; ++j, ++e) k[e] += A[i] * g[j] + A[4 + i] * g[4 + j] + A[8 + i] * g[8 + j];
-    k[3] += u[0];
-    k[6] += u[1];
-    k[8] += u[2];
-    k[9] += 2.0 * u[3] + q.c;
-  }
+  for (int p = 0; p < P_; ++p) add_own_pose_form(q_[v * P_ + p], s_[v * P_ + p].m, k);
   std::copy(k, k + 10, own_form_[v].begin());
   own_form_ready_[v] = 1;
   return own_form_[v];
@@ -1005,6 +923,8 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
       if (fv_[f][k] == b) wb = fw_[f][k];
     }
     if (map.count(wa) && map.count(wb)) continue;
+    // Wedge creation: the pair's corners on this face merge into one wedge, attributes lerped
+    // with t (where x lies between a and b); new_wedge() above gives it the new position and skin.
     const FullWedge& A = wedges_[wa];
     const FullWedge& B = wedges_[wb];
     float t = float(place.t_attr);

@@ -1,0 +1,49 @@
+// Per-edge error forms: the multi-pose quadric error of collapsing an edge, pulled back to bind
+// space as 4x4 forms in [x;1], plus the few small solvers the candidate search uses. Plain data in
+// and out; nothing here knows the mesh.
+#pragma once
+#include <glm/glm.hpp>
+
+#include "build_internal.h"
+
+namespace pm::detail {
+
+// y = S [x; 1]
+inline glm::dvec3 apply(const Affine& s, const glm::dvec3& x) {
+  const double* m = s.m;
+  return {m[0] * x.x + m[1] * x.y + m[2] * x.z + m[3], m[4] * x.x + m[5] * x.y + m[6] * x.z + m[7],
+          m[8] * x.x + m[9] * x.y + m[10] * x.z + m[11]};
+}
+
+// (1 - t) a + t b, entry by entry.
+inline Affine blend(const Affine& a, const Affine& b, double t) {
+  Affine r;
+  for (int i = 0; i < 12; ++i) r.m[i] = (1.0 - t) * a.m[i] + t * b.m[i];
+  return r;
+}
+
+// Squared shape quality of a triangle, (4 sqrt(3) area / sum of squared edges)^2 (1 for
+// equilateral, 0 for degenerate); `normal` gets the unnormalised cross product (p1-p0) x (p2-p0).
+inline double quality2(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, glm::dvec3* normal) {
+  glm::dvec3 n = glm::cross(p1 - p0, p2 - p0);
+  *normal = n;
+  double edges = glm::dot(p1 - p0, p1 - p0) + glm::dot(p2 - p1, p2 - p1) + glm::dot(p0 - p2, p0 - p2);
+  if (!(edges > 0.0)) return 0.0;
+  return 12.0 * glm::dot(n, n) / (edges * edges);  // (2 sqrt(3) |n| / edges)^2
+}
+
+// Solves H x = -g, H symmetric given as 00 01 02 11 12 22; false when H is too ill-conditioned
+// for the answer to mean anything.
+bool solve3(const double h[6], const glm::dvec3& g, glm::dvec3* x);
+
+// One pose's share of an edge's forms. A and B are the endpoints' 3x4 skinning matrices (row r,
+// column c at 4r + c), q the pair's summed quadric in that pose. Adds aa += T_a^T Q T_a,
+// bb += T_b^T Q T_b, ab += sym(T_a^T Q T_b), each a symmetric 4x4 form in [x;1] stored as
+// 00 01 02 03 11 12 13 22 23 33, so that the pose's error at bind position x and weights
+// (1-t) w_a + t w_b is (1-t)^2 aa + 2t(1-t) ab + t^2 bb evaluated at [x;1].
+void add_pose_forms(const Quadric& q, const double* A, const double* B, double aa[10], double ab[10], double bb[10]);
+
+// k += T^T Q T for one pose: the aa of add_pose_forms alone (a vertex's own form).
+void add_own_pose_form(const Quadric& q, const double* A, double k[10]);
+
+}  // namespace pm::detail
