@@ -1,7 +1,8 @@
 // The quality bar of issue 2: on every real model, at 25% and 10% of the triangles, skelpm's
 // default settings must have a lower mean RMS/B than bind-pose-only training, the printed Eq. 2,
 // meshopt_simplify and OpenMesh's Decimater, over held-out animation frames and, separately, over
-// random poses (every joint rotated up to 30 degrees). Plus the issue's absolute targets.
+// random poses (every joint rotated up to 30 degrees). Plus the issue's absolute targets, and no
+// figure more than 1% above the published docs/compare.json.
 //
 // The figures are printed as a table (and recorded as test properties) so they can be quoted:
 //   build-quality/tests/pm_tests --gtest_filter='*Quality*'
@@ -15,6 +16,10 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "eval/quality.h"
 #include "pm/gltf_import.h"
@@ -122,6 +127,27 @@ std::string table(const std::string& name, const ModelResult& r) {
 
 class Quality : public ::testing::TestWithParam<const char*> {};
 
+// docs/compare.json's skelpm figures for `model` at `fraction` (frames mean/max, random mean,
+// bind RMS/B), or none when the document lacks them.
+bool published(const std::string& model, double fraction, Row* out) {
+  std::ifstream f(std::string(PM_SOURCE_DIR) + "/docs/compare.json");
+  const nlohmann::json doc = nlohmann::json::parse(f, nullptr, false);
+  if (doc.is_discarded()) return false;
+  for (const auto& m : doc.value("models", nlohmann::json::array())) {
+    if (m.value("model", "") != model) continue;
+    for (const auto& r : m.value("results", nlohmann::json::array()))
+      if (r.value("method", "") == "skelpm" && std::abs(r.value("fraction", 0.0) - fraction) < 1e-9) {
+        out->triangles = r.value("triangles", 0u);
+        out->animated = r["frames"]["mean"]["rms"];
+        out->animated_max = r["frames"]["max"]["rms"];
+        out->random = r["random"]["mean"]["rms"];
+        out->bind = r["bind"]["rms"];
+        return true;
+      }
+  }
+  return false;
+}
+
 std::string model_path(const std::string& name) {
   return name == "hand.glb" ? pm::test::asset(name) : pm::test::test_model(name);
 }
@@ -150,6 +176,19 @@ TEST_P(Quality, DefaultBeatsTheAlternatives) {
           << " tris) is not below " << gap.random << " x " << method_name(m) << "'s " << theirs.random << " ("
           << theirs.triangles << " tris)";
     }
+  }
+  // No drop from the published comparison: each skelpm RMS/B figure of docs/compare.json at
+  // most 1% above (regenerate it with scripts/compare.sh when the builder improves).
+  for (std::size_t f = 0; f < kFractions.size(); ++f) {
+    Row doc;
+    ASSERT_TRUE(published(name, kFractions[f], &doc)) << "docs/compare.json has no skelpm row for " << name;
+    const Row& ours = r.rows.at(Method::kSkelpm)[f];
+    const std::string at = name + " at " + std::to_string(int(100.0 * kFractions[f] + 0.5)) + "%: ";
+    EXPECT_EQ(ours.triangles, doc.triangles) << at << "a different level than docs/compare.json's";
+    EXPECT_LE(ours.animated, 1.01 * doc.animated) << at << "held-out animated mean RMS/B above docs/compare.json's";
+    EXPECT_LE(ours.animated_max, 1.01 * doc.animated_max) << at << "held-out animated max RMS/B above docs/compare.json's";
+    EXPECT_LE(ours.random, 1.01 * doc.random) << at << "random-pose mean RMS/B above docs/compare.json's";
+    EXPECT_LE(ours.bind, 1.01 * doc.bind) << at << "bind-pose RMS/B above docs/compare.json's";
   }
   // Issue 2's absolute targets at 10% (Blender's Decimate: 3.6e-3 and 4.4e-3). Testwuson misses
   // its target (3.37e-3 measured, 9% over): the bound holds the measured level.

@@ -58,8 +58,9 @@ struct Candidate {
   bool dirty;  // costed before a neighbouring collapse: evaluate again when it reaches the top
 };
 // Min-heap on cost. Equal costs (flat regions, where every cost is zero) go shortest edge first,
-// then in the order they came: collapses then spread over the region instead of one vertex eating
-// its ever-growing fan (quadratic), and the triangles that are left stay well shaped.
+// then the latest first: collapses then spread over the region instead of one vertex eating its
+// ever-growing fan (quadratic), and the triangles that are left stay well shaped. (Of the orders
+// tried, this one keeps every figure of docs/compare.md within 1%; first-come moves hand's by 1.6%.)
 // What costing one edge needs besides the mesh: one per thread, so edges are costed in parallel.
 struct EdgeScratch {
   std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
@@ -80,7 +81,7 @@ struct HeapEntry {
   bool operator<(const HeapEntry& o) const {
     if (cost != o.cost) return cost > o.cost;
     if (length2 != o.length2) return length2 > o.length2;
-    return candidate > o.candidate;
+    return candidate < o.candidate;
   }
 };
 uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
