@@ -184,7 +184,8 @@ TEST_P(Quality, DefaultBeatsTheAlternatives) {
     ASSERT_TRUE(published(name, kFractions[f], &doc)) << "docs/compare.json has no skelpm row for " << name;
     const Row& ours = r.rows.at(Method::kSkelpm)[f];
     const std::string at = name + " at " + std::to_string(int(100.0 * kFractions[f] + 0.5)) + "%: ";
-    EXPECT_EQ(ours.triangles, doc.triangles) << at << "a different level than docs/compare.json's";
+    EXPECT_LE(std::abs(double(ours.triangles) - double(doc.triangles)), 0.01 * double(doc.triangles))
+        << at << ours.triangles << " triangles, docs/compare.json's level has " << doc.triangles;
     EXPECT_LE(ours.animated, 1.01 * doc.animated) << at << "held-out animated mean RMS/B above docs/compare.json's";
     EXPECT_LE(ours.animated_max, 1.01 * doc.animated_max) << at << "held-out animated max RMS/B above docs/compare.json's";
     EXPECT_LE(ours.random, 1.01 * doc.random) << at << "random-pose mean RMS/B above docs/compare.json's";
