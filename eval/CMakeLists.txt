@@ -1,11 +1,14 @@
 # Evaluation: the paper's error metric over animated poses, and the baselines users would pick.
 find_package(meshoptimizer REQUIRED)
+# Only the baselines use OpenMesh; the library does not.
+find_package(OpenMesh REQUIRED)
 add_library(pm_eval
   metric.cpp
   posing.cpp
   baselines.cpp
   quality.cpp
   plot.cpp
+  whole_model.cpp
 )
 # Debian's libstb-dev puts the single-header libraries under include/stb/.
 find_path(PM_STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)

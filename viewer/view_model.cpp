@@ -19,8 +19,10 @@ ViewModel::ViewModel(pm::Scene scene) : c_(std::make_unique<pm::Container>()) {
 
 void ViewModel::init() {
   const pm::Scene& s = c_->scene;
+  order_ = pm::SplitOrder(c_->domains);
   std::vector<uint8_t> in_pm(s.primitives.size(), 0);
   for (const pm::ProgressiveMesh& pm : c_->domains) {
+    const std::size_t di = domains_.size();
     DomainView d;
     d.pm = &pm;
     d.lod = std::make_unique<pm::LodState>(pm);
@@ -38,7 +40,8 @@ void ViewModel::init() {
     for (std::size_t i = 0; i < pm.vsplit_count(); ++i)
       for (uint32_t f = pm.face_offsets[i]; f < pm.face_offsets[i + 1]; ++f) {
         int p = pm.primitive_of_wedge(pm.face_wedges[3 * f]);
-        d.face_level[next[std::size_t(p)]++] = float(i + 1) / float(pm.vsplit_count());
+        // The model level at which the face vanishes, over the model's levels.
+        d.face_level[next[std::size_t(p)]++] = float(order_.model_split(di, i) + 1) / float(order_.max_level());
       }
     domains_.push_back(std::move(d));
   }
@@ -75,28 +78,26 @@ void ViewModel::set_node_globals(std::vector<glm::mat4> globals) {
 }
 
 std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt) {
-  std::size_t total_faces = 0;
-  for (const DomainView& d : domains_) total_faces += d.pm->face_count();
+  switch (o.mode) {
+    case LodMode::kFull: level_ = order_.max_level(); break;
+    case LodMode::kLevel: level_ = std::min(o.value, order_.max_level()); break;
+    case LodMode::kTriangles: {
+      std::size_t plain = 0;
+      for (int p : plain_) plain += c_->scene.primitives[std::size_t(p)].indices.size() / 3;
+      level_ = order_.level_for_triangles(o.value > plain ? o.value - plain : 0);
+      break;
+    }
+    case LodMode::kAuto: level_ = pm::select_level(order_, distance, o.select, level_); break;
+  }
   std::size_t moved = 0;
-  for (DomainView& d : domains_) {
-    const pm::ProgressiveMesh& pm = *d.pm;
-    std::size_t target = pm.vsplit_count();
-    switch (o.mode) {
-      case LodMode::kFull: break;
-      case LodMode::kLevel: target = std::min(o.value, pm.vsplit_count()); break;
-      case LodMode::kTriangles:
-        target = pm::level_for_triangles(pm, std::size_t(double(o.value) * double(pm.face_count()) / double(std::max<std::size_t>(1, total_faces))));
-        break;
-      case LodMode::kAuto: target = pm::select_level(pm, distance, o.select, d.morph->target()); break;
-    }
+  for (std::size_t i = 0; i < domains_.size(); ++i) {
+    DomainView& d = domains_[i];
     std::size_t before = d.lod->level();
-    if (o.geomorph) {
-      d.morph->set_target(target);
+    d.morph->set_target(order_.domain_level(i, level_));
+    if (o.geomorph)
       d.morph->update(dt);
-    } else {
-      d.morph->set_target(target);
+    else
       d.morph->finish();
-    }
     std::size_t after = d.lod->level();
     moved += after > before ? after - before : before - after;
   }

@@ -33,6 +33,7 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
     for (const detail::Domain& d : domains)
       if (d.skin >= 0 && result.poses.empty())
         return Error{"no training poses selected (enable the bind pose, frames or extremes)"};
+    const std::vector<std::vector<glm::mat4>> scale_poses = detail::scale_poses(scene, result.poses);
     // Domains in parallel, each with its share of the threads; each writes its own slot.
     const int threads = detail::thread_count(options.threads);
     const int domain_threads = int(std::min<std::size_t>(std::size_t(threads), domains.size()));
@@ -60,6 +61,9 @@ Expected<BuildResult> build_progressive_meshes(const Scene& scene, const BuildOp
       st.locked_vertices = s.locked_vertices;
       st.non_manifold_faces = s.non_manifold_faces;
       result.domains[i] = detail::make_stream(scene, d, s);
+      // Errors in world units, so one pixel budget and one split order serve every domain.
+      st.world_scale = detail::world_scale(scene, d, scale_poses);
+      for (float& e : result.domains[i].errors) e *= float(st.world_scale);
       st.triangles_base = result.domains[i].base_face_count();
     });
     result.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
