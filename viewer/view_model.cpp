@@ -8,12 +8,19 @@
 namespace pmview {
 
 ViewModel::ViewModel(pm::Container container, float geomorph_seconds)
-    : c_(std::make_unique<pm::Container>(std::move(container))), geomorph_seconds_(geomorph_seconds) {
+    : c_(std::make_shared<pm::Container>(std::move(container))), geomorph_seconds_(geomorph_seconds) {
   init();
 }
 
-ViewModel::ViewModel(pm::Scene scene) : c_(std::make_unique<pm::Container>()) {
-  c_->scene = std::move(scene);
+ViewModel::ViewModel(pm::Scene scene) {
+  auto c = std::make_shared<pm::Container>();
+  c->scene = std::move(scene);
+  c_ = std::move(c);
+  init();
+}
+
+ViewModel::ViewModel(std::shared_ptr<const pm::Container> container, float geomorph_seconds)
+    : c_(std::move(container)), geomorph_seconds_(geomorph_seconds) {
   init();
 }
 
@@ -26,7 +33,7 @@ void ViewModel::init() {
     DomainView d;
     d.pm = &pm;
     d.lod = std::make_unique<pm::LodState>(pm);
-    d.morph = std::make_unique<pm::Geomorph>(pm, *d.lod, pm::GeomorphOptions{geomorph_seconds_});
+    if (geomorph_seconds_ >= 0) d.morph = std::make_unique<pm::Geomorph>(pm, *d.lod, pm::GeomorphOptions{geomorph_seconds_});
     for (const pm::PmPrimitive& pp : pm.primitives) {
       int found = -1;
       for (std::size_t i = 0; i < s.primitives.size(); ++i)
@@ -45,8 +52,19 @@ void ViewModel::init() {
       }
     domains_.push_back(std::move(d));
   }
+  // Plain primitives are drawn when their node is in the scene: an MSFT_lod chain's coarser
+  // meshes hang from nodes outside it (the container's --lods), so they are not drawn on top.
+  std::vector<uint8_t> in_scene(s.nodes.size(), 0);
+  std::vector<int> stack(s.roots.begin(), s.roots.end());
+  while (!stack.empty()) {
+    int n = stack.back();
+    stack.pop_back();
+    if (n < 0 || n >= int(s.nodes.size()) || in_scene[std::size_t(n)]) continue;
+    in_scene[std::size_t(n)] = 1;
+    for (int c : s.nodes[std::size_t(n)].children) stack.push_back(c);
+  }
   for (std::size_t i = 0; i < s.primitives.size(); ++i)
-    if (!in_pm[i]) plain_.push_back(int(i));
+    if (!in_pm[i] && (s.primitives[i].node < 0 || in_scene[std::size_t(s.primitives[i].node)])) plain_.push_back(int(i));
   set_pose(-1, 0.0f);
   // Bounding sphere of the bind (or rest) pose, as drawn: skinned positions at rest.
   glm::vec3 lo(INFINITY), hi(-INFINITY);
@@ -77,6 +95,20 @@ void ViewModel::set_node_globals(std::vector<glm::mat4> globals) {
   for (std::size_t k = 0; k < palettes_.size(); ++k) palettes_[k] = pm::joint_matrices(c_->scene, int(k), globals_);
 }
 
+namespace {
+// The smallest chain level at or above `level` (the chain's levels: for each fraction f the
+// smallest model level with at least f * finest triangles, as the container writer picks them,
+// and the finest level).
+std::size_t chain_level(const pm::SplitOrder& order, const std::vector<float>& fractions, std::size_t level) {
+  std::size_t best = order.max_level();
+  for (float f : fractions) {
+    std::size_t l = order.level_with_fraction(double(f));
+    if (l >= level) best = std::min(best, l);
+  }
+  return best;
+}
+}  // namespace
+
 std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt) {
   switch (o.mode) {
     case LodMode::kFull: level_ = order_.max_level(); break;
@@ -88,19 +120,26 @@ std::size_t ViewModel::update_lod(const LodSettings& o, float distance, float dt
       break;
     }
     case LodMode::kAuto: level_ = pm::select_level(order_, distance, o.select, level_); break;
+    case LodMode::kChain: level_ = chain_level(order_, o.chain, pm::select_level(order_, distance, o.select)); break;
   }
   std::size_t moved = 0;
   for (std::size_t i = 0; i < domains_.size(); ++i) {
     DomainView& d = domains_[i];
+    const std::size_t target = order_.domain_level(i, level_);
     std::size_t before = d.lod->level();
-    d.morph->set_target(order_.domain_level(i, level_));
-    if (o.geomorph)
-      d.morph->update(dt);
-    else
-      d.morph->finish();
+    if (!d.morph) {
+      d.lod->set_level(target);
+    } else {
+      d.morph->set_target(target);
+      if (o.geomorph && started_)
+        d.morph->update(dt);
+      else
+        d.morph->finish();
+    }
     std::size_t after = d.lod->level();
     moved += after > before ? after - before : before - after;
   }
+  started_ = true;
   return moved;
 }
 
