@@ -29,6 +29,7 @@ add_library(pm
   src/wedge_attributes.cpp
   src/quadric.cpp
   src/collapse.cpp
+  src/edge_form.cpp
   src/stream.cpp
   src/container_write.cpp
   src/container_read.cpp
@@ -44,7 +45,7 @@ target_compile_options(pm PRIVATE -Wall -Wextra)
 
 if(PM_BUILD_TOOLS)
   find_package(CLI11 REQUIRED)
-  add_executable(pmbuild tools/pmbuild.cpp)
+  add_executable(pmbuild tools/pmbuild.cpp tools/batch.cpp)
   find_package(nlohmann_json REQUIRED)
   target_link_libraries(pmbuild PRIVATE pm CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(pmbuild PRIVATE -Wall -Wextra)

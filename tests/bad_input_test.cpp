@@ -541,9 +541,12 @@ TEST(ExternalFiles, InMemoryInputReadsNoFile) {
 
 TEST(ExternalFiles, ToolsRefuseAFolderAsInput) {
   const std::string dir = fresh_dir("ext_folder_input");
-  Spawned build = spawn({PM_PMBUILD, "-q", "-i", dir, "-o", dir + "/out.glb"});
+  // pmbuild takes a folder as a batch of inputs (issue 11): an empty one is an error, and no
+  // output folder is made for it.
+  Spawned build = spawn({PM_PMBUILD, "-q", "-i", dir, "-o", dir + "/out"});
   EXPECT_EQ(build.status, 1);
-  EXPECT_NE(build.output.find("pmbuild: " + dir + ": is a directory, not a regular file"), std::string::npos) << build.output;
+  EXPECT_EQ(build.output, "pmbuild: no .glb or .gltf file to build in " + dir + "\n");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out"));
   Spawned eval = spawn({PM_PMEVAL, dir, dir});
   EXPECT_EQ(eval.status, 1);
   EXPECT_NE(eval.output.find("pmeval: " + dir + ": is a directory, not a regular file"), std::string::npos) << eval.output;

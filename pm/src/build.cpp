@@ -7,7 +7,10 @@
 #include <limits>
 #include <sstream>
 
+#include <algorithm>
+
 #include "build_internal.h"
+#include "parallel.h"
 #include "pm/build.h"
 #include "pm/poses.h"
 
@@ -141,6 +144,9 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
         result.poses = choose_poses(scene, d.skin, options.poses);
         break;
       }
+    for (const detail::Domain& d : domains)
+      if (d.skin >= 0 && result.poses.empty())
+        return Error{"no training poses selected (enable the bind pose, frames or extremes)"};
     const std::vector<std::vector<glm::mat4>> scale_poses = detail::scale_poses(scene, result.poses);
     for (const detail::Domain& d : domains) {
       const std::size_t pose_count = d.skin < 0 ? 1 : result.poses.size();
@@ -151,7 +157,17 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
                      " vertices x " + std::to_string(pose_count) + " training poses), over the memory budget of " +
                      std::to_string(options.memory_budget >> 20) + " MB (use fewer training poses or a larger budget)"};
     }
-    for (const detail::Domain& d : domains) {
+    // Domains in parallel, each with its share of the threads; each writes its own slot.
+    const int threads = detail::thread_count(options.threads);
+    const int domain_threads = int(std::min<std::size_t>(std::size_t(threads), domains.size()));
+    BuildOptions inner = options;
+    inner.threads = std::max(1, threads / domain_threads);
+    if (domains.size() > 1) inner.progress = nullptr;  // progress of one domain would mislead
+    result.domains.resize(domains.size());
+    result.stats.resize(domains.size());
+    std::vector<std::vector<PoseSpec>> static_shapes(domains.size());  // per domain: its own slot
+    detail::parallel_for(domains.size(), domain_threads, [&](std::size_t i, int) {
+      const detail::Domain& d = domains[i];
       detail::PoseJoints poses;
       std::vector<glm::dvec3> morph;
       if (d.skin < 0) {
@@ -166,31 +182,32 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
           }
         poses.assign(specs.size(), {to_affine(glm::mat4(1.0f))});
         morph = morph_offsets(scene, d, specs);
-        if (specs.size() > 1 && result.poses.empty()) result.poses = specs;  // no skin: these are the poses
+        if (specs.size() > 1) static_shapes[i] = specs;
       } else {
-        if (result.poses.empty()) return Error{"no training poses selected (enable the bind pose, frames or extremes)"};
-        for (std::size_t i = 0; i < result.poses.size(); ++i) {
-          const std::vector<glm::mat4> matrices = pose_joint_matrices(scene, d.skin, result.poses[i]);
-          check_pose(scene, d.skin, i, result.poses[i], matrices);
+        for (std::size_t k = 0; k < result.poses.size(); ++k) {
+          const std::vector<glm::mat4> matrices = pose_joint_matrices(scene, d.skin, result.poses[k]);
+          check_pose(scene, d.skin, k, result.poses[k], matrices);
           std::vector<detail::Affine> joints;
           for (const glm::mat4& m : matrices) joints.push_back(to_affine(m));
           poses.push_back(std::move(joints));
         }
         morph = morph_offsets(scene, d, result.poses);
       }
-      detail::Simplified s = detail::simplify(d, poses, options, morph);
-      DomainStats st;
+      detail::Simplified s = detail::simplify(d, poses, inner, morph);
+      DomainStats& st = result.stats[i];
       st.triangles_in = d.face_wedges.size();
       st.degenerate_dropped = d.degenerate_dropped;
       st.locked_vertices = s.locked_vertices;
       st.non_manifold_faces = s.non_manifold_faces;
-      result.domains.push_back(detail::make_stream(scene, d, s));
+      result.domains[i] = detail::make_stream(scene, d, s);
       // Errors in world units, so one pixel budget and one split order serve every domain.
       st.world_scale = detail::world_scale(scene, d, scale_poses);
-      for (float& e : result.domains.back().errors) e *= float(st.world_scale);
-      st.triangles_base = result.domains.back().base_face_count();
-      result.stats.push_back(st);
-    }
+      for (float& e : result.domains[i].errors) e *= float(st.world_scale);
+      st.triangles_base = result.domains[i].base_face_count();
+    });
+    // Without a skin the first static mesh's shapes are the training poses.
+    for (std::vector<PoseSpec>& shapes : static_shapes)
+      if (result.poses.empty() && !shapes.empty()) result.poses = std::move(shapes);
     result.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     return result;
   } catch (const std::bad_alloc&) {

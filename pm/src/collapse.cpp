@@ -4,7 +4,13 @@
 // (a, b) into c with bind position x and weights w(t) = (1-t) w_a + t w_b puts c at
 // y_p = S_p(w) x in pose p, where S_p(w) = sum_j w_j J_pj is affine in x, so the error over all
 // poses is quadratic in x for a fixed t (DESIGN.md, Math). Per edge, three 4x4 forms in bind space
-// (build_form) give that error for any (x, t) in a few dozen flops, whatever the pose count.
+// (build_form, from edge_form.h) give that error for any (x, t) in a few dozen flops, whatever the
+// pose count.
+//
+// The pieces: per-edge forms and the candidate search (build_form, place, probe, solve_joint,
+// search_segment), legality (mode, legal, legal_alternative), the queue and re-costing (run,
+// push_all_edges on every thread, recost_after_collapse: lazy, an edge waits at its old cost),
+// and the collapse itself with its wedges (collapse).
 //
 // Legality: the link condition, no duplicate face, and no surviving face that flips or becomes a
 // needle in any training pose. Borders and material boundaries only slide along themselves; uv
@@ -13,9 +19,12 @@
 #include <cmath>
 #include <cstring>
 #include <queue>
+#include <tuple>
 #include <unordered_map>
 
 #include "build_internal.h"
+#include "edge_form.h"
+#include "parallel.h"
 
 namespace pm::detail {
 namespace {
@@ -34,43 +43,6 @@ constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
 
 const double kRuleT = std::numeric_limits<double>::quiet_NaN();  // t from the weight rule
 
-// y = S [x; 1]
-glm::dvec3 apply(const Affine& s, const glm::dvec3& x) {
-  const double* m = s.m;
-  return {m[0] * x.x + m[1] * x.y + m[2] * x.z + m[3], m[4] * x.x + m[5] * x.y + m[6] * x.z + m[7],
-          m[8] * x.x + m[9] * x.y + m[10] * x.z + m[11]};
-}
-
-Affine blend(const Affine& a, const Affine& b, double t) {
-  Affine r;
-  for (int i = 0; i < 12; ++i) r.m[i] = (1.0 - t) * a.m[i] + t * b.m[i];
-  return r;
-}
-
-// Squared shape quality: (4 sqrt(3) area / sum of squared edges)^2, 1 for equilateral.
-double quality2(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, glm::dvec3* normal) {
-  glm::dvec3 n = glm::cross(p1 - p0, p2 - p0);
-  *normal = n;
-  double edges = glm::dot(p1 - p0, p1 - p0) + glm::dot(p2 - p1, p2 - p1) + glm::dot(p0 - p2, p0 - p2);
-  if (!(edges > 0.0)) return 0.0;
-  return 12.0 * glm::dot(n, n) / (edges * edges);  // (2 sqrt(3) |n| / edges)^2
-}
-
-// Solves H x = -g; false when H is too ill-conditioned for the answer to mean anything.
-bool solve3(const double h[6], const glm::dvec3& g, glm::dvec3* x) {
-  // h: 00 01 02 11 12 22
-  double a = h[0], b = h[1], c = h[2], d = h[3], e = h[4], f = h[5];
-  double c00 = d * f - e * e, c01 = c * e - b * f, c02 = b * e - c * d;
-  double det = a * c00 + b * c01 + c * c02;
-  double trace = a + d + f;
-  if (!(trace > 0.0) || !(std::abs(det) > 1e-9 * trace * trace * trace)) return false;
-  double c11 = a * f - c * c, c12 = b * c - a * e, c22 = a * d - b * b;
-  glm::dvec3 r = -g;
-  *x = glm::dvec3(c00 * r.x + c01 * r.y + c02 * r.z, c01 * r.x + c11 * r.y + c12 * r.z,
-                  c02 * r.x + c12 * r.y + c22 * r.z) / det;
-  return std::isfinite(x->x) && std::isfinite(x->y) && std::isfinite(x->z);
-}
-
 struct Place {
   double cost = std::numeric_limits<double>::infinity();
   glm::dvec3 x{0.0};
@@ -83,17 +55,41 @@ struct Place {
 struct Candidate {
   Place place;  // kept so the winner is not evaluated twice
   uint32_t a, b, va, vb;
+  bool dirty;  // costed before a neighbouring collapse: evaluate again when it reaches the top
 };
+// Min-heap on cost. Equal costs (flat regions, where every cost is zero) go shortest edge first,
+// then the latest first: collapses then spread over the region instead of one vertex eating its
+// ever-growing fan (quadratic), and the triangles that are left stay well shaped. (Of the orders
+// tried, this one keeps every figure of docs/compare.md within 1%; first-come moves hand's by 1.6%.)
+// What costing one edge needs besides the mesh: one per thread, so edges are costed in parallel.
+struct EdgeScratch {
+  std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
+  bool pair_exact = true;     // the pair's union of influences fits the output limit
+  bool same_skin = false;     // the endpoints have the same joints and weights
+  // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
+  // E(x, t) = [x;1]^T (K0 + t K1 + t^2 K2) [x;1], exact while no influence is pruned. Entries
+  // 00 01 02 03 11 12 13 22 23 33 of symmetric 4x4 matrices.
+  bool use_form = false;
+  bool form_ready = false;  // k0/k1/k2 hold the current pair's form
+  double k0[10], k1[10], k2[10];
+};
+
 struct HeapEntry {
   double cost;
+  float length2;  // squared bind length: among equal costs the shortest edge goes first
   uint32_t candidate;
-  bool operator<(const HeapEntry& o) const { return cost > o.cost; }  // min-heap
+  bool operator<(const HeapEntry& o) const {
+    if (cost != o.cost) return cost > o.cost;
+    if (length2 != o.length2) return length2 > o.length2;
+    return candidate < o.candidate;
+  }
 };
+uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
 
 class Simplifier {
  public:
   Simplifier(const Domain& d, const PoseJoints& poses, const BuildOptions& options, const std::vector<glm::dvec3>& morph)
-      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())), morph_(morph) {}
+      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())), threads_(thread_count(options.threads)), morph_(morph) {}
 
   Simplified run();
 
@@ -110,23 +106,33 @@ class Simplifier {
   double attr_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
   Mode mode(uint32_t a, uint32_t b, uint32_t* fixed, bool uv) const;
   void edge_faces(uint32_t a, uint32_t b, std::vector<uint32_t>* out) const;
-  bool evaluate(uint32_t a, uint32_t b, Place* best);
-  void place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best);
-  void try_point(uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
-  void probe(uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
-  void build_form(uint32_t a, uint32_t b);
-  void form_at(double t, double k[10]) const;
-  bool solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) const;
-  void solve_per_pose(uint32_t a, uint32_t b, Place* best);
-  void search_segment(uint32_t a, uint32_t b, Place* best);
+  bool evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
+  void place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best);
+  void try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
+  void probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
+  void build_form(EdgeScratch& sc, uint32_t a, uint32_t b);
+  void form_at(EdgeScratch& sc, double t, double k[10]) const;
+  const std::array<double, 10>& own_form(uint32_t v);
+  bool solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const;
+  void solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
+  void search_segment(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
   bool legal(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w);
-  bool legal_alternative(uint32_t a, uint32_t b, const Place& refused, Place* out);
-  double seam_penalty(uint32_t a, uint32_t b) const;
+  bool legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out);
+  double seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const;
   void collapse(uint32_t a, uint32_t b, const Place& place);
   void push_edges(uint32_t v);
-  void push(const Place& place, uint32_t a, uint32_t b) {
-    candidates_.push_back({place, a, b, version_[a], version_[b]});
-    heap_.push({place.cost, uint32_t(candidates_.size() - 1)});
+  void push_all_edges();
+  void recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded);
+  void push(const Place& place, uint32_t a, uint32_t b, bool dirty = false) {
+    candidates_.push_back({place, a, b, version_[a], version_[b], dirty});
+    const glm::dvec3 e = x_[b] - x_[a];
+    heap_.push({place.cost, float(glm::dot(e, e)), uint32_t(candidates_.size() - 1)});
+    last_cost_[edge_key(a, b)] = place.cost;
+  }
+  void evaluate_and_push(uint32_t a, uint32_t b) {
+    Place place;
+    if (evaluate(sc_, a, b, &place)) push(place, a, b);
+    else last_cost_.erase(edge_key(a, b));
   }
   void neighbours(uint32_t v, std::vector<uint32_t>* out) const;
 
@@ -139,12 +145,13 @@ class Simplifier {
                         (uv && (wedges_[w1].uv != wedges_[w2].uv ||
                                 attribute_seam(d_.attributes, wedges_[w1].attrs, wedges_[w2].attrs))));
   }
-  Kind classify_vertex(uint32_t v, bool uv) const;
+  std::pair<Kind, Kind> classify_vertex(uint32_t v) const;
 
   const Domain& d_;
   const PoseJoints& poses_;
   const BuildOptions& opt_;
   int P_;
+  int threads_;
   std::vector<glm::dvec3> morph_;  // vertex * P + p, see simplify(); empty without morph targets
 
   std::vector<std::array<uint32_t, 3>> fv_, fw_;
@@ -167,21 +174,19 @@ class Simplifier {
   std::vector<uint32_t> wedge_vertex_;
   std::priority_queue<HeapEntry> heap_;
   std::vector<Candidate> candidates_;
-  bool pair_exact_ = true;  // the current pair's union of influences fits the output limit
-  // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
-  // E(x, t) = [x;1]^T ((1-t)^2 Kaa + 2t(1-t) Kab + t^2 Kbb) [x;1], exact while no influence is
-  // pruned. Entries 00 01 02 03 11 12 13 22 23 33 of symmetric 4x4 matrices.
-  bool use_form_ = false;
-  bool form_ready_ = false;  // kaa_/kab_/kbb_ hold the current pair's form
-  double kaa_[10], kab_[10], kbb_[10];
+  // Per edge, the cost it was last queued at: after a collapse next to it, the edge waits in the
+  // queue at that cost (about a lower bound: quadrics only grow) and is costed again only if it
+  // gets to the top, instead of at once (many are touched again before they get there).
+  std::unordered_map<uint64_t, double> last_cost_;
+  bool b_rekinded_ = false;  // the last collapse changed the kind of the vertex it kept
+  EdgeScratch sc_;  // for the costing done between collapses
+  std::vector<std::array<double, 10>> own_form_;  // per vertex, see own_form()
+  std::vector<uint8_t> own_form_ready_;
   std::vector<Ecol> ecols_;
   std::size_t non_manifold_faces_ = 0;
 
   // scratch
-  std::vector<Quadric> qsum_;
-  std::vector<Affine> sa_;
   std::vector<uint32_t> tmp_faces_, tmp_verts_, na_, nb_;
-  mutable std::vector<uint32_t> mode_faces_;
   std::vector<uint32_t> rekinded_;  // neighbours whose kind the last collapse changed
   std::vector<glm::dvec3> yc_;  // the new vertex in every pose, from legal() for collapse()
 };
@@ -292,44 +297,50 @@ void Simplifier::classify() {
   kind_.resize(V);
   gkind_.resize(V);
   for (uint32_t v = 0; v < V; ++v) {
-    kind_[v] = classify_vertex(v, true);
-    gkind_[v] = classify_vertex(v, false);
+    std::tie(kind_[v], gkind_[v]) = classify_vertex(v);
   }
   for (uint32_t f = 0; f < fv_.size(); ++f)
     non_manifold_faces_ += topo_locked_[fv_[f][0]] || topo_locked_[fv_[f][1]] || topo_locked_[fv_[f][2]];
 }
 
 // Manifold: interior, no seam; Border: on one border chain; Seam: on one seam chain; else Locked.
-Kind Simplifier::classify_vertex(uint32_t v, bool uv) const {
-  if (topo_locked_[v] || vf_[v].empty()) return Kind::kLocked;
+// Both kinds at once: with uv seams (strict) and without (geometric).
+std::pair<Kind, Kind> Simplifier::classify_vertex(uint32_t v) const {
+  if (topo_locked_[v] || vf_[v].empty()) return {Kind::kLocked, Kind::kLocked};
   // (neighbour, face, wedge at v, wedge at the neighbour) for both edges of each face at v
   std::array<std::array<uint32_t, 4>, 64> edges;
   std::size_t n = 0;
   for (uint32_t f : vf_[v]) {
     int k = fv_[f][0] == v ? 0 : fv_[f][1] == v ? 1 : 2;
     for (int d : {1, 2}) {
-      if (n == edges.size()) return Kind::kLocked;  // a vertex of degree > 32 stays as it is
+      if (n == edges.size()) return {Kind::kLocked, Kind::kLocked};  // a vertex of degree > 32 stays as it is
       int o = (k + d) % 3;
       edges[n++] = {fv_[f][o], f, fw_[f][k], fw_[f][o]};
     }
   }
   std::sort(edges.begin(), edges.begin() + n);
-  int border = 0, seam = 0;
+  int border = 0, seam_uv = 0, seam_geom = 0;
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i;
     while (j < n && edges[j][0] == edges[i][0]) ++j;
-    if (j - i == 1)
+    if (j - i == 1) {
       ++border;
-    else if (j - i == 2)
-      seam += seam_between(edges[i][2], edges[i + 1][2], uv) || seam_between(edges[i][3], edges[i + 1][3], uv);
-    else
-      return Kind::kLocked;
+    } else if (j - i == 2) {
+      for (bool uv : {true, false})
+        (uv ? seam_uv : seam_geom) += seam_between(edges[i][2], edges[i + 1][2], uv) ||
+                                      seam_between(edges[i][3], edges[i + 1][3], uv);
+    } else {
+      return {Kind::kLocked, Kind::kLocked};
+    }
     i = j;
   }
-  if (border == 0 && seam == 0) return Kind::kManifold;
-  if (border == 2 && seam == 0) return Kind::kBorder;
-  if (border == 0 && seam == 2) return Kind::kSeam;
-  return Kind::kLocked;
+  auto kind = [&](int seam) {
+    if (border == 0 && seam == 0) return Kind::kManifold;
+    if (border == 2 && seam == 0) return Kind::kBorder;
+    if (border == 0 && seam == 2) return Kind::kSeam;
+    return Kind::kLocked;
+  };
+  return {kind(seam_uv), kind(seam_geom)};
 }
 
 void Simplifier::init_quadrics() {
@@ -337,11 +348,12 @@ void Simplifier::init_quadrics() {
   q_.assign(V * P_, Quadric{});
   s_.resize(V * P_);
   y_.resize(V * P_);
-  for (std::size_t v = 0; v < V; ++v)
+  parallel_for(V, threads_, [&](std::size_t v, int) {
     for (int p = 0; p < P_; ++p) {
       s_[v * P_ + p] = morphed(skin_matrix(p, joints_[v], weights_[v]), uint32_t(v), uint32_t(v), 0.0, p);
       y_[v * P_ + p] = apply(s_[v * P_ + p], x_[v]);
     }
+  });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   std::unordered_map<uint64_t, uint32_t> edge_count;
   std::unordered_map<uint64_t, uint8_t> edge_seam;
@@ -367,10 +379,13 @@ void Simplifier::init_quadrics() {
     }
     return false;
   };
-  for (uint32_t f = 0; f < fv_.size(); ++f) {
-    std::array<bool, 3> constrained{};
-    for (int k = 0; k < 3; ++k) constrained[k] = is_constrained(f, k);
-    for (int p = 0; p < P_; ++p) {
+  std::vector<std::array<bool, 3>> constrained(fv_.size());
+  for (uint32_t f = 0; f < fv_.size(); ++f)
+    for (int k = 0; k < 3; ++k) constrained[f][k] = is_constrained(f, k);
+  // One pose per item: each thread adds to its own poses' quadrics, faces in order.
+  parallel_for(std::size_t(P_), threads_, [&](std::size_t pose, int) {
+    const int p = int(pose);
+    for (uint32_t f = 0; f < fv_.size(); ++f) {
       glm::dvec3 y0 = y_[fv_[f][0] * P_ + p], y1 = y_[fv_[f][1] * P_ + p], y2 = y_[fv_[f][2] * P_ + p];
       glm::dvec3 n = glm::cross(y1 - y0, y2 - y0);
       double len = glm::length(n);
@@ -382,7 +397,7 @@ void Simplifier::init_quadrics() {
       for (int k = 0; k < 3; ++k) q_[fv_[f][k] * P_ + p].add(q);
       const glm::dvec3 ys[3] = {y0, y1, y2};
       for (int k = 0; k < 3; ++k) {
-        if (!constrained[k]) continue;
+        if (!constrained[f][k]) continue;
         glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
         glm::dvec3 m = glm::cross(e, n);
         double ml = glm::length(m);
@@ -394,10 +409,11 @@ void Simplifier::init_quadrics() {
         q_[fv_[f][(k + 1) % 3] * P_ + p].add(c);
       }
     }
-  }
+  });
+  own_form_.resize(V);
+  own_form_ready_.assign(V, 0);
 }
 
-// Weight of b in the new vertex's skin weights (DESIGN.md: Eq. 2 corrected, or as printed).
 // Weight of b in the new vertex's skin weights from where it lands (DESIGN.md: Eq. 2 corrected,
 // or as printed). kOptimal picks t itself where it can and falls back to the corrected rule.
 double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const {
@@ -465,11 +481,16 @@ Mode Simplifier::mode(uint32_t a, uint32_t b, uint32_t* fixed, bool uv) const {
   if (ka == Kind::kManifold) { *fixed = b; return Mode::kFixed; }
   if (kb == Kind::kManifold) { *fixed = a; return Mode::kFixed; }
   // Both constrained: only along a border or seam edge of the matching kind.
-  std::vector<uint32_t>& faces = mode_faces_;
-  edge_faces(a, b, &faces);
-  bool border_edge = faces.size() == 1;
+  uint32_t faces[2];
+  std::size_t count = 0;
+  for (uint32_t f : vf_[a])
+    if (fv_[f][0] == b || fv_[f][1] == b || fv_[f][2] == b) {
+      if (count < 2) faces[count] = f;
+      ++count;
+    }
+  bool border_edge = count == 1;
   bool seam_edge = false;
-  if (faces.size() == 2) {
+  if (count == 2) {
     for (int k = 0; k < 3; ++k)
       for (int m = 0; m < 3; ++m)
         if (fv_[faces[0]][k] == fv_[faces[1]][m] && (fv_[faces[0]][k] == a || fv_[faces[0]][k] == b) &&
@@ -490,17 +511,17 @@ void Simplifier::edge_faces(uint32_t a, uint32_t b, std::vector<uint32_t>* out) 
 }
 
 // Cost of putting the new vertex at x (weights and skinning follow from x).
-void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
   glm::dvec3 x = glm::dvec3(glm::vec3(x_in));  // the stream stores floats: measure what it stores
   double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
   JointSet j;
   WeightSet w;
-  bool exact = pair_exact_ || tw <= 0.0 || tw >= 1.0;
+  bool exact = sc.pair_exact || tw <= 0.0 || tw >= 1.0;
   if (!exact) blend_weights(a, b, tw, &j, &w, &exact);
   double total = 0.0;
   for (int p = 0; p < P_; ++p) {
     Affine s = exact ? blend(s_[a * P_ + p], s_[b * P_ + p], tw) : morphed(skin_matrix(p, j, w), a, b, tw, p);
-    double e = std::max(0.0, qsum_[p].eval(apply(s, x)));
+    double e = std::max(0.0, sc.qsum[p].eval(apply(s, x)));
     total = opt_.combine == PoseCombine::kSum ? total + e : std::max(total, e);
   }
   if (total < best->cost) {
@@ -510,79 +531,59 @@ void Simplifier::try_point(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place
   }
 }
 
-// With T = [[A, t], [0, 1]] (bind space to pose p) and Q = [[M, m], [m^T, c]]:
-// T^T Q T = [[A^T M A, A^T v], [v^T A, t.v + m.t + c]] with v = M t + m, and the cross term
-// T_a^T Q T_b symmetrised the same way.
-void Simplifier::build_form(uint32_t a, uint32_t b) {
-  double aa[10] = {}, ab[10] = {}, bb[10] = {};
-  for (int p = 0; p < P_; ++p) {
-    const Quadric& q = qsum_[p];
-    const double M[3][3] = {{q.a00, q.a01, q.a02}, {q.a01, q.a11, q.a12}, {q.a02, q.a12, q.a22}};
-    const double m[3] = {q.b0, q.b1, q.b2};
-    const double* sa = s_[a * P_ + p].m;
-    const double* sb = s_[b * P_ + p].m;
-    double Aa[3][3], Ab[3][3], ta[3], tb[3];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        Aa[r][c] = sa[4 * r + c];
-        Ab[r][c] = sb[4 * r + c];
-      }
-      ta[r] = sa[4 * r + 3];
-      tb[r] = sb[4 * r + 3];
+// Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
+// error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
+// for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
+// poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
+// Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
+// error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
+// for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
+// poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
+// Endpoints with the same weights (about half the edges of a real rig) share T in every pose:
+// the form is then the sum of their own forms, whatever the pose count, and t does not matter.
+void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
+  if (sc.same_skin) {
+    for (int i = 0; i < 10; ++i) {
+      sc.k0[i] = own_form(a)[i] + own_form(b)[i];
+      sc.k1[i] = sc.k2[i] = 0.0;
     }
-    double MAa[3][3], MAb[3][3], va[3], vb[3];
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) {
-        MAa[r][c] = M[r][0] * Aa[0][c] + M[r][1] * Aa[1][c] + M[r][2] * Aa[2][c];
-        MAb[r][c] = M[r][0] * Ab[0][c] + M[r][1] * Ab[1][c] + M[r][2] * Ab[2][c];
-      }
-      va[r] = M[r][0] * ta[0] + M[r][1] * ta[1] + M[r][2] * ta[2] + m[r];
-      vb[r] = M[r][0] * tb[0] + M[r][1] * tb[1] + M[r][2] * tb[2] + m[r];
-    }
-    auto colcol = [](const double X[3][3], int i, const double Y[3][3], int j) {
-      return X[0][i] * Y[0][j] + X[1][i] * Y[1][j] + X[2][i] * Y[2][j];
-    };
-    auto colvec = [](const double X[3][3], int i, const double* v) { return X[0][i] * v[0] + X[1][i] * v[1] + X[2][i] * v[2]; };
-    static const int kSym3[6][3] = {{0, 0, 0}, {0, 1, 1}, {0, 2, 2}, {1, 1, 4}, {1, 2, 5}, {2, 2, 7}};
-    for (const auto& e : kSym3) {
-      int i = e[0], j = e[1], k = e[2];
-      aa[k] += colcol(Aa, i, MAa, j);
-      bb[k] += colcol(Ab, i, MAb, j);
-      ab[k] += 0.5 * (colcol(Aa, i, MAb, j) + colcol(Aa, j, MAb, i));
-    }
-    static const int kLast[3] = {3, 6, 8};
-    for (int i = 0; i < 3; ++i) {
-      aa[kLast[i]] += colvec(Aa, i, va);
-      bb[kLast[i]] += colvec(Ab, i, vb);
-      ab[kLast[i]] += 0.5 * (colvec(Aa, i, vb) + colvec(Ab, i, va));
-    }
-    const double mta = m[0] * ta[0] + m[1] * ta[1] + m[2] * ta[2];
-    const double mtb = m[0] * tb[0] + m[1] * tb[1] + m[2] * tb[2];
-    aa[9] += ta[0] * va[0] + ta[1] * va[1] + ta[2] * va[2] + mta + q.c;
-    bb[9] += tb[0] * vb[0] + tb[1] * vb[1] + tb[2] * vb[2] + mtb + q.c;
-    ab[9] += ta[0] * vb[0] + ta[1] * vb[1] + ta[2] * vb[2] + mtb + q.c;
+    return;
   }
-  std::copy(aa, aa + 10, kaa_);
-  std::copy(ab, ab + 10, kab_);
-  std::copy(bb, bb + 10, kbb_);
+  double aa[10] = {}, ab[10] = {}, bb[10] = {};
+  for (int p = 0; p < P_; ++p) add_pose_forms(sc.qsum[p], s_[a * P_ + p].m, s_[b * P_ + p].m, aa, ab, bb);
+  // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
+  for (int i = 0; i < 10; ++i) {
+    sc.k0[i] = aa[i];
+    sc.k1[i] = 2.0 * (ab[i] - aa[i]);
+    sc.k2[i] = aa[i] - 2.0 * ab[i] + bb[i];
+  }
 }
 
-void Simplifier::form_at(double t, double k[10]) const {
-  const double u = 1.0 - t, caa = u * u, cab = 2.0 * t * u, cbb = t * t;
-  for (int i = 0; i < 10; ++i) k[i] = caa * kaa_[i] + cab * kab_[i] + cbb * kbb_[i];
+// sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
+const std::array<double, 10>& Simplifier::own_form(uint32_t v) {
+  if (own_form_ready_[v]) return own_form_[v];
+  double k[10] = {};
+  for (int p = 0; p < P_; ++p) add_own_pose_form(q_[v * P_ + p], s_[v * P_ + p].m, k);
+  std::copy(k, k + 10, own_form_[v].begin());
+  own_form_ready_[v] = 1;
+  return own_form_[v];
+}
+
+void Simplifier::form_at(EdgeScratch& sc, double t, double k[10]) const {
+  for (int i = 0; i < 10; ++i) k[i] = sc.k0[i] + t * (sc.k1[i] + t * sc.k2[i]);
 }
 
 // A candidate's cost: from the pair's form when it is valid (the winner is measured exactly
 // afterwards), else exactly.
-void Simplifier::probe(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
-  if (!use_form_) {
-    try_point(a, b, x_in, best, tw_in);
+void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+  if (!sc.use_form) {
+    try_point(sc, a, b, x_in, best, tw_in);
     return;
   }
   glm::dvec3 x = glm::dvec3(glm::vec3(x_in));
   double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
   double k[10];
-  form_at(tw, k);
+  form_at(sc, tw, k);
   double cost = k[0] * x.x * x.x + k[4] * x.y * x.y + k[7] * x.z * x.z + k[9] +
                 2.0 * (k[1] * x.x * x.y + k[2] * x.x * x.z + k[5] * x.y * x.z + k[3] * x.x + k[6] * x.y + k[8] * x.z);
   cost = std::max(0.0, cost);
@@ -596,10 +597,10 @@ void Simplifier::probe(uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* be
 // One optimum of sum_p E_p(S_p(w(t)) x) for a fixed t: H x = -g with H = sum A^T M A,
 // g = sum A^T (M b + m). The blend of the endpoints' skinning matrices is exact unless pruning
 // drops an influence; the cost of the answer is then measured exactly by try_point.
-bool Simplifier::solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) const {
-  if (use_form_) {
+bool Simplifier::solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const {
+  if (sc.use_form) {
     double k[10];
-    form_at(t, k);
+    form_at(sc, t, k);
     const double h[6] = {k[0], k[1], k[2], k[4], k[5], k[7]};
     return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
   }
@@ -608,7 +609,7 @@ bool Simplifier::solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) co
   static const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
   for (int p = 0; p < P_; ++p) {
     const Affine s = blend(s_[a * P_ + p], s_[b * P_ + p], t);
-    const Quadric& q = qsum_[p];
+    const Quadric& q = sc.qsum[p];
     const double M[3][3] = {{q.a00, q.a01, q.a02}, {q.a01, q.a11, q.a12}, {q.a02, q.a12, q.a22}};
     const double A[3][3] = {{s.m[0], s.m[1], s.m[2]}, {s.m[4], s.m[5], s.m[6]}, {s.m[8], s.m[9], s.m[10]}};
     const double bb[3] = {s.m[3], s.m[7], s.m[11]};
@@ -631,12 +632,12 @@ bool Simplifier::solve_joint(uint32_t a, uint32_t b, double t, glm::dvec3* x) co
 
 // The paper's placement: per pose, the optimum of that pose's quadric (Eq. 1); the pose with the
 // least error wins and its point, mapped back to bind space, is used in every pose.
-void Simplifier::solve_per_pose(uint32_t a, uint32_t b, Place* best) {
+void Simplifier::solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
   int best_pose = -1;
   double best_e = std::numeric_limits<double>::infinity();
   glm::dvec3 best_y(0.0);
   for (int p = 0; p < P_; ++p) {
-    const Quadric& q = qsum_[p];
+    const Quadric& q = sc.qsum[p];
     double h[6] = {q.a00, q.a01, q.a02, q.a11, q.a12, q.a22};
     glm::dvec3 y;
     if (!solve3(h, glm::dvec3(q.b0, q.b1, q.b2), &y)) continue;
@@ -648,7 +649,7 @@ void Simplifier::solve_per_pose(uint32_t a, uint32_t b, Place* best) {
     }
   }
   if (best_pose < 0) {
-    search_segment(a, b, best);
+    search_segment(sc, a, b, best);
     return;
   }
   double t = 0.5;
@@ -659,18 +660,18 @@ void Simplifier::solve_per_pose(uint32_t a, uint32_t b, Place* best) {
     if (!(std::abs(det) > 1e-12)) return;
     glm::dvec3 x = glm::inverse(A) * (best_y - glm::dvec3(s.m[3], s.m[7], s.m[11]));
     if (!std::isfinite(x.x + x.y + x.z)) return;
-    try_point(a, b, x, best);
+    try_point(sc, a, b, x, best);
     t = weight_t(a, b, glm::dvec3(glm::vec3(x)));
   }
 }
 
 // The best point on segment ab (borders and seams move only along themselves).
-void Simplifier::search_segment(uint32_t a, uint32_t b, Place* best) {
+void Simplifier::search_segment(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
   const int kSteps = 4;
   double costs[kSteps + 1];
   for (int i = 0; i <= kSteps; ++i) {
     Place p;
-    probe(a, b, glm::mix(x_[a], x_[b], double(i) / kSteps), &p);
+    probe(sc, a, b, glm::mix(x_[a], x_[b], double(i) / kSteps), &p);
     costs[i] = p.cost;
     if (p.cost < best->cost) *best = p;
   }
@@ -681,10 +682,10 @@ void Simplifier::search_segment(uint32_t a, uint32_t b, Place* best) {
   double denom = c0 - 2 * c1 + c2;
   if (!(denom > 0.0)) return;
   double offset = 0.5 * (c0 - c2) / denom;  // in steps, within [-0.5, 0.5]
-  probe(a, b, glm::mix(x_[a], x_[b], (i + offset) / kSteps), best);
+  probe(sc, a, b, glm::mix(x_[a], x_[b], (i + offset) / kSteps), best);
 }
 
-bool Simplifier::evaluate(uint32_t a, uint32_t b, Place* best) {
+bool Simplifier::evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
   uint32_t fixed_strict = 0, fixed_geom = 0;
   const Mode strict = mode(a, b, &fixed_strict, true);
   const Mode geom = mode(a, b, &fixed_geom, false);  // never more constrained than strict
@@ -699,37 +700,40 @@ bool Simplifier::evaluate(uint32_t a, uint32_t b, Place* best) {
         while (m < n && u[m] != joints_[v][k]) ++m;
         if (m == n) u[n++] = joints_[v][k];
       }
-    pair_exact_ = n <= d_.influence_limit;
+    sc.pair_exact = n <= d_.influence_limit;
+    // With morph targets the skinning matrices also carry each vertex's morph offset.
+    sc.same_skin = joints_[a] == joints_[b] && weights_[a] == weights_[b] &&
+                   (morph_.empty() || std::equal(morph_.begin() + a * P_, morph_.begin() + (a + 1) * P_, morph_.begin() + b * P_));
   }
-  qsum_.resize(P_);
+  sc.qsum.resize(P_);
   for (int p = 0; p < P_; ++p) {
-    qsum_[p] = q_[a * P_ + p];
-    qsum_[p].add(q_[b * P_ + p]);
+    sc.qsum[p] = q_[a * P_ + p];
+    sc.qsum[p].add(q_[b * P_ + p]);
   }
-  form_ready_ = false;  // built by the first placement that needs it
-  place(a, b, geom, fixed_geom, best);
+  sc.form_ready = false;  // built by the first placement that needs it
+  place(sc, a, b, geom, fixed_geom, best);
   if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {
     best->t_attr = attr_t(a, b, best->x);
     return std::isfinite(best->cost);
   }
   // The seam-keeping placement, if there is one, against the seam-breaking one plus its penalty.
   if (std::isfinite(best->cost)) {
-    best->cost += seam_penalty(a, b);
+    best->cost += seam_penalty(sc, a, b);
     best->breaks_seam = true;
   }
   if (strict != Mode::kIllegal) {
     Place keep;
-    place(a, b, strict, fixed_strict, &keep);
+    place(sc, a, b, strict, fixed_strict, &keep);
     if (keep.cost <= best->cost) *best = keep;
   }
   best->t_attr = attr_t(a, b, best->x);
   return std::isfinite(best->cost);
 }
 
-// Needs qsum_ of the pair.
-double Simplifier::seam_penalty(uint32_t a, uint32_t b) const {
+// Needs sc.qsum of the pair.
+double Simplifier::seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const {
   double area = 0.0;
-  for (int p = 0; p < P_; ++p) area += qsum_[p].area;
+  for (int p = 0; p < P_; ++p) area += sc.qsum[p].area;
   glm::dvec3 e = x_[b] - x_[a];
   return kSeamPenalty * area * glm::dot(e, e);
 }
@@ -737,20 +741,20 @@ double Simplifier::seam_penalty(uint32_t a, uint32_t b) const {
 // When the best placement of a free or sliding collapse is refused (a face would flip or turn
 // into a needle in some pose), the cheapest legal one among the endpoints, the midpoint and points
 // along the edge, costed exactly.
-bool Simplifier::legal_alternative(uint32_t a, uint32_t b, const Place& refused, Place* out) {
+bool Simplifier::legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out) {
   uint32_t fixed = 0;
   const Mode m = mode(a, b, &fixed, !refused.breaks_seam);
   if (m != Mode::kFree && m != Mode::kSegment) return false;
-  qsum_.resize(P_);
+  sc.qsum.resize(P_);
   for (int p = 0; p < P_; ++p) {
-    qsum_[p] = q_[a * P_ + p];
-    qsum_[p].add(q_[b * P_ + p]);
+    sc.qsum[p] = q_[a * P_ + p];
+    sc.qsum[p].add(q_[b * P_ + p]);
   }
-  const double penalty = refused.breaks_seam ? seam_penalty(a, b) : 0.0;
+  const double penalty = refused.breaks_seam ? seam_penalty(sc, a, b) : 0.0;
   std::vector<Place> options;
   for (int i = 0; i <= 8; ++i) {
     Place p;
-    try_point(a, b, glm::mix(x_[a], x_[b], i / 8.0), &p);
+    try_point(sc, a, b, glm::mix(x_[a], x_[b], i / 8.0), &p);
     if (!std::isfinite(p.cost) || p.x == refused.x) continue;
     p.t_attr = attr_t(a, b, p.x);
     p.cost += penalty;
@@ -771,19 +775,19 @@ bool Simplifier::legal_alternative(uint32_t a, uint32_t b, const Place& refused,
   return false;
 }
 
-void Simplifier::place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best) {
+void Simplifier::place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best) {
   *best = Place{};
   if (m == Mode::kFixed) {
-    try_point(a, b, x_[fixed], best);
+    try_point(sc, a, b, x_[fixed], best);
     return;
   }
-  use_form_ = opt_.combine == PoseCombine::kSum;
-  if (use_form_ && !form_ready_) {
-    build_form(a, b);
-    form_ready_ = true;
+  sc.use_form = opt_.combine == PoseCombine::kSum;
+  if (sc.use_form && !sc.form_ready) {
+    build_form(sc, a, b);
+    sc.form_ready = true;
   }
   if (m == Mode::kSegment) {
-    search_segment(a, b, best);
+    search_segment(sc, a, b, best);
   } else {
     if (opt_.placement == Placement::kJoint) {
       glm::dvec3 x;
@@ -791,43 +795,46 @@ void Simplifier::place(uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* be
       // Fixed point of t -> x(t) -> t(x) for a distance rule: the weights follow the position.
       auto fixed_points = [&](WeightRule rule) {
         double t = 0.5;
-        for (int iter = 0; iter < 3 && solve_joint(a, b, t, &x); ++iter) {
+        for (int iter = 0; iter < 3 && solve_joint(sc, a, b, t, &x); ++iter) {
           solved = true;
           t = weight_t(a, b, glm::dvec3(glm::vec3(x)), rule);
-          probe(a, b, x, best, t);
+          probe(sc, a, b, x, best, t);
         }
       };
-      if (opt_.weights == WeightRule::kOptimal && use_form_) {
+      if (opt_.weights == WeightRule::kOptimal && sc.use_form) {
         // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
-        for (int i = 0; i <= kWeightSteps; ++i) {
+        // With the same weights at both ends t changes nothing: one solve gives the answer.
+        for (int i = 0; i <= (sc.same_skin ? 0 : kWeightSteps); ++i) {
           double t = double(i) / kWeightSteps;
-          if (solve_joint(a, b, t, &x)) {
+          if (solve_joint(sc, a, b, t, &x)) {
             solved = true;
-            probe(a, b, x, best, t);
+            probe(sc, a, b, x, best, t);
           }
         }
-        fixed_points(WeightRule::kBarycentric);
-        fixed_points(WeightRule::kPrinted);
+        if (!sc.same_skin) {
+          fixed_points(WeightRule::kBarycentric);
+          fixed_points(WeightRule::kPrinted);
+        }
       } else {
         fixed_points(opt_.weights);
       }
-      if (!solved || use_form_) search_segment(a, b, best);
+      if (!solved || sc.use_form) search_segment(sc, a, b, best);
     } else {
-      solve_per_pose(a, b, best);
+      solve_per_pose(sc, a, b, best);
     }
-    probe(a, b, x_[a], best);
-    probe(a, b, x_[b], best);
-    probe(a, b, 0.5 * (x_[a] + x_[b]), best);
+    probe(sc, a, b, x_[a], best);
+    probe(sc, a, b, x_[b], best);
+    probe(sc, a, b, 0.5 * (x_[a] + x_[b]), best);
   }
-  if (use_form_ && !pair_exact_ && std::isfinite(best->cost)) {
+  if (sc.use_form && !sc.pair_exact && std::isfinite(best->cost)) {
     // Pruning made the form approximate: measure the winner exactly.
     glm::dvec3 x = best->x;
     double tw = best->t_weight;
     *best = Place{};
-    use_form_ = false;
-    try_point(a, b, x, best, tw);
+    sc.use_form = false;
+    try_point(sc, a, b, x, best, tw);
   }
-  use_form_ = false;
+  sc.use_form = false;
 }
 
 void Simplifier::neighbours(uint32_t v, std::vector<uint32_t>* out) const {
@@ -884,12 +891,13 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
           before[k] = y_[fv_[f][k] * P_ + p];
           after[k] = (fv_[f][k] == a || fv_[f][k] == b) ? yc[p] : before[k];
         }
-        glm::dvec3 n0, n1;
-        double q0 = quality2(before[0], before[1], before[2], &n0);
-        double q1 = quality2(after[0], after[1], after[2], &n1);
-        double d = glm::dot(n0, n1);
+        const glm::dvec3 n0 = glm::cross(before[1] - before[0], before[2] - before[0]);
+        glm::dvec3 n1;
+        const double q1 = quality2(after[0], after[1], after[2], &n1);
+        const double d = glm::dot(n0, n1);
         if (!(d > 0.0 && d * d > kMinNormalCos * kMinNormalCos * glm::dot(n0, n0) * glm::dot(n1, n1))) return false;
-        if (q1 < std::min(kMinQuality * kMinQuality, q0)) return false;
+        // A needle is refused unless the face was already one and gets no worse.
+        if (q1 < kMinQuality * kMinQuality && q1 < quality2(before[0], before[1], before[2], &n1)) return false;
       }
     }
   return true;
@@ -933,6 +941,8 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
       if (fv_[f][k] == b) wb = fw_[f][k];
     }
     if (map.count(wa) && map.count(wb)) continue;
+    // Wedge creation: the pair's corners on this face merge into one wedge, attributes lerped
+    // with t (where x lies between a and b); new_wedge() above gives it the new position and skin.
     const FullWedge& A = wedges_[wa];
     const FullWedge& B = wedges_[wb];
     float t = float(place.t_attr);
@@ -1033,6 +1043,7 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
     if (!morph_.empty()) morph_[b * P_ + p] = (1.0 - place.t_attr) * morph_[a * P_ + p] + place.t_attr * morph_[b * P_ + p];
     y_[b * P_ + p] = yc_[p];
   }
+  own_form_ready_[b] = 0;
   alive_[a] = 0;
   ++version_[b];
   ++version_[a];
@@ -1040,8 +1051,10 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
   neighbours(b, &tmp_verts_);
   tmp_verts_.push_back(b);
   rekinded_.clear();
+  b_rekinded_ = false;
   for (uint32_t v : tmp_verts_) {
-    Kind k = classify_vertex(v, true), g = classify_vertex(v, false);
+    const auto [k, g] = classify_vertex(v);
+    if (v == b) b_rekinded_ = k != kind_[v] || g != gkind_[v];
     if (v != b && (k != kind_[v] || g != gkind_[v])) {
       ++version_[v];  // its queued edges were costed under the old kind
       rekinded_.push_back(v);
@@ -1055,10 +1068,59 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
 void Simplifier::push_edges(uint32_t v) {
   neighbours(v, &tmp_verts_);
   std::vector<uint32_t> ns = tmp_verts_;
+  for (uint32_t n : ns) evaluate_and_push(v, n);
+}
+
+// The edges around b after `gone` collapsed into it. One whose kinds stayed and that was queued
+// before (as (b, n) or (gone, n)) waits at the lower of its old costs, marked dirty (the higher
+// is not a safe bound: it delays collapses that got cheaper, 8% worse on Fox at 10%); the others (new kinds can
+// lower a cost: a seam broken frees a vertex) are costed now.
+void Simplifier::recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded) {
+  neighbours(b, &tmp_verts_);
+  std::vector<uint32_t> ns = tmp_verts_;
   for (uint32_t n : ns) {
-    Place place;
-    if (evaluate(v, n, &place)) push(place, v, n);
+    double bound = -1.0;
+    for (uint64_t key : {edge_key(b, n), edge_key(gone, n)}) {
+      auto it = last_cost_.find(key);
+      if (it != last_cost_.end()) bound = bound < 0.0 ? it->second : std::min(bound, it->second);
+    }
+    last_cost_.erase(edge_key(gone, n));
+    if (std::find(rekinded_.begin(), rekinded_.end(), n) != rekinded_.end()) continue;  // push_edges(n)
+    if (b_rekinded) bound = -1.0;
+    if (bound >= 0.0) {
+      Place p;
+      p.cost = bound;
+      push(p, b, n, true);
+    } else {
+      evaluate_and_push(b, n);
+    }
   }
+}
+
+// Every edge costed, on every thread (each edge into its own slot), then queued in edge order:
+// the queue is the same whatever the thread count.
+void Simplifier::push_all_edges() {
+  const std::size_t V = x_.size();
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  std::vector<uint32_t> ns;
+  for (uint32_t v = 0; v < V; ++v) {
+    if (!alive_[v] || vf_[v].empty()) continue;
+    neighbours(v, &ns);
+    for (uint32_t n : ns)
+      if (n > v) edges.emplace_back(v, n);
+  }
+  // Own forms are made lazily; made here first so the threads only read them.
+  parallel_for(V, threads_, [&](std::size_t v, int) {
+    if (alive_[v] && !vf_[v].empty()) own_form(uint32_t(v));
+  });
+  std::vector<Place> places(edges.size());
+  std::vector<uint8_t> ok(edges.size());
+  std::vector<EdgeScratch> scratch(threads_);
+  parallel_for(edges.size(), threads_, [&](std::size_t i, int worker) {
+    ok[i] = evaluate(scratch[worker], edges[i].first, edges[i].second, &places[i]);
+  });
+  for (std::size_t i = 0; i < edges.size(); ++i)
+    if (ok[i]) push(places[i], edges[i].first, edges[i].second);
 }
 
 Simplified Simplifier::run() {
@@ -1073,21 +1135,17 @@ Simplified Simplifier::run() {
   for (int pass = 0; pass < 16 && done < limit; ++pass) {
     heap_ = {};
     candidates_.clear();
-    std::vector<uint32_t> ns;
-    for (uint32_t v = 0; v < V; ++v) {
-      if (!alive_[v] || vf_[v].empty()) continue;
-      neighbours(v, &ns);
-      for (uint32_t n : ns) {
-        if (n < v) continue;
-        Place place;
-        if (evaluate(v, n, &place)) push(place, v, n);
-      }
-    }
+    last_cost_.clear();
+    push_all_edges();
     std::size_t before = done;
     while (!heap_.empty() && done < limit) {
       const Candidate e = candidates_[heap_.top().candidate];
       heap_.pop();
       if (!alive_[e.a] || !alive_[e.b] || version_[e.a] != e.va || version_[e.b] != e.vb) continue;
+      if (e.dirty) {
+        evaluate_and_push(e.a, e.b);
+        continue;
+      }
       Place place = e.place;
       uint32_t a = e.a, b = e.b, fixed = b;
       if (mode(a, b, &fixed, !place.breaks_seam) == Mode::kFixed && fixed == a) std::swap(a, b);
@@ -1101,13 +1159,13 @@ Simplified Simplifier::run() {
       blend_weights(a, b, place.t_weight, &j, &w, &exact);
       if (!legal(a, b, place, j, w)) {
         Place alt;
-        if (a == e.a && legal_alternative(a, b, place, &alt)) push(alt, a, b);
+        if (a == e.a && legal_alternative(sc_, a, b, place, &alt)) push(alt, a, b);
         continue;
       }
       collapse(a, b, place);
       ++done;
       if (opt_.progress && done % 1024 == 0) opt_.progress(done, possible);
-      push_edges(b);
+      recost_after_collapse(b, a, b_rekinded_);
       for (uint32_t v : std::vector<uint32_t>(rekinded_)) push_edges(v);
     }
     if (done == before) break;

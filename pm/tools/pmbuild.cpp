@@ -13,6 +13,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -21,6 +22,7 @@
 #include "pm/container.h"
 #include "pm/gltf_import.h"
 #include "pm/split_order.h"
+#include "batch.h"
 
 namespace {
 
@@ -140,84 +142,38 @@ bool names_folder(const std::string& path) {
   return path.empty() || path.back() == '/' || std::filesystem::is_directory(path, ec);
 }
 
-int run(int argc, char** argv) {
-  CLI::App app{"pmbuild: multi-pose progressive meshes for skinned glTF 2.0 models"};
-  app.set_help_flag("-h,--help", "Print this help and exit");
-  std::string input, output, report, lods, extremes = "all", placement = "joint", combine = "sum",
-                                            weights = "optimal";
-  pm::BuildOptions opt;
+// Everything that shapes an output besides its input (batch mode compares it to skip up-to-date files).
+struct Settings {
+  pm::BuildOptions build;
+  std::size_t budget_mb = 4096;
   double ratio = 0.0;
   long target_tris = -1;
-  bool bind_only = false, no_bind = false, quiet = false;
-  std::size_t budget_mb = 4096;
-  opt.poses.max_poses = 256;
-  app.add_option("-i,--input", input, "Input .glb/.gltf (skinned or static)")->required();
-  app.add_option("-o,--output", output, "Output .glb (progressive mesh container) or .gltf")->required();
-  app.add_option("--frames", opt.poses.frames_per_clip, "Training frames per animation clip")->capture_default_str()->check(CLI::Range(0, 10000));
-  app.add_option("--extremes", extremes, "Extreme joint poses: all (6 poses, every joint at once), per-joint (6 per joint), none")->capture_default_str()->check(CLI::IsMember({"all", "per-joint", "none"}));
-  app.add_option("--extreme-deg", opt.poses.extreme_degrees, "Rotation of the extreme poses, degrees")->capture_default_str()->check(CLI::Range(0.0f, 180.0f));
-  app.add_option("--max-poses", opt.poses.max_poses, "Cap on the number of training poses (frames thinned, spread over the clips; then extremes), 0 = none")->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_flag("--no-bind", no_bind, "Leave the bind pose out of the training poses");
-  app.add_flag("--bind-only", bind_only, "Train on the bind pose alone (the single-pose setting of Houle and Poulin)");
-  app.add_option("--placement", placement, "New vertex position: joint (one optimum over all poses) or paper (best single pose, Eq. 1)")->capture_default_str()->check(CLI::IsMember({"joint", "paper"}));
-  app.add_option("--combine", combine, "Cost across poses: sum or max")->capture_default_str()->check(CLI::IsMember({"sum", "max"}));
-  app.add_option("--weights", weights, "Weight interpolation t: optimal (chosen with the position), barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"optimal", "barycentric", "printed"}));
-  app.add_option("--lods", lods, "Also write discrete MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1");
-  auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead (one budget over every domain)")->check(CLI::Range(0.0, 1.0));
-  app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
-  app.add_option("--report", report, "Write triangles and error per level as JSON");
-  app.add_option("--memory-budget", budget_mb, "Memory budget, MB: the input file, its external files, every array the file's counts size and the build's estimated peak (about 200 B per vertex and training pose) must fit, or pmbuild refuses before allocating")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
-  app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "pmbuild: " << e.what() << " (pmbuild -h lists the options)\n";
-    return 1;
-  }
-
   std::vector<float> lod_fractions;
-  try {
-    if (!lods.empty()) lod_fractions = parse_fractions(lods);
-  } catch (const std::exception&) {
-    std::cerr << "pmbuild: --lods wants fractions in (0, 1) separated by commas, got '" << lods << "'\n";
-    return 1;
-  }
-  opt.poses.bind = !no_bind;
-  opt.poses.extremes = extremes == "all" ? 6 : extremes == "per-joint" ? -1 : 0;
-  if (bind_only) {
-    opt.poses.bind = true;
-    opt.poses.frames_per_clip = 0;
-    opt.poses.extremes = 0;
-    opt.poses.morphs = false;
-  }
-  opt.placement = placement == "joint" ? pm::Placement::kJoint : pm::Placement::kPerPose;
-  opt.combine = combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;
-  opt.weights = weights == "optimal" ? pm::WeightRule::kOptimal
-                : weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
-  const bool tty = !quiet && isatty(fileno(stderr));
-  if (tty)
-    opt.progress = [](std::size_t done, std::size_t most) {
-      std::fprintf(stderr, "\rpmbuild: %zu collapses (of at most %zu)", done, most);
-    };
+  bool quiet = false, tty = false;
+};
 
+// Builds one file; errors go to `err`, each line starting "pmbuild: ". Returns the exit status.
+int build_file(const Settings& settings, const std::string& input, const std::string& output,
+               const std::string& report, std::ostream& err) {
+  const pm::BuildOptions& opt = settings.build;
+  const double ratio = settings.ratio;
+  const long target_tris = settings.target_tris;
+  const bool quiet = settings.quiet, tty = settings.tty;
+  const std::size_t budget_mb = settings.budget_mb;
   pm::LoadOptions load_options;
   load_options.memory_budget = budget_mb << 20;
-  opt.memory_budget = budget_mb << 20;
   if (names_folder(output)) {
-    std::cerr << "pmbuild: " << output << ": is a folder, not a file name for the output\n";
+    err << "pmbuild: " << output << ": is a folder, not a file name for the output\n";
     return 1;
   }
   if (!report.empty() && names_folder(report)) {
-    std::cerr << "pmbuild: --report " << report << ": is a folder, not a file name for the report\n";
+    err << "pmbuild: --report " << report << ": is a folder, not a file name for the report\n";
     return 1;
   }
   {
     std::error_code ec1, ec2;
     if (!report.empty() && std::filesystem::weakly_canonical(report, ec1) == std::filesystem::weakly_canonical(output, ec2)) {
-      std::cerr << "pmbuild: --report and -o name the same file (" << report << ")\n";
+      err << "pmbuild: --report and -o name the same file (" << report << ")\n";
       return 1;
     }
   }
@@ -225,26 +181,28 @@ int run(int argc, char** argv) {
   // extension is sound (a damaged one is reported rather than silently replaced).
   auto opened = pm::open_model(input, load_options);
   if (!opened) {
-    std::cerr << "pmbuild: " << opened.error().message << "\n";
+    err << "pmbuild: " << opened.error().message << "\n";
     return 1;
   }
   pm::Scene* scene = &opened->scene;
   std::size_t imported_tris = 0;
   for (const pm::Primitive& p : scene->primitives) imported_tris += p.indices.size() / 3;
   if (imported_tris == 0) {
-    std::cerr << "pmbuild: " << input << ": no triangles to simplify (the input has no triangle primitive that a node instances)\n";
+    err << "pmbuild: " << input << ": no triangles to simplify (the input has no triangle primitive that a node instances)\n";
     return 1;
   }
   // A mesh without area passes through unsimplified; a file with nothing else is refused by the
   // builder ("no triangles to simplify").
-  auto result = pm::build_progressive_meshes(*scene, opt);
+  pm::BuildOptions build = opt;
+  build.memory_budget = budget_mb << 20;
+  auto result = pm::build_progressive_meshes(*scene, build);
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!result) {
-    std::cerr << "pmbuild: " << input << ": " << result.error().message;
+    err << "pmbuild: " << input << ": " << result.error().message;
     // The builder drops faces without area in every pose; if that was all of them, say so.
     if (result.error().message == "no triangles to simplify")
-      std::cerr << " (all " << imported_tris << " imported triangles have zero area in every training pose)";
-    std::cerr << "\n";
+      err << " (all " << imported_tris << " imported triangles have zero area in every training pose)";
+    err << "\n";
     return 1;
   }
 
@@ -324,7 +282,7 @@ int run(int argc, char** argv) {
   if (!report.empty()) {
     report_tmp = write_temporary(report, report_text);
     if (report_tmp.empty()) {
-      std::cerr << "pmbuild: cannot write report " << report << " (" << std::strerror(errno) << ")\n";
+      err << "pmbuild: cannot write report " << report << " (" << std::strerror(errno) << ")\n";
       return 1;
     }
   }
@@ -333,24 +291,24 @@ int run(int argc, char** argv) {
     written = pm::write_single_level(*scene, *result, single_levels, output);
   } else {
     pm::WriteOptions wo;
-    wo.lods = lod_fractions;
+    wo.lods = settings.lod_fractions;
     written = pm::write_container(*scene, *result, output, wo);
     tris_out = tris_in;
   }
   if (!written) {
     if (!report_tmp.empty()) std::remove(report_tmp.c_str());
-    std::cerr << "pmbuild: " << output << ": " << written.error().message << "\n";
+    err << "pmbuild: " << output << ": " << written.error().message << "\n";
     return 1;
   }
   if (!report_tmp.empty() && std::rename(report_tmp.c_str(), report.c_str()) != 0) {
     const std::string why = std::strerror(errno);
     std::remove(report_tmp.c_str());
     std::remove(output.c_str());
-    std::cerr << "pmbuild: cannot write report " << report << " (" << why << "); the output was removed\n";
+    err << "pmbuild: cannot write report " << report << " (" << why << "); the output was removed\n";
     return 1;
   }
   if (!quiet)
-    for (const std::string& w : warnings) std::cerr << "pmbuild: warning: " << input << ": " << w << "\n";
+    for (const std::string& w : warnings) err << "pmbuild: warning: " << input << ": " << w << "\n";
   const std::string poses = result->poses.empty()
                                 ? std::string("static meshes, bind pose only")
                                 : std::to_string(result->poses.size()) + " poses (" +
@@ -360,6 +318,120 @@ int run(int argc, char** argv) {
                 input.c_str(), output.c_str(), tris_in, tris_out, tris_base, result->domains.size(), levels,
                 poses.c_str(), capped_note(*scene, *result, opt).c_str(), result->milliseconds);
   return 0;
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{"pmbuild: multi-pose progressive meshes for skinned glTF 2.0 models"};
+  app.set_help_flag("-h,--help", "Print this help and exit");
+  std::string input, output, report, lods, extremes = "all", placement = "joint", combine = "sum",
+                                            weights = "optimal";
+  pm::BuildOptions opt;
+  double ratio = 0.0;
+  long target_tris = -1;
+  bool bind_only = false, no_bind = false, quiet = false;
+  std::size_t budget_mb = 4096;
+  std::vector<std::string> inputs, lists;
+  bool force = false;
+  opt.poses.max_poses = 256;
+  app.add_option("-i,--input", inputs, "Input .glb/.gltf (skinned or static); several, or a folder, build each into the output folder");
+  app.add_option("--list", lists, "A file naming one input per line (batch mode)");
+  app.add_option("-o,--output", output, "Output .glb (progressive mesh container) or .gltf; in batch mode a folder")->required();
+  app.add_flag("--force", force, "Batch mode: rebuild outputs that are up to date");
+  app.add_option("--frames", opt.poses.frames_per_clip, "Training frames per animation clip")->capture_default_str()->check(CLI::Range(0, 10000));
+  app.add_option("--extremes", extremes, "Extreme joint poses: all (6 poses, every joint at once), per-joint (6 per joint), none")->capture_default_str()->check(CLI::IsMember({"all", "per-joint", "none"}));
+  app.add_option("--extreme-deg", opt.poses.extreme_degrees, "Rotation of the extreme poses, degrees")->capture_default_str()->check(CLI::Range(0.0f, 180.0f));
+  app.add_option("--max-poses", opt.poses.max_poses, "Cap on the number of training poses (frames thinned, spread over the clips; then extremes), 0 = none")->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_flag("--no-bind", no_bind, "Leave the bind pose out of the training poses");
+  app.add_flag("--bind-only", bind_only, "Train on the bind pose alone (the single-pose setting of Houle and Poulin)");
+  app.add_option("--placement", placement, "New vertex position: joint (one optimum over all poses) or paper (best single pose, Eq. 1)")->capture_default_str()->check(CLI::IsMember({"joint", "paper"}));
+  app.add_option("--combine", combine, "Cost across poses: sum or max")->capture_default_str()->check(CLI::IsMember({"sum", "max"}));
+  app.add_option("--weights", weights, "Weight interpolation t: optimal (chosen with the position), barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"optimal", "barycentric", "printed"}));
+  app.add_option("--lods", lods, "Also write discrete MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1");
+  auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead (one budget over every domain)")->check(CLI::Range(0.0, 1.0));
+  app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
+  app.add_option("--report", report, "Write triangles and error per level as JSON");
+  app.add_option("--memory-budget", budget_mb, "Memory budget, MB: the input file, its external files, every array the file's counts size and the build's estimated peak (about 200 B per vertex and training pose) must fit, or pmbuild refuses before allocating")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
+  app.add_option("--threads", opt.threads, "Threads for the build, 0 = every core (the output is the same for any count)")->capture_default_str()->check(CLI::Range(0, 1024));
+  app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    std::cout << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "pmbuild: " << e.what() << " (pmbuild -h lists the options)\n";
+    return 1;
+  }
+
+  std::vector<float> lod_fractions;
+  try {
+    if (!lods.empty()) lod_fractions = parse_fractions(lods);
+  } catch (const std::exception&) {
+    std::cerr << "pmbuild: --lods wants fractions in (0, 1) separated by commas, got '" << lods << "'\n";
+    return 1;
+  }
+  opt.poses.bind = !no_bind;
+  opt.poses.extremes = extremes == "all" ? 6 : extremes == "per-joint" ? -1 : 0;
+  if (bind_only) {
+    opt.poses.bind = true;
+    opt.poses.frames_per_clip = 0;
+    opt.poses.extremes = 0;
+    opt.poses.morphs = false;
+  }
+  opt.placement = placement == "joint" ? pm::Placement::kJoint : pm::Placement::kPerPose;
+  opt.combine = combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;
+  opt.weights = weights == "optimal" ? pm::WeightRule::kOptimal
+                : weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
+  if (inputs.empty() && lists.empty()) {
+    std::cerr << "pmbuild: --input is required (pmbuild -h lists the options)\n";
+    return 1;
+  }
+  std::error_code dir_error;
+  const bool batch = inputs.size() != 1 || !lists.empty() || std::filesystem::is_directory(inputs[0], dir_error);
+  if (!batch) input = inputs[0];
+  const bool tty = !batch && !quiet && isatty(fileno(stderr));
+  if (tty)
+    opt.progress = [](std::size_t done, std::size_t most) {
+      std::fprintf(stderr, "\rpmbuild: %zu collapses (of at most %zu)", done, most);
+    };
+
+  Settings settings;
+  settings.build = opt;
+  settings.budget_mb = budget_mb;
+  settings.ratio = ratio;
+  settings.target_tris = target_tris;
+  settings.lod_fractions = lod_fractions;
+  settings.quiet = quiet;
+  settings.tty = tty;
+  if (!batch) return build_file(settings, input, output, report, std::cerr);
+
+  if (!report.empty()) {
+    std::cerr << "pmbuild: --report takes a single input\n";
+    return 1;
+  }
+  std::vector<pmbuild::BatchJob> jobs;
+  std::string error;
+  if (!pmbuild::batch_jobs(inputs, lists, output, &jobs, &error)) {
+    std::cerr << "pmbuild: " << error << "\n";
+    return 1;
+  }
+  // Files side by side, one thread each (a build's threads would only contend with the others').
+  pmbuild::BatchOptions bo;
+  bo.parallel = opt.threads > 0 ? opt.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  bo.quiet = quiet;
+  bo.force = force;
+  // Every option that shapes an output, as given (an output built otherwise is rebuilt).
+  std::ostringstream sig;
+  sig << "frames=" << opt.poses.frames_per_clip << " extremes=" << extremes << " deg=" << opt.poses.extreme_degrees
+      << " max-poses=" << opt.poses.max_poses << " bind=" << opt.poses.bind << " bind-only=" << bind_only
+      << " placement=" << placement << " combine=" << combine << " weights=" << weights << " lods=" << lods
+      << " ratio=" << ratio << " target-tris=" << target_tris << " budget=" << budget_mb;
+  bo.signature = sig.str();
+  settings.quiet = true;
+  settings.build.threads = 1;
+  return pmbuild::run_batch(jobs, output, bo, [&](const pmbuild::BatchJob& job, std::ostream& err) {
+    return build_file(settings, job.input, job.output, "", err);
+  });
 }
 
 }  // namespace

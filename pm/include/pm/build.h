@@ -39,6 +39,8 @@ struct BuildOptions {
   // Refuse a build whose estimated peak memory (about 200 bytes per vertex and training pose,
   // build_memory_estimate()) is over this many bytes, before allocating it.
   std::size_t memory_budget = std::size_t(4) << 30;
+  // Threads for the build (0 = every hardware thread). The output is the same for any count.
+  int threads = 0;
   // Called now and then with (collapses done, collapses possible at most); may be empty.
   std::function<void(std::size_t, std::size_t)> progress;
 };
