@@ -36,6 +36,11 @@ add_library(pmview_imgui_backends STATIC ${_imgui_backends}/imgui_impl_glfw.cpp 
 find_path(PM_IMGUI_BACKENDS_INCLUDE imgui_impl_glfw.h PATH_SUFFIXES imgui/backends REQUIRED)
 target_include_directories(pmview_imgui_backends PUBLIC ${PM_IMGUI_BACKENDS_INCLUDE})
 target_link_libraries(pmview_imgui_backends PUBLIC PkgConfig::IMGUI glfw ${CMAKE_DL_LIBS})
+if(PM_SANITIZE)
+  # Debian's Dear ImGui 1.89 OpenGL3 loader (imgui_impl_opengl3_loader.h, load_procs) reads one
+  # past its proc table on start: third-party code, kept out of UBSan like libOSMesa is out of LSan.
+  target_compile_options(pmview_imgui_backends PRIVATE -fno-sanitize=undefined)
+endif()
 
 add_executable(pmview main.cpp window.cpp inspector.cpp)
 target_link_libraries(pmview PRIVATE pmview_core pmview_imgui_backends glfw)
