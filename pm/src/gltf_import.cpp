@@ -571,7 +571,11 @@ class Importer {
     const double size = extent / cells;
     auto cell_of = [&](const glm::dvec3& p) {
       glm::ivec3 c;
-      for (int k = 0; k < 3; ++k) c[k] = std::clamp(int((p[k] - lo[k]) / size), 0, cells - 1);
+      for (int k = 0; k < 3; ++k) {
+        // Clamped in double: a far or non-finite position must not overflow the int conversion.
+        const double f = (p[k] - lo[k]) / size;
+        c[k] = f >= double(cells - 1) ? cells - 1 : f > 0.0 ? int(f) : 0;
+      }
       return c;
     };
     auto key = [&](const glm::ivec3& c) { return (size_t(c.x) * size_t(cells) + size_t(c.y)) * size_t(cells) + size_t(c.z); };
