@@ -148,6 +148,24 @@ TEST(Viewer, FinestLevelRendersLikeTheInputModel) {
   }
 }
 
+// A frame posed on the CPU (eval::pose) as a static model of one primitive: the reference the
+// GPU path is compared with.
+ViewModel cpu_posed_model(const pm::Scene& s, const pm::eval::TriangleMesh& posed) {
+  pm::Scene cpu = s;
+  cpu.primitives.resize(1);
+  pm::Primitive& p = cpu.primitives[0];
+  p.positions = posed.positions;
+  p.indices = posed.indices;
+  p.normals.clear();
+  p.joints.clear();
+  p.weights.clear();
+  p.attributes.clear();
+  p.influence_sets = 0;
+  p.skin = -1;
+  p.node = -1;
+  return ViewModel(std::move(cpu));
+}
+
 TEST(Viewer, GpuSkinningMatchesCpuSkinning) {
   auto m = load(std::string(PM_SOURCE_DIR) + "/assets/hand.glb");
   pose_mid_clip(*m);
@@ -159,18 +177,7 @@ TEST(Viewer, GpuSkinningMatchesCpuSkinning) {
   auto J = m->palette(skin);
   pm::eval::SkinnedMesh mesh = pm::eval::domain_mesh(s, skin);
   pm::eval::TriangleMesh posed = pm::eval::pose(mesh, J);
-  pm::Scene cpu = s;
-  cpu.primitives.resize(1);
-  pm::Primitive& p = cpu.primitives[0];
-  p.positions = posed.positions;
-  p.indices = posed.indices;
-  p.normals.clear();
-  p.joints.clear();
-  p.weights.clear();
-  p.influence_sets = 0;
-  p.skin = -1;
-  p.node = -1;
-  ViewModel cm(std::move(cpu));
+  ViewModel cm = cpu_posed_model(s, posed);
   auto ref = render(cm, c, Shading::kFacets);
   double d = differing(gpu, ref, 12);
   std::printf("GPU vs CPU skinning: %.4f%% pixels differ\n", 100 * d);
@@ -209,19 +216,7 @@ TEST(Viewer, GpuMorphTargetsMatchCpuMorphTargets) {
   pm::eval::MorphWeights weights(std::size_t(s.primitives[0].mesh) + 1);
   weights.back() = {1.0f};
   pm::eval::TriangleMesh posed = pm::eval::pose(mesh, m->palette(skin), weights);
-  pm::Scene cpu = s;
-  cpu.primitives.resize(1);
-  pm::Primitive& p = cpu.primitives[0];
-  p.positions = posed.positions;
-  p.indices = posed.indices;
-  p.normals.clear();
-  p.joints.clear();
-  p.weights.clear();
-  p.attributes.clear();
-  p.influence_sets = 0;
-  p.skin = -1;
-  p.node = -1;
-  ViewModel cm(std::move(cpu));
+  ViewModel cm = cpu_posed_model(s, posed);
   auto ref = render(cm, c, Shading::kFacets);
   const double d = differing(gpu, ref, 12), moved = differing(unmorphed, ref, 12);
   std::printf("GPU vs CPU morph targets: %.4f%% pixels differ (%.2f%% without the morph)\n", 100 * d, 100 * moved);
