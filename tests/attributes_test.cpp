@@ -166,7 +166,7 @@ TEST(Attributes, ContainerFinestLevelEqualsInput) {
                               &log),
             0)
       << log;
-  EXPECT_EQ(log, "2.1\n");  // it uses 2.1's fields
+  EXPECT_EQ(log, "2.2\n");  // it uses 2.1's fields, and the builder's split costs (2.2)
 
   // Faces keyed by their corner positions (rotated to start at the smallest), valued by every
   // corner's attributes, in both.

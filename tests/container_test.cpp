@@ -435,6 +435,7 @@ void expect_same_pm(const ProgressiveMesh& a, const ProgressiveMesh& b) {
     }
   }
   EXPECT_EQ(a.uvs, b.uvs);
+  EXPECT_EQ(a.costs, b.costs);
   ASSERT_EQ(a.attributes.size(), b.attributes.size());
   for (std::size_t i = 0; i < a.attributes.size(); ++i) {
     EXPECT_EQ(a.attributes[i].name, b.attributes[i].name);
@@ -588,6 +589,46 @@ TEST_F(ContainerTest, RejectsUnknownMajorVersion) {
   std::string bytes = join_glb(g);
   auto c = load_container_from_memory(bytes.data(), bytes.size(), "minor.glb");
   EXPECT_TRUE(c.ok()) << c.error().message;
+}
+
+// 2.2's per-split costs: written (and the version with them), read back, checked; a file
+// without them (2.1 and before) still loads, and its domains then have none.
+TEST_F(ContainerTest, SplitCostsRoundTripAndAreOptional) {
+  Scene scene = load(test::test_model("Fox.glb"));
+  BuildResult result = synthetic_result(scene);
+  ProgressiveMesh& pm = result.domains[0];
+  ASSERT_GT(pm.vsplit_count(), 2u);
+  for (std::size_t i = 0; i < pm.vsplit_count(); ++i) pm.costs.push_back(float(pm.vsplit_count() - i) * 0.25f);
+  const std::string path = test::temp_path("fox_costs.glb");
+  auto w = write_container(scene, result, path);
+  ASSERT_TRUE(w.ok()) << w.error().message;
+  Container c = expect_load(path);
+  expect_same_pm(pm, c.domains[0]);
+  Glb g = split_glb(read_file(path));
+  EXPECT_EQ(ext_of(g)["version"], "2.2");
+  ext_of(g)["domains"][0].erase("costs");
+  ext_of(g)["version"] = "2.1";
+  const std::string bytes = join_glb(g);
+  auto old = load_container_from_memory(bytes.data(), bytes.size(), "old.glb");
+  ASSERT_TRUE(old.ok()) << old.error().message;
+  EXPECT_TRUE(old->domains[0].costs.empty());
+  EXPECT_EQ(old->domains[0].errors, pm.errors);
+  // Costs that are short, rising or not a number are refused.
+  expect_rejected(path, [](Glb& e) {
+    int v = ext_of(e)["domains"][0]["costs"];
+    e.doc["bufferViews"][v]["byteLength"] = int(e.doc["bufferViews"][v]["byteLength"]) - 4;
+  }, "domains[0].costs: bufferView");
+  expect_rejected(path, [](Glb& e) {
+    int v = ext_of(e)["domains"][0]["costs"];
+    std::size_t at = e.doc["bufferViews"][v].value("byteOffset", 0);
+    const float big = 1e30f;
+    std::memcpy(&e.bin[at + 4], &big, 4);
+  }, "costs[1]");
+  expect_rejected(path, [](Glb& e) {
+    int v = ext_of(e)["domains"][0]["costs"];
+    std::size_t at = e.doc["bufferViews"][v].value("byteOffset", 0);
+    for (std::size_t i = 0; i < 4; ++i) e.bin[at + i] = char(0xff);
+  }, "costs[0]");
 }
 
 TEST_F(ContainerTest, RejectsMissingOrOutOfRangeFields) {

@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval/quality.h"
+#include "eval/whole_model.h"
 #include "pm/gltf_import.h"
 #include "pm/poses.h"
 #include "test_data.h"
@@ -211,6 +212,46 @@ INSTANTIATE_TEST_SUITE_P(RealModels, Quality,
                              if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                            return n;
                          });
+
+// A model of many parts (assets/robot.glb: 15 rigid parts and 4 skinned bellows), scored whole as
+// pmeval --compare does: skelpm's one budget over the model must have a lower mean RMS/B than
+// one ratio per domain at every fraction of docs/compare.md, on held-out frames and random poses,
+// with no more triangles; and no figure more than 1% above docs/compare.json's.
+TEST(QualityWholeModel, RobotOneBudgetBeatsOneRatioPerDomain) {
+  auto scene = load_scene(pm::test::asset("robot.glb"));
+  ASSERT_TRUE(scene) << scene.error().message;
+  const int skin = main_skin(*scene);
+  ASSERT_GE(skin, 0);
+  const WholeModel whole(*scene);
+  ASSERT_TRUE(whole.multi_part());
+  const SkinnedMesh original = whole.mesh(*scene);
+  const auto exclude = training_frames(choose_poses(*scene, skin, PoseOptions{}));
+  const std::vector<EvalPose> frames = whole.poses(*scene, held_out_frames(*scene, skin, kFramesPerClip, 0.25, exclude));
+  const std::vector<EvalPose> randoms = whole.poses(*scene, random_poses(*scene, skin, kRandomPoses));
+  ASSERT_FALSE(frames.empty());
+  const std::vector<double> fractions = {0.5, 0.25, 0.10, 0.05};
+  const MethodMeshes one = simplify_whole(*scene, whole, Method::kSkelpm, fractions);
+  const MethodMeshes per = simplify_whole(*scene, whole, Method::kSkelpm, fractions, true);
+  for (std::size_t f = 0; f < fractions.size(); ++f) {
+    const std::string at = "robot at " + std::to_string(int(100.0 * fractions[f] + 0.5)) + "%: ";
+    const double a1 = pose_error(original, one.meshes[f], frames, kSamples).mean_rms;
+    const double a2 = pose_error(original, per.meshes[f], frames, kSamples).mean_rms;
+    const double r1 = pose_error(original, one.meshes[f], randoms, kSamples).mean_rms;
+    const double r2 = pose_error(original, per.meshes[f], randoms, kSamples).mean_rms;
+    const std::size_t t1 = triangle_count(one.meshes[f]), t2 = triangle_count(per.meshes[f]);
+    std::printf("%sone budget %zu tris, animated %.3e random %.3e; one ratio per domain %zu tris, %.3e %.3e\n",
+                at.c_str(), t1, a1, r1, t2, a2, r2);
+    EXPECT_LE(t1, t2) << at;
+    EXPECT_LT(a1, a2) << at << "held-out animated mean RMS/B of the one budget not below one ratio per domain's";
+    EXPECT_LT(r1, r2) << at << "random-pose mean RMS/B of the one budget not below one ratio per domain's";
+    Row doc;
+    if (fractions[f] == 0.25 || fractions[f] == 0.10) {
+      ASSERT_TRUE(published("robot.glb", fractions[f], &doc)) << "docs/compare.json has no skelpm row for robot.glb";
+      EXPECT_LE(a1, 1.01 * doc.animated) << at << "held-out animated mean RMS/B above docs/compare.json's";
+      EXPECT_LE(r1, 1.01 * doc.random) << at << "random-pose mean RMS/B above docs/compare.json's";
+    }
+  }
+}
 
 // The harness itself: held-out frames avoid the training frames, random poses are reproducible,
 // and an unsimplified mesh scores zero in every pose.

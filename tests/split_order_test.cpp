@@ -94,25 +94,42 @@ TEST(WorldErrors, UnscaledModelKeepsItsErrors) {
   EXPECT_NEAR(r->stats[0].world_scale, 1.0, 1e-4);
 }
 
-TEST(SplitOrder, MergesEveryDomainByError) {
+// The domain's omitted error at each of its levels: what a model level's omitted error is made of.
+float omitted(const ProgressiveMesh& pm, std::size_t level) { return level < pm.vsplit_count() ? pm.errors[level] : 0.0f; }
+
+TEST(SplitOrder, MergesEveryDomainByCost) {
   const Built& b = robot();
   const SplitOrder order(b.result.domains);
   std::size_t splits = 0;
-  for (const ProgressiveMesh& d : b.result.domains) splits += d.vsplit_count();
+  for (const ProgressiveMesh& d : b.result.domains) {
+    splits += d.vsplit_count();
+    ASSERT_EQ(d.costs.size(), d.vsplit_count());
+  }
   ASSERT_EQ(order.max_level(), splits);
   ASSERT_EQ(order.domain_count(), b.result.domains.size());
   for (std::size_t i = 1; i < order.max_level(); ++i) ASSERT_LE(order.errors()[i], order.errors()[i - 1]) << i;
   EXPECT_EQ(order.error_at(order.max_level()), 0.0f);
   EXPECT_EQ(order.triangles(order.max_level()), total_faces(b.result.domains));
-  // Each domain's own splits sit in the merged order in their own order, under their domain.
+  // Each domain's own splits sit in the merged order in their own order, under their domain, and
+  // the merged costs are non-increasing: a prefix is the budget's best split over the domains.
+  std::vector<float> merged_cost(order.max_level());
   for (std::size_t d = 0; d < b.result.domains.size(); ++d)
     for (std::size_t k = 0; k < b.result.domains[d].vsplit_count(); ++k) {
       ASSERT_EQ(order.domain_of(order.model_split(d, k)), d);
-      ASSERT_EQ(order.errors()[order.model_split(d, k)], b.result.domains[d].errors[k]);
+      merged_cost[order.model_split(d, k)] = b.result.domains[d].costs[k];
       if (k > 0) {
         ASSERT_GT(order.model_split(d, k), order.model_split(d, k - 1));
       }
     }
+  for (std::size_t i = 1; i < merged_cost.size(); ++i) ASSERT_LE(merged_cost[i], merged_cost[i - 1]) << i;
+  // The order is not the error order: the costs weigh a split by the area it spoils.
+  bool reordered = false;
+  for (std::size_t i = 1; i < order.max_level() && !reordered; ++i) {
+    const uint32_t d = order.domain_of(i), e = order.domain_of(i - 1);
+    reordered = d != e && b.result.domains[d].errors[std::size_t(order.domain_level(d, i))] >
+                              b.result.domains[e].errors[std::size_t(order.domain_level(e, i - 1))];
+  }
+  EXPECT_TRUE(reordered);
 
   // Walking the model level one split at a time moves exactly one domain by one split, in that
   // domain's own order, and the triangle count follows the LodStates.
@@ -125,15 +142,11 @@ TEST(SplitOrder, MergesEveryDomainByError) {
     for (std::size_t d = 0; d < lods.size(); ++d) {
       lods[d].set_level(levels[d]);
       tris += lods[d].triangle_count();
-      // The domain's level is what one error threshold gives it: its splits above the model's.
-      if (level < order.max_level()) {
-        const float e = order.error_at(level);
-        const auto& errs = b.result.domains[d].errors;
-        const auto above = std::size_t(std::count_if(errs.begin(), errs.end(), [&](float x) { return x > e; }));
-        ASSERT_LE(above, levels[d]);
-        ASSERT_LE(levels[d], std::size_t(std::count_if(errs.begin(), errs.end(), [&](float x) { return x >= e; })));
-      }
     }
+    // The error omitted at a model level is the largest that any domain omits at its level.
+    float worst = 0.0f;
+    for (std::size_t d = 0; d < lods.size(); ++d) worst = std::max(worst, omitted(b.result.domains[d], levels[d]));
+    ASSERT_EQ(order.error_at(level), worst) << level;
     ASSERT_EQ(tris, order.triangles(level)) << level;
     if (level + 1 <= order.max_level()) {
       const std::vector<std::size_t> next = order.domain_levels(level + 1);
@@ -190,23 +203,27 @@ TEST(SplitOrder, RobotAutoLodKeepsItsPartsNearAndCutsFar) {
     // In mesh units (the errors before the conversion) the rigid parts, authored at 1/100 of the
     // world, claim a hundredth of their error and fall apart near the camera.
     std::vector<ProgressiveMesh> mesh_units = b.result.domains;
-    for (std::size_t d = 0; d < mesh_units.size(); ++d)
+    for (std::size_t d = 0; d < mesh_units.size(); ++d) {
       for (float& e : mesh_units[d].errors) e = float(e / b.result.stats[d].world_scale);
+      for (float& c : mesh_units[d].costs) c = float(c / std::pow(b.result.stats[d].world_scale, 4.0));
+    }
     const SplitOrder unscaled(mesh_units);
     EXPECT_LT(double(unscaled.triangles(select_level(unscaled, 0.5f * radius, o))) / double(total), 0.6) << height;
-    // Per-domain selection with the same tau gives the same levels (one threshold).
+    // No domain is coarser than its own errors allow with the same tau (it may be finer: the
+    // order is the budget's, and a prefix reaches a domain's last needed split through others').
     const std::vector<std::size_t> levels = order.domain_levels(select_level(order, 0.5f * radius, o));
     for (std::size_t d = 0; d < levels.size(); ++d)
-      EXPECT_EQ(levels[d], select_level(b.result.domains[d], 0.5f * radius, o)) << d;
+      EXPECT_GE(levels[d], select_level(b.result.domains[d], 0.5f * radius, o)) << d;
     // No part is left at its base mesh near the camera (the shattered head of mesh units).
     for (std::size_t d = 0; d < levels.size(); ++d)
       EXPECT_GT(levels[d], b.result.domains[d].vsplit_count() / 2) << "domain " << d << " at " << height;
   }
 }
 
-// One triangle budget over the whole model: the level that meets the target spends it where the
-// world-space error is largest, so small parts are not cut to a few triangles while big flat
-// ones keep theirs (what one ratio per domain did).
+// One triangle budget over the whole model: the level that meets the target spends it where it
+// takes away the most squared error, so small parts are not cut to a few triangles while big flat
+// ones keep theirs (what one ratio per domain did). (Its RMS error against one ratio per domain:
+// tests/quality_test.cpp, QualityWholeModel.)
 TEST(SplitOrder, OneBudgetSpendsWhereErrorIsLargest) {
   const Built& b = robot();
   const SplitOrder order(b.result.domains);
@@ -217,14 +234,11 @@ TEST(SplitOrder, OneBudgetSpendsWhereErrorIsLargest) {
     if (level > 0) {
       EXPECT_LT(double(order.triangles(level - 1)), f * double(total));
     }
-    // The largest omitted error of any domain is the model's one threshold.
+    // The largest omitted error of any domain is the model level's.
     const std::vector<std::size_t> levels = order.domain_levels(level);
     float worst = 0.0f;
-    for (std::size_t d = 0; d < levels.size(); ++d) {
-      const ProgressiveMesh& pm = b.result.domains[d];
-      if (levels[d] < pm.vsplit_count()) worst = std::max(worst, pm.errors[levels[d]]);
-    }
-    EXPECT_LE(worst, order.error_at(level));
+    for (std::size_t d = 0; d < levels.size(); ++d) worst = std::max(worst, omitted(b.result.domains[d], levels[d]));
+    EXPECT_EQ(worst, order.error_at(level));
     // Against one ratio per domain, the worst omitted world error is smaller.
     float per_domain = 0.0f;
     for (const ProgressiveMesh& pm : b.result.domains) {
@@ -245,8 +259,31 @@ TEST(SplitOrder, ContainerKeepsWorldErrors) {
   auto c = load_container(path);
   ASSERT_TRUE(c.ok()) << c.error().message;
   ASSERT_EQ(c->domains.size(), b.result.domains.size());
-  for (std::size_t d = 0; d < c->domains.size(); ++d) EXPECT_EQ(c->domains[d].errors, b.result.domains[d].errors);
+  for (std::size_t d = 0; d < c->domains.size(); ++d) {
+    EXPECT_EQ(c->domains[d].errors, b.result.domains[d].errors);
+    EXPECT_EQ(c->domains[d].costs, b.result.domains[d].costs);
+  }
   EXPECT_EQ(SplitOrder(c->domains).errors(), SplitOrder(b.result.domains).errors());
+}
+
+// Domains without costs (containers before 2.2) merge by error: a common error threshold gives
+// every domain its level.
+TEST(SplitOrder, WithoutCostsMergesByError) {
+  std::vector<ProgressiveMesh> domains = robot().result.domains;
+  domains[3].costs.clear();  // one domain without them is enough
+  const SplitOrder order(domains);
+  for (std::size_t d = 0; d < domains.size(); ++d)
+    for (std::size_t k = 0; k < domains[d].vsplit_count(); ++k)
+      ASSERT_EQ(order.errors()[order.model_split(d, k)], domains[d].errors[k]) << d << " " << k;
+  for (std::size_t level = 0; level < order.max_level(); level += 11) {
+    const std::vector<std::size_t> levels = order.domain_levels(level);
+    const float e = order.error_at(level);
+    for (std::size_t d = 0; d < domains.size(); ++d) {
+      const auto& errs = domains[d].errors;
+      ASSERT_LE(std::size_t(std::count_if(errs.begin(), errs.end(), [&](float x) { return x > e; })), levels[d]);
+      ASSERT_LE(levels[d], std::size_t(std::count_if(errs.begin(), errs.end(), [&](float x) { return x >= e; })));
+    }
+  }
 }
 
 }  // namespace

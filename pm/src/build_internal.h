@@ -69,6 +69,9 @@ struct Ecol {
   std::vector<CornerEdit> edits;           // corners of surviving faces that changed wedge
   std::vector<std::pair<uint32_t, uint32_t>> parents;  // (retired wedge, wedge that replaces it)
   float error = 0.0f;                      // deviation estimate, model units
+  // Growth of the squared error summed over the mesh (area x squared distance, mean over the
+  // poses, model units^4): adds up over collapses and domains, so budgets are split by it.
+  double cost = 0.0;
 };
 
 // A wedge with everything it carries, as the stream stores it.

@@ -120,6 +120,7 @@ class Simplifier {
   bool legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out);
   double seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const;
   void collapse(uint32_t a, uint32_t b, const Place& place);
+  double added_cost(uint32_t a, uint32_t b) const;
   void push_edges(uint32_t v);
   void push_all_edges();
   void recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded);
@@ -903,6 +904,18 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
   return true;
 }
 
+// Recorded cost: how much the collapse adds to the mesh's squared error, the new vertex's
+// quadrics at its poses less the endpoints' at theirs, mean over the poses. Needs yc_ from legal().
+double Simplifier::added_cost(uint32_t a, uint32_t b) const {
+  double sum = 0.0;
+  for (int p = 0; p < P_; ++p) {
+    Quadric q = q_[a * P_ + p];
+    q.add(q_[b * P_ + p]);
+    sum += q.eval(yc_[p]) - q_[a * P_ + p].eval(y_[a * P_ + p]) - q_[b * P_ + p].eval(y_[b * P_ + p]);
+  }
+  return sum / P_;
+}
+
 // Precondition: legal(a, b, place, ...) just passed (it leaves the new vertex's poses in yc_).
 void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
   Ecol ecol;
@@ -914,6 +927,7 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
     if (q.area > 0.0) worst = std::max(worst, std::max(0.0, q.eval(yc_[p])) / q.area);
   }
   ecol.error = float(std::sqrt(worst));
+  ecol.cost = added_cost(a, b);
   JointSet j;
   WeightSet w;
   bool exact;

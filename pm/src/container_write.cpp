@@ -632,12 +632,13 @@ class DocumentWriter {
 
   void write_extension() {
     Value::Object ext;
-    // The lowest version whose fields are used (docs/format.md): 2.1 for carried attributes or
-    // morph targets (and morph poses), else 2.0.
-    bool attributes = false;
+    // The lowest version whose fields are used (docs/format.md): 2.2 for split costs, 2.1 for
+    // carried attributes or morph targets (and morph poses), else 2.0.
+    bool attributes = false, costs = false;
     for (const ProgressiveMesh& pm : result_.domains) attributes = attributes || !pm.attributes.empty();
     for (const PoseSpec& pose : result_.poses) attributes = attributes || pose.kind == PoseSpec::Kind::kMorph;
-    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(attributes ? kFormatMinor : 0));
+    for (const ProgressiveMesh& pm : result_.domains) costs = costs || !pm.costs.empty();
+    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(costs ? 2 : attributes ? 1 : 0));
     Value::Array poses;
     for (const PoseSpec& pose : result_.poses) {
       Value::Object o;
@@ -693,6 +694,7 @@ class DocumentWriter {
       o["faceOffsets"] = array_view(pm.face_offsets);
       o["faces"] = array_view(pm.face_wedges);
       o["errors"] = array_view(pm.errors);
+      if (!pm.costs.empty()) o["costs"] = array_view(pm.costs);
       o["parents"] = array_view(pm.parent);
       domains.push_back(Value(std::move(o)));
     }

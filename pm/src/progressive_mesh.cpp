@@ -131,6 +131,14 @@ void check_stream(const ProgressiveMesh& pm) {
     if (i > 0 && e > pm.errors[i - 1])
       fail("errors[", i, "]: ", e, " > errors[", i - 1, "] = ", pm.errors[i - 1], " (must be non-increasing)");
   }
+  if (!pm.costs.empty() && pm.costs.size() != splits)
+    fail("costs: ", pm.costs.size(), " entries (expected none or one per split, ", splits, ")");
+  for (std::size_t i = 0; i < pm.costs.size(); ++i) {
+    float c = pm.costs[i];
+    if (!std::isfinite(c) || c < 0.0f) fail("costs[", i, "]: ", c, " (must be finite and >= 0)");
+    if (i > 0 && c > pm.costs[i - 1])
+      fail("costs[", i, "]: ", c, " > costs[", i - 1, "] = ", pm.costs[i - 1], " (must be non-increasing)");
+  }
 
   uint64_t base_faces = 0;
   for (const PmPrimitive& p : prims) base_faces += p.base_faces;

@@ -1,5 +1,5 @@
-// The merged order: a k-way merge of the domains' non-increasing error lists (a heap keyed by
-// (error, domain)), plus per domain the merged index of each of its splits for the way back.
+// The merged order: a k-way merge of the domains' non-increasing cost (or error) lists (a heap
+// keyed by (key, domain)), plus per domain the merged index of each of its splits for the way back.
 #include "pm/split_order.h"
 
 #include <algorithm>
@@ -32,13 +32,19 @@ void SplitOrder::build(const std::vector<const ProgressiveMesh*>& domains) {
   global_.resize(total);
   triangles_.assign(total + 1, base);
 
-  // Heap entry: (error of the domain's next split, domain); largest error first, then lowest domain.
+  // Merged by the splits' costs (squared error taken away per triangle) where every domain has
+  // them, so that a prefix spends its triangles where they take away the most squared error; else
+  // (containers before 2.1) by their errors.
+  bool by_cost = true;
+  for (const ProgressiveMesh* d : domains) by_cost = by_cost && d->costs.size() == d->vsplit_count();
+  auto key = [&](const ProgressiveMesh& pm, std::size_t k) { return by_cost ? pm.costs[k] : pm.errors[k]; };
+  // Heap entry: (key of the domain's next split, domain); largest first, then lowest domain.
   using Head = std::pair<float, uint32_t>;
   auto later = [](const Head& a, const Head& b) { return a.first != b.first ? a.first < b.first : a.second > b.second; };
   std::priority_queue<Head, std::vector<Head>, decltype(later)> heap(later);
   std::vector<std::size_t> next(domains.size(), 0);
   for (std::size_t d = 0; d < domains.size(); ++d)
-    if (count_[d] > 0) heap.push({domains[d]->errors[0], uint32_t(d)});
+    if (count_[d] > 0) heap.push({key(*domains[d], 0), uint32_t(d)});
   for (std::size_t i = 0; i < total; ++i) {
     const uint32_t d = heap.top().second;
     heap.pop();
@@ -48,8 +54,11 @@ void SplitOrder::build(const std::vector<const ProgressiveMesh*>& domains) {
     errors_[i] = pm.errors[k];
     global_[first_[d] + k] = uint32_t(i);
     triangles_[i + 1] = triangles_[i] + (pm.face_offsets[k + 1] - pm.face_offsets[k]);
-    if (next[d] < count_[d]) heap.push({pm.errors[next[d]], d});
+    if (next[d] < count_[d]) heap.push({key(pm, next[d]), d});
   }
+  // The error omitted at a level is the largest of those still to come (in cost order they need
+  // not fall off on their own).
+  for (std::size_t i = total; i-- > 1;) errors_[i - 1] = std::max(errors_[i - 1], errors_[i]);
 }
 
 std::size_t SplitOrder::domain_level(std::size_t d, std::size_t level) const {

@@ -5,6 +5,40 @@
 #include "build_internal.h"
 
 namespace pm::detail {
+namespace {
+
+// Per split (coarse -> fine), the squared error it takes away per triangle it adds, on the lower
+// convex hull of (triangles, squared error) over the levels: non-increasing, so a budget spent
+// on the splits with the largest such costs first, over every domain, leaves the least summed
+// squared error for its triangles (a Lagrangian split of the budget).
+std::vector<float> split_costs(const Simplified& s) {
+  const std::size_t n = s.ecols.size();
+  // Level l (l splits applied) lacks collapses n-l .. n-1 undone: its squared error is the sum of
+  // the first n - l collapses' costs; its triangles count up from the base by the removed faces.
+  std::vector<double> tris(n + 1), err(n + 1);
+  err[n] = 0.0;
+  for (std::size_t l = n; l-- > 0;) err[l] = err[l + 1] + s.ecols[n - 1 - l].cost;
+  tris[0] = 0.0;
+  for (std::size_t l = 0; l < n; ++l) tris[l + 1] = tris[l] + double(s.ecols[n - 1 - l].removed_faces.size());
+  std::vector<std::size_t> hull;
+  for (std::size_t l = 0; l <= n; ++l) {
+    while (hull.size() >= 2) {
+      const std::size_t o = hull[hull.size() - 2], m = hull.back();
+      if ((tris[m] - tris[o]) * (err[l] - err[o]) - (err[m] - err[o]) * (tris[l] - tris[o]) > 0.0) break;
+      hull.pop_back();
+    }
+    hull.push_back(l);
+  }
+  std::vector<float> out(n, 0.0f);
+  for (std::size_t k = 0; k + 1 < hull.size(); ++k) {
+    const std::size_t l0 = hull[k], l1 = hull[k + 1];
+    const double slope = (err[l0] - err[l1]) / std::max(tris[l1] - tris[l0], 1.0);
+    for (std::size_t i = l0; i < l1; ++i) out[i] = float(std::max(0.0, slope));
+  }
+  return out;
+}
+
+}  // namespace
 
 ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simplified& s) {
   const std::size_t n = s.ecols.size();
@@ -120,6 +154,7 @@ ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simp
     pm.face_offsets.push_back(uint32_t(pm.face_wedges.size() / 3));
     pm.errors.push_back(level_error[n - 1 - i]);
   }
+  pm.costs = split_costs(s);
   return pm;
 }
 

@@ -69,6 +69,11 @@ struct ProgressiveMesh {
   // or joint transform) of the level just before split i, non-increasing in i: the error that is
   // omitted while split i is not applied.
   std::vector<float> errors;
+  // Optional (empty, or one per split, non-negative and non-increasing): the squared error,
+  // area x squared distance in world units^4 averaged over the training poses, that split i takes
+  // away per triangle it adds. Triangle budgets over several domains go to the largest first
+  // (SplitOrder), which keeps the least squared error summed over the model.
+  std::vector<float> costs;
 
   std::size_t vsplit_count() const { return errors.size(); }
   std::size_t wedge_count() const { return positions.size(); }

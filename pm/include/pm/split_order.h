@@ -1,8 +1,10 @@
 // One split order for a model of several domains: every domain's vertex splits merged by their
-// world-space error (largest first), so a model level is a single number and one pixel budget
-// selects every domain. Model level L applies the first L splits of the merged order; domain d
-// then sits at the number of its own splits among them. Within a domain the order is its own (its
-// errors are non-increasing); equal errors of different domains go in domain order.
+// cost (ProgressiveMesh::costs, the squared error a split takes away per triangle, largest first;
+// by their world-space error where some domain has no costs), so a model level is a single number,
+// a triangle budget over the model is one prefix that keeps about the least squared error, and one
+// pixel budget selects every domain. Model level L applies the first L splits of the merged order;
+// domain d then sits at the number of its own splits among them. Within a domain the order is its
+// own; equal keys of different domains go in domain order.
 // Standard library + GLM only.
 #pragma once
 #include <algorithm>
@@ -26,7 +28,8 @@ class SplitOrder {
   std::size_t domain_count() const { return first_.size(); }
   std::size_t max_level() const { return domain_.size(); }  // every split of every domain
 
-  // Merged split i: its domain and the error omitted while it is not applied (non-increasing in i).
+  // Merged split i: its domain, and the error omitted at model level i: the largest error of
+  // merged splits i and after (non-increasing in i).
   uint32_t domain_of(std::size_t split) const { return domain_[split]; }
   const std::vector<float>& errors() const { return errors_; }
   // The error omitted at model level `level` (0 at max_level()).
@@ -48,7 +51,7 @@ class SplitOrder {
   // The smallest level with at least `triangles` (max_level() when the finest has fewer).
   std::size_t level_with_triangles(std::size_t triangles) const;
   // The smallest level with at least `fraction` of the finest triangle count: one budget over
-  // the whole model, met where it costs the least world-space error.
+  // the whole model, spent where it takes away the most squared error.
   std::size_t level_with_fraction(double fraction) const;
 
  private:
