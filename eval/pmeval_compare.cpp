@@ -212,7 +212,8 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
       s << "**Models of several parts** (" << r.name
         << " and any like it) are scored whole: every part posed in the world, rigid parts by their nodes, skinned "
            "ones by their skins, B the whole model's diagonal. skelpm spends **one budget over the model**: the model "
-           "level (every domain's splits merged by the squared error each takes away per triangle) with at least the fraction of all triangles; "
+           "level (every domain's splits merged by the squared error each takes away per triangle) with at least "
+           "the fraction of all triangles; "
            "**skelpm-per-domain** is skelpm with one ratio per domain (each domain's smallest level with the fraction "
            "of its own triangles), as pmbuild did before; meshopt and OpenMesh simplify each part on its own at the "
            "fraction, and gltfpack the whole file (its output posed by its own node hierarchy, each named node where "
