@@ -95,7 +95,9 @@ TEST(WorldErrors, UnscaledModelKeepsItsErrors) {
 }
 
 // The domain's omitted error at each of its levels: what a model level's omitted error is made of.
-float omitted(const ProgressiveMesh& pm, std::size_t level) { return level < pm.vsplit_count() ? pm.errors[level] : 0.0f; }
+float omitted(const ProgressiveMesh& pm, std::size_t level) {
+  return level < pm.vsplit_count() ? pm.errors[level] : 0.0f;
+}
 
 TEST(SplitOrder, MergesEveryDomainByCost) {
   const Built& b = robot();

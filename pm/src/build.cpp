@@ -204,7 +204,8 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
       st.world_scale = detail::world_scale(scene, d, scale_poses);
       for (float& e : result.domains[i].errors) e *= float(st.world_scale);
       const double scale4 = std::pow(st.world_scale, 4.0);  // area x squared distance
-      for (float& c : result.domains[i].costs) c = float(std::min(double(c) * scale4, double(std::numeric_limits<float>::max())));
+      for (float& c : result.domains[i].costs)
+        c = float(std::min(double(c) * scale4, double(std::numeric_limits<float>::max())));
       st.triangles_base = result.domains[i].base_face_count();
     });
     // Without a skin the first static mesh's shapes are the training poses.

@@ -13,8 +13,9 @@
 // and the collapse itself with its wedges (collapse).
 //
 // Legality: the link condition, no duplicate face, and no surviving face that flips or becomes a
-// needle in any training pose. Borders and material boundaries only slide along themselves; uv
-// seams may be crossed at a penalty (kSeamPenalty).
+// needle in any training pose (in the bind pose only once the mesh is coarse: kBindLegalityBelow).
+// Borders and material boundaries only slide along themselves; uv seams may be crossed at a
+// penalty (kSeamPenalty).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -40,6 +41,12 @@ constexpr double kMinQuality = 0.02;      // 4 sqrt(3) area / sum of squared edg
 // every seam at that scale of error.
 constexpr double kSeamPenalty = 0.001;
 constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
+// Below this fraction of the domain's triangles, faces span several joints and legality in every
+// training pose refuses most collapses (a face turning or thinning in one frame or extreme pose);
+// from there on the surviving faces are checked in the bind pose only (Houle and Poulin's rule,
+// which wins at 5% on Fox and Testwuson; with it skelpm wins there too). Measured at 5%: 0.075
+// wins on both; 0.06-0.07 loses Testwuson's, 0.08-0.12 costs BCN_Epileptic 1-1.7% on random poses.
+constexpr double kBindLegalityBelow = 0.075;
 
 const double kRuleT = std::numeric_limits<double>::quiet_NaN();  // t from the weight rule
 
@@ -89,11 +96,24 @@ uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 
 class Simplifier {
  public:
   Simplifier(const Domain& d, const PoseJoints& poses, const BuildOptions& options, const std::vector<glm::dvec3>& morph)
-      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())), threads_(thread_count(options.threads)), morph_(morph) {}
+      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())), threads_(thread_count(options.threads)),
+        morph_(morph) {
+    for (int p = P_ - 1; p >= 0; --p) {
+      bool identity = true;
+      for (const Affine& m : poses_[p])
+        for (int i = 0; i < 12; ++i) identity = identity && m.m[i] == (i % 5 == 0 ? 1.0 : 0.0);
+      if (identity) bind_ = p;
+    }
+  }
 
   Simplified run();
 
  private:
+  // Whether legality looks at training pose p now: the bind pose always, the others until the
+  // mesh is down to kBindLegalityBelow of its triangles (every pose where no pose is the bind).
+  bool legality_pose(int p) const {
+    return p == bind_ || bind_ < 0 || double(live_faces_) >= kBindLegalityBelow * double(fv_.size());
+  }
   void init_mesh();
   void classify();
   void init_quadrics();
@@ -152,6 +172,8 @@ class Simplifier {
   const PoseJoints& poses_;
   const BuildOptions& opt_;
   int P_;
+  int bind_ = -1;  // the training pose whose skinning matrices are all the identity, -1 if none
+  std::size_t live_faces_ = 0;
   int threads_;
   std::vector<glm::dvec3> morph_;  // vertex * P + p, see simplify(); empty without morph targets
 
@@ -887,6 +909,7 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
         if (has_a) continue;
       }
       for (int p = 0; p < P_; ++p) {
+        if (!legality_pose(p)) continue;
         glm::dvec3 before[3], after[3];
         for (int k = 0; k < 3; ++k) {
           before[k] = y_[fv_[f][k] * P_ + p];
@@ -1141,6 +1164,7 @@ Simplified Simplifier::run() {
   init_mesh();
   classify();
   init_quadrics();
+  live_faces_ = fv_.size();
   const std::size_t V = x_.size();
   std::size_t done = 0, limit = opt_.max_collapses;
   std::size_t possible = V;
@@ -1177,6 +1201,7 @@ Simplified Simplifier::run() {
         continue;
       }
       collapse(a, b, place);
+      live_faces_ -= ecols_.back().removed_faces.size();
       ++done;
       if (opt_.progress && done % 1024 == 0) opt_.progress(done, possible);
       recost_after_collapse(b, a, b_rekinded_);
