@@ -22,18 +22,34 @@ const vec3 kSky = vec3(0.50, 0.56, 0.66), kGround = vec3(0.20, 0.17, 0.14);
 bool has_texture(int k) { return (u_textures & (1 << k)) != 0; }
 vec2 texture_uv(int k, vec2 uv) { return (u_uv_transform[k] * vec3(uv, 1.0)).xy; }
 
-// Tangent frame from screen-space derivatives (Schuler 2006): the normal map needs no tangents.
-vec3 perturb_normal(vec3 n, vec3 p, vec2 uv) {
-  vec3 dp1 = dFdx(p), dp2 = dFdy(p);
-  vec2 duv1 = dFdx(uv), duv2 = dFdy(uv);
-  vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
-  vec3 t = dp2perp * duv1.x + dp1perp * duv2.x;
-  vec3 b = dp2perp * duv1.y + dp1perp * duv2.y;
-  float invmax = inversesqrt(max(dot(t, t), dot(b, b)));
-  if (!(invmax < 1e30)) return n;  // degenerate uvs
+// The normal map's tangent frame: the file's tangent and bitangent (t, b: zero when it has none),
+// else one from screen-space derivatives (Schuler 2006's cotangent frame, bitangent flipped to
+// glTF's convention).
+vec3 perturb_normal(vec3 n, vec3 t, vec3 b, vec3 p, vec2 uv) {
+  if (dot(t, t) > 0.0 && dot(b, b) > 0.0) {
+    t = t - n * dot(n, t);
+    if (dot(t, t) > 0.0) {
+      t = normalize(t);
+      vec3 nt = cross(n, t);
+      b = dot(nt, b) < 0.0 ? -nt : nt;
+    } else {
+      t = vec3(0.0);
+    }
+  }
+  if (dot(t, t) == 0.0) {
+    vec3 dp1 = dFdx(p), dp2 = dFdy(p);
+    vec2 duv1 = dFdx(uv), duv2 = dFdy(uv);
+    vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
+    t = dp2perp * duv1.x + dp1perp * duv2.x;
+    b = dp2perp * duv1.y + dp1perp * duv2.y;
+    float invmax = inversesqrt(max(dot(t, t), dot(b, b)));
+    if (!(invmax < 1e30)) return n;  // degenerate uvs
+    t *= invmax;
+    b *= -invmax;  // glTF's v runs down the image: the map's +y (the bitangent) is towards -v
+  }
   vec3 m = texture(u_normal_tex, texture_uv(2, uv)).xyz * 2.0 - 1.0;
   m.xy *= u_normal_scale;
-  return normalize(mat3(t * invmax, b * invmax, n) * m);
+  return normalize(mat3(t, b, n) * m);
 }
 
 vec3 tone_map(vec3 c) {  // Reinhard on luminance-ish, then sRGB gamma
@@ -41,8 +57,9 @@ vec3 tone_map(vec3 c) {  // Reinhard on luminance-ish, then sRGB gamma
   return pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2));
 }
 
-// Returns the shaded colour (sRGB) and alpha; discards masked-out fragments.
-vec4 shade_material(vec3 n, vec3 p, vec2 uv) {
+// Returns the shaded colour (sRGB) and alpha; discards masked-out fragments. t, b: the file's
+// tangent frame (zero: none).
+vec4 shade_material(vec3 n, vec3 t, vec3 b, vec3 p, vec2 uv) {
   vec4 base = u_base_color;
   if (has_texture(0)) base *= texture(u_base_color_tex, texture_uv(0, uv));
   if (u_alpha_mode == 1 && base.a < u_alpha_cutoff) discard;
@@ -54,7 +71,7 @@ vec4 shade_material(vec3 n, vec3 p, vec2 uv) {
   }
   metallic = clamp(metallic, 0.0, 1.0);
   roughness = clamp(roughness, 0.04, 1.0);
-  if (has_texture(2)) n = perturb_normal(n, p, uv);
+  if (has_texture(2)) n = perturb_normal(n, t, b, p, uv);
   vec3 v = normalize(-p);
   if (dot(n, v) < 0.0) n = normalize(n - 1.01 * dot(n, v) * v);  // normals facing away at silhouettes
   vec3 f0 = mix(vec3(0.04), base.rgb, metallic);

@@ -3,6 +3,7 @@ in vec3 v_view_pos;
 in vec3 v_normal;
 in float v_heat;
 in vec2 v_uv;
+in vec3 v_tangent, v_bitangent;
 
 // 0 shaded (vertex normals), 1 facets (normals from screen derivatives: needs no normals),
 // 2 silhouette (u_color), 3 per-face value (colour by vanishing level, highlights), 4 heat map,
@@ -41,8 +42,8 @@ void main() {
   vec3 facet = cross(dFdx(v_view_pos), dFdy(v_view_pos));
   if (u_mode == 6) {
     vec3 n = normalize(dot(v_normal, v_normal) > 0.0 ? v_normal : facet);
-    if (!gl_FrontFacing) n = -n;
-    o_color = shade_material(n, v_view_pos, v_uv);
+    float side = gl_FrontFacing ? 1.0 : -1.0;  // a back face flips its whole frame
+    o_color = shade_material(side * n, side * v_tangent, side * v_bitangent, v_view_pos, v_uv);
     return;
   }
   if (u_mode == 1) {

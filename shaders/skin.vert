@@ -8,6 +8,7 @@ layout(location = 3) in uvec4 a_joints1;
 layout(location = 4) in vec4 a_weights0;
 layout(location = 5) in vec4 a_weights1;
 layout(location = 6) in vec2 a_uv;  // TEXCOORD_0 (0, 0 when absent)
+layout(location = 7) in vec4 a_tangent;  // TANGENT (0 when absent)
 
 uniform samplerBuffer u_palette;
 uniform int u_skinned;     // 0: u_model alone
@@ -28,11 +29,18 @@ out vec3 v_view_pos;
 out vec3 v_normal;
 out float v_heat;
 out vec2 v_uv;
+out vec3 v_tangent, v_bitangent;  // view space; zero without a file tangent (the normal map then derives a frame)
 
 mat4 joint_matrix(uint j) {
   int b = int(j) * 4;
   return mat4(texelFetch(u_palette, b), texelFetch(u_palette, b + 1), texelFetch(u_palette, b + 2),
               texelFetch(u_palette, b + 3));
+}
+
+// glTF's frame: bitangent = cross(normal, tangent.xyz) * tangent.w, both carried like the normal.
+void tangent_frame(mat3 m, vec3 normal, vec4 tangent) {
+  v_tangent = m * tangent.xyz;
+  v_bitangent = m * (cross(normal, tangent.xyz) * tangent.w);
 }
 
 void main() {
@@ -54,6 +62,7 @@ void main() {
   vec4 p = model_view * vec4(position, 1.0);
   v_view_pos = p.xyz;
   v_normal = mat3(model_view) * a_normal;
+  tangent_frame(mat3(model_view), a_normal, a_tangent);
   v_uv = a_uv;
   gl_Position = u_proj * p;
 }

@@ -53,6 +53,7 @@ if(PM_BUILD_TESTS)
   add_executable(pmview_tests tests/viewer_test.cpp)
   target_link_libraries(pmview_tests PRIVATE pmview_core pm_eval GTest::gtest_main PkgConfig::STB)
   target_compile_options(pmview_tests PRIVATE -Wall -Wextra)
+  target_include_directories(pmview_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # gltf_text.h
   target_compile_definitions(pmview_tests PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${_models}"
     PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp" PMVIEW="$<TARGET_FILE:pmview>" PMBUILD="$<TARGET_FILE:pmbuild>")
   add_dependencies(pmview_tests pmview pmbuild)

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -51,6 +52,18 @@ unsigned compile(GLenum type, const std::vector<const char*>& src, std::string* 
     return 0;
   }
   return s;
+}
+
+// A plain primitive's TANGENT per wedge (empty without one).
+std::vector<glm::vec4> primitive_tangents(const pm::Primitive& p) {
+  std::vector<glm::vec4> out;
+  for (const pm::VertexAttribute& a : p.attributes)
+    if (a.target < 0 && a.kind == pm::AttributeKind::kTangent && a.components == 4 && a.values.size() == 4 * p.positions.size()) {
+      out.resize(p.positions.size());
+      std::memcpy(out.data(), a.values.data(), a.values.size() * sizeof(float));
+      break;
+    }
+  return out;
 }
 
 }  // namespace
@@ -125,7 +138,8 @@ bool Renderer::init(const GlContext& context, std::string* error) {
 
 int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
                             const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                            const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes) {
+                            const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes,
+                            const std::vector<glm::vec4>& tangents) {
   Vertices v;
   // Morph POSITION deltas, target by target (a target the mesh lacks is zeros), as RGBA32F (GL 3.3
   // texture buffers have no RGB32F).
@@ -159,6 +173,8 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
   if (!joints.empty()) array(v.joints, joints.data(), joints.size() * sizeof(pm::JointSet));
   if (!weights.empty()) array(v.weights, weights.data(), weights.size() * sizeof(pm::WeightSet));
   if (uvs.size() == positions.size() && !uvs.empty()) array(v.uvs, uvs.data(), uvs.size() * sizeof(glm::vec2));
+  if (tangents.size() == positions.size() && !tangents.empty())
+    array(v.tangents, tangents.data(), tangents.size() * sizeof(glm::vec4));
   vertices_.push_back(v);
   return int(vertices_.size()) - 1;
 }
@@ -195,6 +211,12 @@ Renderer::Mesh Renderer::make_mesh(int vertices, const std::vector<uint32_t>& in
     glEnableVertexAttribArray(6);
     glVertexAttribPointer(6, 2, GL_FLOAT, GL_FALSE, sizeof(glm::vec2), nullptr);
   }
+  if (v.tangents) {
+    glBindBuffer(GL_ARRAY_BUFFER, v.tangents);
+    glEnableVertexAttribArray(7);
+    glVertexAttribPointer(7, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
+  }
+  glVertexAttrib4f(7, 0, 0, 0, 0);  // no tangents: the normal map derives a frame
   glGenBuffers(1, &m.indices);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.indices);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * 4), indices.data(), GL_DYNAMIC_DRAW);
@@ -222,7 +244,7 @@ void Renderer::free_all() {
         glDeleteVertexArrays(1, &m.vao);
       }
   for (Vertices& v : vertices_) {
-    unsigned b[] = {v.positions, v.normals, v.joints, v.weights, v.uvs, v.morph_buffer};
+    unsigned b[] = {v.positions, v.normals, v.joints, v.weights, v.uvs, v.tangents, v.morph_buffer};
     for (unsigned x : b)
       if (x) glDeleteBuffers(1, &x);
     if (v.morph_texture) glDeleteTextures(1, &v.morph_texture);
@@ -284,11 +306,12 @@ void Renderer::upload(const std::vector<ViewModel*>& models) {
       int v = -1;
       if (d.morph) {
         const pm::Geomorph& g = *d.morph;
-        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs, d.pm->attributes);
+        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs, d.pm->attributes, g.tangents());
         d.morph->clear_dirty();
       } else {
         if (shared[k] < 0)
-          shared[k] = make_vertices(d.pm->positions, d.pm->normals, d.pm->joints, d.pm->weights, d.pm->uvs, d.pm->attributes);
+          shared[k] = make_vertices(d.pm->positions, d.pm->normals, d.pm->joints, d.pm->weights, d.pm->uvs, d.pm->attributes,
+                                    pm::wedge_tangents(*d.pm));
         v = shared[k];
       }
       in.domains.push_back(make_mesh(v, d.lod->indices(), d.face_level));
@@ -296,7 +319,8 @@ void Renderer::upload(const std::vector<ViewModel*>& models) {
     }
     for (std::size_t k = 0; k < model->plain_primitives().size(); ++k) {
       const pm::Primitive& p = model->scene().primitives[std::size_t(model->plain_primitives()[k])];
-      if (shared_plain[k] < 0) shared_plain[k] = make_vertices(p.positions, p.normals, p.joints, p.weights, p.uvs, p.attributes);
+      if (shared_plain[k] < 0)
+        shared_plain[k] = make_vertices(p.positions, p.normals, p.joints, p.weights, p.uvs, p.attributes, primitive_tangents(p));
       in.plain.push_back(make_mesh(shared_plain[k], p.indices, {}));
     }
     instances_.push_back(std::move(in));
@@ -349,6 +373,7 @@ void Renderer::sync() {
         };
         sub(v.positions, g.positions().data(), sizeof(glm::vec3));
         sub(v.normals, g.normals().data(), sizeof(glm::vec3));
+        sub(v.tangents, g.tangents().data(), sizeof(glm::vec4));
         sub(v.joints, g.joints().data(), sizeof(pm::JointSet));
         sub(v.weights, g.weights().data(), sizeof(pm::WeightSet));
         d.morph->clear_dirty();

@@ -86,6 +86,7 @@ class Renderer {
  private:
   struct Vertices {  // one domain's (or plain primitive's) vertex attributes
     unsigned positions = 0, normals = 0, joints = 0, weights = 0, uvs = 0;
+    unsigned tangents = 0;  // the file's TANGENT (absent: the normal map derives a frame)
     unsigned morph_buffer = 0, morph_texture = 0;  // POSITION deltas, target after target
     std::size_t bytes = 0, vertex_count = 0, targets = 0;
   };
@@ -104,7 +105,8 @@ class Renderer {
   };
   int make_vertices(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
                     const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                    const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes);
+                    const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes,
+                    const std::vector<glm::vec4>& tangents);
   void set_morph(const Vertices& v, const std::vector<float>& weights);
   Mesh make_mesh(int vertices, const std::vector<uint32_t>& indices, const std::vector<float>& face_values);
   void free_all();

@@ -51,6 +51,14 @@ void blend_influences(const JointSet& ja, const WeightSet& wa, const JointSet& j
   }
 }
 
+// A tangent between a (u = 0) and b (u = 1), as the normal blends, with the nearer end's handedness.
+glm::vec4 blend_tangent(const glm::vec4& a, const glm::vec4& b, float u) {
+  glm::vec3 t = glm::mix(glm::vec3(a), glm::vec3(b), u);
+  float len = glm::length(t);
+  if (!(len > 1e-12f)) return b;
+  return glm::vec4(t / len, u < 0.5f && a.w != 0.0f ? a.w : b.w);
+}
+
 }  // namespace
 
 Geomorph::Geomorph(const ProgressiveMesh& pm, LodState& lod, GeomorphOptions options)
@@ -101,6 +109,8 @@ Geomorph::Geomorph(const ProgressiveMesh& pm, LodState& lod, GeomorphOptions opt
   listed_.assign(W, 0);
   positions_ = pm.positions;
   normals_ = pm.normals;
+  own_tangents_ = wedge_tangents(pm);
+  tangents_ = own_tangents_;
   joints_ = pm.joints;
   weights_ = pm.weights;
   dirty_ = {0, W};
@@ -131,6 +141,7 @@ void Geomorph::reset(uint32_t w) {
   listed_[w] = 0;
   positions_[w] = pm_->positions[w];
   if (!normals_.empty()) normals_[w] = pm_->normals[w];
+  if (!tangents_.empty()) tangents_[w] = own_tangents_[w];
   if (!joints_.empty()) {
     joints_[w] = pm_->joints[w];
     weights_[w] = pm_->weights[w];
@@ -209,6 +220,7 @@ void Geomorph::evaluate() {
     if (u >= 1.0f) {  // exactly the own attributes, not p + (w - p)
       positions_[w] = pm.positions[w];
       if (!normals_.empty()) normals_[w] = pm.normals[w];
+      if (!tangents_.empty()) tangents_[w] = own_tangents_[w];
       if (!joints_.empty()) joints_[w] = pm.joints[w], weights_[w] = pm.weights[w];
       touch(w);
       continue;
@@ -216,6 +228,7 @@ void Geomorph::evaluate() {
     if (u <= 0.0f) {  // exactly the parent's (a unit normal renormalised can move by an ulp)
       positions_[w] = positions_[p];
       if (!normals_.empty()) normals_[w] = normals_[p];
+      if (!tangents_.empty()) tangents_[w] = tangents_[p];
       if (!joints_.empty()) joints_[w] = joints_[p], weights_[w] = weights_[p];
       touch(w);
       continue;
@@ -226,6 +239,7 @@ void Geomorph::evaluate() {
       float len = glm::length(nrm);
       normals_[w] = len > 1e-12f ? nrm / len : pm.normals[w];
     }
+    if (!tangents_.empty()) tangents_[w] = blend_tangent(tangents_[p], own_tangents_[w], u);
     if (!joints_.empty()) blend_influences(joints_[p], weights_[p], pm.joints[w], pm.weights[w], u, joints_[w], weights_[w]);
     touch(w);
   }

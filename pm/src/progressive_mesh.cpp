@@ -223,6 +223,23 @@ int ProgressiveMesh::primitive_of_wedge(uint32_t w) const {
                [](const PmPrimitive& p) { return p.wedge_count; });
 }
 
+std::vector<glm::vec4> wedge_tangents(const ProgressiveMesh& pm) {
+  std::vector<glm::vec4> out;
+  for (std::size_t a = 0; a < pm.attributes.size(); ++a) {
+    const VertexAttribute& t = pm.attributes[a];
+    if (t.target >= 0 || t.kind != AttributeKind::kTangent || t.components != 4 || t.values.size() != 4 * pm.wedge_count())
+      continue;
+    out.assign(pm.wedge_count(), glm::vec4(0.0f));
+    for (const PmPrimitive& p : pm.primitives) {
+      if (a < p.has_attribute.size() && !p.has_attribute[a]) continue;
+      for (uint32_t w = p.wedge_begin; w < p.wedge_begin + p.wedge_count; ++w)
+        out[w] = glm::vec4(t.values[4 * w], t.values[4 * w + 1], t.values[4 * w + 2], t.values[4 * w + 3]);
+    }
+    break;
+  }
+  return out;
+}
+
 Expected<bool> validate(const ProgressiveMesh& pm) {
   try {
     check_primitives(pm);

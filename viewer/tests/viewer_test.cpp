@@ -12,6 +12,7 @@
 #include <stb_image.h>
 
 #include "app.h"
+#include "gltf_text.h"
 #include "overlays.h"
 #include "pm/materials.h"
 #include "eval/posing.h"
@@ -514,6 +515,144 @@ TEST(Materials, AlphaModesAndDoubleSided) {
   auto inside2 = frame(box_variant("double", ", \"doubleSided\": true", ""), 0.05f);
   EXPECT_GT(colour_share(inside, bg, 2), 0.999);
   EXPECT_LT(colour_share(inside2, bg, 2), 0.01);
+}
+
+// A gently bumpy height field (y = h(x, z), uv = ((x + 1) / 2, (z + 1) / 2)) with a constant
+// normal map tilting the normal by kMapNormal in tangent space. kNone: no TANGENT (the derivative
+// frame); kAligned: TANGENT along dP/du with w = 1, the frame glTF's convention gives such uvs (the
+// derivative frame must agree); kRotated: the tangent turned in the tangent plane by an angle that
+// varies over the surface, w = -1 (mirrored); kBaked: no normal map, NORMAL = the normal kRotated's
+// frame and map give, which is what kRotated must show.
+enum class Tangents { kNone, kAligned, kRotated, kBaked };
+
+std::string normal_mapped_field(Tangents kind) {
+  static const char* const names[] = {"none", "aligned", "rotated", "baked"};
+  const std::string dir = tmp(std::string("field_") + names[int(kind)]);
+  std::filesystem::create_directories(dir);
+  const glm::vec3 map_normal = glm::normalize(glm::vec3(0.55f, 0.35f, 0.75f));
+  std::vector<uint8_t> texels;
+  for (int k = 0; k < 16; ++k)
+    for (int c = 0; c < 4; ++c) texels.push_back(c < 3 ? uint8_t(std::lround((0.5f * map_normal[c] + 0.5f) * 255.0f)) : 255);
+  const glm::vec3 m = glm::vec3(texels[0], texels[1], texels[2]) / 255.0f * 2.0f - 1.0f;  // as the shader decodes it
+  if (!write_png(dir + "/normal.png", 4, 4, texels)) throw std::runtime_error("cannot write " + dir);
+  constexpr int N = 32;
+  std::vector<float> pos, nrm, tan, uv;
+  std::vector<uint32_t> idx;
+  for (int j = 0; j <= N; ++j)
+    for (int i = 0; i <= N; ++i) {
+      const float x = -1.0f + 2.0f * float(i) / N, z = -1.0f + 2.0f * float(j) / N;
+      const float hx = 0.24f * std::cos(3 * x) * std::cos(2 * z), hz = -0.16f * std::sin(3 * x) * std::sin(2 * z);
+      glm::vec3 n = glm::normalize(glm::vec3(-hx, 1.0f, -hz));
+      glm::vec3 t = glm::normalize(glm::vec3(1.0f, hx, 0.0f));
+      t = glm::normalize(t - n * glm::dot(n, t));
+      float w = 1.0f;
+      if (kind == Tangents::kRotated || kind == Tangents::kBaked) {
+        const float a = 1.2f + 0.8f * x;
+        t = std::cos(a) * t + std::sin(a) * glm::cross(n, t);
+        w = -1.0f;
+      }
+      const glm::vec3 b = glm::cross(n, t) * w;
+      if (kind == Tangents::kBaked) n = glm::normalize(m.x * t + m.y * b + m.z * n);
+      pos.insert(pos.end(), {x, 0.08f * std::sin(3 * x) * std::cos(2 * z), z});
+      nrm.insert(nrm.end(), {n.x, n.y, n.z});
+      tan.insert(tan.end(), {t.x, t.y, t.z, w});
+      uv.insert(uv.end(), {0.5f * (x + 1.0f), 0.5f * (z + 1.0f)});
+    }
+  for (uint32_t j = 0; j < N; ++j)
+    for (uint32_t i = 0; i < N; ++i) {
+      const uint32_t a = j * (N + 1) + i, b = a + 1, c = a + N + 1, d = c + 1;
+      idx.insert(idx.end(), {a, c, b, b, c, d});  // counter-clockwise seen from +y
+    }
+  pm::test::GltfText g;
+  const int P = g.floats(pos, "VEC3"), Nn = g.floats(nrm, "VEC3"), T = g.floats(tan, "VEC4"), U = g.floats(uv, "VEC2");
+  const int I = g.data(idx, pm::test::GltfText::kUInt, "SCALAR");
+  std::string attributes = "\"POSITION\":" + std::to_string(P) + ",\"NORMAL\":" + std::to_string(Nn) + ",\"TEXCOORD_0\":" + std::to_string(U);
+  if (kind == Tangents::kAligned || kind == Tangents::kRotated) attributes += ",\"TANGENT\":" + std::to_string(T);
+  const std::string normal_texture = kind == Tangents::kBaked ? "" : ",\"normalTexture\":{\"index\":0}";
+  const std::string body =
+      "\"images\":[{\"uri\":\"normal.png\"}],\"textures\":[{\"source\":0}],"
+      "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.8,0.8,0.8,1],\"metallicFactor\":0.0,\"roughnessFactor\":0.4},"
+      "\"doubleSided\":true" + normal_texture + "}],"
+      "\"meshes\":[{\"primitives\":[{\"attributes\":{" + attributes + "},\"indices\":" + std::to_string(I) + ",\"material\":0}]}],"
+      "\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}],\"scene\":0";
+  std::ofstream(dir + "/field.gltf") << g.json(body);
+  return dir + "/field.gltf";
+}
+
+const std::string& field_container() {
+  static std::string path = [] {
+    std::string out = tmp("field_rotated_pm.glb");
+    std::string cmd = std::string(PMBUILD) + " -i " + normal_mapped_field(Tangents::kRotated) + " -o " + out + " > /dev/null";
+    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("pmbuild failed: " + cmd);
+    return out;
+  }();
+  return path;
+}
+
+Camera field_camera(const ViewModel& m) {
+  Camera c = camera_for(m, 1.6f);
+  c.pitch = 0.6f;
+  return c;
+}
+
+TEST(Materials, NormalMapsUseTheFileTangents) {
+  auto frame = [&](Tangents kind) {
+    auto m = load(normal_mapped_field(kind));
+    return render_material(*m, field_camera(*m));
+  };
+  auto none = frame(Tangents::kNone), aligned = frame(Tangents::kAligned), rotated = frame(Tangents::kRotated),
+       baked = frame(Tangents::kBaked);
+  const double field = 1.0 - colour_share(none, {0x1e, 0x1e, 0x24}, 2);
+  ASSERT_GT(field, 0.3);
+  const double d_aligned = differing(aligned, none), d_rotated = differing(rotated, baked), d_frames = differing(rotated, none);
+  std::printf("file tangents along dP/du vs derivative frame %.3f%%, rotated file tangents vs their baked normals %.3f%%, "
+              "rotated vs derivative frame %.3f%% (field covers %.1f%%)\n",
+              100 * d_aligned, 100 * d_rotated, 100 * d_frames, 100 * field);
+  EXPECT_LT(d_aligned, 0.01);            // glTF's convention (bitangent = cross(n, t) * w, towards -v) in both frames
+  EXPECT_LT(d_rotated, 0.01);            // the rotated, mirrored file frame is the one drawn
+  EXPECT_GT(d_frames, 0.2 * field);      // and it is not the derivative frame
+  // Through a container (pmbuild carries TANGENT into the PM), at full detail: the same picture.
+  auto pm_model = load(field_container());
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  full.geomorph = false;
+  pm_model->update_lod(full, 1.0f, 0.0f);
+  EXPECT_LT(differing(render_material(*pm_model, field_camera(*pm_model)), rotated), 0.001);
+}
+
+// Geomorph blend 0 draws the coarse level in material mode too: the retired wedges' file
+// tangents blend onto their parents' like the normals (else the normal map turns under them).
+TEST(Materials, GeomorphBlendsFileTangents) {
+  auto m = load(field_container(), 0.3f);
+  DomainView& d = m->domains()[0];
+  ASSERT_FALSE(d.morph->tangents().empty());
+  const std::size_t n = d.pm->vsplit_count(), coarse = n / 40;
+  LodSettings lod;
+  lod.mode = LodMode::kLevel;
+  lod.geomorph = false;
+  lod.value = coarse;
+  m->update_lod(lod, 1, 0);
+  const Camera c = field_camera(*m);
+  auto img_coarse = render_material(*m, c);
+  lod.value = n;
+  m->update_lod(lod, 1, 0);
+  auto img_fine = render_material(*m, c);
+  d.morph->set_blend(coarse, n, 0.0f);
+  auto blend0 = render_material(*m, c);
+  // Half way, every moving wedge's tangent is unit length with a handedness of +-1.
+  d.morph->set_blend(coarse, n, 0.5f);
+  for (const glm::vec4& t : d.morph->tangents()) {
+    EXPECT_NEAR(glm::length(glm::vec3(t)), 1.0f, 1e-4f);
+    EXPECT_EQ(std::abs(t.w), 1.0f);
+  }
+  d.morph->set_blend(coarse, n, 1.0f);
+  auto blend1 = render_material(*m, c);
+  double d0 = differing(blend0, img_coarse), d1 = differing(blend1, img_fine), dcf = differing(img_coarse, img_fine);
+  std::printf("tangent geomorph: blend 0 vs coarse %.4f%%, blend 1 vs fine %.4f%% (coarse vs fine %.3f%%)\n", 100 * d0, 100 * d1,
+              100 * dcf);
+  EXPECT_LE(d0, 0.001);
+  EXPECT_EQ(d1, 0.0);
+  EXPECT_GT(dcf, 0.01);
 }
 
 TEST(Materials, DebugColouringsStay) {

@@ -1,7 +1,7 @@
 // Geomorphs (Hoppe 1996; Houle and Poulin's smooth transitions): instead of popping, a wedge a
 // split activates moves from its parent (ProgressiveMesh::parent) to its own position over a
 // short time, and before a collapse the wedges it retires move back onto their parents. Positions,
-// normals and skinning influences are blended, so at blend 0 the fine mesh draws exactly the
+// normals, tangents and skinning influences are blended, so at blend 0 the fine mesh draws exactly the
 // coarse mesh's surface, in the bind pose and in every skinned pose. Standard library + GLM only:
 // the renderer uploads the arrays this hands out.
 #pragma once
@@ -49,6 +49,9 @@ class Geomorph {
   // they hold up to 8 influences per wedge (the union of both ends, the 8 largest renormalised).
   const std::vector<glm::vec3>& positions() const { return positions_; }
   const std::vector<glm::vec3>& normals() const { return normals_; }
+  // wedge_tangents(pm) blended like the normals (xyz mixed and renormalised, the handedness of
+  // the nearer end); empty when the PM has no TANGENT.
+  const std::vector<glm::vec4>& tangents() const { return tangents_; }
   const std::vector<JointSet>& joints() const { return joints_; }
   const std::vector<WeightSet>& weights() const { return weights_; }
 
@@ -79,6 +82,7 @@ class Geomorph {
   std::vector<uint32_t> morphing_;     // wedges blending, evaluated parents first
   bool order_dirty_ = false;
   std::vector<glm::vec3> positions_, normals_;
+  std::vector<glm::vec4> own_tangents_, tangents_;
   std::vector<JointSet> joints_;
   std::vector<WeightSet> weights_;
   LodState::Range dirty_;

@@ -77,6 +77,10 @@ struct ProgressiveMesh {
   int primitive_of_wedge(uint32_t w) const;  // -1 if out of range
 };
 
+// Per wedge, the file's TANGENT (xyz, handedness w) from pm.attributes; (0, 0, 0, 0) for the
+// wedges of primitives without one (a renderer then derives a frame). Empty if no primitive has one.
+std::vector<glm::vec4> wedge_tangents(const ProgressiveMesh& pm);
+
 // Checks every count, offset and index (wedges in range, faces' wedges in one primitive, corners
 // in live slots at their split, slots never overflowing a primitive, errors finite). Untrusted
 // streams go through this before a LodState may walk them.
