@@ -10,6 +10,7 @@ packages=(
   assimp-utils assimp-testmodels
   libglfw3-dev libosmesa6-dev libimgui-dev
   xvfb xdotool  # the window test: an X server of its own, driven by keys
+  libx11-dev  # and its drag-and-drop helper (viewer/tests/xdnd_drop.c)
   libgl1-mesa-dri  # GLX through llvmpipe under Xvfb
   clang libclang-rt-14-dev
 )

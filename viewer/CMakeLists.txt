@@ -56,6 +56,12 @@ if(PM_BUILD_TESTS)
   target_include_directories(pmview_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # gltf_text.h
   target_compile_definitions(pmview_tests PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${_models}"
     PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp" PMVIEW="$<TARGET_FILE:pmview>" PMBUILD="$<TARGET_FILE:pmbuild>")
-  add_dependencies(pmview_tests pmview pmbuild)
+  # The window test's drag and drop: an XDND source (xdotool has none).
+  find_package(X11 REQUIRED)
+  add_executable(xdnd_drop tests/xdnd_drop.c)
+  target_link_libraries(xdnd_drop PRIVATE X11::X11)
+  target_compile_options(xdnd_drop PRIVATE -Wall -Wextra)
+  target_compile_definitions(pmview_tests PRIVATE XDND_DROP="$<TARGET_FILE:xdnd_drop>")
+  add_dependencies(pmview_tests pmview pmbuild xdnd_drop)
   gtest_discover_tests(pmview_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endif()

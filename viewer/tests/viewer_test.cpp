@@ -810,43 +810,70 @@ std::vector<uint8_t> read_png(const std::string& path, int* w, int* h) {
   return px;
 }
 
+// An X server of the test's own (Xvfb picks a free display) with one pmview window on it, run in
+// `dir` (its working folder); both are killed when this goes, whatever happened.
+class XWindow {
+ public:
+  XWindow(const std::string& dir, const std::string& args) : dir_(dir) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    if (std::system(("Xvfb -displayfd 3 -screen 0 800x600x24 -nolisten tcp 3>" + dir + "/display 2>" + dir + "/xvfb.log & echo $! > " +
+                     dir + "/xvfb.pid").c_str()) != 0)
+      return;
+    std::string display;
+    for (int i = 0; i < 100 && display.empty(); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      display = slurp(dir + "/display");
+      while (!display.empty() && display.back() == '\n') display.pop_back();
+    }
+    if (display.empty()) {
+      error_ = "Xvfb did not start (scripts/setup.sh installs it): " + slurp(dir + "/xvfb.log");
+      return;
+    }
+    env_ = "DISPLAY=:" + display + " ";
+    if (std::system(("cd " + dir + " && " + env_ + PMVIEW + " " + args + " > out.txt 2>&1 & echo $! > " + dir + "/pmview.pid").c_str()) != 0)
+      return;
+    if (std::system(("timeout 60 env " + env_ + "xdotool search --sync --onlyvisible --name pmview > " + dir + "/wid").c_str()) != 0) {
+      error_ = "no pmview window: " + output();
+      return;
+    }
+    window_ = slurp(dir + "/wid");
+    window_ = window_.substr(0, window_.find('\n'));
+  }
+  ~XWindow() {
+    for (const char* f : {"/pmview.pid", "/xvfb.pid"}) std::system(("kill $(cat " + dir_ + f + ") 2>/dev/null").c_str());
+  }
+  bool ok() const { return !window_.empty(); }
+  const std::string& error() const { return error_; }
+  const std::string& env() const { return env_; }
+  const std::string& window() const { return window_; }
+  std::string output() const { return slurp(dir_ + "/out.txt"); }
+  // xdotool keys (names as xdotool spells them), then time for the frames they cause.
+  bool keys(const std::string& k) const {
+    bool sent = std::system(("env " + env_ + "xdotool key --window " + window_ + " --delay 150 " + k).c_str()) == 0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+    return sent;
+  }
+  // Esc closes the window (xdotool may then fail on the window gone: its status is not the test's);
+  // waits for pmview to exit.
+  void quit() const {
+    std::system(("env " + env_ + "xdotool key --window " + window_ + " Escape 2>/dev/null").c_str());
+    for (int i = 0; i < 100 && std::system(("kill -0 $(cat " + dir_ + "/pmview.pid) 2>/dev/null").c_str()) == 0; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+
+ private:
+  std::string dir_, env_, window_, error_;
+};
+
 TEST(Window, KeysDriveTheLevelAndTheWindowShotMatchesHeadless) {
   const std::string dir = tmp("window");
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  ASSERT_EQ(std::system(("Xvfb -displayfd 3 -screen 0 800x600x24 -nolisten tcp 3>" + dir + "/display 2>" + dir +
-                         "/xvfb.log & echo $! > " + dir + "/xvfb.pid").c_str()), 0);
-  std::string display;
-  for (int i = 0; i < 100 && display.empty(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    display = slurp(dir + "/display");
-    while (!display.empty() && display.back() == '\n') display.pop_back();
-  }
-  struct Kill {  // the X server (and with it the window) goes whatever happens below
-    std::string pid_file;
-    ~Kill() { std::system(("kill $(cat " + pid_file + ") 2>/dev/null").c_str()); }
-  } kill_xvfb{dir + "/xvfb.pid"};
-  ASSERT_FALSE(display.empty()) << "Xvfb did not start (scripts/setup.sh installs it): " << slurp(dir + "/xvfb.log");
-  const std::string env = "DISPLAY=:" + display + " ";
-  ASSERT_EQ(std::system(("cd " + dir + " && " + env + PMVIEW + " --size 640x480 --clip none --geomorph 0 " + hand_container() +
-                         " > out.txt 2>&1 & echo $! > " + dir + "/pmview.pid").c_str()), 0);
-  Kill kill_pmview{dir + "/pmview.pid"};
-  std::string wid = dir + "/wid";
-  ASSERT_EQ(std::system(("timeout 60 env " + env + "xdotool search --sync --onlyvisible --name pmview > " + wid).c_str()), 0)
-      << slurp(dir + "/out.txt");
-  std::string w = slurp(wid);
-  w = w.substr(0, w.find('\n'));
-  auto keys = [&](const std::string& k) {
-    ASSERT_EQ(std::system(("env " + env + "xdotool key --window " + w + " --delay 150 " + k).c_str()), 0) << k;
-    std::this_thread::sleep_for(std::chrono::milliseconds(800));
-  };
-  keys("Tab h p");  // Tab moves no focus into a field: h hides the panel; a shot at the auto level
-  keys("l comma comma comma period n p");  // fixed level, 3 collapses, 1 split, no highlight
-  // Esc closes the window (xdotool may then fail on the window gone: its status is not the test's).
-  std::system(("env " + env + "xdotool key --window " + w + " Escape 2>/dev/null").c_str());
-  for (int i = 0; i < 100 && std::system(("kill -0 $(cat " + dir + "/pmview.pid) 2>/dev/null").c_str()) == 0; ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  const std::string out = slurp(dir + "/out.txt");
+  XWindow x(dir, "--size 640x480 --clip none --geomorph 0 " + hand_container());
+  ASSERT_TRUE(x.ok()) << x.error();
+  ASSERT_TRUE(x.keys("Tab h p"));  // Tab moves no focus into a field: h hides the panel; a shot at the auto level
+  ASSERT_TRUE(x.keys("l comma comma comma period n p"));  // fixed level, 3 collapses, 1 split, no highlight
+  x.quit();
+  const std::string out = x.output();
   std::printf("%s", out.c_str());
   std::size_t auto_level = 0, level = 0, levels = 0;
   int sw = 0, sh = 0;
@@ -880,6 +907,56 @@ TEST(Window, KeysDriveTheLevelAndTheWindowShotMatchesHeadless) {
 
 // The screenshot pattern is never a printf format: only "%d" becomes the frame number, "%n" and
 // "%x" stay in the file name as they are.
+// Files dropped on the window as a file manager drops them (XDND, text/uri-list, through
+// xdnd_drop): a container opens (its title, its levels), a damaged file leaves the model and
+// says why, a plain glTF is built on a worker thread and its PM then shown.
+TEST(Window, DroppedFilesOpen) {
+  const std::string dir = tmp("window_drop");
+  XWindow x(dir, "--size 640x480 --clip none --geomorph 0 " + hand_container());
+  ASSERT_TRUE(x.ok()) << x.error();
+  ASSERT_TRUE(x.keys("h"));
+  // The last "pmview: wrote" line after pressing P: its level count and triangles.
+  auto shot = [&](std::size_t* levels, std::size_t* triangles) {
+    if (!x.keys("p")) return false;
+    const std::string out = x.output();
+    std::size_t at = out.rfind("pmview: wrote ");
+    if (at == std::string::npos) return false;
+    std::size_t level = 0;
+    return std::sscanf(out.c_str() + out.find('(', at), "(%*dx%*d, level %zu of %zu, %zu triangles", &level, levels, triangles) == 3;
+  };
+  auto drop = [&](const std::string& file) {
+    const std::string log = dir + "/drop.txt";
+    bool ok = std::system(("env " + x.env() + XDND_DROP + " " + x.window() + " '" + file + "' > " + log + " 2>&1").c_str()) == 0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    if (!ok) ADD_FAILURE() << "xdnd_drop " << file << ": " << slurp(log);
+    return ok;
+  };
+  std::size_t hand_levels = 0, fox_levels = 0, tris = 0;
+  ASSERT_TRUE(shot(&hand_levels, &tris)) << x.output();
+  // A container, from a folder whose name needs URI escapes.
+  const std::string fox = dir + "/drop here/fox 100%.glb";
+  std::filesystem::create_directories(dir + "/drop here");
+  std::filesystem::copy_file(fox_container(), fox);
+  ASSERT_TRUE(drop(fox));
+  ASSERT_TRUE(shot(&fox_levels, &tris)) << x.output();
+  EXPECT_EQ(fox_levels, load(fox_container())->max_level()) << "the Fox is shown";
+  EXPECT_NE(fox_levels, hand_levels);
+  ASSERT_EQ(std::system(("env " + x.env() + "xdotool getwindowname " + x.window() + " > " + dir + "/title").c_str()), 0);
+  EXPECT_NE(slurp(dir + "/title").find("fox 100%.glb"), std::string::npos) << slurp(dir + "/title");
+  // A damaged file: refused (the panel says why), the Fox stays.
+  ASSERT_TRUE(drop(std::string(PM_SOURCE_DIR) + "/tests/data/bad/gltf_bin_chunk_past_end.glb"));
+  std::size_t levels = 0;
+  ASSERT_TRUE(shot(&levels, &tris)) << x.output();
+  EXPECT_EQ(levels, fox_levels);
+  // A plain glTF: shown as is (no levels), then its PM once the worker thread has built it.
+  ASSERT_TRUE(drop(std::string(PM_SOURCE_DIR) + "/assets/hand.glb"));
+  ASSERT_TRUE(shot(&levels, &tris)) << x.output();
+  for (int i = 0; i < 40 && levels == 0; ++i) ASSERT_TRUE(shot(&levels, &tris)) << x.output();
+  EXPECT_GT(levels, 0u) << "the built PM replaced the plain model";
+  EXPECT_EQ(levels, hand_levels) << "the library's build of hand.glb is pmbuild's";
+  x.quit();
+}
+
 TEST(Viewer, ScreenshotPatternIsNotAFormat) {
   EXPECT_EQ(numbered_path("s%d%n%x.png", 12), "s12%n%x.png");
   EXPECT_EQ(numbered_path("plain.png", 3), "plain.png");
