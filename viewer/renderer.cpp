@@ -492,7 +492,7 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
   glUniform1i(u_heat_, o.heat_joint);
   const bool material_mode = o.shading == Shading::kMaterial;
   // Opaque and masked primitives first, then blended ones without depth writes.
-  // Every draw of the frame; blended ones (material mode) go last, far to near.
+  // Every draw of the frame; blended ones (material mode) go last.
   struct Item {
     const Mesh* mesh;
     const ViewModel* model;
@@ -526,8 +526,10 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
       add(in.plain[k], sp, sp.skin, 0, sp.indices.size() / 3);
     }
   }
+  // Opaque near to far (the depth test then rejects hidden fragments before shading them: a crowd's
+  // figures hide each other), blended far to near.
   std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
-    return a.blended != b.blended ? !a.blended : a.blended && a.depth < b.depth;
+    return a.blended != b.blended ? !a.blended : a.blended ? a.depth < b.depth : a.depth > b.depth;
   });
   // blend_pass: -1 every item, 0 the opaque and masked ones, 1 the blended ones.
   auto pass = [&](int mode, glm::vec4 color, int blend_pass) {
