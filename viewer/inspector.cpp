@@ -105,7 +105,7 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
   ImGui::Text("%.0f fps (%.2f ms), draw %.3f ms GPU", fps, s->frame_ms, s->draw_ms);
   ImGui::Text("triangles %zu / %zu%s", f.crowd.triangles(), f.crowd.models.size() * model.full_triangles(),
               f.crowd.models.size() > 1 ? " (crowd)" : "");
-  if (f.crowd.models.size() > 1) ImGui::Text("%zu instances; below, the first (a corner of the grid)", f.crowd.models.size());
+  if (f.crowd.models.size() > 1) ImGui::TextWrapped("%zu instances; below, the first (a corner of the grid)", f.crowd.models.size());
   // Per domain: level, triangles and the projected error now (a list that scrolls past 4).
   const std::size_t nd = model.domains().size();
   if (nd > 0 && (nd <= 4 || ImGui::TreeNode("domains", "%zu domains", nd))) {
@@ -173,7 +173,8 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
     ImGui::Checkbox("A/B split", &s->split);
     ImGui::SameLine();
     ImGui::Checkbox("difference", &s->difference);
-    if (s->difference) ImGui::Text("%.2f%% of the view's pixels differ from the original", 100.0 * s->difference_fraction);
+    if (s->difference)  // three significant digits: a fine level differs in a few pixels, not in "0.00%"
+      ImGui::TextWrapped("%.3g%% of the view's pixels differ from the original", 100.0 * s->difference_fraction);
   } else {
     s->split = s->difference = false;
   }

@@ -449,6 +449,14 @@ void Renderer::bind_material(int material, bool material_mode) {
     glDisable(GL_CULL_FACE);
 }
 
+// The radius around the camera's target that holds every instance (for the near and far planes).
+float Renderer::view_radius(const Camera& camera) const {
+  float radius = 0;
+  for (const Instance& in : instances_)
+    radius = std::max(radius, glm::length(in.model->center() + in.model->offset() - camera.target) + in.model->radius());
+  return radius;
+}
+
 glm::ivec4 Renderer::viewport(const DrawOptions& o, int width, int height) const {
   glm::ivec4 vp = o.viewport.z > 0 ? o.viewport : glm::ivec4(0, 0, width, height);
   glViewport(vp.x, vp.y, vp.z, vp.w);
@@ -481,10 +489,7 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
   glDisable(GL_CULL_FACE);
   glBeginQuery(GL_TIME_ELAPSED, query_);
   glUseProgram(program_);
-  float radius = 0;
-  for (const Instance& in : instances_)
-    radius = std::max(radius, glm::length(in.model->center() + in.model->offset() - camera.target) + in.model->radius());
-  set_camera(camera, vp, radius);
+  set_camera(camera, vp, view_radius(camera));
   const glm::mat4 view = camera.view();
   glUniform1i(u_palette_, kPalette);
   glUniform1i(u_face_value_, kFaceValues);
@@ -599,8 +604,7 @@ void Renderer::draw_lines(const Camera& camera, const std::vector<glm::vec3>& po
   glm::ivec4 vp = viewport(o, width, height);
   glDisable(GL_DEPTH_TEST);
   glUseProgram(program_);
-  const ViewModel& model = *instances_[0].model;
-  set_camera(camera, vp, glm::length(model.center() - camera.target) + model.radius());
+  set_camera(camera, vp, view_radius(camera));  // the models' near and far planes: lines on any instance show
   glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(glm::mat4(1)));
   glUniform1i(u_skinned_, 0);
   glUniform1i(u_morph_count_, 0);

@@ -115,6 +115,7 @@ class Renderer {
   void bind_material(int material, bool material_mode);
   void set_palette(const std::vector<glm::mat4>& joints);
   glm::ivec4 viewport(const DrawOptions& o, int width, int height) const;
+  float view_radius(const Camera& camera) const;
   void set_camera(const Camera& camera, glm::ivec4 viewport, float radius);
   unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0, line_vao_ = 0, line_buffer_ = 0;
   int u_palette_ = -1, u_skinned_ = -1, u_model_ = -1, u_view_ = -1, u_proj_ = -1, u_heat_ = -1, u_mode_ = -1, u_color_ = -1,

@@ -74,6 +74,11 @@ class Builder {
         std::snprintf(buf, sizeof buf, "built a progressive mesh in %.1f s",
                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         message_ = buf;
+        // What pmbuild would warn about: why the PM's finest level can have fewer triangles than the file.
+        std::size_t degenerate = 0;
+        for (const pm::DomainStats& st : r->stats) degenerate += st.degenerate_dropped;
+        if (degenerate) warnings_ += " " + std::to_string(degenerate) + " degenerate triangles (two corners on one vertex) removed.";
+        for (const std::string& w : r->warnings) warnings_ += " " + (w.size() > 160 ? w.substr(0, 157) + "..." : w);
         result_ = std::make_unique<pm::Container>(pm::Container{std::move(s), std::move(r->domains), std::move(r->poses)});
       } else {
         message_ = "build failed: " + r.error().message;
@@ -83,13 +88,16 @@ class Builder {
   }
   bool running() const { return thread_.joinable() && !done_; }
   float progress() const { return progress_; }
-  // When a build has finished: true once, with its container (null on failure) and a message.
-  bool finished(std::unique_ptr<pm::Container>* result, std::string* message) {
+  // When a build has finished: true once, with its container (null on failure), a message and
+  // the build's warnings.
+  bool finished(std::unique_ptr<pm::Container>* result, std::string* message, std::string* warnings) {
     if (!thread_.joinable() || !done_) return false;
     thread_.join();
     std::lock_guard<std::mutex> lock(m_);
     *result = std::move(result_);
     *message = message_;
+    *warnings = std::move(warnings_);
+    warnings_.clear();
     return true;
   }
 
@@ -99,7 +107,7 @@ class Builder {
   std::atomic<float> progress_{0};
   std::mutex m_;
   std::unique_ptr<pm::Container> result_;
-  std::string message_;
+  std::string message_, warnings_;
 };
 
 // One opened file: the crowd drawn (one model unless --instances) and, for A/B, the same model at
@@ -254,13 +262,13 @@ int run_window(const Options& opt) {
 
     // Files: a drop opens one; a finished build replaces the plain model with its PM.
     std::unique_ptr<pm::Container> built;
-    std::string message;
-    if (builder.finished(&built, &message)) {
-      notice = message;
+    std::string message, warnings;
+    if (builder.finished(&built, &message, &warnings)) {
+      notice = message + warnings;
       if (built) {
         session = make_session(session.path, std::make_unique<ViewModel>(std::move(*built), o.geomorph_seconds), false, o);
         after_open();
-        notice = message + " (" + std::to_string(session.crowd.models[0]->domains().size()) + " domains); now showing it.";
+        notice = message + " (" + std::to_string(session.crowd.models[0]->domains().size()) + " domains); now showing it." + warnings;
       }
     }
     if (!in.dropped.empty()) {
