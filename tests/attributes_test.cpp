@@ -13,6 +13,7 @@
 
 #include "pm/build.h"
 #include "pm/container.h"
+#include "pm/geomorph.h"
 #include "pm/gltf_import.h"
 #include "pm/select.h"
 #include "eval/metric.h"
@@ -219,6 +220,44 @@ TEST(Attributes, ContainerFinestLevelEqualsInput) {
       for (std::size_t x = 0; x < list[i].size(); ++x) differ += std::abs(list[i][x] - it->second[i][x]) > 1e-6f;
   }
   EXPECT_EQ(differ, 0u);
+}
+
+// Geomorphs blend the file's tangents like the normals: at blend 0 every face slot live at the
+// coarse level draws the coarse wedge's tangent, at blend 1 the fine level's own; in between unit
+// length with a handedness of +-1.
+TEST(Attributes, GeomorphBlendsTangentsLikeNormals) {
+  Scene scene = load(augmented_testwuson());
+  auto result = build_progressive_meshes(scene, BuildOptions{});
+  ASSERT_TRUE(result) << result.error().message;
+  const ProgressiveMesh& pm = result->domains[0];
+  const std::vector<glm::vec4> own = wedge_tangents(pm);
+  ASSERT_EQ(own.size(), pm.wedge_count());
+  const std::size_t n = pm.vsplit_count(), coarse = n / 4;
+  LodState lod(pm);
+  Geomorph g(pm, lod, {0.3f});
+  g.set_target(n);
+  g.finish();
+  ASSERT_TRUE(g.tangents() == own);
+  g.set_blend(coarse, n, 0.0f);
+  const LevelMesh a = level_mesh(pm, coarse), b = level_mesh(pm, n);
+  std::size_t moved = 0;
+  for (std::size_t p = 0; p < pm.primitives.size(); ++p) {
+    const std::size_t f0 = pm.primitives[p].face_begin;
+    for (std::size_t f = f0; f < f0 + a.active_faces[p]; ++f)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t wb = b.indices[3 * f + k], wa = a.indices[3 * f + k];
+        ASSERT_TRUE(g.tangents()[wb] == own[wa]) << "slot " << f;
+        moved += wb != wa;
+      }
+  }
+  EXPECT_GT(moved, 100u);  // corners that the splits moved onto other wedges
+  g.set_blend(coarse, n, 0.5f);
+  for (const glm::vec4& t : g.tangents()) {
+    ASSERT_NEAR(glm::length(glm::vec3(t)), 1.0f, 1e-4f);
+    ASSERT_EQ(std::abs(t.w), 1.0f);
+  }
+  g.set_blend(coarse, n, 1.0f);
+  EXPECT_TRUE(g.tangents() == own);
 }
 
 TEST(Attributes, RatioOutputKeepsEveryAttribute) {
