@@ -7,7 +7,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <map>
+
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -29,12 +32,15 @@ using json = nlohmann::json;
 // Testwuson with the attributes added, made once per run.
 const std::string& augmented_testwuson() {
   static const std::string path = [] {
-    const std::string out = test::temp_path("testwuson_attributes.glb");
+    // Written under a name of this process's own, then renamed into place: ctest runs these
+    // tests in parallel processes, and none may read another's half-written file.
+    const std::string out = test::temp_path("testwuson_attributes.glb"), part = out + "." + std::to_string(getpid());
     std::string log;
     const int rc = test::run_command("python3 '" PM_SOURCE_DIR "/scripts/add_attributes.py' '" +
-                                         test::test_model("Testwuson.glb") + "' '" + out + "'",
+                                         test::test_model("Testwuson.glb") + "' '" + part + "'",
                                      &log);
     if (rc != 0) throw std::runtime_error("add_attributes.py failed: " + log);
+    std::filesystem::rename(part, out);
     return out;
   }();
   return path;
