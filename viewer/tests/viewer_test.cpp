@@ -915,12 +915,21 @@ TEST(Window, DroppedFilesOpen) {
   XWindow x(dir, "--size 640x480 --clip none --geomorph 0 " + hand_container());
   ASSERT_TRUE(x.ok()) << x.error();
   ASSERT_TRUE(x.keys("h"));
-  // The last "pmview: wrote" line after pressing P: its level count and triangles.
+  // Presses P and waits for its "pmview: wrote" line (a loaded machine may take seconds per
+  // frame): the shown model's level count and triangles.
+  int shots = 0;
   auto shot = [&](std::size_t* levels, std::size_t* triangles) {
     if (!x.keys("p")) return false;
-    const std::string out = x.output();
+    ++shots;
+    std::string out;
+    auto written = [&] {
+      int n = 0;
+      for (std::size_t at = out.find("pmview: wrote "); at != std::string::npos; at = out.find("pmview: wrote ", at + 1)) ++n;
+      return n;
+    };
+    for (int i = 0; i < 100 && (out = x.output(), written() < shots); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     std::size_t at = out.rfind("pmview: wrote ");
-    if (at == std::string::npos) return false;
+    if (at == std::string::npos || written() < shots) return false;
     std::size_t level = 0;
     return std::sscanf(out.c_str() + out.find('(', at), "(%*dx%*d, level %zu of %zu, %zu triangles", &level, levels, triangles) == 3;
   };
