@@ -76,12 +76,13 @@ struct EdgeScratch {
 
 struct HeapEntry {
   double cost;
-  float length2;  // squared bind length: among equal costs the shortest edge goes first
-  uint32_t candidate;
+  float length2;       // squared bind length: among equal costs the shortest edge goes first
+  uint32_t candidate;  // slot in the side array (slots are reused once popped)
+  uint64_t order;      // push count: among equal costs and lengths the latest goes first
   bool operator<(const HeapEntry& o) const {
     if (cost != o.cost) return cost > o.cost;
     if (length2 != o.length2) return length2 > o.length2;
-    return candidate < o.candidate;
+    return order < o.order;
   }
 };
 uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
@@ -124,9 +125,18 @@ class Simplifier {
   void push_all_edges();
   void recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded);
   void push(const Place& place, uint32_t a, uint32_t b, bool dirty = false) {
-    candidates_.push_back({place, a, b, version_[a], version_[b], dirty});
+    const Candidate c{place, a, b, version_[a], version_[b], dirty};
+    uint32_t slot;
+    if (free_slots_.empty()) {
+      slot = uint32_t(candidates_.size());
+      candidates_.push_back(c);
+    } else {
+      slot = free_slots_.back();
+      free_slots_.pop_back();
+      candidates_[slot] = c;
+    }
     const glm::dvec3 e = x_[b] - x_[a];
-    heap_.push({place.cost, float(glm::dot(e, e)), uint32_t(candidates_.size() - 1)});
+    heap_.push({place.cost, float(glm::dot(e, e)), slot, pushes_++});
     last_cost_[edge_key(a, b)] = place.cost;
   }
   void evaluate_and_push(uint32_t a, uint32_t b) {
@@ -174,6 +184,8 @@ class Simplifier {
   std::vector<uint32_t> wedge_vertex_;
   std::priority_queue<HeapEntry> heap_;
   std::vector<Candidate> candidates_;
+  std::vector<uint32_t> free_slots_;  // popped candidates' slots: the array stays the heap's size
+  uint64_t pushes_ = 0;
   // Per edge, the cost it was last queued at: after a collapse next to it, the edge waits in the
   // queue at that cost (about a lower bound: quadrics only grow) and is costed again only if it
   // gets to the top, instead of at once (many are touched again before they get there).
@@ -1135,11 +1147,14 @@ Simplified Simplifier::run() {
   for (int pass = 0; pass < 16 && done < limit; ++pass) {
     heap_ = {};
     candidates_.clear();
+    free_slots_.clear();
+    pushes_ = 0;
     last_cost_.clear();
     push_all_edges();
     std::size_t before = done;
     while (!heap_.empty() && done < limit) {
       const Candidate e = candidates_[heap_.top().candidate];
+      free_slots_.push_back(heap_.top().candidate);
       heap_.pop();
       if (!alive_[e.a] || !alive_[e.b] || version_[e.a] != e.va || version_[e.b] != e.vb) continue;
       if (e.dirty) {
