@@ -64,6 +64,10 @@ struct Candidate {
 // What costing one edge needs besides the mesh: one per thread, so edges are costed in parallel.
 struct EdgeScratch {
   std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
+  // Per pose, the endpoints' skinning matrices (made from the joints when first needed: kept per
+  // vertex and pose they would be the build's largest array).
+  std::vector<Affine> skin_a, skin_b;
+  bool skins_ready = false;
   bool pair_exact = true;     // the pair's union of influences fits the output limit
   bool same_skin = false;     // the endpoints have the same joints and weights
   // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
@@ -101,6 +105,10 @@ class Simplifier {
   Affine skin_matrix(int p, const JointSet& j, const WeightSet& w) const;
   // skin_matrix applied after a morph displacement: S [x + d; 1]. d = (1-t) of a + t of b in pose p.
   Affine morphed(Affine s, uint32_t a, uint32_t b, double t, int p) const;
+  // Vertex v's skinning matrix in pose p (its weights, then its morph offset).
+  Affine vertex_skin(uint32_t v, int p) const { return morphed(skin_matrix(p, joints_[v], weights_[v]), v, v, 0.0, p); }
+  void pair_quadrics(EdgeScratch& sc, uint32_t a, uint32_t b) const;
+  void pair_skins(EdgeScratch& sc, uint32_t a, uint32_t b) const;
   void blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) const;
   double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
   double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const;
@@ -178,7 +186,6 @@ class Simplifier {
   std::vector<JointSet> joints_;
   std::vector<WeightSet> weights_;
   std::vector<Quadric> q_;       // vertex * P + p
-  std::vector<Affine> s_;        // vertex * P + p: skinning matrix of the vertex's weights
   std::vector<glm::dvec3> y_;    // vertex * P + p: posed position
   std::vector<FullWedge> wedges_;
   std::vector<uint32_t> wedge_vertex_;
@@ -358,13 +365,9 @@ std::pair<Kind, Kind> Simplifier::classify_vertex(uint32_t v) const {
 void Simplifier::init_quadrics() {
   const std::size_t V = x_.size();
   q_.assign(V * P_, Quadric{});
-  s_.resize(V * P_);
   y_.resize(V * P_);
   parallel_for(V, threads_, [&](std::size_t v, int) {
-    for (int p = 0; p < P_; ++p) {
-      s_[v * P_ + p] = morphed(skin_matrix(p, joints_[v], weights_[v]), uint32_t(v), uint32_t(v), 0.0, p);
-      y_[v * P_ + p] = apply(s_[v * P_ + p], x_[v]);
-    }
+    for (int p = 0; p < P_; ++p) y_[v * P_ + p] = apply(vertex_skin(uint32_t(v), p), x_[v]);
   });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   std::unordered_map<uint64_t, uint32_t> edge_count;
@@ -530,9 +533,10 @@ void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::d
   WeightSet w;
   bool exact = sc.pair_exact || tw <= 0.0 || tw >= 1.0;
   if (!exact) blend_weights(a, b, tw, &j, &w, &exact);
+  if (exact) pair_skins(sc, a, b);
   double total = 0.0;
   for (int p = 0; p < P_; ++p) {
-    Affine s = exact ? blend(s_[a * P_ + p], s_[b * P_ + p], tw) : morphed(skin_matrix(p, j, w), a, b, tw, p);
+    Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw) : morphed(skin_matrix(p, j, w), a, b, tw, p);
     double e = std::max(0.0, sc.qsum[p].eval(apply(s, x)));
     total = opt_.combine == PoseCombine::kSum ? total + e : std::max(total, e);
   }
@@ -561,8 +565,9 @@ void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
     }
     return;
   }
+  pair_skins(sc, a, b);
   double aa[10] = {}, ab[10] = {}, bb[10] = {};
-  for (int p = 0; p < P_; ++p) add_pose_forms(sc.qsum[p], s_[a * P_ + p].m, s_[b * P_ + p].m, aa, ab, bb);
+  for (int p = 0; p < P_; ++p) add_pose_forms(sc.qsum[p], sc.skin_a[p].m, sc.skin_b[p].m, aa, ab, bb);
   // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
   for (int i = 0; i < 10; ++i) {
     sc.k0[i] = aa[i];
@@ -575,7 +580,7 @@ void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
 const std::array<double, 10>& Simplifier::own_form(uint32_t v) {
   if (own_form_ready_[v]) return own_form_[v];
   double k[10] = {};
-  for (int p = 0; p < P_; ++p) add_own_pose_form(q_[v * P_ + p], s_[v * P_ + p].m, k);
+  for (int p = 0; p < P_; ++p) add_own_pose_form(q_[v * P_ + p], vertex_skin(v, p).m, k);
   std::copy(k, k + 10, own_form_[v].begin());
   own_form_ready_[v] = 1;
   return own_form_[v];
@@ -616,11 +621,12 @@ bool Simplifier::solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, 
     const double h[6] = {k[0], k[1], k[2], k[4], k[5], k[7]};
     return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
   }
+  pair_skins(sc, a, b);
   double h[6] = {0, 0, 0, 0, 0, 0};
   glm::dvec3 g(0.0);
   static const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
   for (int p = 0; p < P_; ++p) {
-    const Affine s = blend(s_[a * P_ + p], s_[b * P_ + p], t);
+    const Affine s = blend(sc.skin_a[p], sc.skin_b[p], t);
     const Quadric& q = sc.qsum[p];
     const double M[3][3] = {{q.a00, q.a01, q.a02}, {q.a01, q.a11, q.a12}, {q.a02, q.a12, q.a22}};
     const double A[3][3] = {{s.m[0], s.m[1], s.m[2]}, {s.m[4], s.m[5], s.m[6]}, {s.m[8], s.m[9], s.m[10]}};
@@ -664,9 +670,10 @@ void Simplifier::solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* 
     search_segment(sc, a, b, best);
     return;
   }
+  pair_skins(sc, a, b);
   double t = 0.5;
   for (int iter = 0; iter < 2; ++iter) {
-    Affine s = blend(s_[a * P_ + best_pose], s_[b * P_ + best_pose], t);
+    Affine s = blend(sc.skin_a[best_pose], sc.skin_b[best_pose], t);
     glm::dmat3 A(s.m[0], s.m[4], s.m[8], s.m[1], s.m[5], s.m[9], s.m[2], s.m[6], s.m[10]);  // column-major
     double det = glm::determinant(A);
     if (!(std::abs(det) > 1e-12)) return;
@@ -717,11 +724,7 @@ bool Simplifier::evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) 
     sc.same_skin = joints_[a] == joints_[b] && weights_[a] == weights_[b] &&
                    (morph_.empty() || std::equal(morph_.begin() + a * P_, morph_.begin() + (a + 1) * P_, morph_.begin() + b * P_));
   }
-  sc.qsum.resize(P_);
-  for (int p = 0; p < P_; ++p) {
-    sc.qsum[p] = q_[a * P_ + p];
-    sc.qsum[p].add(q_[b * P_ + p]);
-  }
+  pair_quadrics(sc, a, b);
   sc.form_ready = false;  // built by the first placement that needs it
   place(sc, a, b, geom, fixed_geom, best);
   if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {
@@ -742,6 +745,27 @@ bool Simplifier::evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) 
   return std::isfinite(best->cost);
 }
 
+// Starts costing the pair (a, b): its summed quadric in every pose; its skins are made on demand.
+void Simplifier::pair_quadrics(EdgeScratch& sc, uint32_t a, uint32_t b) const {
+  sc.qsum.resize(P_);
+  for (int p = 0; p < P_; ++p) {
+    sc.qsum[p] = q_[a * P_ + p];
+    sc.qsum[p].add(q_[b * P_ + p]);
+  }
+  sc.skins_ready = false;
+}
+
+void Simplifier::pair_skins(EdgeScratch& sc, uint32_t a, uint32_t b) const {
+  if (sc.skins_ready) return;
+  sc.skin_a.resize(P_);
+  sc.skin_b.resize(P_);
+  for (int p = 0; p < P_; ++p) {
+    sc.skin_a[p] = vertex_skin(a, p);
+    sc.skin_b[p] = vertex_skin(b, p);
+  }
+  sc.skins_ready = true;
+}
+
 // Needs sc.qsum of the pair.
 double Simplifier::seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const {
   double area = 0.0;
@@ -757,11 +781,7 @@ bool Simplifier::legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, cons
   uint32_t fixed = 0;
   const Mode m = mode(a, b, &fixed, !refused.breaks_seam);
   if (m != Mode::kFree && m != Mode::kSegment) return false;
-  sc.qsum.resize(P_);
-  for (int p = 0; p < P_; ++p) {
-    sc.qsum[p] = q_[a * P_ + p];
-    sc.qsum[p].add(q_[b * P_ + p]);
-  }
+  pair_quadrics(sc, a, b);
   const double penalty = refused.breaks_seam ? seam_penalty(sc, a, b) : 0.0;
   std::vector<Place> options;
   for (int i = 0; i <= 8; ++i) {
@@ -1051,7 +1071,6 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
   joints_[b] = j;
   weights_[b] = w;
   for (int p = 0; p < P_; ++p) {
-    s_[b * P_ + p] = morphed(skin_matrix(p, j, w), a, b, place.t_attr, p);
     if (!morph_.empty()) morph_[b * P_ + p] = (1.0 - place.t_attr) * morph_[a * P_ + p] + place.t_attr * morph_[b * P_ + p];
     y_[b * P_ + p] = yc_[p];
   }
