@@ -28,7 +28,11 @@ add_library(pm
   src/domain.cpp
   src/wedge_attributes.cpp
   src/quadric.cpp
-  src/collapse.cpp
+  src/collapse/collapse.cpp
+  src/collapse/edge_cost.cpp
+  src/collapse/legality.cpp
+  src/collapse/queue.cpp
+  src/collapse/topology.cpp
   src/edge_form.cpp
   src/stream.cpp
   src/container_write.cpp

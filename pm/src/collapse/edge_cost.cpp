@@ -1,0 +1,476 @@
+// Per-pose quadrics, per-edge forms and the candidate search: where the new vertex of a collapse
+// goes, with which weights, and what it costs (see simplifier.h).
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "../edge_form.h"
+#include "simplifier.h"
+
+namespace pm::detail {
+
+constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
+// A collapse that breaks a uv seam pays as if it moved the surface around it by sqrt of this
+// fraction of the edge's length in every pose (3%), so it waits for the collapses that keep
+// every seam at that scale of error.
+constexpr double kSeamPenalty = 0.001;
+constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
+
+Affine Simplifier::skin_matrix(int p, const JointSet& j, const WeightSet& w) const {
+  Affine r{};
+  const std::vector<Affine>& joints = poses_[p];
+  for (int k = 0; k < kMaxInfluences; ++k) {
+    if (!(w[k] > 0.0f)) continue;
+    const Affine& m = joints[j[k]];
+    for (int i = 0; i < 12; ++i) r.m[i] += double(w[k]) * m.m[i];
+  }
+  return r;
+}
+
+Affine Simplifier::morphed(Affine s, uint32_t a, uint32_t b, double t, int p) const {
+  if (morph_.empty()) return s;
+  const glm::dvec3 d = (1.0 - t) * morph_[a * P_ + p] + t * morph_[b * P_ + p];
+  double* m = s.m;
+  for (int r = 0; r < 3; ++r) m[4 * r + 3] += m[4 * r] * d.x + m[4 * r + 1] * d.y + m[4 * r + 2] * d.z;
+  return s;
+}
+
+void Simplifier::init_quadrics() {
+  const std::size_t V = x_.size();
+  q_.assign(V * P_, Quadric{});
+  y_.resize(V * P_);
+  parallel_for(V, threads_, [&](std::size_t v, int) {
+    for (int p = 0; p < P_; ++p) y_[v * P_ + p] = apply(vertex_skin(uint32_t(v), p), x_[v]);
+  });
+  // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
+  std::unordered_map<uint64_t, uint32_t> edge_count;
+  std::unordered_map<uint64_t, uint8_t> edge_seam;
+  for (uint32_t f = 0; f < fv_.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t u = fv_[f][k], v = fv_[f][(k + 1) % 3];
+      ++edge_count[(uint64_t(std::min(u, v)) << 32) | std::max(u, v)];
+    }
+  auto is_constrained = [&](uint32_t f, int k) {
+    uint32_t u = fv_[f][k], v = fv_[f][(k + 1) % 3];
+    uint64_t key = (uint64_t(std::min(u, v)) << 32) | std::max(u, v);
+    if (edge_count[key] != 2) return true;
+    // Seam: the neighbouring face uses other wedges on this edge.
+    for (uint32_t g : vf_[u]) {
+      if (g == f) continue;
+      bool has_v = false;
+      for (int m = 0; m < 3; ++m) has_v = has_v || fv_[g][m] == v;
+      if (!has_v) continue;
+      for (int m = 0; m < 3; ++m) {
+        if (fv_[g][m] == u && seam_between(fw_[g][m], fw_[f][k], false)) return true;
+        if (fv_[g][m] == v && seam_between(fw_[g][m], fw_[f][(k + 1) % 3], false)) return true;
+      }
+    }
+    return false;
+  };
+  std::vector<std::array<bool, 3>> constrained(fv_.size());
+  for (uint32_t f = 0; f < fv_.size(); ++f)
+    for (int k = 0; k < 3; ++k) constrained[f][k] = is_constrained(f, k);
+  // One pose per item: each thread adds to its own poses' quadrics, faces in order.
+  parallel_for(std::size_t(P_), threads_, [&](std::size_t pose, int) {
+    const int p = int(pose);
+    for (uint32_t f = 0; f < fv_.size(); ++f) {
+      glm::dvec3 y0 = y_[fv_[f][0] * P_ + p], y1 = y_[fv_[f][1] * P_ + p], y2 = y_[fv_[f][2] * P_ + p];
+      glm::dvec3 n = glm::cross(y1 - y0, y2 - y0);
+      double len = glm::length(n);
+      if (!(len > 0.0)) continue;
+      n /= len;
+      Quadric q;
+      q.add_plane(n, -glm::dot(n, y0), 0.5 * len);
+      q.area = 0.5 * len;
+      for (int k = 0; k < 3; ++k) q_[fv_[f][k] * P_ + p].add(q);
+      const glm::dvec3 ys[3] = {y0, y1, y2};
+      for (int k = 0; k < 3; ++k) {
+        if (!constrained[f][k]) continue;
+        glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
+        glm::dvec3 m = glm::cross(e, n);
+        double ml = glm::length(m);
+        if (!(ml > 0.0)) continue;
+        m /= ml;
+        Quadric c;
+        c.add_plane(m, -glm::dot(m, ys[k]), kBoundaryWeight * glm::dot(e, e));
+        q_[fv_[f][k] * P_ + p].add(c);
+        q_[fv_[f][(k + 1) % 3] * P_ + p].add(c);
+      }
+    }
+  });
+  own_form_.resize(V);
+  own_form_ready_.assign(V, 0);
+}
+
+// Weight of b in the new vertex's skin weights from where it lands (DESIGN.md: Eq. 2 corrected,
+// or as printed). kOptimal picks t itself where it can and falls back to the corrected rule.
+double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const {
+  double d1 = glm::length(x - x_[a]), d2 = glm::length(x - x_[b]);
+  if (!(d1 + d2 > 0.0)) return 0.5;
+  return rule == WeightRule::kPrinted ? d2 / (d1 + d2) : d1 / (d1 + d2);
+}
+
+double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const {
+  return weight_t(a, b, x, opt_.weights);
+}
+
+double Simplifier::attr_t(uint32_t a, uint32_t b, const glm::dvec3& x) const {
+  double d1 = glm::length(x - x_[a]), d2 = glm::length(x - x_[b]);
+  return d1 + d2 > 0.0 ? d1 / (d1 + d2) : 0.5;
+}
+
+// w = (1-t) w_a + t w_b pruned to the output's influence limit. `exact` tells whether no
+// influence was pruned, so that S(w) is exactly the blend of the endpoints' skinning matrices.
+void Simplifier::blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) const {
+  if (t <= 0.0 || t >= 1.0) {  // an endpoint's weights, bit for bit
+    *j = t <= 0.0 ? joints_[a] : joints_[b];
+    *w = t <= 0.0 ? weights_[a] : weights_[b];
+    *exact = true;
+    return;
+  }
+  JointSet jj{};
+  WeightSet ww{};
+  std::array<uint16_t, 2 * kMaxInfluences> uj{};
+  std::array<double, 2 * kMaxInfluences> uw{};
+  int n = 0;
+  auto add = [&](const JointSet& js, const WeightSet& ws, double f) {
+    for (int k = 0; k < kMaxInfluences; ++k) {
+      if (!(ws[k] > 0.0f) || f <= 0.0) continue;
+      int m = 0;
+      while (m < n && uj[m] != js[k]) ++m;
+      if (m == n) {
+        uj[n] = js[k];
+        uw[n++] = 0.0;
+      }
+      uw[m] += f * ws[k];
+    }
+  };
+  add(joints_[a], weights_[a], 1.0 - t);
+  add(joints_[b], weights_[b], t);
+  *exact = n <= d_.influence_limit;
+  // Largest first; a stable pick of at most kMaxInfluences before the real pruning.
+  std::array<int, 2 * kMaxInfluences> order{};
+  for (int m = 0; m < n; ++m) order[m] = m;
+  std::sort(order.begin(), order.begin() + n, [&](int x, int y) { return uw[x] != uw[y] ? uw[x] > uw[y] : uj[x] < uj[y]; });
+  int keep = std::min(n, kMaxInfluences);
+  for (int m = 0; m < keep; ++m) {
+    jj[m] = uj[order[m]];
+    ww[m] = float(uw[order[m]]);
+  }
+  prune_influences(jj, ww, d_.influence_limit);
+  *j = jj;
+  *w = ww;
+}
+
+// Cost of putting the new vertex at x (weights and skinning follow from x).
+void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+  glm::dvec3 x = glm::dvec3(glm::vec3(x_in));  // the stream stores floats: measure what it stores
+  double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
+  JointSet j;
+  WeightSet w;
+  bool exact = sc.pair_exact || tw <= 0.0 || tw >= 1.0;
+  if (!exact) blend_weights(a, b, tw, &j, &w, &exact);
+  if (exact) pair_skins(sc, a, b);
+  double total = 0.0;
+  for (int p = 0; p < P_; ++p) {
+    Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw) : morphed(skin_matrix(p, j, w), a, b, tw, p);
+    double e = std::max(0.0, sc.qsum[p].eval(apply(s, x)));
+    total = opt_.combine == PoseCombine::kSum ? total + e : std::max(total, e);
+  }
+  if (total < best->cost) {
+    best->cost = total;
+    best->x = x;
+    best->t_weight = tw;
+  }
+}
+
+// Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
+// error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
+// for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
+// poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
+// Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
+// error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
+// for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
+// poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
+// Endpoints with the same weights (about half the edges of a real rig) share T in every pose:
+// the form is then the sum of their own forms, whatever the pose count, and t does not matter.
+void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
+  if (sc.same_skin) {
+    for (int i = 0; i < 10; ++i) {
+      sc.k0[i] = own_form(a)[i] + own_form(b)[i];
+      sc.k1[i] = sc.k2[i] = 0.0;
+    }
+    return;
+  }
+  pair_skins(sc, a, b);
+  double aa[10] = {}, ab[10] = {}, bb[10] = {};
+  for (int p = 0; p < P_; ++p) add_pose_forms(sc.qsum[p], sc.skin_a[p].m, sc.skin_b[p].m, aa, ab, bb);
+  // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
+  for (int i = 0; i < 10; ++i) {
+    sc.k0[i] = aa[i];
+    sc.k1[i] = 2.0 * (ab[i] - aa[i]);
+    sc.k2[i] = aa[i] - 2.0 * ab[i] + bb[i];
+  }
+}
+
+// sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
+const std::array<double, 10>& Simplifier::own_form(uint32_t v) {
+  if (own_form_ready_[v]) return own_form_[v];
+  double k[10] = {};
+  for (int p = 0; p < P_; ++p) add_own_pose_form(q_[v * P_ + p], vertex_skin(v, p).m, k);
+  std::copy(k, k + 10, own_form_[v].begin());
+  own_form_ready_[v] = 1;
+  return own_form_[v];
+}
+
+void Simplifier::form_at(EdgeScratch& sc, double t, double k[10]) const {
+  for (int i = 0; i < 10; ++i) k[i] = sc.k0[i] + t * (sc.k1[i] + t * sc.k2[i]);
+}
+
+// A candidate's cost: from the pair's form when it is valid (the winner is measured exactly
+// afterwards), else exactly.
+void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+  if (!sc.use_form) {
+    try_point(sc, a, b, x_in, best, tw_in);
+    return;
+  }
+  glm::dvec3 x = glm::dvec3(glm::vec3(x_in));
+  double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
+  double k[10];
+  form_at(sc, tw, k);
+  double cost = k[0] * x.x * x.x + k[4] * x.y * x.y + k[7] * x.z * x.z + k[9] +
+                2.0 * (k[1] * x.x * x.y + k[2] * x.x * x.z + k[5] * x.y * x.z + k[3] * x.x + k[6] * x.y + k[8] * x.z);
+  cost = std::max(0.0, cost);
+  if (cost < best->cost) {
+    best->cost = cost;
+    best->x = x;
+    best->t_weight = tw;
+  }
+}
+
+// One optimum of sum_p E_p(S_p(w(t)) x) for a fixed t: H x = -g with H = sum A^T M A,
+// g = sum A^T (M b + m). The blend of the endpoints' skinning matrices is exact unless pruning
+// drops an influence; the cost of the answer is then measured exactly by try_point.
+bool Simplifier::solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const {
+  if (sc.use_form) {
+    double k[10];
+    form_at(sc, t, k);
+    const double h[6] = {k[0], k[1], k[2], k[4], k[5], k[7]};
+    return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
+  }
+  pair_skins(sc, a, b);
+  double h[6] = {0, 0, 0, 0, 0, 0};
+  glm::dvec3 g(0.0);
+  static const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+  for (int p = 0; p < P_; ++p) {
+    const Affine s = blend(sc.skin_a[p], sc.skin_b[p], t);
+    const Quadric& q = sc.qsum[p];
+    const double M[3][3] = {{q.a00, q.a01, q.a02}, {q.a01, q.a11, q.a12}, {q.a02, q.a12, q.a22}};
+    const double A[3][3] = {{s.m[0], s.m[1], s.m[2]}, {s.m[4], s.m[5], s.m[6]}, {s.m[8], s.m[9], s.m[10]}};
+    const double bb[3] = {s.m[3], s.m[7], s.m[11]};
+    double MA[3][3];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) MA[r][c] = M[r][0] * A[0][c] + M[r][1] * A[1][c] + M[r][2] * A[2][c];
+    for (int k = 0; k < 6; ++k) {
+      int r = idx[k][0], c = idx[k][1];
+      h[k] += A[0][r] * MA[0][c] + A[1][r] * MA[1][c] + A[2][r] * MA[2][c];
+    }
+    double v[3];
+    for (int r = 0; r < 3; ++r) v[r] = M[r][0] * bb[0] + M[r][1] * bb[1] + M[r][2] * bb[2];
+    v[0] += q.b0;
+    v[1] += q.b1;
+    v[2] += q.b2;
+    for (int c = 0; c < 3; ++c) g[c] += A[0][c] * v[0] + A[1][c] * v[1] + A[2][c] * v[2];
+  }
+  return solve3(h, g, x);
+}
+
+// The paper's placement: per pose, the optimum of that pose's quadric (Eq. 1); the pose with the
+// least error wins and its point, mapped back to bind space, is used in every pose.
+void Simplifier::solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
+  int best_pose = -1;
+  double best_e = std::numeric_limits<double>::infinity();
+  glm::dvec3 best_y(0.0);
+  for (int p = 0; p < P_; ++p) {
+    const Quadric& q = sc.qsum[p];
+    double h[6] = {q.a00, q.a01, q.a02, q.a11, q.a12, q.a22};
+    glm::dvec3 y;
+    if (!solve3(h, glm::dvec3(q.b0, q.b1, q.b2), &y)) continue;
+    double e = q.eval(y);
+    if (e < best_e) {
+      best_e = e;
+      best_pose = p;
+      best_y = y;
+    }
+  }
+  if (best_pose < 0) {
+    search_segment(sc, a, b, best);
+    return;
+  }
+  pair_skins(sc, a, b);
+  double t = 0.5;
+  for (int iter = 0; iter < 2; ++iter) {
+    Affine s = blend(sc.skin_a[best_pose], sc.skin_b[best_pose], t);
+    glm::dmat3 A(s.m[0], s.m[4], s.m[8], s.m[1], s.m[5], s.m[9], s.m[2], s.m[6], s.m[10]);  // column-major
+    double det = glm::determinant(A);
+    if (!(std::abs(det) > 1e-12)) return;
+    glm::dvec3 x = glm::inverse(A) * (best_y - glm::dvec3(s.m[3], s.m[7], s.m[11]));
+    if (!std::isfinite(x.x + x.y + x.z)) return;
+    try_point(sc, a, b, x, best);
+    t = weight_t(a, b, glm::dvec3(glm::vec3(x)));
+  }
+}
+
+// The best point on segment ab (borders and seams move only along themselves).
+void Simplifier::search_segment(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
+  const int kSteps = 4;
+  double costs[kSteps + 1];
+  for (int i = 0; i <= kSteps; ++i) {
+    Place p;
+    probe(sc, a, b, glm::mix(x_[a], x_[b], double(i) / kSteps), &p);
+    costs[i] = p.cost;
+    if (p.cost < best->cost) *best = p;
+  }
+  // Refine around the best sample with a parabola through it and its neighbours.
+  int i = int(std::min_element(costs, costs + kSteps + 1) - costs);
+  if (i == 0 || i == kSteps) return;
+  double c0 = costs[i - 1], c1 = costs[i], c2 = costs[i + 1];
+  double denom = c0 - 2 * c1 + c2;
+  if (!(denom > 0.0)) return;
+  double offset = 0.5 * (c0 - c2) / denom;  // in steps, within [-0.5, 0.5]
+  probe(sc, a, b, glm::mix(x_[a], x_[b], (i + offset) / kSteps), best);
+}
+
+bool Simplifier::evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
+  uint32_t fixed_strict = 0, fixed_geom = 0;
+  const Mode strict = mode(a, b, &fixed_strict, true);
+  const Mode geom = mode(a, b, &fixed_geom, false);  // never more constrained than strict
+  if (geom == Mode::kIllegal) return false;
+  {
+    int n = 0;
+    std::array<uint16_t, 2 * kMaxInfluences> u{};
+    for (uint32_t v : {a, b})
+      for (int k = 0; k < kMaxInfluences; ++k) {
+        if (!(weights_[v][k] > 0.0f)) continue;
+        int m = 0;
+        while (m < n && u[m] != joints_[v][k]) ++m;
+        if (m == n) u[n++] = joints_[v][k];
+      }
+    sc.pair_exact = n <= d_.influence_limit;
+    // With morph targets the skinning matrices also carry each vertex's morph offset.
+    sc.same_skin = joints_[a] == joints_[b] && weights_[a] == weights_[b] &&
+                   (morph_.empty() || std::equal(morph_.begin() + a * P_, morph_.begin() + (a + 1) * P_, morph_.begin() + b * P_));
+  }
+  pair_quadrics(sc, a, b);
+  sc.form_ready = false;  // built by the first placement that needs it
+  place(sc, a, b, geom, fixed_geom, best);
+  if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {
+    best->t_attr = attr_t(a, b, best->x);
+    return std::isfinite(best->cost);
+  }
+  // The seam-keeping placement, if there is one, against the seam-breaking one plus its penalty.
+  if (std::isfinite(best->cost)) {
+    best->cost += seam_penalty(sc, a, b);
+    best->breaks_seam = true;
+  }
+  if (strict != Mode::kIllegal) {
+    Place keep;
+    place(sc, a, b, strict, fixed_strict, &keep);
+    if (keep.cost <= best->cost) *best = keep;
+  }
+  best->t_attr = attr_t(a, b, best->x);
+  return std::isfinite(best->cost);
+}
+
+// Starts costing the pair (a, b): its summed quadric in every pose; its skins are made on demand.
+void Simplifier::pair_quadrics(EdgeScratch& sc, uint32_t a, uint32_t b) const {
+  sc.qsum.resize(P_);
+  for (int p = 0; p < P_; ++p) {
+    sc.qsum[p] = q_[a * P_ + p];
+    sc.qsum[p].add(q_[b * P_ + p]);
+  }
+  sc.skins_ready = false;
+}
+
+void Simplifier::pair_skins(EdgeScratch& sc, uint32_t a, uint32_t b) const {
+  if (sc.skins_ready) return;
+  sc.skin_a.resize(P_);
+  sc.skin_b.resize(P_);
+  for (int p = 0; p < P_; ++p) {
+    sc.skin_a[p] = vertex_skin(a, p);
+    sc.skin_b[p] = vertex_skin(b, p);
+  }
+  sc.skins_ready = true;
+}
+
+// Needs sc.qsum of the pair.
+double Simplifier::seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const {
+  double area = 0.0;
+  for (int p = 0; p < P_; ++p) area += sc.qsum[p].area;
+  glm::dvec3 e = x_[b] - x_[a];
+  return kSeamPenalty * area * glm::dot(e, e);
+}
+
+void Simplifier::place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best) {
+  *best = Place{};
+  if (m == Mode::kFixed) {
+    try_point(sc, a, b, x_[fixed], best);
+    return;
+  }
+  sc.use_form = opt_.combine == PoseCombine::kSum;
+  if (sc.use_form && !sc.form_ready) {
+    build_form(sc, a, b);
+    sc.form_ready = true;
+  }
+  if (m == Mode::kSegment) {
+    search_segment(sc, a, b, best);
+  } else {
+    if (opt_.placement == Placement::kJoint) {
+      glm::dvec3 x;
+      bool solved = false;
+      // Fixed point of t -> x(t) -> t(x) for a distance rule: the weights follow the position.
+      auto fixed_points = [&](WeightRule rule) {
+        double t = 0.5;
+        for (int iter = 0; iter < 3 && solve_joint(sc, a, b, t, &x); ++iter) {
+          solved = true;
+          t = weight_t(a, b, glm::dvec3(glm::vec3(x)), rule);
+          probe(sc, a, b, x, best, t);
+        }
+      };
+      if (opt_.weights == WeightRule::kOptimal && sc.use_form) {
+        // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
+        // With the same weights at both ends t changes nothing: one solve gives the answer.
+        for (int i = 0; i <= (sc.same_skin ? 0 : kWeightSteps); ++i) {
+          double t = double(i) / kWeightSteps;
+          if (solve_joint(sc, a, b, t, &x)) {
+            solved = true;
+            probe(sc, a, b, x, best, t);
+          }
+        }
+        if (!sc.same_skin) {
+          fixed_points(WeightRule::kBarycentric);
+          fixed_points(WeightRule::kPrinted);
+        }
+      } else {
+        fixed_points(opt_.weights);
+      }
+      if (!solved || sc.use_form) search_segment(sc, a, b, best);
+    } else {
+      solve_per_pose(sc, a, b, best);
+    }
+    probe(sc, a, b, x_[a], best);
+    probe(sc, a, b, x_[b], best);
+    probe(sc, a, b, 0.5 * (x_[a] + x_[b]), best);
+  }
+  if (sc.use_form && !sc.pair_exact && std::isfinite(best->cost)) {
+    // Pruning made the form approximate: measure the winner exactly.
+    glm::dvec3 x = best->x;
+    double tw = best->t_weight;
+    *best = Place{};
+    sc.use_form = false;
+    try_point(sc, a, b, x, best, tw);
+  }
+  sc.use_form = false;
+}
+
+}  // namespace pm::detail

@@ -1,0 +1,104 @@
+// Legality of a collapse: the link condition, no duplicate face, and no surviving face that flips
+// or turns into a needle in any training pose (see simplifier.h).
+#include <algorithm>
+#include <cmath>
+
+#include "../edge_form.h"
+#include "simplifier.h"
+
+namespace pm::detail {
+
+constexpr double kMinNormalCos = 0.05;    // a face may turn by up to ~87 degrees in one collapse
+constexpr double kMinQuality = 0.02;      // 4 sqrt(3) area / sum of squared edges (1 = equilateral)
+
+bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w) {
+  // Link condition: the common neighbours of a and b are exactly the apexes of the faces on ab.
+  edge_faces(a, b, &tmp_faces_);
+  if (tmp_faces_.empty() || tmp_faces_.size() > 2) return false;
+  std::vector<uint32_t>& na = na_;
+  std::vector<uint32_t>& nb = nb_;
+  neighbours(a, &na);
+  neighbours(b, &nb);
+  std::size_t common = 0;
+  for (std::size_t i = 0, k = 0; i < na.size() && k < nb.size();) {
+    if (na[i] < nb[k]) ++i;
+    else if (na[i] > nb[k]) ++k;
+    else { ++common; ++i; ++k; }
+  }
+  if (common != tmp_faces_.size()) return false;
+  // No two faces of the result may share all three vertices (a tetrahedron would fold flat).
+  for (uint32_t f : vf_[a]) {
+    if (std::find(tmp_faces_.begin(), tmp_faces_.end(), f) != tmp_faces_.end()) continue;
+    std::array<uint32_t, 3> fa = fv_[f];
+    for (uint32_t& v : fa) v = v == a ? b : v;
+    std::sort(fa.begin(), fa.end());
+    for (uint32_t g : vf_[b]) {
+      std::array<uint32_t, 3> gb = fv_[g];
+      std::sort(gb.begin(), gb.end());
+      if (fa == gb) return false;
+    }
+  }
+
+  // Geometry in every pose: no surviving face flips or turns into a needle.
+  std::vector<glm::dvec3>& yc = yc_;
+  yc.resize(P_);
+  for (int p = 0; p < P_; ++p) yc[p] = apply(morphed(skin_matrix(p, j, w), a, b, place.t_attr, p), place.x);
+  for (uint32_t v : {a, b})
+    for (uint32_t f : vf_[v]) {
+      if (std::find(tmp_faces_.begin(), tmp_faces_.end(), f) != tmp_faces_.end()) continue;
+      if (v == b) {
+        bool has_a = fv_[f][0] == a || fv_[f][1] == a || fv_[f][2] == a;
+        if (has_a) continue;
+      }
+      for (int p = 0; p < P_; ++p) {
+        glm::dvec3 before[3], after[3];
+        for (int k = 0; k < 3; ++k) {
+          before[k] = y_[fv_[f][k] * P_ + p];
+          after[k] = (fv_[f][k] == a || fv_[f][k] == b) ? yc[p] : before[k];
+        }
+        const glm::dvec3 n0 = glm::cross(before[1] - before[0], before[2] - before[0]);
+        glm::dvec3 n1;
+        const double q1 = quality2(after[0], after[1], after[2], &n1);
+        const double d = glm::dot(n0, n1);
+        if (!(d > 0.0 && d * d > kMinNormalCos * kMinNormalCos * glm::dot(n0, n0) * glm::dot(n1, n1))) return false;
+        // A needle is refused unless the face was already one and gets no worse.
+        if (q1 < kMinQuality * kMinQuality && q1 < quality2(before[0], before[1], before[2], &n1)) return false;
+      }
+    }
+  return true;
+}
+
+// When the best placement of a free or sliding collapse is refused (a face would flip or turn
+// into a needle in some pose), the cheapest legal one among the endpoints, the midpoint and points
+// along the edge, costed exactly.
+bool Simplifier::legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out) {
+  uint32_t fixed = 0;
+  const Mode m = mode(a, b, &fixed, !refused.breaks_seam);
+  if (m != Mode::kFree && m != Mode::kSegment) return false;
+  pair_quadrics(sc, a, b);
+  const double penalty = refused.breaks_seam ? seam_penalty(sc, a, b) : 0.0;
+  std::vector<Place> options;
+  for (int i = 0; i <= 8; ++i) {
+    Place p;
+    try_point(sc, a, b, glm::mix(x_[a], x_[b], i / 8.0), &p);
+    if (!std::isfinite(p.cost) || p.x == refused.x) continue;
+    p.t_attr = attr_t(a, b, p.x);
+    p.cost += penalty;
+    p.breaks_seam = refused.breaks_seam;
+    options.push_back(p);
+  }
+  std::sort(options.begin(), options.end(), [](const Place& x, const Place& y) { return x.cost < y.cost; });
+  for (const Place& p : options) {
+    JointSet j;
+    WeightSet w;
+    bool exact;
+    blend_weights(a, b, p.t_weight, &j, &w, &exact);
+    if (legal(a, b, p, j, w)) {
+      *out = p;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace pm::detail
