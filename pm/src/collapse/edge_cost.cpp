@@ -16,15 +16,20 @@ constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and materi
 constexpr double kSeamPenalty = 0.001;
 constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
 
+// Made per costed pair and pose (not stored), so the sum is kept in registers.
 Affine Simplifier::skin_matrix(int p, const JointSet& j, const WeightSet& w) const {
-  Affine r{};
+  double r[12] = {};
   const std::vector<Affine>& joints = poses_[p];
   for (int k = 0; k < kMaxInfluences; ++k) {
     if (!(w[k] > 0.0f)) continue;
-    const Affine& m = joints[j[k]];
-    for (int i = 0; i < 12; ++i) r.m[i] += double(w[k]) * m.m[i];
+    const double* m = joints[j[k]].m;
+    const double wk = w[k];
+#pragma GCC unroll 12
+    for (int i = 0; i < 12; ++i) r[i] += wk * m[i];
   }
-  return r;
+  Affine out;
+  std::copy(r, r + 12, out.m);
+  return out;
 }
 
 Affine Simplifier::morphed(Affine s, uint32_t a, uint32_t b, double t, int p) const {
@@ -382,25 +387,25 @@ bool Simplifier::evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) 
   return std::isfinite(best->cost);
 }
 
-// Starts costing the pair (a, b): its summed quadric in every pose; its skins are made on demand.
+// Starts costing the pair (a, b): its summed quadric in every pose (its skins: pair_skins).
 void Simplifier::pair_quadrics(EdgeScratch& sc, uint32_t a, uint32_t b) const {
   sc.qsum.resize(P_);
   for (int p = 0; p < P_; ++p) {
     sc.qsum[p] = q_[a * P_ + p];
     sc.qsum[p].add(q_[b * P_ + p]);
   }
-  sc.skins_ready = false;
 }
 
 void Simplifier::pair_skins(EdgeScratch& sc, uint32_t a, uint32_t b) const {
-  if (sc.skins_ready) return;
-  sc.skin_a.resize(P_);
-  sc.skin_b.resize(P_);
-  for (int p = 0; p < P_; ++p) {
-    sc.skin_a[p] = vertex_skin(a, p);
-    sc.skin_b[p] = vertex_skin(b, p);
-  }
-  sc.skins_ready = true;
+  auto make = [&](uint32_t v, std::vector<Affine>& skins, uint32_t& of, uint32_t& version) {
+    if (of == v && version == version_[v]) return;  // a collapse into v bumps its version
+    skins.resize(P_);
+    for (int p = 0; p < P_; ++p) skins[p] = vertex_skin(v, p);
+    of = v;
+    version = version_[v];
+  };
+  make(a, sc.skin_a, sc.skin_a_of, sc.skin_a_version);
+  make(b, sc.skin_b, sc.skin_b_of, sc.skin_b_version);
 }
 
 // Needs sc.qsum of the pair.

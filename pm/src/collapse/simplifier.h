@@ -52,10 +52,11 @@ struct Candidate {
 // What costing one edge needs besides the mesh: one per thread, so edges are costed in parallel.
 struct EdgeScratch {
   std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
-  // Per pose, the endpoints' skinning matrices (made from the joints when first needed: kept per
-  // vertex and pose they would be the build's largest array).
+  // Per pose, the endpoints' skinning matrices, made from the joints when first needed (kept per
+  // vertex and pose they would be the build's largest array) and kept while the same vertex, at
+  // the same version, comes again (the edges around one vertex are costed one after another).
   std::vector<Affine> skin_a, skin_b;
-  bool skins_ready = false;
+  uint32_t skin_a_of = ~0u, skin_b_of = ~0u, skin_a_version = 0, skin_b_version = 0;
   bool pair_exact = true;     // the pair's union of influences fits the output limit
   bool same_skin = false;     // the endpoints have the same joints and weights
   // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
