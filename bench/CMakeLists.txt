@@ -6,3 +6,6 @@ target_compile_definitions(pm_bench PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}
 add_executable(pm_runtime_bench runtime_bench.cpp)
 target_link_libraries(pm_runtime_bench PRIVATE pm benchmark::benchmark)
 target_compile_definitions(pm_runtime_bench PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${PM_TEST_MODELS}")
+add_executable(pm_subdivide subdivide.cpp)
+target_link_libraries(pm_subdivide PRIVATE pm)
+target_compile_definitions(pm_subdivide PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${PM_TEST_MODELS}")
