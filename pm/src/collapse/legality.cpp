@@ -50,12 +50,13 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
         bool has_a = fv_[f][0] == a || fv_[f][1] == a || fv_[f][2] == a;
         if (has_a) continue;
       }
+      // One corner moves (a face with both a and b is on the edge); its poses come from yc.
+      const int moving = fv_[f][0] == v ? 0 : fv_[f][1] == v ? 1 : 2;
+      const glm::dvec3* corner[3] = {&y_[fv_[f][0] * P_], &y_[fv_[f][1] * P_], &y_[fv_[f][2] * P_]};
       for (int p = 0; p < P_; ++p) {
-        glm::dvec3 before[3], after[3];
-        for (int k = 0; k < 3; ++k) {
-          before[k] = y_[fv_[f][k] * P_ + p];
-          after[k] = (fv_[f][k] == a || fv_[f][k] == b) ? yc[p] : before[k];
-        }
+        const glm::dvec3 before[3] = {corner[0][p], corner[1][p], corner[2][p]};
+        glm::dvec3 after[3] = {before[0], before[1], before[2]};
+        after[moving] = yc[p];
         const glm::dvec3 n0 = glm::cross(before[1] - before[0], before[2] - before[0]);
         glm::dvec3 n1;
         const double q1 = quality2(after[0], after[1], after[2], &n1);
