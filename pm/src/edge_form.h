@@ -32,6 +32,11 @@ inline double quality2(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dv
   return 12.0 * glm::dot(n, n) / (edges * edges);  // (2 sqrt(3) |n| / edges)^2
 }
 
+// K0 + t K1 + t^2 K2: an edge's form at weight t (see add_pose_forms).
+inline void form_at(const double k0[10], const double k1[10], const double k2[10], double t, double k[10]) {
+  for (int i = 0; i < 10; ++i) k[i] = k0[i] + t * (k1[i] + t * k2[i]);
+}
+
 // Solves H x = -g, H symmetric given as 00 01 02 11 12 22; false when H is too ill-conditioned
 // for the answer to mean anything.
 bool solve3(const double h[6], const glm::dvec3& g, glm::dvec3* x);

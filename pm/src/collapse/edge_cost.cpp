@@ -228,10 +228,6 @@ const std::array<double, 10>& Simplifier::own_form(uint32_t v) {
   return own_form_[v];
 }
 
-void Simplifier::form_at(EdgeScratch& sc, double t, double k[10]) const {
-  for (int i = 0; i < 10; ++i) k[i] = sc.k0[i] + t * (sc.k1[i] + t * sc.k2[i]);
-}
-
 // A candidate's cost: from the pair's form when it is valid (the winner is measured exactly
 // afterwards), else exactly.
 void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
@@ -242,7 +238,7 @@ void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3
   glm::dvec3 x = glm::dvec3(glm::vec3(x_in));
   double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
   double k[10];
-  form_at(sc, tw, k);
+  form_at(sc.k0, sc.k1, sc.k2, tw, k);
   double cost = k[0] * x.x * x.x + k[4] * x.y * x.y + k[7] * x.z * x.z + k[9] +
                 2.0 * (k[1] * x.x * x.y + k[2] * x.x * x.z + k[5] * x.y * x.z + k[3] * x.x + k[6] * x.y + k[8] * x.z);
   cost = std::max(0.0, cost);
@@ -259,7 +255,7 @@ void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3
 bool Simplifier::solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const {
   if (sc.use_form) {
     double k[10];
-    form_at(sc, t, k);
+    form_at(sc.k0, sc.k1, sc.k2, t, k);
     const double h[6] = {k[0], k[1], k[2], k[4], k[5], k[7]};
     return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
   }

@@ -118,7 +118,6 @@ class Simplifier {
   void try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
   void probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
   void build_form(EdgeScratch& sc, uint32_t a, uint32_t b);
-  void form_at(EdgeScratch& sc, double t, double k[10]) const;
   const std::array<double, 10>& own_form(uint32_t v);
   bool solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const;
   void solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
