@@ -106,7 +106,9 @@ class Simplifier {
   // skin_matrix applied after a morph displacement: S [x + d; 1]. d = (1-t) of a + t of b in pose p.
   Affine morphed(Affine s, uint32_t a, uint32_t b, double t, int p) const;
   // Vertex v's skinning matrix in pose p (its weights, then its morph offset).
-  Affine vertex_skin(uint32_t v, int p) const { return morphed(skin_matrix(p, joints_[v], weights_[v]), v, v, 0.0, p); }
+  Affine vertex_skin(uint32_t v, int p) const {
+    return morph_.empty() ? skin_matrix(p, joints_[v], weights_[v]) : morphed(skin_matrix(p, joints_[v], weights_[v]), v, v, 0.0, p);
+  }
   void blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) const;
   double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
   double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const;
