@@ -2,6 +2,7 @@
 #include "edge_form.h"
 
 #include <cmath>
+#include <cstring>
 
 namespace pm::detail {
 
@@ -20,6 +21,26 @@ bool solve3(const double h[6], const glm::dvec3& g, glm::dvec3* x) {
   return std::isfinite(x->x) && std::isfinite(x->y) && std::isfinite(x->z);
 }
 
+namespace {
+
+// Two doubles in one register (GCC/Clang vector extension): each lane does what the scalar code
+// would, in the same order, so the sums are the same to the last bit.
+typedef double Lanes2 __attribute__((vector_size(16)));
+
+// out[j] = column i of X dotted with column j of G, for j = 0..3 (X, G 3x4 row-major).
+inline void product_row(const double* X, int i, const double* G, double out[4]) {
+  for (int h = 0; h < 4; h += 2) {
+    Lanes2 g0, g1, g2;
+    std::memcpy(&g0, G + h, sizeof g0);
+    std::memcpy(&g1, G + 4 + h, sizeof g1);
+    std::memcpy(&g2, G + 8 + h, sizeof g2);
+    const Lanes2 r = X[i] * g0 + X[4 + i] * g1 + X[8 + i] * g2;
+    std::memcpy(out + h, &r, sizeof r);
+  }
+}
+
+}  // namespace
+
 // Adds pose p's forms: aa += T_a^T Q T_a, bb += T_b^T Q T_b, ab += sym(T_a^T Q T_b).
 void add_pose_forms(const Quadric& q, const double* A, const double* B, double aa[10], double ab[10], double bb[10]) {
   double ga[12], gb[12], ua[4], ub[4];  // G = M T (3x4, row r, column c at 4r + c), u = T^T m
@@ -33,16 +54,20 @@ void add_pose_forms(const Quadric& q, const double* A, const double* B, double a
     ua[c] = q.b0 * A[c] + q.b1 * A[4 + c] + q.b2 * A[8 + c];
     ub[c] = q.b0 * B[c] + q.b1 * B[4 + c] + q.b2 * B[8 + c];
   }
-  // column i of X dotted with column j of G
-  auto dot = [](const double* X, int i, const double* G, int j) {
-    return X[i] * G[j] + X[4 + i] * G[4 + j] + X[8 + i] * G[8 + j];
-  };
+  // Full 4x4 products X^T G (column i of X dotted with column j of G), two j at a time; the
+  // upper triangles are then added.
+  double maa[4][4], mbb[4][4], mab[4][4];
+  for (int i = 0; i < 4; ++i) {
+    product_row(A, i, ga, maa[i]);
+    product_row(B, i, gb, mbb[i]);
+    product_row(A, i, gb, mab[i]);
+  }
   int e = 0;
   for (int i = 0; i < 4; ++i)
     for (int j = i; j < 4; ++j, ++e) {
-      aa[e] += dot(A, i, ga, j);
-      bb[e] += dot(B, i, gb, j);
-      ab[e] += 0.5 * (dot(A, i, gb, j) + dot(A, j, gb, i));
+      aa[e] += maa[i][j];
+      bb[e] += mbb[i][j];
+      ab[e] += 0.5 * (mab[i][j] + mab[j][i]);
     }
   static const int kLinear[3] = {3, 6, 8};
   for (int i = 0; i < 3; ++i) {
