@@ -692,8 +692,13 @@ TEST(ResourceLimits, InterruptLeavesNoPartialOutput) {
   ASSERT_TRUE(fs::exists(output));
   fs::remove(output);
   int killed = 0;
+  int fastest_ms = total_ms;  // on a loaded machine the first build can be the slow one
   for (double at : {0.05, 0.3, 0.6, 0.9, 0.97}) {
-    Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", output}, 600, int(at * total_ms));
+    const auto begin = std::chrono::steady_clock::now();
+    Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", output}, 600, int(at * fastest_ms));
+    if (run.exited)
+      fastest_ms = std::min(fastest_ms, int(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                std::chrono::steady_clock::now() - begin).count()));
     std::vector<std::string> left = folder_entries(dir + "/out");
     if (!run.exited) {
       ++killed;
@@ -713,7 +718,7 @@ TEST(ResourceLimits, InterruptLeavesNoPartialOutput) {
       fs::remove(output);
     }
   }
-  EXPECT_GE(killed, 3) << "the build (" << total_ms << " ms) finished before most interrupts";
+  EXPECT_GE(killed, 3) << "the build (" << total_ms << " ms, fastest " << fastest_ms << " ms) finished before most interrupts";
 }
 
 }  // namespace
