@@ -86,6 +86,7 @@ class Renderer {
  private:
   struct Vertices {  // one domain's (or plain primitive's) vertex attributes
     unsigned positions = 0, normals = 0, joints = 0, weights = 0, uvs = 0;
+    unsigned tangents = 0;  // the file's TANGENT (absent: the normal map derives a frame)
     unsigned morph_buffer = 0, morph_texture = 0;  // POSITION deltas, target after target
     std::size_t bytes = 0, vertex_count = 0, targets = 0;
   };
@@ -104,7 +105,8 @@ class Renderer {
   };
   int make_vertices(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
                     const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
-                    const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes);
+                    const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes,
+                    const std::vector<glm::vec4>& tangents);
   void set_morph(const Vertices& v, const std::vector<float>& weights);
   Mesh make_mesh(int vertices, const std::vector<uint32_t>& indices, const std::vector<float>& face_values);
   void free_all();
@@ -113,6 +115,7 @@ class Renderer {
   void bind_material(int material, bool material_mode);
   void set_palette(const std::vector<glm::mat4>& joints);
   glm::ivec4 viewport(const DrawOptions& o, int width, int height) const;
+  float view_radius(const Camera& camera) const;
   void set_camera(const Camera& camera, glm::ivec4 viewport, float radius);
   unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0, line_vao_ = 0, line_buffer_ = 0;
   int u_palette_ = -1, u_skinned_ = -1, u_model_ = -1, u_view_ = -1, u_proj_ = -1, u_heat_ = -1, u_mode_ = -1, u_color_ = -1,
