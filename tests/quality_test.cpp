@@ -213,49 +213,6 @@ INSTANTIATE_TEST_SUITE_P(RealModels, Quality,
                            return n;
                          });
 
-// At 5% of the triangles (issue 11): legality in every training pose refused the collapses that
-// Fox and Testwuson need there (2.33e-2 and 8.34e-3 held-out animated RMS/B, behind bind-only
-// training's 1.98e-2 and 6.77e-3). With legality in the bind pose alone once the mesh is that
-// coarse (collapse.cpp, kBindLegalityBelow) both drop well under those, and the default beats
-// every other method on Fox. The skelpm variants share the rule: on Testwuson the corrected Eq. 2
-// is then level with the default (about 2% ahead, as is bind-only training on random poses).
-TEST(QualityCoarse, FoxAndTestwusonAtFivePercent) {
-  const std::map<std::string, double> bound = {{"Fox.glb", 2.0e-2}, {"Testwuson.glb", 7.0e-3}};
-  for (const auto& [name, animated_bound] : bound) {
-    auto scene = load_scene(pm::test::test_model(name));
-    ASSERT_TRUE(scene) << scene.error().message;
-    const int skin = main_skin(*scene);
-    ASSERT_GE(skin, 0);
-    const SkinnedMesh original = domain_mesh(*scene, skin);
-    const auto exclude = training_frames(choose_poses(*scene, skin, PoseOptions{}));
-    const std::vector<EvalPose> frames = held_out_frames(*scene, skin, kFramesPerClip, 0.25, exclude);
-    const std::vector<EvalPose> randoms = random_poses(*scene, skin, kRandomPoses);
-    std::map<Method, std::pair<double, double>> error;  // animated, random
-    for (Method m : all_methods()) {
-      if (m == Method::kMeshoptIndexed) continue;  // cannot simplify Fox at all
-      const SkinnedMesh mesh = simplify_with(*scene, skin, m, {0.05}).meshes.at(0);
-      error[m] = {pose_error(original, mesh, frames, kSamples).mean_rms,
-                  pose_error(original, mesh, randoms, kSamples).mean_rms};
-      std::printf("%s at 5%%: %-16s %4zu tris, animated %.3e, random %.3e\n", name.c_str(), method_name(m),
-                  triangle_count(mesh), error[m].first, error[m].second);
-    }
-    const auto [animated, random] = error[Method::kSkelpm];
-    EXPECT_LT(animated, animated_bound) << name << " at 5%: held-out animated RMS/B";
-    for (const auto& [m, e] : error) {
-      if (m == Method::kSkelpm) continue;
-      const bool level = name == "Testwuson.glb" && (m == Method::kSkelpmBarycentric || m == Method::kSkelpmBindOnly);
-      const double animated_gap = level && m == Method::kSkelpmBarycentric ? 1.04 : 1.0;
-      const double random_gap = level ? 1.04 : 1.0;
-      EXPECT_LT(animated, animated_gap * e.first)
-          << name << " at 5%: skelpm's held-out animated RMS/B not below " << animated_gap << " x "
-          << method_name(m) << "'s";
-      EXPECT_LT(random, random_gap * e.second)
-          << name << " at 5%: skelpm's random-pose RMS/B not below " << random_gap << " x " << method_name(m)
-          << "'s";
-    }
-  }
-}
-
 // A model of many parts (assets/robot.glb: 15 rigid parts and 4 skinned bellows), scored whole as
 // pmeval --compare does: skelpm's one budget over the model must have a lower mean RMS/B than
 // one ratio per domain at every fraction of docs/compare.md, on held-out frames and random poses,

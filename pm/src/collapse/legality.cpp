@@ -1,6 +1,5 @@
 // Legality of a collapse: the link condition, no duplicate face, and no surviving face that flips
-// or turns into a needle in any training pose (in the bind pose only once the mesh is coarse:
-// kBindLegalityBelow; see simplifier.h).
+// or turns into a needle in any training pose (see simplifier.h).
 #include <algorithm>
 #include <cmath>
 
@@ -11,26 +10,6 @@ namespace pm::detail {
 
 constexpr double kMinNormalCos = 0.05;    // a face may turn by up to ~87 degrees in one collapse
 constexpr double kMinQuality = 0.02;      // 4 sqrt(3) area / sum of squared edges (1 = equilateral)
-// Below this fraction of the domain's triangles, faces span several joints and legality in every
-// training pose refuses most collapses (a face turning or thinning in one frame or extreme pose);
-// from there on the surviving faces are checked in the bind pose only (Houle and Poulin's rule,
-// which won at 5% on Fox and Testwuson; with it the default does too). Measured at 5%: 0.075 wins
-// on both; 0.06-0.07 loses Testwuson's, 0.08-0.12 costs BCN_Epileptic 1-1.7% on random poses.
-constexpr double kBindLegalityBelow = 0.075;
-
-int Simplifier::bind_pose() const {
-  for (int p = 0; p < P_; ++p) {
-    bool identity = true;
-    for (const Affine& m : poses_[p])
-      for (int i = 0; i < 12; ++i) identity = identity && m.m[i] == (i % 5 == 0 ? 1.0 : 0.0);
-    if (identity) return p;
-  }
-  return -1;
-}
-
-bool Simplifier::legality_pose(int p) const {
-  return p == bind_ || bind_ < 0 || double(live_faces_) >= kBindLegalityBelow * double(fv_.size());
-}
 
 bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w) {
   // Link condition: the common neighbours of a and b are exactly the apexes of the faces on ab.
@@ -75,7 +54,6 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
       const int moving = fv_[f][0] == v ? 0 : fv_[f][1] == v ? 1 : 2;
       const glm::dvec3* corner[3] = {&y_[fv_[f][0] * P_], &y_[fv_[f][1] * P_], &y_[fv_[f][2] * P_]};
       for (int p = 0; p < P_; ++p) {
-        if (!legality_pose(p)) continue;
         const glm::dvec3 before[3] = {corner[0][p], corner[1][p], corner[2][p]};
         glm::dvec3 after[3] = {before[0], before[1], before[2]};
         after[moving] = yc[p];

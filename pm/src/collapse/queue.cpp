@@ -69,8 +69,6 @@ Simplified Simplifier::run() {
   init_mesh();
   classify();
   init_quadrics();
-  bind_ = bind_pose();
-  live_faces_ = fv_.size();
   const std::size_t V = x_.size();
   std::size_t done = 0, limit = opt_.max_collapses;
   std::size_t possible = V;
@@ -110,7 +108,6 @@ Simplified Simplifier::run() {
         continue;
       }
       collapse(a, b, place);
-      live_faces_ -= ecols_.back().removed_faces.size();
       ++done;
       if (opt_.progress && done % 1024 == 0) opt_.progress(done, possible);
       recost_after_collapse(b, a, b_rekinded_);

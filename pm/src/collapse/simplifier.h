@@ -14,9 +14,8 @@
 // pose count.
 //
 // Legality: the link condition, no duplicate face, and no surviving face that flips or becomes a
-// needle in any training pose (the bind pose only once the mesh is coarse, kBindLegalityBelow).
-// Borders and material boundaries only slide along themselves; uv seams may be crossed at a
-// penalty (kSeamPenalty).
+// needle in any training pose. Borders and material boundaries only slide along themselves; uv
+// seams may be crossed at a penalty (kSeamPenalty).
 #pragma once
 #include <array>
 #include <cstdint>
@@ -130,11 +129,6 @@ class Simplifier {
   // legality.cpp
   bool legal(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w);
   bool legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out);
-  // The training pose whose skinning matrices are all the identity (the bind pose), -1 if none.
-  int bind_pose() const;
-  // Whether legality looks at training pose p now: the bind pose always, the others until the
-  // mesh is down to kBindLegalityBelow of its triangles (every pose where none is the bind pose).
-  bool legality_pose(int p) const;
 
   // collapse.cpp
   void collapse(uint32_t a, uint32_t b, const Place& place);
@@ -180,8 +174,6 @@ class Simplifier {
   const BuildOptions& opt_;
   int P_;
   int threads_;
-  int bind_ = -1;               // bind_pose(), set by run()
-  std::size_t live_faces_ = 0;  // faces not yet removed by a collapse
   std::vector<glm::dvec3> morph_;  // vertex * P + p, see simplify(); empty without morph targets
 
   std::vector<std::array<uint32_t, 3>> fv_, fw_;
