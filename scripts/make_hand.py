@@ -12,7 +12,11 @@ Model (metres, +Y from wrist to fingertips, palm faces +Z, thumb on +X):
   * every tube's u wraps around it, so each has a UV seam (duplicated positions with u = 0 and u = 1);
   * 17 joints: wrist (skeleton root) -> palm -> 3 joints per finger; smooth weights (at most 3 influences,
     sorted descending, summing to 1 in float32) that blend adjacent joints across each knuckle;
-  * animations "curl" (fist and back, 2 s) and "spread" (fingers apart and back, 2 s), LINEAR rotations.
+  * a morph target "fist" (POSITION and NORMAL deltas): the flesh of a clenched hand, along the normal: thenar
+    and hypothenar bulge, the palm hollows, the knuckles ridge on the back, the finger pads swell;
+  * animations "curl" (fist and back, 2 s) and "spread" (fingers apart and back, 2 s), LINEAR rotations, and
+    "clench" (fingers half curled with the "fist" weight 0 -> 1 -> 0, 2 s: a corrective shape driven with the
+    joints).
 """
 import json
 import math
@@ -336,14 +340,15 @@ def build_finger(bld, f, fg):
     bld.tube(rings, base_pole, tip_pole, (0.2 * f, 0.4, 0.2, 0.6), finger_weight_fn(f, fg))
 
 
-def vertex_normals(bld):
-    """Area-weighted face normals, shared by all wedges at one position of one component (smooth across
-    the UV seam)."""
+def vertex_normals(bld, keys=None):
+    """Area-weighted face normals, shared by all wedges at one position (of `keys`, default the positions) of
+    one component (smooth across the UV seam)."""
     comp = [0] * len(bld.pos)
     for c, (a, b) in enumerate(bld.components):
         for i in range(a, b):
             comp[i] = c
-    key = [(comp[i], bld.pos[i]) for i in range(len(bld.pos))]
+    keys = bld.pos if keys is None else keys
+    key = [(comp[i], keys[i]) for i in range(len(bld.pos))]
     acc = {}
     for t in bld.tris:
         p0, p1, p2 = (bld.pos[i] for i in t)
@@ -373,6 +378,51 @@ def pack_weights(w):
     return joints, ws
 
 
+# ----------------------------------------------------------------------------------------------- morph target
+
+
+def bump(p, centre, radius):
+    d = sub(p, centre)
+    return math.exp(-dot(d, d) / (radius * radius))
+
+
+def fist_offset(comp, p, n):
+    """Signed distance (metres) the "fist" target moves a vertex of component `comp` (0 palm, 1 + f finger f)
+    at position p with normal n, along n. Smooth in p and n, so wedges at one position move alike."""
+    front = smoothstep(0.1, 0.6, n[2])       # palm side
+    back = smoothstep(0.1, 0.6, -n[2])
+    if comp == 0:
+        m = front * (0.0035 * bump(p, (0.019, 0.020, 0.012), 0.013)       # thenar eminence
+                     + 0.0025 * bump(p, (-0.030, 0.030, 0.012), 0.011)    # hypothenar eminence
+                     - 0.0022 * bump(p, (-0.002, 0.050, 0.014), 0.014))   # the palm hollows
+        for fg in FINGERS[1:]:                                           # knuckle ridges
+            m += 0.0020 * back * bump(p, (fg['K'][0], fg['K'][1] + 0.004, -0.012), 0.0065)
+        return m
+    fg = FINGERS[comp - 1]
+    s = dot(sub(p, fg['K']), fg['d']) / sum(fg['L'])                   # 0 at the knuckle, ~1 at the tip
+    pad = max(0.0, dot(n, fg['R'][2]))                                   # flexion side of the finger
+    return 0.0012 * pad * smoothstep(0.55, 0.8, s) * (1.0 - smoothstep(0.92, 1.0, s))
+
+
+def fist_target(bld, normals):
+    """POSITION and NORMAL deltas of the "fist" target (float32-rounded)."""
+    comp = [0] * len(bld.pos)
+    for c, (a, b) in enumerate(bld.components):
+        for i in range(a, b):
+            comp[i] = c
+    moved = Builder()
+    moved.tris, moved.components = bld.tris, bld.components
+    dpos = []
+    for i, (p, n) in enumerate(zip(bld.pos, normals)):
+        d = scale(n, fist_offset(comp[i], p, n))
+        dpos.append(d)
+        moved.pos.append(add(p, d))
+    # Normals keyed by the unmoved position, so wedges sharing one stay shared.
+    moved_normals = vertex_normals(moved, keys=bld.pos)
+    dnrm = [tuple(f32(c) for c in sub(m, n)) for m, n in zip(moved_normals, normals)]
+    return [tuple(f32(c) for c in d) for d in dpos], dnrm
+
+
 # ----------------------------------------------------------------------------------------------- animation
 
 FPS, DURATION = 20, 2.0
@@ -384,17 +434,25 @@ def envelope(t):
     return 0.5 - 0.5 * math.cos(2.0 * math.pi * t / DURATION)
 
 
-def build_anims(bind_rot):
-    curl, spread = [], []
+def curl_channels(bind_rot, amount):
+    """Rotation channels bending every finger joint by `amount` of its full curl, in and out."""
+    channels = []
     for f, fg in enumerate(FINGERS):
         for k in range(3):
             node = jfinger(f, k)
-            ang = math.radians(fg['curl'][k])
+            ang = math.radians(fg['curl'][k]) * amount
             keys = []
             for t in TIMES:
                 q = quat_axis_angle((1.0, 0.0, 0.0), ang * envelope(t))   # about the local flexion axis
                 keys.append(quat_normalize(quat_mul(bind_rot[node], q)))
-            curl.append((node, keys))
+            channels.append((2 + node, 'rotation', keys))
+    return channels
+
+
+def build_anims(bind_rot):
+    """(name, [(node, path, keys)]) per clip; node indices of the glTF (joints start at 2, the mesh is 1)."""
+    spread = []
+    for f, fg in enumerate(FINGERS):
         node = jfinger(f, 0)
         axis = cross(fg['d'], fg['out'])                                   # world axis moving d towards out
         ang = math.radians(fg['spread'])
@@ -402,8 +460,9 @@ def build_anims(bind_rot):
         for t in TIMES:
             q = quat_axis_angle(axis, ang * envelope(t))
             keys.append(quat_normalize(quat_mul(q, bind_rot[node])))
-        spread.append((node, keys))
-    return [('curl', curl), ('spread', spread)]
+        spread.append((2 + node, 'rotation', keys))
+    clench = curl_channels(bind_rot, 0.5) + [(1, 'weights', [f32(envelope(t)) for t in TIMES])]
+    return [('curl', curl_channels(bind_rot, 1.0)), ('spread', spread), ('clench', clench)]
 
 
 # ----------------------------------------------------------------------------------------------- glTF
@@ -464,6 +523,7 @@ def main(out_path):
     for f, fg in enumerate(FINGERS):
         build_finger(bld, f, fg)
     normals = vertex_normals(bld)
+    fist_pos, fist_nrm = fist_target(bld, normals)
     packed = [pack_weights(w) for w in bld.wts]
 
     # Orientation check: every closed tube must enclose positive volume (outward winding).
@@ -511,6 +571,8 @@ def main(out_path):
     a_uv = b.accessor('f', FLOAT, 'VEC2', bld.uv, 34962)
     a_jnt = b.accessor('B', UBYTE, 'VEC4', [j for j, _ in packed], 34962)
     a_wgt = b.accessor('f', FLOAT, 'VEC4', [w for _, w in packed], 34962)
+    a_fist_pos = b.accessor('f', FLOAT, 'VEC3', fist_pos, 34962, minmax=True)
+    a_fist_nrm = b.accessor('f', FLOAT, 'VEC3', fist_nrm, 34962)
     a_idx = b.accessor('H', USHORT, 'SCALAR', [i for t in bld.tris for i in t], 34963)
     a_ibm = b.accessor('f', FLOAT, 'MAT4', ibms)
     a_time = b.accessor('f', FLOAT, 'SCALAR', TIMES, minmax=True)
@@ -518,10 +580,11 @@ def main(out_path):
     animations = []
     for name, channels in build_anims(bind_rot):
         samplers, chans = [], []
-        for node_joint, keys in channels:
-            samplers.append({'input': a_time, 'output': b.accessor('f', FLOAT, 'VEC4', keys),
+        for node, path, keys in channels:
+            type_ = 'VEC4' if path == 'rotation' else 'SCALAR'
+            samplers.append({'input': a_time, 'output': b.accessor('f', FLOAT, type_, keys),
                              'interpolation': 'LINEAR'})
-            chans.append({'sampler': len(samplers) - 1, 'target': {'node': 2 + node_joint, 'path': 'rotation'}})
+            chans.append({'sampler': len(samplers) - 1, 'target': {'node': node, 'path': path}})
         animations.append({'name': name, 'channels': chans, 'samplers': samplers})
 
     joint_names = ['wrist', 'palm'] + ['%s_%d' % (fg['name'], k + 1) for fg in FINGERS for k in range(3)]
@@ -552,7 +615,9 @@ def main(out_path):
         'meshes': [{'name': 'Hand', 'primitives': [{
             'attributes': {'POSITION': a_pos, 'NORMAL': a_nrm, 'TEXCOORD_0': a_uv, 'JOINTS_0': a_jnt,
                            'WEIGHTS_0': a_wgt},
-            'indices': a_idx, 'material': 0, 'mode': 4}]}],
+            'targets': [{'POSITION': a_fist_pos, 'NORMAL': a_fist_nrm}],
+            'indices': a_idx, 'material': 0, 'mode': 4}],
+            'weights': [0.0], 'extras': {'targetNames': ['fist']}}],
         'skins': [{'name': 'HandSkin', 'inverseBindMatrices': a_ibm, 'skeleton': 2,
                    'joints': [2 + j for j in range(NUM_JOINTS)]}],
         'materials': [{'name': 'Skin', 'doubleSided': True, 'pbrMetallicRoughness': {

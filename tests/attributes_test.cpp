@@ -14,6 +14,7 @@
 #include "pm/build.h"
 #include "pm/container.h"
 #include "pm/gltf_import.h"
+#include "pm/lod_state.h"
 #include "pm/select.h"
 #include "eval/metric.h"
 #include "eval/posing.h"
@@ -325,6 +326,51 @@ TEST(MorphPoses, LowerTheErrorInHeldOutMorphFrames) {
     std::printf("held-out swell frames at %zu triangles: RMS/B %.3e with morph poses, %.3e without\n", triangles, e_with,
                 e_without);
     EXPECT_LT(e_with, e_without) << triangles << " triangles";
+  }
+}
+
+// The generated hand's "fist" target, a corrective shape its clench clip drives with the joints
+// (fingers half curled, weight 0 -> 1 -> 0): trained with the morph pose and the clench frames'
+// weights against the same hand with no morph information (no weight channels, no morph pose),
+// pmeval's measure on the held-out clench frames (weights applied, then skinning) is lower at 25%
+// and 10% of the triangles.
+TEST(MorphPoses, HandFistLowersTheErrorInHeldOutClenchFrames) {
+  const Scene scene = load(test::asset("hand.glb"));
+  auto with = build_progressive_meshes(scene, BuildOptions{});
+  ASSERT_TRUE(with) << with.error().message;
+  EXPECT_NE(describe_poses(scene, with->poses).find("3 clips + 6 extremes (15 deg) + 1 morph target"), std::string::npos)
+      << describe_poses(scene, with->poses);
+
+  Scene blind = scene;
+  for (Clip& c : blind.clips) c.weight_channels.clear();
+  BuildOptions no_morphs;
+  no_morphs.poses.morphs = false;
+  auto without = build_progressive_meshes(blind, no_morphs);
+  ASSERT_TRUE(without) << without.error().message;
+  ASSERT_EQ(without->poses.size() + 1, with->poses.size());
+
+  const int skin = scene.primitives[0].skin;
+  const eval::SkinnedMesh original = eval::domain_mesh(scene, skin);
+  ASSERT_EQ(original.targets.size(), 1u);
+  std::vector<eval::EvalPose> clench;
+  for (eval::EvalPose& p : eval::held_out_frames(scene, skin))
+    if (p.label.rfind("clench@", 0) == 0) clench.push_back(std::move(p));
+  ASSERT_EQ(clench.size(), 10u);
+  EXPECT_GT(clench[4].morph.at(0).at(0), 0.9f);  // (4 + 1/4) / 10 of the clip: near the full fist
+
+  for (double fraction : {0.25, 0.1}) {
+    double e[2];
+    for (int k = 0; k < 2; ++k) {
+      const ProgressiveMesh& pm = (k == 0 ? with : without)->domains.at(0);
+      LodState state(pm);
+      state.set_level(eval::level_for_fraction(pm, fraction));
+      const eval::SkinnedMesh level = eval::level_mesh(pm, state);
+      ASSERT_EQ(level.targets.size(), 1u);
+      e[k] = eval::pose_error(original, level, clench).mean_rms;
+    }
+    std::printf("hand, held-out clench frames at %.0f%%: RMS/B %.3e with morph poses, %.3e without\n", 100 * fraction,
+                e[0], e[1]);
+    EXPECT_LT(e[0], e[1]) << fraction;
   }
 }
 

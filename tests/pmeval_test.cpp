@@ -78,7 +78,7 @@ TEST(Pmeval, IdenticalInputsScoreZero) {
   ASSERT_EQ(j["levels"].size(), 1u);
   const json& l = j["levels"][0];
   EXPECT_EQ(l["triangles"], 5520);
-  EXPECT_EQ(l["frames"]["count"], 4);  // 2 frames x 2 clips
+  EXPECT_EQ(l["frames"]["count"], 6);  // 2 frames x 3 clips
   EXPECT_EQ(l["random"]["count"], 2);
   EXPECT_LT(l["bind"]["rms"].get<double>(), 1e-12);
   EXPECT_LT(l["bind"]["hausdorff"].get<double>(), 1e-12);
@@ -99,12 +99,12 @@ TEST(Pmeval, ContainerLevelsAndHeldOutFrames) {
       << log;
   const json j = read_json(out);
   EXPECT_TRUE(j["container"].get<bool>());
-  EXPECT_EQ(j["training_frames"].size(), 8u);  // 4 per clip x 2 clips
+  EXPECT_EQ(j["training_frames"].size(), 12u);  // 4 per clip x 3 clips
   ASSERT_EQ(j["levels"].size(), 2u);
   const json& finest = j["levels"][0];
   const json& quarter = j["levels"][1];
   EXPECT_EQ(finest["triangles"], 5520);
-  EXPECT_EQ(finest["frames"]["count"], 16) << "2 of each clip's 10 frames are training frames";
+  EXPECT_EQ(finest["frames"]["count"], 24) << "2 of each clip's 10 frames are training frames";
   for (const json& f : finest["frames"]["per_pose"]) {
     const double t = f["time"].get<double>();
     EXPECT_GT(std::abs(t - 0.25), 1e-4);  // the clips run 0 .. 2 s: not the trained 0.25, 1.25
