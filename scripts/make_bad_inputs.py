@@ -188,6 +188,13 @@ def gltf_cases():
             d.patch_view(ids["wgt"], "f", 4 * 3 + k, 0.0)
     # Valid in practice (exporters write it): such vertices take their nearest weighted neighbour's.
     case("odd_weights_sum_zero.glb", zero_weights)
+
+    def zero_weight_far(d):
+        zero_weights(d)
+        d.patch_view(ids["pos"], "f", 3 * 3, 1e17)  # vertex 3's x: within the importer's +-1e18
+    # Found by fuzz_import (UBSan): a zero-weight vertex far from the weighted ones overflowed the
+    # int cell index of the nearest-neighbour grid.
+    case("odd_weights_sum_zero_far.glb", zero_weight_far)
     case("gltf_weight_negative.glb", lambda d: d.patch_view(ids["wgt"], "f", 4 * 5 + 1, -0.25))
     case("gltf_nan_weight.glb", lambda d: d.patch_view(ids["wgt"], "f", 4 * 2, float("nan")))
     case("gltf_joint_past_skin.glb", lambda d: d.patch_view(ids["jnt"], "B", 4 * 6 + 1, 7))

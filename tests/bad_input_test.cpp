@@ -366,6 +366,7 @@ TEST_P(OddInput, IsSimplifiedAround) {
   Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb", "--report", dir + "/report.json"});
   ASSERT_TRUE(run.exited) << "signal " << run.status << "\n" << run.output;
   ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_EQ(run.output.find("runtime error"), std::string::npos) << run.output;  // sanitizer builds
   auto c = load_container(dir + "/out.glb");
   ASSERT_TRUE(c) << c.error().message;
   std::ifstream in(dir + "/report.json");
@@ -381,7 +382,8 @@ TEST_P(OddInput, IsSimplifiedAround) {
 INSTANTIATE_TEST_SUITE_P(Catalogue, OddInput,
                          testing::Values("odd_non_manifold_edges.glb", "odd_degenerate_faces.glb",
                                          "odd_duplicate_faces.glb", "odd_isolated_vertices.glb",
-                                         "odd_weights_sum_zero.glb", "odd_meshopt_declared_unused.glb"),
+                                         "odd_weights_sum_zero.glb", "odd_weights_sum_zero_far.glb",
+                                         "odd_meshopt_declared_unused.glb"),
                          [](const testing::TestParamInfo<std::string>& info) {
                            return info.param.substr(4, info.param.size() - 8);
                          });
