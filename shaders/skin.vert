@@ -15,12 +15,14 @@ uniform mat4 u_model;      // applied after skinning
 uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform int u_heat_joint;  // joint whose weight is shown as a heat map, -1 for none
-// Morph targets (applied before skinning, as glTF orders them): POSITION deltas in a texture
-// buffer of RGBA32F texels (w unused), target k's delta of vertex v at k * u_morph_stride + v; the up to 8
-// targets with a non-zero weight are listed with their weights.
+// Morph targets (applied before skinning, as glTF orders them): deltas in a texture buffer of
+// RGBA32F texels (w unused), u_morph_slots per target (slot 0 POSITION, 1 NORMAL, 2 TANGENT), slot s of
+// target k of vertex v at (k * u_morph_slots + s) * u_morph_stride + v; the up to 8 targets with a
+// non-zero weight are listed with their weights.
 uniform samplerBuffer u_morph;
 uniform int u_morph_count;
 uniform int u_morph_stride;
+uniform int u_morph_slots;
 uniform int u_morph_target[8];
 uniform float u_morph_weight[8];
 
@@ -35,6 +37,16 @@ mat4 joint_matrix(uint j) {
               texelFetch(u_palette, b + 3));
 }
 
+// This vertex's weighted sum of the deltas in one slot (zero past the buffer's slots).
+vec3 morph_delta(int slot) {
+  vec3 d = vec3(0.0);
+  if (slot >= u_morph_slots) return d;
+  for (int k = 0; k < u_morph_count; ++k)
+    d += u_morph_weight[k] *
+         texelFetch(u_morph, (u_morph_target[k] * u_morph_slots + slot) * u_morph_stride + gl_VertexID).xyz;
+  return d;
+}
+
 void main() {
   mat4 skin = mat4(1.0);
   v_heat = 0.0;
@@ -47,13 +59,11 @@ void main() {
       if (int(a_joints1[k]) == u_heat_joint) v_heat += a_weights1[k];
     }
   }
-  vec3 position = a_position;
-  for (int k = 0; k < u_morph_count; ++k)
-    position += u_morph_weight[k] * texelFetch(u_morph, u_morph_target[k] * u_morph_stride + gl_VertexID).xyz;
+  vec3 position = a_position + morph_delta(0);
   mat4 model_view = u_view * u_model * skin;
   vec4 p = model_view * vec4(position, 1.0);
   v_view_pos = p.xyz;
-  v_normal = mat3(model_view) * a_normal;
+  v_normal = mat3(model_view) * (a_normal + morph_delta(1));
   v_uv = a_uv;
   gl_Position = u_proj * p;
 }

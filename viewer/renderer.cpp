@@ -105,6 +105,7 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   u_morph_ = glGetUniformLocation(program_, "u_morph");
   u_morph_count_ = glGetUniformLocation(program_, "u_morph_count");
   u_morph_stride_ = glGetUniformLocation(program_, "u_morph_stride");
+  u_morph_slots_ = glGetUniformLocation(program_, "u_morph_slots");
   u_morph_target_ = glGetUniformLocation(program_, "u_morph_target");
   u_morph_weight_ = glGetUniformLocation(program_, "u_morph_weight");
   glUseProgram(program_);
@@ -127,16 +128,25 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
                             const std::vector<pm::JointSet>& joints, const std::vector<pm::WeightSet>& weights,
                             const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes) {
   Vertices v;
-  // Morph POSITION deltas, target by target (a target the mesh lacks is zeros), as RGBA32F (GL 3.3
+  // Morph POSITION, NORMAL and TANGENT deltas (skin.vert's slots 0, 1, 2; as many slots per target
+  // as the mesh uses), target by target (a delta the mesh lacks is zeros), as RGBA32F (GL 3.3
   // texture buffers have no RGB32F).
-  std::vector<glm::vec4> deltas;
-  for (const pm::VertexAttribute& a : attributes) {
-    if (a.target < 0 || a.name != "POSITION" || a.components != 3 || a.values.size() != 3 * positions.size()) continue;
-    v.targets = std::max(v.targets, std::size_t(a.target) + 1);
-    deltas.resize(v.targets * positions.size(), glm::vec4(0.0f));
-    for (std::size_t i = 0; i < positions.size(); ++i)
-      deltas[std::size_t(a.target) * positions.size() + i] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
-  }
+  auto slot_of = [](const std::string& name) { return name == "POSITION" ? 0 : name == "NORMAL" ? 1 : name == "TANGENT" ? 2 : -1; };
+  auto morphed = [&](const pm::VertexAttribute& a) {
+    return a.target >= 0 && slot_of(a.name) >= 0 && a.components == 3 && a.values.size() == 3 * positions.size();
+  };
+  for (const pm::VertexAttribute& a : attributes)
+    if (morphed(a)) {
+      v.targets = std::max(v.targets, std::size_t(a.target) + 1);
+      v.morph_slots = std::max(v.morph_slots, slot_of(a.name) + 1);
+    }
+  std::vector<glm::vec4> deltas(v.targets * std::size_t(v.morph_slots) * positions.size(), glm::vec4(0.0f));
+  for (const pm::VertexAttribute& a : attributes)
+    if (morphed(a)) {
+      glm::vec4* out = &deltas[(std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(slot_of(a.name))) * positions.size()];
+      for (std::size_t i = 0; i < positions.size(); ++i)
+        out[i] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
+    }
   v.vertex_count = positions.size();
   if (!deltas.empty()) {
     glGenBuffers(1, &v.morph_buffer);
@@ -374,6 +384,7 @@ void Renderer::set_morph(const Vertices& v, const std::vector<float>& weights) {
   glUniform1i(u_morph_count_, count);
   if (count == 0) return;
   glUniform1i(u_morph_stride_, int(v.vertex_count));
+  glUniform1i(u_morph_slots_, v.morph_slots);
   glUniform1iv(u_morph_target_, count, targets);
   glUniform1fv(u_morph_weight_, count, w);
   glActiveTexture(GL_TEXTURE0 + kMorph);

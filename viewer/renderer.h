@@ -86,7 +86,8 @@ class Renderer {
  private:
   struct Vertices {  // one domain's (or plain primitive's) vertex attributes
     unsigned positions = 0, normals = 0, joints = 0, weights = 0, uvs = 0;
-    unsigned morph_buffer = 0, morph_texture = 0;  // POSITION deltas, target after target
+    unsigned morph_buffer = 0, morph_texture = 0;  // deltas, target after target (skin.vert's layout)
+    int morph_slots = 0;                             // per target: 1 POSITION, 2 + NORMAL, 3 + TANGENT
     std::size_t bytes = 0, vertex_count = 0, targets = 0;
   };
   struct Mesh {
@@ -117,7 +118,7 @@ class Renderer {
   unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0, line_vao_ = 0, line_buffer_ = 0;
   int u_palette_ = -1, u_skinned_ = -1, u_model_ = -1, u_view_ = -1, u_proj_ = -1, u_heat_ = -1, u_mode_ = -1, u_color_ = -1,
       u_face_value_ = -1, u_face_begin_ = -1, u_light_dir_ = -1, u_up_ = -1, u_morph_ = -1, u_morph_count_ = -1,
-      u_morph_stride_ = -1, u_morph_target_ = -1, u_morph_weight_ = -1;
+      u_morph_stride_ = -1, u_morph_slots_ = -1, u_morph_target_ = -1, u_morph_weight_ = -1;
   std::vector<Vertices> vertices_;
   std::vector<Instance> instances_;
   std::vector<GpuMaterial> materials_;

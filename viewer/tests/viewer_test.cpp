@@ -150,13 +150,14 @@ TEST(Viewer, FinestLevelRendersLikeTheInputModel) {
 
 // A frame posed on the CPU (eval::pose) as a static model of one primitive: the reference the
 // GPU path is compared with.
-ViewModel cpu_posed_model(const pm::Scene& s, const pm::eval::TriangleMesh& posed) {
+ViewModel cpu_posed_model(const pm::Scene& s, const pm::eval::TriangleMesh& posed,
+                          std::vector<glm::vec3> normals = {}) {
   pm::Scene cpu = s;
   cpu.primitives.resize(1);
   pm::Primitive& p = cpu.primitives[0];
   p.positions = posed.positions;
   p.indices = posed.indices;
-  p.normals.clear();
+  p.normals = std::move(normals);
   p.joints.clear();
   p.weights.clear();
   p.attributes.clear();
@@ -222,6 +223,54 @@ TEST(Viewer, GpuMorphTargetsMatchCpuMorphTargets) {
   std::printf("GPU vs CPU morph targets: %.4f%% pixels differ (%.2f%% without the morph)\n", 100 * d, 100 * moved);
   EXPECT_LE(d, 0.002);
   EXPECT_GT(moved, 0.02);  // the swell is visible: the comparison can fail
+}
+
+// NORMAL morph deltas on the GPU: the hand's "fist" target (POSITION and NORMAL deltas) at weight 1
+// in the clench clip's middle frame, smooth-shaded, against the CPU path: positions by eval::pose,
+// normals n + w dn carried by the skinning matrix's 3x3, as skin.vert does. The CPU frame with the
+// normals left undeltaed differs, so the comparison sees them.
+TEST(Viewer, GpuMorphNormalsMatchCpuMorphNormals) {
+  auto m = load(hand_container());
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  full.geomorph = false;
+  m->update_lod(full, 1.0f, 0.0f);
+  int clench = -1;
+  for (std::size_t c = 0; c < m->scene().clips.size(); ++c)
+    if (m->scene().clips[c].name == "clench") clench = int(c);
+  ASSERT_GE(clench, 0);
+  m->set_pose(clench, 1.0f);
+  const pm::Primitive& p = m->scene().primitives.at(0);
+  ASSERT_EQ(m->morph_weights(p.node), std::vector<float>{1.0f});
+  Camera c = camera_for(*m);
+  c.yaw = 0.3f;  // towards the palm, where the fist's shape sits
+  auto gpu = render(*m, c, Shading::kShaded);
+
+  const pm::Scene& s = m->scene();
+  const std::vector<glm::mat4> palette = m->palette(p.skin);
+  pm::eval::MorphWeights weights(std::size_t(p.mesh) + 1);
+  weights.back() = {1.0f};
+  const pm::eval::TriangleMesh posed = pm::eval::pose(pm::eval::domain_mesh(s, p.skin), palette, weights);
+  const pm::VertexAttribute* dn = nullptr;
+  for (const pm::VertexAttribute& a : p.attributes)
+    if (a.target == 0 && a.name == "NORMAL") dn = &a;
+  ASSERT_NE(dn, nullptr);
+  ASSERT_EQ(posed.positions.size(), p.normals.size());
+  std::vector<glm::vec3> morphed(p.normals.size()), plain(p.normals.size());
+  for (std::size_t v = 0; v < p.normals.size(); ++v) {
+    glm::mat4 skin(0.0f);
+    for (int k = 0; k < pm::kMaxInfluences; ++k)
+      if (p.weights[v][k] != 0.0f) skin += p.weights[v][k] * palette[p.joints[v][k]];
+    const glm::vec3 delta(dn->values[3 * v], dn->values[3 * v + 1], dn->values[3 * v + 2]);
+    morphed[v] = glm::mat3(skin) * (p.normals[v] + delta);
+    plain[v] = glm::mat3(skin) * p.normals[v];
+  }
+  ViewModel with = cpu_posed_model(s, posed, morphed), without = cpu_posed_model(s, posed, plain);
+  const double d = differing(gpu, render(with, c, Shading::kShaded), 12);
+  const double moved = differing(gpu, render(without, c, Shading::kShaded), 12);
+  std::printf("GPU vs CPU morph normals: %.4f%% pixels differ (%.2f%% without the NORMAL deltas)\n", 100 * d, 100 * moved);
+  EXPECT_LE(d, 0.002);
+  EXPECT_GT(moved, 0.005);
 }
 
 TEST(Viewer, SilhouetteOverlapRisesWithLevel) {
