@@ -464,7 +464,7 @@ def container_cases():
     case("pm_vsplit_count_inconsistent.glb", lambda d: dom(d).update(vsplitCount=2))
     case("pm_vsplit_count_absurd.glb", lambda d: dom(d).update(vsplitCount=2147483646))
     case("pm_vsplit_count_not_integer.glb", lambda d: dom(d).update(vsplitCount=1.5))
-    case("pm_influence_sets_3.glb", lambda d: dom(d).update(influenceSets=3))
+    case("pm_influence_sets_5.glb", lambda d: dom(d).update(influenceSets=5))
     case("pm_influence_sets_disagree.glb", lambda d: dom(d).update(influenceSets=2))
     case("pm_primitives_empty.glb", lambda d: dom(d).update(primitives="none"))
     case("pm_mesh_out_of_range.glb", lambda d: dom(d)["primitives"][0].update(mesh=3))

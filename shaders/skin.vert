@@ -1,5 +1,6 @@
 #version 330 core
-// Linear blend skinning with up to 8 influences; the joint palette is a texture buffer of
+// Linear blend skinning with up to 16 influences (4 JOINTS_n/WEIGHTS_n sets; locations 8 to 11
+// hold sets 2 and 3); the joint palette is a texture buffer of
 // RGBA32F texels, 4 per joint (matrix columns), so any number of joints fits (>= 256 needed).
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
@@ -8,6 +9,10 @@ layout(location = 3) in uvec4 a_joints1;
 layout(location = 4) in vec4 a_weights0;
 layout(location = 5) in vec4 a_weights1;
 layout(location = 6) in vec2 a_uv;  // TEXCOORD_0 (0, 0 when absent)
+layout(location = 8) in uvec4 a_joints2;
+layout(location = 9) in uvec4 a_joints3;
+layout(location = 10) in vec4 a_weights2;
+layout(location = 11) in vec4 a_weights3;
 
 uniform samplerBuffer u_palette;
 uniform int u_skinned;     // 0: u_model alone
@@ -47,17 +52,23 @@ vec3 morph_delta(int slot) {
   return d;
 }
 
+// One JOINTS_n/WEIGHTS_n set's share of the skinning matrix (and of the heat map's weight).
+void add_influences(uvec4 j, vec4 w, inout mat4 skin) {
+  for (int k = 0; k < 4; ++k) {
+    if (w[k] != 0.0) skin += w[k] * joint_matrix(j[k]);
+    if (int(j[k]) == u_heat_joint) v_heat += w[k];
+  }
+}
+
 void main() {
   mat4 skin = mat4(1.0);
   v_heat = 0.0;
   if (u_skinned != 0) {
     skin = mat4(0.0);
-    for (int k = 0; k < 4; ++k) {
-      if (a_weights0[k] != 0.0) skin += a_weights0[k] * joint_matrix(a_joints0[k]);
-      if (a_weights1[k] != 0.0) skin += a_weights1[k] * joint_matrix(a_joints1[k]);
-      if (int(a_joints0[k]) == u_heat_joint) v_heat += a_weights0[k];
-      if (int(a_joints1[k]) == u_heat_joint) v_heat += a_weights1[k];
-    }
+    add_influences(a_joints0, a_weights0, skin);
+    add_influences(a_joints1, a_weights1, skin);
+    add_influences(a_joints2, a_weights2, skin);
+    add_influences(a_joints3, a_weights3, skin);
   }
   vec3 position = a_position + morph_delta(0);
   mat4 model_view = u_view * u_model * skin;

@@ -249,6 +249,87 @@ TEST(Attributes, LodOutputsKeepEveryAttribute) {
   expect_morph_kept(out);
 }
 
+// Testwuson with 12 influences per vertex in JOINTS_0..2 (scripts/add_influences.py), made once.
+const std::string& twelve_influence_testwuson() {
+  static const std::string path = [] {
+    const std::string out = test::temp_path("testwuson_12_influences.glb");
+    std::string log;
+    const int rc = test::run_command("python3 '" PM_SOURCE_DIR "/scripts/add_influences.py' '" +
+                                         test::test_model("Testwuson.glb") + "' '" + out + "'",
+                                     &log);
+    if (rc != 0) throw std::runtime_error("add_influences.py failed: " + log);
+    return out;
+  }();
+  return path;
+}
+
+// Vertices using an influence in a slot of the third set.
+std::size_t third_set_users(const std::vector<WeightSet>& weights) {
+  std::size_t n = 0;
+  for (const WeightSet& w : weights) n += w[8] > 0.0f;
+  return n;
+}
+
+// Every JOINTS_n/WEIGHTS_n set the input has: three sets are read, built (the domain's limit is
+// 12), written in the container (format 2.2), --ratio and --lods outputs, and read back; the
+// container's finest level poses like the input in the held-out frames, where the input cut to
+// its 8 largest influences (renormalised) does not.
+TEST(InfluenceSets, ThreeSetsSurviveEveryOutput) {
+  const Scene in = load(twelve_influence_testwuson());
+  ASSERT_EQ(in.primitives.size(), 1u);
+  const Primitive& p = in.primitives[0];
+  EXPECT_EQ(p.influence_sets, 3);
+  EXPECT_TRUE(p.dropped.empty());
+  EXPECT_GT(third_set_users(p.weights), p.positions.size() / 2);
+
+  const int skin = p.skin;
+  const std::vector<eval::EvalPose> frames = eval::held_out_frames(in, skin, 4);
+  const eval::SkinnedMesh original = eval::domain_mesh(in, skin);
+  eval::SkinnedMesh eight = original;  // add_influences.py sorts them, largest first
+  for (WeightSet& w : eight.weights) {
+    float sum = 0.0f;
+    for (int k = 0; k < 8; ++k) sum += w[k];
+    for (int k = 0; k < kMaxInfluences; ++k) w[k] = k < 8 ? w[k] / sum : 0.0f;
+  }
+  const double cut = eval::pose_error(original, eight, frames).mean_rms;
+
+  const std::string container = test::temp_path("testwuson_12.pm.glb");
+  std::string log;
+  ASSERT_EQ(pmbuild("-i '" + twelve_influence_testwuson() + "' -o '" + container + "'", &log), 0) << log;
+  expect_validator_clean(container);
+  auto c = load_container(container);
+  ASSERT_TRUE(c) << c.error().message;
+  const ProgressiveMesh& pm = c->domains.at(0);
+  EXPECT_EQ(pm.influence_sets, 3);
+  EXPECT_GT(third_set_users(pm.weights), pm.wedge_count() / 2);
+  LodState finest(pm);
+  finest.set_level(pm.vsplit_count());
+  const double kept = eval::pose_error(original, eval::level_mesh(pm, finest), frames).mean_rms;
+  std::printf("12 influences, held-out frames: RMS/B %.2e at the container's finest level, %.2e cut to 8\n", kept, cut);
+  EXPECT_LT(kept, 1e-6);
+  EXPECT_GT(cut, 100 * kept + 1e-5);
+  ASSERT_EQ(test::run_command("python3 -c \"import json,struct,sys;b=open(sys.argv[1],'rb').read();"
+                              "n=struct.unpack('<I',b[12:16])[0];"
+                              "print(json.loads(b[20:20+n])['extensions']['SKELPM_progressive_mesh']['version'])\" '" +
+                                  container + "'",
+                              &log),
+            0)
+      << log;
+  EXPECT_EQ(log, "2.2\n");  // more than 2 sets
+
+  for (const std::string option : {"--ratio 0.25", "--lods 0.5"}) {
+    SCOPED_TRACE(option);
+    const std::string out = test::temp_path("testwuson_12.out.glb");
+    ASSERT_EQ(pmbuild("-i '" + twelve_influence_testwuson() + "' -o '" + out + "' " + option, &log), 0) << log;
+    expect_validator_clean(out);
+    const Scene s = load(out);
+    for (const Primitive& q : s.primitives) {
+      EXPECT_EQ(q.influence_sets, 3) << "mesh " << q.mesh;
+      EXPECT_GT(third_set_users(q.weights), q.positions.size() / 2) << "mesh " << q.mesh;
+    }
+  }
+}
+
 // A static mesh with two morph targets (POSITION, NORMAL, TANGENT deltas) and a weights clip, as
 // Khronos ships it: trained on its rest shape and each target, every output validator-clean
 // with both targets, the mesh weights and the weights animation kept.

@@ -148,7 +148,7 @@ const Case kBad[] = {
     {"pm_face_offsets_past_faces.glb", "SKELPM_progressive_mesh.domains[0].faces: bufferView 9 has 12 bytes, expected 4 * 6"},
     {"pm_face_wedge_out_of_range.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: face_wedges[2]: wedge 99 out of range (5 wedges)"},
     {"pm_finest_differs_from_indices.glb", "SKELPM_progressive_mesh.domains[0].primitives[0]: the finest level has wedge 4 at corner 4, the primitive's indices accessor has 3"},
-    {"pm_influence_sets_3.glb", "SKELPM_progressive_mesh.domains[0].influenceSets: 3 out of range [0, 2]"},
+    {"pm_influence_sets_5.glb", "SKELPM_progressive_mesh.domains[0].influenceSets: 5 out of range [0, 4]"},
     {"pm_influence_sets_disagree.glb", "SKELPM_progressive_mesh.domains[0].primitives[0]: the primitive has 1 joint sets, the domain says 2"},
     {"pm_mesh_out_of_range.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].mesh: 3 out of range [0, 0]"},
     {"pm_parent_out_of_range.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: parent[4]: wedge 5 out of range (5 wedges)"},

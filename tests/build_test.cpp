@@ -397,16 +397,17 @@ TEST(Build, EightInfluencesUseBothJointSets) {
   for (std::size_t v = 0; v < p.positions.size(); ++v) {
     JointSet j = p.joints[v];
     WeightSet w = p.weights[v];
+    constexpr int kEight = 8;
     int used = 0;
     for (int k = 0; k < kMaxInfluences; ++k) used += w[k] > 0.0f;
     for (int k = 0; k < used; ++k) w[k] *= 0.6f;
     // The rest spread over joints the vertex does not use yet.
     uint16_t next = uint16_t((j[0] + 1) % joints);
-    for (int k = used; k < kMaxInfluences; ++k) {
+    for (int k = used; k < kEight; ++k) {
       auto taken = [&](uint16_t x) { return std::find(j.begin(), j.begin() + k, x) != j.begin() + k; };
       while (taken(next)) next = uint16_t((next + 1) % joints);
       j[k] = next;
-      w[k] = 0.4f / float(kMaxInfluences - used);
+      w[k] = 0.4f / float(kEight - used);
     }
     p.joints[v] = j;
     p.weights[v] = w;

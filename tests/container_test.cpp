@@ -216,7 +216,7 @@ TEST(ValidateTest, RejectsBadWedgeArrays) {
   pm.joints.pop_back();
   expect_invalid(pm, "joints");
   pm = hand_made();
-  pm.influence_sets = 3;
+  pm.influence_sets = kMaxInfluenceSets + 1;
   expect_invalid(pm, "influence_sets");
   pm = hand_made();
   pm.weights[3][1] = 0.5f;

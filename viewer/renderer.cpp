@@ -163,7 +163,7 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), data, GL_DYNAMIC_DRAW);
     v.bytes += bytes;
   };
-  static_assert(sizeof(pm::JointSet) == 16 && sizeof(pm::WeightSet) == 32);
+  static_assert(sizeof(pm::JointSet) == 2 * pm::kMaxInfluences && sizeof(pm::WeightSet) == 4 * pm::kMaxInfluences);
   array(v.positions, positions.data(), positions.size() * sizeof(glm::vec3));
   if (!normals.empty()) array(v.normals, normals.data(), normals.size() * sizeof(glm::vec3));
   if (!joints.empty()) array(v.joints, joints.data(), joints.size() * sizeof(pm::JointSet));
@@ -189,16 +189,20 @@ Renderer::Mesh Renderer::make_mesh(int vertices, const std::vector<uint32_t>& in
   }
   glVertexAttrib3f(1, 0, 0, 0);  // no normals: the shader falls back to facet normals
   if (v.joints) {
-    glBindBuffer(GL_ARRAY_BUFFER, v.joints);
-    glEnableVertexAttribArray(2);
-    glVertexAttribIPointer(2, 4, GL_UNSIGNED_SHORT, 16, nullptr);
-    glEnableVertexAttribArray(3);
-    glVertexAttribIPointer(3, 4, GL_UNSIGNED_SHORT, 16, reinterpret_cast<void*>(8));
-    glBindBuffer(GL_ARRAY_BUFFER, v.weights);
-    glEnableVertexAttribArray(4);
-    glVertexAttribPointer(4, 4, GL_FLOAT, GL_FALSE, 32, nullptr);
-    glEnableVertexAttribArray(5);
-    glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, 32, reinterpret_cast<void*>(16));
+    // Every JOINTS_n/WEIGHTS_n set (skin.vert's a_joints0..3, a_weights0..3) out of the
+    // kMaxInfluences slots of each wedge.
+    static_assert(pm::kMaxInfluenceSets == 4);
+    const int joint_loc[] = {2, 3, 8, 9}, weight_loc[] = {4, 5, 10, 11};
+    for (int set = 0; set < pm::kMaxInfluenceSets; ++set) {
+      glBindBuffer(GL_ARRAY_BUFFER, v.joints);
+      glEnableVertexAttribArray(GLuint(joint_loc[set]));
+      glVertexAttribIPointer(GLuint(joint_loc[set]), 4, GL_UNSIGNED_SHORT, sizeof(pm::JointSet),
+                             reinterpret_cast<void*>(std::size_t(8 * set)));
+      glBindBuffer(GL_ARRAY_BUFFER, v.weights);
+      glEnableVertexAttribArray(GLuint(weight_loc[set]));
+      glVertexAttribPointer(GLuint(weight_loc[set]), 4, GL_FLOAT, GL_FALSE, sizeof(pm::WeightSet),
+                            reinterpret_cast<void*>(std::size_t(16 * set)));
+    }
   }
   if (v.uvs) {
     glBindBuffer(GL_ARRAY_BUFFER, v.uvs);

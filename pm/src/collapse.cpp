@@ -194,7 +194,7 @@ class Simplifier {
 Affine Simplifier::skin_matrix(int p, const JointSet& j, const WeightSet& w) const {
   Affine r{};
   const std::vector<Affine>& joints = poses_[p];
-  for (int k = 0; k < kMaxInfluences; ++k) {
+  for (int k = 0; k < d_.influence_limit; ++k) {  // slots past the domain's limit are zero
     if (!(w[k] > 0.0f)) continue;
     const Affine& m = joints[j[k]];
     for (int i = 0; i < 12; ++i) r.m[i] += double(w[k]) * m.m[i];
@@ -446,7 +446,7 @@ void Simplifier::blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, We
   std::array<double, 2 * kMaxInfluences> uw{};
   int n = 0;
   auto add = [&](const JointSet& js, const WeightSet& ws, double f) {
-    for (int k = 0; k < kMaxInfluences; ++k) {
+    for (int k = 0; k < d_.influence_limit; ++k) {
       if (!(ws[k] > 0.0f) || f <= 0.0) continue;
       int m = 0;
       while (m < n && uj[m] != js[k]) ++m;
@@ -694,7 +694,7 @@ bool Simplifier::evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) 
     int n = 0;
     std::array<uint16_t, 2 * kMaxInfluences> u{};
     for (uint32_t v : {a, b})
-      for (int k = 0; k < kMaxInfluences; ++k) {
+      for (int k = 0; k < d_.influence_limit; ++k) {
         if (!(weights_[v][k] > 0.0f)) continue;
         int m = 0;
         while (m < n && u[m] != joints_[v][k]) ++m;

@@ -145,7 +145,7 @@ ProgressiveMesh parse_domain(const Value& v, const std::string& where, const Sce
   ProgressiveMesh pm;
   pm.skin = get_int(v, "skin", where, -1, int(scene.skins.size()) - 1);
   const int splits = get_int(v, "vsplitCount", where, 0, kIntMax - 1);
-  pm.influence_sets = get_int(v, "influenceSets", where, 0, 2);
+  pm.influence_sets = get_int(v, "influenceSets", where, 0, kMaxInfluenceSets);
 
   const Value& prims = required(v, "primitives", where);
   if (!prims.IsArray() || prims.ArrayLen() == 0) fail(where, ".primitives: not a non-empty array");

@@ -632,12 +632,16 @@ class DocumentWriter {
 
   void write_extension() {
     Value::Object ext;
-    // The lowest version whose fields are used (docs/format.md): 2.1 for carried attributes or
-    // morph targets (and morph poses), else 2.0.
-    bool attributes = false;
-    for (const ProgressiveMesh& pm : result_.domains) attributes = attributes || !pm.attributes.empty();
-    for (const PoseSpec& pose : result_.poses) attributes = attributes || pose.kind == PoseSpec::Kind::kMorph;
-    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(attributes ? kFormatMinor : 0));
+    // The lowest version whose fields are used (docs/format.md): 2.2 for more than 2 influence
+    // sets, 2.1 for carried attributes or morph targets (and morph poses), else 2.0.
+    int minor = 0;
+    for (const ProgressiveMesh& pm : result_.domains) {
+      if (!pm.attributes.empty()) minor = std::max(minor, 1);
+      if (pm.influence_sets > 2) minor = std::max(minor, 2);
+    }
+    for (const PoseSpec& pose : result_.poses)
+      if (pose.kind == PoseSpec::Kind::kMorph) minor = std::max(minor, 1);
+    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(minor));
     Value::Array poses;
     for (const PoseSpec& pose : result_.poses) {
       Value::Object o;

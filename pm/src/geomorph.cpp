@@ -12,7 +12,8 @@ namespace pm {
 
 namespace {
 
-// (1 - u) * a + u * b over the union of both joint sets; more than 8 joints keep the 8 largest.
+// (1 - u) * a + u * b over the union of both joint sets; more than kMaxInfluences joints keep the
+// kMaxInfluences largest.
 void blend_influences(const JointSet& ja, const WeightSet& wa, const JointSet& jb, const WeightSet& wb, float u,
                       JointSet& jo, WeightSet& wo) {
   std::array<uint16_t, 2 * kMaxInfluences> j{};

@@ -676,11 +676,14 @@ class Importer {
       const size_t joint_count = scene.skins[size_t(skin)].joints.size();
       if (attribute("JOINTS_0") < 0 || attribute("WEIGHTS_0") < 0)
         fail(label + " is skinned by node " + std::to_string(node) + " but has no JOINTS_0/WEIGHTS_0");
+      // Sets JOINTS_0 .. JOINTS_{n-1} in a row (each with its WEIGHTS_n); one past kMaxInfluenceSets
+      // is listed as dropped.
       prim.influence_sets = 1;
-      if (attribute("JOINTS_1") >= 0 || attribute("WEIGHTS_1") >= 0) {
-        if (attribute("JOINTS_1") < 0 || attribute("WEIGHTS_1") < 0)
-          fail(label + ": JOINTS_1 and WEIGHTS_1 must come together");
-        prim.influence_sets = 2;
+      for (int set = 1; set < kMaxInfluenceSets; ++set) {
+        const std::string jname = "JOINTS_" + std::to_string(set), wname = "WEIGHTS_" + std::to_string(set);
+        if (attribute(jname) < 0 && attribute(wname) < 0) break;
+        if (attribute(jname) < 0 || attribute(wname) < 0) fail(label + ": " + jname + " and " + wname + " must come together");
+        prim.influence_sets = set + 1;
       }
       charge(n * (sizeof(JointSet) + sizeof(WeightSet)), label + " skin data");
       prim.joints.assign(n, JointSet{});

@@ -87,8 +87,8 @@ void check_wedges(const ProgressiveMesh& pm) {
     if (pm.parent[w] != kNoParent && pm.parent[w] >= n)
       fail("parent[", w, "]: wedge ", pm.parent[w], " out of range (", n, " wedges)");
 
-  if (pm.influence_sets < 0 || pm.influence_sets > 2)
-    fail("influence_sets: ", pm.influence_sets, " (expected 0, 1 or 2)");
+  if (pm.influence_sets < 0 || pm.influence_sets > kMaxInfluenceSets)
+    fail("influence_sets: ", pm.influence_sets, " (expected 0 .. ", kMaxInfluenceSets, ")");
   const std::size_t expected = pm.influence_sets > 0 ? n : 0;
   if (pm.joints.size() != expected)
     fail("joints: ", pm.joints.size(), " entries (expected ", expected, ")");

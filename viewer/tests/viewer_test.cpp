@@ -186,6 +186,41 @@ TEST(Viewer, GpuSkinningMatchesCpuSkinning) {
   EXPECT_GT(covered(gpu), std::size_t(kW * kH / 20));
 }
 
+// Every JOINTS_n/WEIGHTS_n set on the GPU: Testwuson with 12 influences per vertex in three sets
+// (scripts/add_influences.py), its container at the finest level mid clip, against eval::pose
+// with all 12; the CPU frame skinned with the 8 largest (renormalised) differs.
+TEST(Viewer, GpuSkinningUsesEveryInfluenceSet) {
+  const std::string input = tmp("testwuson_12.glb"), container = tmp("testwuson_12.pm.glb");
+  const std::string cmd = "python3 " + std::string(PM_SOURCE_DIR) + "/scripts/add_influences.py " + PM_TEST_MODELS +
+                          "/Testwuson.glb " + input + " > /dev/null && " + PMBUILD + " -q -i " + input + " -o " +
+                          container + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  auto m = load(container);
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  full.geomorph = false;
+  m->update_lod(full, 1.0f, 0.0f);
+  pose_mid_clip(*m);
+  Camera c = camera_for(*m);
+  auto gpu = render(*m, c, Shading::kFacets);
+  const pm::Scene& s = m->scene();
+  const int skin = s.primitives.at(0).skin;
+  ASSERT_EQ(s.primitives[0].influence_sets, 3);
+  pm::eval::SkinnedMesh mesh = pm::eval::domain_mesh(s, skin);
+  ViewModel all = cpu_posed_model(s, pm::eval::pose(mesh, m->palette(skin)));
+  for (pm::WeightSet& w : mesh.weights) {  // the container's influences are sorted, largest first
+    float sum = 0.0f;
+    for (int k = 0; k < 8; ++k) sum += w[k];
+    for (int k = 0; k < pm::kMaxInfluences; ++k) w[k] = k < 8 ? w[k] / sum : 0.0f;
+  }
+  ViewModel eight = cpu_posed_model(s, pm::eval::pose(mesh, m->palette(skin)));
+  const double d = differing(gpu, render(all, c, Shading::kFacets), 12);
+  const double cut = differing(gpu, render(eight, c, Shading::kFacets), 12);
+  std::printf("GPU vs CPU, 12 influences: %.4f%% pixels differ (%.2f%% against the 8 largest)\n", 100 * d, 100 * cut);
+  EXPECT_LE(d, 0.002);
+  EXPECT_GT(cut, 0.005);
+}
+
 // Morph targets on the GPU (morph, then skin) against the CPU path (eval::pose with the same
 // weights): Testwuson with a swell target (scripts/add_attributes.py), its container at the
 // finest level, the swell clip's last frame (weight 1).

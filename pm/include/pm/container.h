@@ -14,9 +14,10 @@ namespace pm {
 constexpr const char* kExtensionName = "SKELPM_progressive_mesh";
 // 2.0: errors in world units (1.x: in each domain's mesh units). A 2.x reader also reads 1.x
 // files, taking their errors as they are. 2.1: every vertex attribute and morph target in PM
-// order, `morph` poses (written only where used, else 2.0).
+// order, `morph` poses. 2.2: `influenceSets` up to 4 (2.1: up to 2). Each written only where
+// used, else 2.0.
 constexpr int kFormatMajor = 2;
-constexpr int kFormatMinor = 1;
+constexpr int kFormatMinor = 2;
 constexpr int kOldestFormatMajor = 1;
 
 struct WriteOptions {

@@ -46,7 +46,7 @@ class Geomorph {
 
   // Per wedge (ProgressiveMesh order), the attributes to draw: equal to pm's own arrays for
   // every wedge not blending. joints()/weights() are empty for a static mesh; for a skinned one
-  // they hold up to 8 influences per wedge (the union of both ends, the 8 largest renormalised).
+  // they hold up to kMaxInfluences per wedge (the union of both ends, the largest renormalised).
   const std::vector<glm::vec3>& positions() const { return positions_; }
   const std::vector<glm::vec3>& normals() const { return normals_; }
   const std::vector<JointSet>& joints() const { return joints_; }

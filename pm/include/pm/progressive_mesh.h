@@ -44,7 +44,7 @@ struct ProgressiveMesh {
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;  // empty if the source had none
   std::vector<glm::vec2> uvs;      // empty if the source had none
-  int influence_sets = 0;          // 0, 1 or 2 (4 influences each)
+  int influence_sets = 0;          // 0 .. kMaxInfluenceSets (4 influences each)
   std::vector<JointSet> joints;    // per wedge (empty if static)
   std::vector<WeightSet> weights;  // per wedge, sum 1, at most 4 * influence_sets non-zero
   // Every other attribute and morph target delta of the domain's primitives (the union), each

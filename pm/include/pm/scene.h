@@ -13,8 +13,10 @@
 
 namespace pm {
 
-// Influences per wedge: JOINTS_0/WEIGHTS_0 give 4, JOINTS_1/WEIGHTS_1 give 4 more.
-constexpr int kMaxInfluences = 8;
+// Influences per wedge: each JOINTS_n/WEIGHTS_n set gives 4; up to 4 sets (the most exporters
+// write). A domain uses (and the builder's per-pair work loops over) only its own 4 x sets.
+constexpr int kMaxInfluenceSets = 4;
+constexpr int kMaxInfluences = 4 * kMaxInfluenceSets;
 using JointSet = std::array<uint16_t, kMaxInfluences>;
 using WeightSet = std::array<float, kMaxInfluences>;
 
@@ -94,7 +96,7 @@ struct Primitive {
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;    // empty if the file has none
   std::vector<glm::vec2> uvs;        // TEXCOORD_0, empty if none
-  int influence_sets = 0;            // 0 (static), 1 (JOINTS_0) or 2 (JOINTS_0 + JOINTS_1)
+  int influence_sets = 0;            // 0 (static), else JOINTS_0 .. JOINTS_{n-1}: 1 .. kMaxInfluenceSets
   std::vector<JointSet> joints;      // per wedge, unused slots 0
   std::vector<WeightSet> weights;    // per wedge, unused slots 0; as stored (not renormalised)
   std::vector<uint32_t> indices;     // 3 per triangle (strips and fans are converted on import)
