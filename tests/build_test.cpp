@@ -261,7 +261,7 @@ TEST(Build, EveryOptionBuildsAValidStream) {
   variants[1].combine = PoseCombine::kMax;
   variants[2].weights = WeightRule::kPrinted;
   variants[3].poses.frames_per_clip = 0;
-  variants[3].poses.extremes = 0;  // bind pose only
+  variants[3].poses.extremes = 0;  // bind pose (and the morph pose) only
   variants[4].poses.extremes = -1;
   variants[4].poses.frames_per_clip = 2;
   for (std::size_t i = 0; i < variants.size(); ++i) {
@@ -271,8 +271,9 @@ TEST(Build, EveryOptionBuildsAValidStream) {
     EXPECT_TRUE(ok) << (ok ? "" : ok.error().message);
     EXPECT_LT(r.domains[0].base_face_count() * 10, r.domains[0].face_count());
   }
-  EXPECT_EQ(build(scene, variants[3]).poses.size(), 1u);
-  EXPECT_EQ(build(scene, variants[4]).poses.size(), 1u + 2 * scene.clips.size() + 6 * scene.skins[0].joints.size());
+  const std::size_t morphs = 1;  // the hand's "fist" target
+  EXPECT_EQ(build(scene, variants[3]).poses.size(), 1u + morphs);
+  EXPECT_EQ(build(scene, variants[4]).poses.size(), 1u + 2 * scene.clips.size() + 6 * scene.skins[0].joints.size() + morphs);
 }
 
 // Eq. 2 as printed gives a vertex that lands on v1 the weights of v2: with the rule corrected,
