@@ -23,8 +23,10 @@ option(PM_FUZZ "Build the libFuzzer targets (tests/fuzz; needs clang)" OFF)
 option(PM_INSTALL "Install rules for the library, headers, tools and the skelpm CMake package" ${_pm_top})
 
 if(PM_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
-  add_link_options(-fsanitize=address,undefined)
+  # float-cast-overflow: GCC's "undefined" leaves it out (clang's has it); an out-of-range
+  # float -> int conversion is what fuzz_import found (tests/data/odd/odd_weights_sum_zero_far.glb).
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 if(PM_FUZZ)
   # Coverage for libFuzzer plus the sanitizers, on everything the fuzz targets link.
