@@ -9,6 +9,7 @@ layout(location = 3) in uvec4 a_joints1;
 layout(location = 4) in vec4 a_weights0;
 layout(location = 5) in vec4 a_weights1;
 layout(location = 6) in vec2 a_uv;  // TEXCOORD_0 (0, 0 when absent)
+layout(location = 7) in vec4 a_tangent;  // TANGENT (0 when absent)
 layout(location = 8) in uvec4 a_joints2;
 layout(location = 9) in uvec4 a_joints3;
 layout(location = 10) in vec4 a_weights2;
@@ -35,6 +36,7 @@ out vec3 v_view_pos;
 out vec3 v_normal;
 out float v_heat;
 out vec2 v_uv;
+out vec3 v_tangent, v_bitangent;  // view space; zero without a file tangent (the normal map then derives a frame)
 
 mat4 joint_matrix(uint j) {
   int b = int(j) * 4;
@@ -60,6 +62,12 @@ void add_influences(uvec4 j, vec4 w, inout mat4 skin) {
   }
 }
 
+// glTF's frame: bitangent = cross(normal, tangent.xyz) * tangent.w, both carried like the normal.
+void tangent_frame(mat3 m, vec3 normal, vec4 tangent) {
+  v_tangent = m * tangent.xyz;
+  v_bitangent = m * (cross(normal, tangent.xyz) * tangent.w);
+}
+
 void main() {
   mat4 skin = mat4(1.0);
   v_heat = 0.0;
@@ -74,7 +82,11 @@ void main() {
   mat4 model_view = u_view * u_model * skin;
   vec4 p = model_view * vec4(position, 1.0);
   v_view_pos = p.xyz;
-  v_normal = mat3(model_view) * (a_normal + morph_delta(1));
+  vec3 normal = a_normal + morph_delta(1);
+  v_normal = mat3(model_view) * normal;
+  // A morph's TANGENT deltas move a file tangent (w = +-1); without one it stays zero.
+  tangent_frame(mat3(model_view), normal,
+                a_tangent.w != 0.0 ? vec4(a_tangent.xyz + morph_delta(2), a_tangent.w) : a_tangent);
   v_uv = a_uv;
   gl_Position = u_proj * p;
 }
