@@ -53,4 +53,6 @@ if(PM_BUILD_TOOLS)
   find_package(nlohmann_json REQUIRED)
   target_link_libraries(pmbuild PRIVATE pm CLI11::CLI11 nlohmann_json::nlohmann_json)
   target_compile_options(pmbuild PRIVATE -Wall -Wextra)
+  # Batch mode records it with each output: a new version rebuilds what an older one made.
+  target_compile_definitions(pmbuild PRIVATE PM_VERSION="${PROJECT_VERSION}")
 endif()

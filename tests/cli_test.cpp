@@ -1,5 +1,11 @@
 // pmbuild as a user runs it: every real model in, outputs the Khronos validator accepts with zero
 // errors, one summary line, a report, clear errors with exit status 1.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,6 +13,9 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -177,6 +186,146 @@ TEST(Cli, BatchBuildsAFolderAndSkipsWhatIsUpToDate) {
   EXPECT_NE(log.find("missing.glb"), std::string::npos) << log;
   EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "' --report r.json", &log), 1) << log;
   EXPECT_NE(log.find("--report takes a single input"), std::string::npos) << log;
+}
+
+// The manifest records which builder made each output: an entry from another pmbuild version or
+// container format (or from a pmbuild that recorded none) is rebuilt, the others are skipped.
+TEST(Cli, BatchRebuildsWhatAnotherBuilderMade) {
+  const std::string in = test::temp_path("batch_builder_in"), out = test::temp_path("batch_builder_out");
+  fs::create_directories(in);
+  fs::copy_file(test::asset("hand.glb"), in + "/hand.glb");
+  fs::copy_file(test::test_model("Fox.glb"), in + "/Fox.glb");
+  std::string log;
+  ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  const std::string manifest_path = out + "/pmbuild-manifest.json";
+  auto read_manifest = [&] { return nlohmann::json::parse(std::ifstream(manifest_path)); };
+  nlohmann::json manifest = read_manifest();
+  const std::string builder = manifest["hand.glb"].value("builder", "");
+  EXPECT_NE(builder.find("container format " + std::to_string(kFormatMajor) + "." + std::to_string(kFormatMinor)),
+            std::string::npos) << builder;
+  EXPECT_EQ(manifest["Fox.glb"].value("builder", ""), builder);
+
+  auto rewrite = [&](const std::function<void(nlohmann::json&)>& change) {
+    nlohmann::json j = read_manifest();
+    change(j);
+    std::ofstream(manifest_path) << j.dump(1);
+  };
+  rewrite([](nlohmann::json& j) { j["hand.glb"]["builder"] = "pmbuild 0.0.1, container format 1.0"; });
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 1 built, 1 up to date"), std::string::npos) << log;
+  EXPECT_EQ(read_manifest()["hand.glb"].value("builder", ""), builder);
+
+  rewrite([](nlohmann::json& j) { j["Fox.glb"].erase("builder"); });
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 1 built, 1 up to date"), std::string::npos) << log;
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 0 built, 2 up to date"), std::string::npos) << log;
+}
+
+// The lines of `log` that start with `prefix`, in order.
+std::vector<std::string> lines_starting(const std::string& log, const std::string& prefix) {
+  std::vector<std::string> out;
+  std::istringstream ss(log);
+  for (std::string line; std::getline(ss, line);)
+    if (line.rfind(prefix, 0) == 0) out.push_back(line);
+  return out;
+}
+
+// Batch mode shows what single-file pmbuild warns about, each line naming its file, a file's
+// lines together (files built side by side do not interleave), and counts the files warned about.
+TEST(Cli, BatchShowsEachFilesWarnings) {
+  const std::string in = test::temp_path("batch_warn_in"), out = test::temp_path("batch_warn_out");
+  fs::create_directories(in);
+  // BCN_Epileptic: three skinned nodes with transforms of their own; odd_degenerate_faces: two
+  // degenerate triangles removed; hand: no warning.
+  fs::copy_file(test::test_model("BCN_Epileptic.glb"), in + "/BCN_Epileptic.glb");
+  fs::copy_file(PM_SOURCE_DIR "/tests/data/odd/odd_degenerate_faces.glb", in + "/odd_degenerate_faces.glb");
+  fs::copy_file(test::asset("hand.glb"), in + "/hand.glb");
+  std::string single;
+  ASSERT_EQ(pmbuild("-i '" + in + "/BCN_Epileptic.glb' -o '" + test::temp_path("batch_warn_single.glb") + "'", &single), 0);
+  const std::vector<std::string> bcn = lines_starting(single, "pmbuild: warning: " + in + "/BCN_Epileptic.glb: ");
+  ASSERT_EQ(bcn.size(), 3u) << single;
+
+  std::string log;
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "' --threads 3", &log), 0) << log;
+  EXPECT_NE(log.find("3 file(s): 3 built, 0 up to date, 0 failed, 2 with warnings"), std::string::npos) << log;
+  const std::vector<std::string> warnings = lines_starting(log, "pmbuild: warning: ");
+  ASSERT_EQ(warnings.size(), 4u) << log;
+  const auto first = std::find(warnings.begin(), warnings.end(), bcn[0]);
+  ASSERT_LE(first + 3, warnings.end()) << log;
+  EXPECT_TRUE(std::equal(bcn.begin(), bcn.end(), first)) << "BCN_Epileptic's warnings are not together:\n" << log;
+  EXPECT_NE(log.find("pmbuild: warning: " + in + "/odd_degenerate_faces.glb: 2 degenerate triangles"), std::string::npos) << log;
+  EXPECT_EQ(log.find("hand.glb: "), std::string::npos) << log;
+
+  EXPECT_EQ(pmbuild("-q --force -i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  EXPECT_EQ(log, "");
+}
+
+// Ctrl-C in the middle of a batch: the files being written are finished, nothing else is
+// written, no temporary file is left, the manifest records exactly the outputs there, pmbuild
+// says so and ends by the signal; the next run builds the rest.
+TEST(Cli, BatchInterruptedLeavesNoPartialFile) {
+  const std::string in = test::temp_path("batch_int_in"), out = test::temp_path("batch_int_out");
+  const std::string log_path = test::temp_path("batch_int.log");
+  fs::create_directories(in);
+  constexpr int kInputs = 12;
+  for (int k = 0; k < kInputs; ++k) fs::copy_file(test::test_model("BCN_Epileptic.glb"), in + "/m" + std::to_string(k) + ".glb");
+
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_addopen(&files, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&files, 1, 2);
+  posix_spawnattr_t attr;  // SIGINT at its default even if this test runs with it ignored
+  posix_spawnattr_init(&attr);
+  sigset_t defaults, none;
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGINT);
+  sigemptyset(&none);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
+  std::vector<std::string> args = {PM_PMBUILD, "-i", in, "-o", out, "--threads", "3"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, PM_PMBUILD, &files, &attr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&files);
+  posix_spawnattr_destroy(&attr);
+
+  auto outputs = [&] {
+    std::set<std::string> glb;
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(out, ec))
+      if (e.path().extension() == ".glb") glb.insert(e.path().filename().string());
+    return glb;
+  };
+  const auto limit = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (outputs().empty() && std::chrono::steady_clock::now() < limit) usleep(1000);
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  std::ifstream log_file(log_path);
+  const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) << "status " << status << "\n" << log;
+  EXPECT_NE(log.find("pmbuild: interrupted by SIGINT: "), std::string::npos) << log;
+
+  const std::set<std::string> built = outputs();
+  EXPECT_GE(built.size(), 1u);
+  EXPECT_LT(built.size(), std::size_t(kInputs)) << "the batch ended before the signal: " << log;
+  for (const fs::directory_entry& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left behind: " << e.path();
+  for (const std::string& name : built) EXPECT_TRUE(load_container(out + "/" + name)) << name << " is not whole";
+  const nlohmann::json manifest = nlohmann::json::parse(std::ifstream(out + "/pmbuild-manifest.json"));
+  std::set<std::string> recorded;
+  for (const auto& entry : manifest.items()) recorded.insert(entry.key());
+  EXPECT_EQ(recorded, built);
+
+  std::string rest;
+  EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "' --threads 3", &rest), 0) << rest;
+  const std::string expected = std::to_string(kInputs) + " file(s): " + std::to_string(kInputs - built.size()) +
+                               " built, " + std::to_string(built.size()) + " up to date, 0 failed";
+  EXPECT_NE(rest.find(expected), std::string::npos) << rest;
 }
 
 // ---- The asset zoo (README "Asset zoo") ------------------------------------------------------

@@ -1,10 +1,13 @@
 // pmbuild's batch mode (see batch.h).
 #include "batch.h"
 
+#include <pthread.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <condition_variable>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -29,7 +32,7 @@ bool is_model(const fs::path& p) {
   return ext == ".glb" || ext == ".gltf";
 }
 
-// out_dir/pmbuild-manifest.json: output file name -> {input, options} of its last build.
+// out_dir/pmbuild-manifest.json: output file name -> {input, options, builder} of its last build.
 nlohmann::json read_manifest(const fs::path& dir) {
   std::ifstream f(dir / kManifest);
   if (!f) return nlohmann::json::object();
@@ -49,15 +52,64 @@ bool write_manifest(const fs::path& dir, const nlohmann::json& j) {
   return !ec;
 }
 
-bool up_to_date(const BatchJob& job, const nlohmann::json& manifest, const std::string& signature) {
+bool up_to_date(const BatchJob& job, const nlohmann::json& manifest, const std::string& signature,
+                const std::string& builder) {
   const std::string name = fs::path(job.output).filename().string();
   auto it = manifest.find(name);
   if (it == manifest.end() || !it->is_object() || it->value("options", "") != signature ||
+      it->value("builder", "") != builder ||
       it->value("input", "") != job.input)
     return false;
   std::error_code e1, e2;
   const auto out_time = fs::last_write_time(job.output, e1), in_time = fs::last_write_time(job.input, e2);
   return !e1 && !e2 && out_time > in_time;
+}
+
+enum class Outcome : uint8_t { kNotRun, kBuilt, kSkipped, kFailed };
+
+// Blocks SIGINT, SIGTERM and SIGHUP in this thread and (by inheritance) every thread it starts,
+// so that none lands while a file is being written: only wait_ms() takes them. Signals ignored
+// at the start (nohup, a background job) stay ignored.
+class StopSignals {
+ public:
+  StopSignals() {
+    sigemptyset(&set_);
+    for (int s : {SIGINT, SIGTERM, SIGHUP}) {
+      struct sigaction now;
+      if (sigaction(s, nullptr, &now) == 0 && now.sa_handler != SIG_IGN) sigaddset(&set_, s);
+    }
+    pthread_sigmask(SIG_BLOCK, &set_, &old_);
+  }
+  ~StopSignals() { pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+  // The signal that arrived within `ms` milliseconds, or 0.
+  int wait_ms(int ms) const {
+    const timespec limit{0, long(ms) * 1000000L};
+    const int s = sigtimedwait(&set_, nullptr, &limit);
+    return s > 0 ? s : 0;
+  }
+
+  // Ends the process by `signal`'s default action, so a calling shell or make sees the interrupt.
+  [[noreturn]] static void exit_by(int sig) {
+    std::fflush(stdout);
+    std::fflush(stderr);
+    std::signal(sig, SIG_DFL);
+    sigset_t one;
+    sigemptyset(&one);
+    sigaddset(&one, sig);
+    raise(sig);  // pending here until unblocked
+    pthread_sigmask(SIG_UNBLOCK, &one, nullptr);
+    _exit(128 + sig);
+  }
+
+ private:
+  sigset_t set_, old_;
+};
+
+const char* signal_name(int sig) {
+  return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : sig == SIGHUP ? "SIGHUP" : "a signal";
 }
 
 void draw_bar(std::size_t done, std::size_t total, std::size_t failed) {
@@ -118,8 +170,7 @@ bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::s
   return true;
 }
 
-int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const BatchOptions& options,
-              const std::function<int(const BatchJob&, std::ostream&)>& build) {
+int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const BatchOptions& options, const BuildJob& build) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (!fs::is_directory(out_dir)) {
@@ -128,68 +179,115 @@ int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const Batc
   }
   nlohmann::json manifest = read_manifest(out_dir);
   std::vector<std::string> messages(jobs.size());
-  enum class Outcome : uint8_t { kBuilt, kSkipped, kFailed };
-  std::vector<Outcome> outcome(jobs.size(), Outcome::kFailed);
+  std::vector<Outcome> outcome(jobs.size(), Outcome::kNotRun);
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
-    if (!jobs[i].error.empty())
+    if (!jobs[i].error.empty()) {
+      outcome[i] = Outcome::kFailed;
       messages[i] = jobs[i].error;
-    else if (!options.force && up_to_date(jobs[i], manifest, options.signature))
+    } else if (!options.force && up_to_date(jobs[i], manifest, options.signature, options.builder)) {
       outcome[i] = Outcome::kSkipped;
-    else
+    } else {
       todo.push_back(i);
+    }
   }
 
+  StopSignals stop;  // before any worker starts: they inherit the mask
   const bool bar = !options.quiet && isatty(fileno(stderr));
-  std::mutex mutex;  // guards the bar's counts
-  std::size_t done = jobs.size() - todo.size(), failed = 0;
-  for (std::size_t i = 0; i < jobs.size(); ++i) failed += outcome[i] == Outcome::kFailed && !messages[i].empty();
+  std::mutex mutex;  // guards the counts below, the outcomes and the terminal
+  std::condition_variable finished_writing;
+  std::size_t done = jobs.size() - todo.size(), failed = 0, warned = 0, writing = 0;
+  for (Outcome o : outcome) failed += o == Outcome::kFailed;
+  int running = 0, stop_signal = 0;
   if (bar) draw_bar(done, jobs.size(), failed);
   std::atomic<std::size_t> next{0};
   auto worker = [&] {
     for (std::size_t k; (k = next.fetch_add(1)) < todo.size();) {
       const std::size_t i = todo[k];
-      std::ostringstream err;
+      std::ostringstream text;
+      bool wrote = false;
+      auto may_write = [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (stop_signal) return false;
+        ++writing;
+        return wrote = true;
+      };
       int status = 1;
       try {
-        status = build(jobs[i], err);
+        status = build(jobs[i], text, may_write);
       } catch (const std::exception& e) {
-        err << "pmbuild: " << e.what() << "\n";
+        text << "pmbuild: " << e.what() << "\n";
       }
       std::lock_guard<std::mutex> lock(mutex);
+      if (stop_signal && !wrote) break;  // stopped before it wrote anything: not built
       outcome[i] = status == 0 ? Outcome::kBuilt : Outcome::kFailed;
-      messages[i] = err.str();
+      messages[i] = text.str();
       if (status != 0 && messages[i].empty()) messages[i] = "failed with no message";
       ++done;
       failed += status != 0;
+      if (status == 0 && !messages[i].empty()) {  // its warnings, together, above the bar
+        ++warned;
+        if (bar) std::fputs("\r\033[K", stderr);
+        std::fputs(messages[i].c_str(), stderr);
+        if (messages[i].back() != '\n') std::fputc('\n', stderr);
+      }
       if (bar) draw_bar(done, jobs.size(), failed);
+      if (wrote) {
+        --writing;
+        finished_writing.notify_all();
+      }
     }
+    std::lock_guard<std::mutex> lock(mutex);
+    --running;
   };
   std::vector<std::thread> pool;
-  for (int t = 1; t < std::min<int>(options.parallel, int(todo.size())); ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  running = std::min<int>(std::max(options.parallel, 1), int(todo.size()));
+  for (int t = 0; t < running; ++t) pool.emplace_back(worker);
+  int stopped_by = 0;
+  for (;;) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (running == 0) break;
+    }
+    if ((stopped_by = stop.wait_ms(20))) break;
+  }
+  std::unique_lock<std::mutex> lock(mutex);
+  if (stopped_by) {
+    // No file starts now; the ones being written finish (their outputs are whole). The builds
+    // still running write nothing and end with the process.
+    stop_signal = stopped_by;
+    finished_writing.wait(lock, [&] { return writing == 0; });
+  } else {
+    lock.unlock();
+    for (std::thread& t : pool) t.join();
+    lock.lock();
+  }
   if (bar) std::fprintf(stderr, "\r\033[K");
 
-  std::size_t built = 0, skipped = 0;
+  std::size_t built = 0, skipped = 0, not_built = 0;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const std::string name = fs::path(jobs[i].output).filename().string();
     if (outcome[i] == Outcome::kBuilt) {
       ++built;
-      manifest[name] = {{"input", jobs[i].input}, {"options", options.signature}};
+      manifest[name] = {{"input", jobs[i].input}, {"options", options.signature}, {"builder", options.builder}};
     } else if (outcome[i] == Outcome::kSkipped) {
       ++skipped;
-    } else {
+    } else if (outcome[i] == Outcome::kFailed) {
       manifest.erase(name);
+    } else {
+      ++not_built;  // its output, if any, is untouched: its entry stays
     }
   }
   if (!write_manifest(out_dir, manifest))
     std::cerr << "pmbuild: cannot write " << (fs::path(out_dir) / kManifest).string()
               << " (the next run rebuilds every file)\n";
-  std::size_t failures = jobs.size() - built - skipped;
-  if (!options.quiet)
-    std::printf("pmbuild: %zu file(s): %zu built, %zu up to date, %zu failed\n", jobs.size(), built, skipped, failures);
-  if (failures) {
+  if (!options.quiet) {
+    std::printf("pmbuild: %zu file(s): %zu built, %zu up to date, %zu failed", jobs.size(), built, skipped, failed);
+    if (warned) std::printf(", %zu with warnings", warned);
+    if (not_built) std::printf(", %zu not built", not_built);
+    std::printf("\n");
+  }
+  if (failed) {
     std::cerr << "pmbuild: failed:\n";
     for (std::size_t i = 0; i < jobs.size(); ++i) {
       if (outcome[i] != Outcome::kFailed) continue;
@@ -200,7 +298,12 @@ int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const Batc
       std::cerr << "  " << jobs[i].input << ": " << m << "\n";
     }
   }
-  return failures ? 1 : 0;
+  if (stopped_by) {
+    std::cerr << "pmbuild: interrupted by " << signal_name(stopped_by) << ": " << not_built << " of " << jobs.size()
+              << " file(s) not built (the finished ones are recorded; run again to build the rest)\n";
+    StopSignals::exit_by(stopped_by);
+  }
+  return failed ? 1 : 0;
 }
 
 }  // namespace pmbuild

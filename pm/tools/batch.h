@@ -22,16 +22,25 @@ bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::s
 struct BatchOptions {
   int parallel = 1;       // files built at once
   std::string signature;  // the options that shape an output: a change rebuilds every file
+  std::string builder;    // pmbuild's and the container format's versions: a new builder rebuilds every file
   bool quiet = false;     // no progress bar, no summary (failures are still listed)
   bool force = false;     // rebuild files that are up to date
 };
 
-// Builds every job with `build` (returns an exit status, writes its messages to the stream).
-// Skips a job whose output is newer than its input and was built with the same signature (as
-// recorded in out_dir/pmbuild-manifest.json). One failure does not stop the others. Shows a
-// progress bar on a terminal and ends with a summary naming each failure and why. Returns 1 when
-// any job failed, else 0.
-int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const BatchOptions& options,
-              const std::function<int(const BatchJob&, std::ostream&)>& build);
+// Builds one job: writes its errors (on failure) or its warnings (on success) to `messages`, one
+// line each naming the input, and returns an exit status. It calls `may_write` once, before it
+// creates any file; false means the batch was interrupted: it writes nothing and fails.
+using BuildJob = std::function<int(const BatchJob& job, std::ostream& messages, const std::function<bool()>& may_write)>;
+
+// Builds every job with `build`, `parallel` at once. Skips a job whose output is newer than its
+// input and was built with the same signature and builder (as recorded in
+// out_dir/pmbuild-manifest.json). One failure does not stop the others. Each file's warnings are
+// printed together when it finishes. Shows a progress bar on a terminal and ends with a summary
+// naming each failure and why. Returns 1 when any job failed, else 0.
+//
+// SIGINT, SIGTERM and SIGHUP (those not ignored) stop the batch: no new file starts, the files
+// being written are finished (renamed into place), the manifest records the files built so far,
+// and pmbuild says so and exits by the signal. No temporary or partial file is left.
+int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const BatchOptions& options, const BuildJob& build);
 
 }  // namespace pmbuild

@@ -11,7 +11,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <functional>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -43,6 +45,8 @@ std::vector<float> parse_fractions(const std::string& text) {
 // loading and building: nothing has been written then. Around the final writes they are held, so
 // an interrupt there either comes before any file is created (nothing is written) or after the
 // atomic rename (the output is complete); either way no partial or temporary file is left.
+// Single-file mode only, where the builder's threads have ended before the writes; batch mode
+// holds them in every thread (batch.cpp).
 class HoldSignals {
  public:
   HoldSignals() {
@@ -150,11 +154,14 @@ struct Settings {
   long target_tris = -1;
   std::vector<float> lod_fractions;
   bool quiet = false, tty = false;
+  bool file_line = true;  // the line "input -> output: triangles, levels, poses" (batch mode has its summary)
 };
 
-// Builds one file; errors go to `err`, each line starting "pmbuild: ". Returns the exit status.
+// Builds one file; errors and warnings go to `err`, each line starting "pmbuild: ". Calls
+// `may_write` before the first file is created, and writes nothing if it says false. Returns the
+// exit status.
 int build_file(const Settings& settings, const std::string& input, const std::string& output,
-               const std::string& report, std::ostream& err) {
+               const std::string& report, std::ostream& err, const std::function<bool()>& may_write) {
   const pm::BuildOptions& opt = settings.build;
   const double ratio = settings.ratio;
   const long target_tris = settings.target_tris;
@@ -276,8 +283,7 @@ int build_file(const Settings& settings, const std::string& input, const std::st
   // The output and the report are committed together or not at all: the report goes to a
   // temporary file first, then the output is written (atomically), then the report is renamed;
   // if that fails the output is removed again.
-  HoldSignals hold;
-  if (hold.interrupted()) return 1;  // the destructor delivers the signal: exit by it, nothing written
+  if (!may_write()) return 1;  // interrupted: nothing written
   std::string report_tmp;
   if (!report.empty()) {
     report_tmp = write_temporary(report, report_text);
@@ -313,7 +319,7 @@ int build_file(const Settings& settings, const std::string& input, const std::st
                                 ? std::string("static meshes, bind pose only")
                                 : std::to_string(result->poses.size()) + " poses (" +
                                       pm::describe_poses(*scene, result->poses) + ")";
-  if (!quiet)
+  if (!quiet && settings.file_line)
     std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %s%s, %.0f ms\n",
                 input.c_str(), output.c_str(), tris_in, tris_out, tris_base, result->domains.size(), levels,
                 poses.c_str(), capped_note(*scene, *result, opt).c_str(), result->milliseconds);
@@ -403,7 +409,14 @@ int run(int argc, char** argv) {
   settings.lod_fractions = lod_fractions;
   settings.quiet = quiet;
   settings.tty = tty;
-  if (!batch) return build_file(settings, input, output, report, std::cerr);
+  if (!batch) {
+    // Signals are held from the first write on; one that came in lands when `hold` ends.
+    std::optional<HoldSignals> hold;
+    return build_file(settings, input, output, report, std::cerr, [&hold] {
+      hold.emplace();
+      return !hold->interrupted();
+    });
+  }
 
   if (!report.empty()) {
     std::cerr << "pmbuild: --report takes a single input\n";
@@ -427,10 +440,13 @@ int run(int argc, char** argv) {
       << " placement=" << placement << " combine=" << combine << " weights=" << weights << " lods=" << lods
       << " ratio=" << ratio << " target-tris=" << target_tris << " budget=" << budget_mb;
   bo.signature = sig.str();
-  settings.quiet = true;
+  bo.builder = std::string("pmbuild ") + PM_VERSION + ", container format " + std::to_string(pm::kFormatMajor) + "." +
+               std::to_string(pm::kFormatMinor);
+  settings.file_line = false;
   settings.build.threads = 1;
-  return pmbuild::run_batch(jobs, output, bo, [&](const pmbuild::BatchJob& job, std::ostream& err) {
-    return build_file(settings, job.input, job.output, "", err);
+  return pmbuild::run_batch(jobs, output, bo, [&](const pmbuild::BatchJob& job, std::ostream& err,
+                                                  const std::function<bool()>& may_write) {
+    return build_file(settings, job.input, job.output, "", err, may_write);
   });
 }
 
