@@ -261,70 +261,86 @@ TEST(Cli, BatchShowsEachFilesWarnings) {
   EXPECT_EQ(log, "");
 }
 
-// Ctrl-C in the middle of a batch: the files being written are finished, nothing else is
-// written, no temporary file is left, the manifest records exactly the outputs there, pmbuild
-// says so and ends by the signal; the next run builds the rest.
-TEST(Cli, BatchInterruptedLeavesNoPartialFile) {
-  const std::string in = test::temp_path("batch_int_in"), out = test::temp_path("batch_int_out");
-  const std::string log_path = test::temp_path("batch_int.log");
-  fs::create_directories(in);
-  constexpr int kInputs = 12;
-  for (int k = 0; k < kInputs; ++k) fs::copy_file(test::test_model("BCN_Epileptic.glb"), in + "/m" + std::to_string(k) + ".glb");
+// The .glb files in `dir`.
+std::set<std::string> glb_files(const std::string& dir) {
+  std::set<std::string> glb;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec))
+    if (e.path().extension() == ".glb") glb.insert(e.path().filename().string());
+  return glb;
+}
 
+// Runs `pmbuild args` with its output in `log`, sends it `signal` once `out` holds more .glb files
+// than it did at the start, and returns its wait status.
+int interrupted_pmbuild(std::vector<std::string> args, const std::string& out, int signal, std::string* log) {
+  const std::size_t before = glb_files(out).size();
+  const std::string log_path = test::temp_path("batch_int.log");
   posix_spawn_file_actions_t files;
   posix_spawn_file_actions_init(&files);
   posix_spawn_file_actions_addopen(&files, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&files, 1, 2);
-  posix_spawnattr_t attr;  // SIGINT at its default even if this test runs with it ignored
+  posix_spawnattr_t attr;  // the signal at its default even if this test runs with it ignored
   posix_spawnattr_init(&attr);
   sigset_t defaults, none;
   sigemptyset(&defaults);
-  sigaddset(&defaults, SIGINT);
+  sigaddset(&defaults, signal);
   sigemptyset(&none);
   posix_spawnattr_setsigdefault(&attr, &defaults);
   posix_spawnattr_setsigmask(&attr, &none);
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
-  std::vector<std::string> args = {PM_PMBUILD, "-i", in, "-o", out, "--threads", "3"};
+  args.insert(args.begin(), PM_PMBUILD);
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, PM_PMBUILD, &files, &attr, argv.data(), environ), 0);
+  const int spawned = posix_spawn(&pid, PM_PMBUILD, &files, &attr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&files);
   posix_spawnattr_destroy(&attr);
-
-  auto outputs = [&] {
-    std::set<std::string> glb;
-    std::error_code ec;
-    for (const fs::directory_entry& e : fs::directory_iterator(out, ec))
-      if (e.path().extension() == ".glb") glb.insert(e.path().filename().string());
-    return glb;
-  };
+  if (spawned != 0 || pid <= 0) {
+    ADD_FAILURE() << "cannot start pmbuild";
+    return -1;
+  }
   const auto limit = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (outputs().empty() && std::chrono::steady_clock::now() < limit) usleep(1000);
-  ASSERT_EQ(kill(pid, SIGINT), 0);
+  while (glb_files(out).size() <= before && std::chrono::steady_clock::now() < limit) usleep(1000);
+  kill(pid, signal);
   int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  std::ifstream log_file(log_path);
-  const std::string log((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
-  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) << "status " << status << "\n" << log;
-  EXPECT_NE(log.find("pmbuild: interrupted by SIGINT: "), std::string::npos) << log;
+  waitpid(pid, &status, 0);
+  std::ifstream f(log_path);
+  log->assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  return status;
+}
 
-  const std::set<std::string> built = outputs();
-  EXPECT_GE(built.size(), 1u);
-  EXPECT_LT(built.size(), std::size_t(kInputs)) << "the batch ended before the signal: " << log;
-  for (const fs::directory_entry& e : fs::directory_iterator(out))
-    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left behind: " << e.path();
-  for (const std::string& name : built) EXPECT_TRUE(load_container(out + "/" + name)) << name << " is not whole";
-  const nlohmann::json manifest = nlohmann::json::parse(std::ifstream(out + "/pmbuild-manifest.json"));
-  std::set<std::string> recorded;
-  for (const auto& entry : manifest.items()) recorded.insert(entry.key());
-  EXPECT_EQ(recorded, built);
-
+// Ctrl-C (then SIGTERM) in the middle of a batch: the files being written are finished, nothing
+// else is written, no temporary file is left, the manifest records exactly the outputs there,
+// pmbuild says so and ends by the signal; the next run builds the rest.
+TEST(Cli, BatchInterruptedLeavesNoPartialFile) {
+  const std::string in = test::temp_path("batch_int_in"), out = test::temp_path("batch_int_out");
+  fs::create_directories(in);
+  constexpr std::size_t kInputs = 12;
+  for (std::size_t k = 0; k < kInputs; ++k) fs::copy_file(test::test_model("BCN_Epileptic.glb"), in + "/m" + std::to_string(k) + ".glb");
+  std::size_t built_before = 0;
+  for (int signal : {SIGINT, SIGTERM}) {
+    std::string log;
+    const int status = interrupted_pmbuild({"-i", in, "-o", out, "--threads", "3"}, out, signal, &log);
+    const std::string name = signal == SIGINT ? "SIGINT" : "SIGTERM";
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == signal) << name << ": status " << status << "\n" << log;
+    EXPECT_NE(log.find("pmbuild: interrupted by " + name + ": "), std::string::npos) << log;
+    const std::set<std::string> built = glb_files(out);
+    EXPECT_GT(built.size(), built_before) << log;
+    EXPECT_LT(built.size(), kInputs) << "the batch ended before " << name << ": " << log;
+    for (const fs::directory_entry& e : fs::directory_iterator(out))
+      EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left behind: " << e.path();
+    for (const std::string& file : built) EXPECT_TRUE(load_container(out + "/" + file)) << file << " is not whole";
+    const nlohmann::json manifest = nlohmann::json::parse(std::ifstream(out + "/pmbuild-manifest.json"));
+    std::set<std::string> recorded;
+    for (const auto& entry : manifest.items()) recorded.insert(entry.key());
+    EXPECT_EQ(recorded, built) << name;
+    built_before = built.size();
+  }
   std::string rest;
   EXPECT_EQ(pmbuild("-i '" + in + "' -o '" + out + "' --threads 3", &rest), 0) << rest;
-  const std::string expected = std::to_string(kInputs) + " file(s): " + std::to_string(kInputs - built.size()) +
-                               " built, " + std::to_string(built.size()) + " up to date, 0 failed";
+  const std::string expected = std::to_string(kInputs) + " file(s): " + std::to_string(kInputs - built_before) +
+                               " built, " + std::to_string(built_before) + " up to date, 0 failed";
   EXPECT_NE(rest.find(expected), std::string::npos) << rest;
 }
 
