@@ -148,7 +148,7 @@ const Case kBad[] = {
     {"pm_face_offsets_past_faces.glb", "SKELPM_progressive_mesh.domains[0].faces: bufferView 9 has 12 bytes, expected 4 * 6"},
     {"pm_face_wedge_out_of_range.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: face_wedges[2]: wedge 99 out of range (5 wedges)"},
     {"pm_finest_differs_from_indices.glb", "SKELPM_progressive_mesh.domains[0].primitives[0]: the finest level has wedge 4 at corner 4, the primitive's indices accessor has 3"},
-    {"pm_influence_sets_3.glb", "SKELPM_progressive_mesh.domains[0].influenceSets: 3 out of range [0, 2]"},
+    {"pm_influence_sets_5.glb", "SKELPM_progressive_mesh.domains[0].influenceSets: 5 out of range [0, 4]"},
     {"pm_influence_sets_disagree.glb", "SKELPM_progressive_mesh.domains[0].primitives[0]: the primitive has 1 joint sets, the domain says 2"},
     {"pm_mesh_out_of_range.glb", "SKELPM_progressive_mesh.domains[0].primitives[0].mesh: 3 out of range [0, 0]"},
     {"pm_parent_out_of_range.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: parent[4]: wedge 5 out of range (5 wedges)"},
@@ -366,6 +366,7 @@ TEST_P(OddInput, IsSimplifiedAround) {
   Spawned run = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb", "--report", dir + "/report.json"});
   ASSERT_TRUE(run.exited) << "signal " << run.status << "\n" << run.output;
   ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_EQ(run.output.find("runtime error"), std::string::npos) << run.output;  // sanitizer builds
   auto c = load_container(dir + "/out.glb");
   ASSERT_TRUE(c) << c.error().message;
   std::ifstream in(dir + "/report.json");
@@ -381,7 +382,8 @@ TEST_P(OddInput, IsSimplifiedAround) {
 INSTANTIATE_TEST_SUITE_P(Catalogue, OddInput,
                          testing::Values("odd_non_manifold_edges.glb", "odd_degenerate_faces.glb",
                                          "odd_duplicate_faces.glb", "odd_isolated_vertices.glb",
-                                         "odd_weights_sum_zero.glb", "odd_meshopt_declared_unused.glb"),
+                                         "odd_weights_sum_zero.glb", "odd_weights_sum_zero_far.glb",
+                                         "odd_meshopt_declared_unused.glb"),
                          [](const testing::TestParamInfo<std::string>& info) {
                            return info.param.substr(4, info.param.size() - 8);
                          });
@@ -665,7 +667,8 @@ TEST(Outputs, TrainingPosesAreCappedAndTheSummarySaysSo) {
 TEST(ResourceLimits, TheBuildIsEstimatedBeforeItAllocates) {
   const std::string dir = fresh_dir("build_budget");
   write_grid(dir + "/grid.gltf", 60);  // 3721 vertices
-  // 3721 vertices x 13 poses x 200 B is about 9 MB: refused under a 4 MB budget, before building.
+  // 3721 vertices x 13 poses x 112 B plus 10921 vertices and faces x 600 B is about 11 MB:
+  // refused under a 4 MB budget, before building.
   Spawned run = spawn({PM_PMBUILD, "-q", "--memory-budget", "4", "-i", dir + "/grid.gltf", "-o", dir + "/out.glb",
                        "--extremes", "per-joint"});
   EXPECT_EQ(run.status, 1);

@@ -216,7 +216,7 @@ TEST(ValidateTest, RejectsBadWedgeArrays) {
   pm.joints.pop_back();
   expect_invalid(pm, "joints");
   pm = hand_made();
-  pm.influence_sets = 3;
+  pm.influence_sets = kMaxInfluenceSets + 1;
   expect_invalid(pm, "influence_sets");
   pm = hand_made();
   pm.weights[3][1] = 0.5f;
@@ -591,7 +591,7 @@ TEST_F(ContainerTest, RejectsUnknownMajorVersion) {
   EXPECT_TRUE(c.ok()) << c.error().message;
 }
 
-// 2.2's per-split costs: written (and the version with them), read back, checked; a file
+// 2.3's per-split costs: written (and the version with them), read back, checked; a file
 // without them (2.1 and before) still loads, and its domains then have none.
 TEST_F(ContainerTest, SplitCostsRoundTripAndAreOptional) {
   Scene scene = load(test::test_model("Fox.glb"));
@@ -605,9 +605,9 @@ TEST_F(ContainerTest, SplitCostsRoundTripAndAreOptional) {
   Container c = expect_load(path);
   expect_same_pm(pm, c.domains[0]);
   Glb g = split_glb(read_file(path));
-  EXPECT_EQ(ext_of(g)["version"], "2.2");
+  EXPECT_EQ(ext_of(g)["version"], "2.3");
   ext_of(g)["domains"][0].erase("costs");
-  ext_of(g)["version"] = "2.1";
+  ext_of(g)["version"] = "2.2";
   const std::string bytes = join_glb(g);
   auto old = load_container_from_memory(bytes.data(), bytes.size(), "old.glb");
   ASSERT_TRUE(old.ok()) << old.error().message;

@@ -268,7 +268,7 @@ TEST(SplitOrder, ContainerKeepsWorldErrors) {
   EXPECT_EQ(SplitOrder(c->domains).errors(), SplitOrder(b.result.domains).errors());
 }
 
-// Domains without costs (containers before 2.2) merge by error: a common error threshold gives
+// Domains without costs (containers before 2.3) merge by error: a common error threshold gives
 // every domain its level.
 TEST(SplitOrder, WithoutCostsMergesByError) {
   std::vector<ProgressiveMesh> domains = robot().result.domains;

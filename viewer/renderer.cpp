@@ -118,6 +118,7 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   u_morph_ = glGetUniformLocation(program_, "u_morph");
   u_morph_count_ = glGetUniformLocation(program_, "u_morph_count");
   u_morph_stride_ = glGetUniformLocation(program_, "u_morph_stride");
+  u_morph_slots_ = glGetUniformLocation(program_, "u_morph_slots");
   u_morph_target_ = glGetUniformLocation(program_, "u_morph_target");
   u_morph_weight_ = glGetUniformLocation(program_, "u_morph_weight");
   glUseProgram(program_);
@@ -141,16 +142,25 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
                             const std::vector<glm::vec2>& uvs, const std::vector<pm::VertexAttribute>& attributes,
                             const std::vector<glm::vec4>& tangents) {
   Vertices v;
-  // Morph POSITION deltas, target by target (a target the mesh lacks is zeros), as RGBA32F (GL 3.3
+  // Morph POSITION, NORMAL and TANGENT deltas (skin.vert's slots 0, 1, 2; as many slots per target
+  // as the mesh uses), target by target (a delta the mesh lacks is zeros), as RGBA32F (GL 3.3
   // texture buffers have no RGB32F).
-  std::vector<glm::vec4> deltas;
-  for (const pm::VertexAttribute& a : attributes) {
-    if (a.target < 0 || a.name != "POSITION" || a.components != 3 || a.values.size() != 3 * positions.size()) continue;
-    v.targets = std::max(v.targets, std::size_t(a.target) + 1);
-    deltas.resize(v.targets * positions.size(), glm::vec4(0.0f));
-    for (std::size_t i = 0; i < positions.size(); ++i)
-      deltas[std::size_t(a.target) * positions.size() + i] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
-  }
+  auto slot_of = [](const std::string& name) { return name == "POSITION" ? 0 : name == "NORMAL" ? 1 : name == "TANGENT" ? 2 : -1; };
+  auto morphed = [&](const pm::VertexAttribute& a) {
+    return a.target >= 0 && slot_of(a.name) >= 0 && a.components == 3 && a.values.size() == 3 * positions.size();
+  };
+  for (const pm::VertexAttribute& a : attributes)
+    if (morphed(a)) {
+      v.targets = std::max(v.targets, std::size_t(a.target) + 1);
+      v.morph_slots = std::max(v.morph_slots, slot_of(a.name) + 1);
+    }
+  std::vector<glm::vec4> deltas(v.targets * std::size_t(v.morph_slots) * positions.size(), glm::vec4(0.0f));
+  for (const pm::VertexAttribute& a : attributes)
+    if (morphed(a)) {
+      glm::vec4* out = &deltas[(std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(slot_of(a.name))) * positions.size()];
+      for (std::size_t i = 0; i < positions.size(); ++i)
+        out[i] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
+    }
   v.vertex_count = positions.size();
   if (!deltas.empty()) {
     glGenBuffers(1, &v.morph_buffer);
@@ -167,7 +177,7 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(bytes), data, GL_DYNAMIC_DRAW);
     v.bytes += bytes;
   };
-  static_assert(sizeof(pm::JointSet) == 16 && sizeof(pm::WeightSet) == 32);
+  static_assert(sizeof(pm::JointSet) == 2 * pm::kMaxInfluences && sizeof(pm::WeightSet) == 4 * pm::kMaxInfluences);
   array(v.positions, positions.data(), positions.size() * sizeof(glm::vec3));
   if (!normals.empty()) array(v.normals, normals.data(), normals.size() * sizeof(glm::vec3));
   if (!joints.empty()) array(v.joints, joints.data(), joints.size() * sizeof(pm::JointSet));
@@ -195,16 +205,20 @@ Renderer::Mesh Renderer::make_mesh(int vertices, const std::vector<uint32_t>& in
   }
   glVertexAttrib3f(1, 0, 0, 0);  // no normals: the shader falls back to facet normals
   if (v.joints) {
-    glBindBuffer(GL_ARRAY_BUFFER, v.joints);
-    glEnableVertexAttribArray(2);
-    glVertexAttribIPointer(2, 4, GL_UNSIGNED_SHORT, 16, nullptr);
-    glEnableVertexAttribArray(3);
-    glVertexAttribIPointer(3, 4, GL_UNSIGNED_SHORT, 16, reinterpret_cast<void*>(8));
-    glBindBuffer(GL_ARRAY_BUFFER, v.weights);
-    glEnableVertexAttribArray(4);
-    glVertexAttribPointer(4, 4, GL_FLOAT, GL_FALSE, 32, nullptr);
-    glEnableVertexAttribArray(5);
-    glVertexAttribPointer(5, 4, GL_FLOAT, GL_FALSE, 32, reinterpret_cast<void*>(16));
+    // Every JOINTS_n/WEIGHTS_n set (skin.vert's a_joints0..3, a_weights0..3) out of the
+    // kMaxInfluences slots of each wedge.
+    static_assert(pm::kMaxInfluenceSets == 4);
+    const int joint_loc[] = {2, 3, 8, 9}, weight_loc[] = {4, 5, 10, 11};
+    for (int set = 0; set < pm::kMaxInfluenceSets; ++set) {
+      glBindBuffer(GL_ARRAY_BUFFER, v.joints);
+      glEnableVertexAttribArray(GLuint(joint_loc[set]));
+      glVertexAttribIPointer(GLuint(joint_loc[set]), 4, GL_UNSIGNED_SHORT, sizeof(pm::JointSet),
+                             reinterpret_cast<void*>(std::size_t(8 * set)));
+      glBindBuffer(GL_ARRAY_BUFFER, v.weights);
+      glEnableVertexAttribArray(GLuint(weight_loc[set]));
+      glVertexAttribPointer(GLuint(weight_loc[set]), 4, GL_FLOAT, GL_FALSE, sizeof(pm::WeightSet),
+                            reinterpret_cast<void*>(std::size_t(16 * set)));
+    }
   }
   if (v.uvs) {
     glBindBuffer(GL_ARRAY_BUFFER, v.uvs);
@@ -399,6 +413,7 @@ void Renderer::set_morph(const Vertices& v, const std::vector<float>& weights) {
   glUniform1i(u_morph_count_, count);
   if (count == 0) return;
   glUniform1i(u_morph_stride_, int(v.vertex_count));
+  glUniform1i(u_morph_slots_, v.morph_slots);
   glUniform1iv(u_morph_target_, count, targets);
   glUniform1fv(u_morph_weight_, count, w);
   glActiveTexture(GL_TEXTURE0 + kMorph);

@@ -632,13 +632,18 @@ class DocumentWriter {
 
   void write_extension() {
     Value::Object ext;
-    // The lowest version whose fields are used (docs/format.md): 2.2 for split costs, 2.1 for
-    // carried attributes or morph targets (and morph poses), else 2.0.
-    bool attributes = false, costs = false;
-    for (const ProgressiveMesh& pm : result_.domains) attributes = attributes || !pm.attributes.empty();
-    for (const PoseSpec& pose : result_.poses) attributes = attributes || pose.kind == PoseSpec::Kind::kMorph;
-    for (const ProgressiveMesh& pm : result_.domains) costs = costs || !pm.costs.empty();
-    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(costs ? 2 : attributes ? 1 : 0));
+    // The lowest version whose fields are used (docs/format.md): 2.3 for split costs, 2.2 for
+    // more than 2 influence sets, 2.1 for carried attributes or morph targets (and morph poses),
+    // else 2.0.
+    int minor = 0;
+    for (const ProgressiveMesh& pm : result_.domains) {
+      if (!pm.attributes.empty()) minor = std::max(minor, 1);
+      if (pm.influence_sets > 2) minor = std::max(minor, 2);
+      if (!pm.costs.empty()) minor = std::max(minor, 3);
+    }
+    for (const PoseSpec& pose : result_.poses)
+      if (pose.kind == PoseSpec::Kind::kMorph) minor = std::max(minor, 1);
+    ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(minor));
     Value::Array poses;
     for (const PoseSpec& pose : result_.poses) {
       Value::Object o;

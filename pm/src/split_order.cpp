@@ -34,7 +34,7 @@ void SplitOrder::build(const std::vector<const ProgressiveMesh*>& domains) {
 
   // Merged by the splits' costs (squared error taken away per triangle) where every domain has
   // them, so that a prefix spends its triangles where they take away the most squared error; else
-  // (containers before 2.1) by their errors.
+  // (containers before 2.3) by their errors.
   bool by_cost = true;
   for (const ProgressiveMesh* d : domains) by_cost = by_cost && d->costs.size() == d->vsplit_count();
   auto key = [&](const ProgressiveMesh& pm, std::size_t k) { return by_cost ? pm.costs[k] : pm.errors[k]; };
