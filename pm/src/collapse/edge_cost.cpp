@@ -169,7 +169,7 @@ void Simplifier::blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, We
 
 // Cost of putting the new vertex at x (weights and skinning follow from x).
 void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
-  glm::dvec3 x = glm::dvec3(glm::vec3(x_in));  // the stream stores floats: measure what it stores
+  glm::dvec3 x = to_stored(x_in);  // the stream stores floats: measure what it stores
   double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
   JointSet j;
   WeightSet w;
@@ -235,7 +235,7 @@ void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3
     try_point(sc, a, b, x_in, best, tw_in);
     return;
   }
-  glm::dvec3 x = glm::dvec3(glm::vec3(x_in));
+  glm::dvec3 x = to_stored(x_in);
   double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
   double k[10];
   form_at(sc.k0, sc.k1, sc.k2, tw, k);
@@ -318,7 +318,7 @@ void Simplifier::solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* 
     glm::dvec3 x = glm::inverse(A) * (best_y - glm::dvec3(s.m[3], s.m[7], s.m[11]));
     if (!std::isfinite(x.x + x.y + x.z)) return;
     try_point(sc, a, b, x, best);
-    t = weight_t(a, b, glm::dvec3(glm::vec3(x)));
+    t = weight_t(a, b, to_stored(x));
   }
 }
 
@@ -434,7 +434,7 @@ void Simplifier::place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t
         double t = 0.5;
         for (int iter = 0; iter < 3 && solve_joint(sc, a, b, t, &x); ++iter) {
           solved = true;
-          t = weight_t(a, b, glm::dvec3(glm::vec3(x)), rule);
+          t = weight_t(a, b, to_stored(x), rule);
           probe(sc, a, b, x, best, t);
         }
       };
