@@ -6,7 +6,9 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build --target pmeval
-./build/eval/pmeval --compare assets/hand.glb tests/data/models/Fox.glb tests/data/models/BCN_Epileptic.glb \
+# The quality test (tests/quality_test.cpp) holds skelpm to docs/compare.json within 1%, so the
+# figures come from the build scripts/test.sh makes (-O2): other flags move the last digits.
+cmake -S . -B build-test -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" >/dev/null
+cmake --build build-test --target pmeval
+./build-test/eval/pmeval --compare assets/hand.glb tests/data/models/Fox.glb tests/data/models/BCN_Epileptic.glb \
   tests/data/models/Testwuson.glb assets/robot.glb --out-dir docs "$@"
