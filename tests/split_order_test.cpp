@@ -222,10 +222,20 @@ TEST(SplitOrder, RobotAutoLodKeepsItsPartsNearAndCutsFar) {
   }
 }
 
+// The squared error (world units^4, as the split costs count it) that the splits a level leaves out
+// would take away, over every domain.
+double omitted_cost(const std::vector<ProgressiveMesh>& domains, const std::vector<std::size_t>& levels) {
+  double sum = 0.0;
+  for (std::size_t d = 0; d < domains.size(); ++d)
+    for (std::size_t i = levels[d]; i < domains[d].vsplit_count(); ++i)
+      sum += double(domains[d].costs[i]) * double(domains[d].face_offsets[i + 1] - domains[d].face_offsets[i]);
+  return sum;
+}
+
 // One triangle budget over the whole model: the level that meets the target spends it where it
 // takes away the most squared error, so small parts are not cut to a few triangles while big flat
-// ones keep theirs (what one ratio per domain did). (Its RMS error against one ratio per domain:
-// tests/quality_test.cpp, QualityWholeModel.)
+// ones keep theirs (what one ratio per domain did). (Its RMS error against one ratio per domain,
+// measured: tests/quality_test.cpp, QualityWholeModel.)
 TEST(SplitOrder, OneBudgetSpendsWhereErrorIsLargest) {
   const Built& b = robot();
   const SplitOrder order(b.result.domains);
@@ -241,15 +251,21 @@ TEST(SplitOrder, OneBudgetSpendsWhereErrorIsLargest) {
     float worst = 0.0f;
     for (std::size_t d = 0; d < levels.size(); ++d) worst = std::max(worst, omitted(b.result.domains[d], levels[d]));
     EXPECT_EQ(worst, order.error_at(level));
-    // Against one ratio per domain, the worst omitted world error is smaller.
-    float per_domain = 0.0f;
+    // Against one ratio per domain (which keeps at least as many triangles), the squared error
+    // left out is smaller: that is what merging by cost minimises.
+    std::vector<std::size_t> per_domain;
+    std::size_t per_domain_tris = 0;
     for (const ProgressiveMesh& pm : b.result.domains) {
       std::size_t l = 0;
       while (l < pm.vsplit_count() && double(pm.base_face_count() + pm.face_offsets[l]) < f * double(pm.face_count())) ++l;
-      if (l < pm.vsplit_count()) per_domain = std::max(per_domain, pm.errors[l]);
+      per_domain.push_back(l);
+      per_domain_tris += pm.base_face_count() + pm.face_offsets[l];
     }
-    EXPECT_LT(worst, per_domain) << f;
-    std::printf("one budget at %.0f%%: worst omitted error %.4g m (one ratio per domain: %.4g m)\n", 100 * f, worst, per_domain);
+    EXPECT_GE(per_domain_tris, order.triangles(level)) << f;
+    const double one = omitted_cost(b.result.domains, levels), each = omitted_cost(b.result.domains, per_domain);
+    EXPECT_LT(one, each) << f;
+    std::printf("one budget at %.0f%%: %zu triangles, omitted squared error %.4g (one ratio per domain: %zu, %.4g)\n",
+                100 * f, order.triangles(level), one, per_domain_tris, each);
   }
 }
 
