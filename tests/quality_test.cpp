@@ -45,17 +45,16 @@ const std::vector<Method> kMustBeat = {Method::kSkelpmBindOnly, Method::kSkelpmP
 //    frames. Legality in every training pose refuses collapses that flip a face in some frame
 //    of its 16 s clip; bind-only training accepts them (its output may flip while animating).
 //    Against the printed Eq. 2 at 25% the two are within 1.5% (sampling noise at 144 triangles).
-//  - hand at 25%, random poses: the printed Eq. 2 is ahead by ~4%; on held-out frames the default
-//    is ahead. At 10%, random poses, the printed Eq. 2 is ahead by 1.5% (1.364e-3 against
-//    1.385e-3) since the hand's clench clip and "fist" morph target joined the training poses.
+//  - hand at 10%, random poses: the printed Eq. 2 is ahead by 1.5% (1.38e-3 against 1.40e-3,
+//    docs/compare.md) since the hand's clench clip and "fist" morph target joined the training
+//    poses; on held-out frames the default is ahead.
 struct Gap {
   double animated = 1.0, random = 1.0;
 };
 Gap known_gap(const std::string& model, double fraction, Method m) {
   if (model == "Fox.glb" && m == Method::kSkelpmBindOnly) return fraction > 0.2 ? Gap{1.10, 1.0} : Gap{1.06, 1.04};
   if (model == "Fox.glb" && m == Method::kSkelpmPrinted && fraction > 0.2) return {1.02, 1.02};
-  if (model == "hand.glb" && m == Method::kSkelpmPrinted && fraction > 0.2) return {1.0, 1.06};
-  if (model == "hand.glb" && m == Method::kSkelpmPrinted && fraction > 0.07) return {1.0, 1.02};
+  if (model == "hand.glb" && m == Method::kSkelpmPrinted && fraction > 0.07 && fraction < 0.2) return {1.0, 1.02};
   return {};
 }
 
