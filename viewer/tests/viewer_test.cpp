@@ -66,6 +66,21 @@ std::unique_ptr<ViewModel> load(const std::string& path, float geomorph = 0.0f) 
   return m;
 }
 
+// The finest level, drawn without a geomorph blend.
+void show_finest(ViewModel& m) {
+  LodSettings full;
+  full.mode = LodMode::kFull;
+  full.geomorph = false;
+  m.update_lod(full, 1.0f, 0.0f);
+}
+
+// The index of the clip called `name`, -1 when there is none.
+int clip_named(const ViewModel& m, const std::string& name) {
+  for (std::size_t c = 0; c < m.scene().clips.size(); ++c)
+    if (m.scene().clips[c].name == name) return int(c);
+  return -1;
+}
+
 Camera camera_for(const ViewModel& m, float radii = 2.2f) {
   Camera c;
   c.target = m.center();
@@ -129,10 +144,7 @@ TEST(Viewer, FinestLevelRendersLikeTheInputModel) {
   auto input = load(std::string(PM_SOURCE_DIR) + "/assets/hand.glb");
   ASSERT_FALSE(pmm->domains().empty());
   ASSERT_TRUE(input->domains().empty());
-  LodSettings full;
-  full.mode = LodMode::kFull;
-  full.geomorph = false;
-  pmm->update_lod(full, 1.0f, 0.0f);
+  show_finest(*pmm);
   ASSERT_EQ(pmm->triangles(), input->triangles());
   for (int posed = 0; posed < 2; ++posed) {
     if (posed) {
@@ -197,10 +209,7 @@ TEST(Viewer, GpuSkinningUsesEveryInfluenceSet) {
                           container + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   auto m = load(container);
-  LodSettings full;
-  full.mode = LodMode::kFull;
-  full.geomorph = false;
-  m->update_lod(full, 1.0f, 0.0f);
+  show_finest(*m);
   pose_mid_clip(*m);
   Camera c = camera_for(*m);
   auto gpu = render(*m, c, Shading::kFacets);
@@ -231,13 +240,8 @@ TEST(Viewer, GpuMorphTargetsMatchCpuMorphTargets) {
                           "/Testwuson.glb " + input + " && " + PMBUILD + " -i " + input + " -o " + container + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   auto m = load(container);
-  LodSettings full;
-  full.mode = LodMode::kFull;
-  full.geomorph = false;
-  m->update_lod(full, 1.0f, 0.0f);
-  int swell = -1;
-  for (std::size_t c = 0; c < m->scene().clips.size(); ++c)
-    if (m->scene().clips[c].name == "swell") swell = int(c);
+  show_finest(*m);
+  const int swell = clip_named(*m, "swell");
   ASSERT_GE(swell, 0);
   m->set_pose(swell, 1.0f);
   const int node = m->scene().primitives[0].node;
@@ -267,13 +271,8 @@ TEST(Viewer, GpuMorphTargetsMatchCpuMorphTargets) {
 // normals left undeltaed differs, so the comparison sees them.
 TEST(Viewer, GpuMorphNormalsMatchCpuMorphNormals) {
   auto m = load(hand_container());
-  LodSettings full;
-  full.mode = LodMode::kFull;
-  full.geomorph = false;
-  m->update_lod(full, 1.0f, 0.0f);
-  int clench = -1;
-  for (std::size_t c = 0; c < m->scene().clips.size(); ++c)
-    if (m->scene().clips[c].name == "clench") clench = int(c);
+  show_finest(*m);
+  const int clench = clip_named(*m, "clench");
   ASSERT_GE(clench, 0);
   m->set_pose(clench, 1.0f);
   const pm::Primitive& p = m->scene().primitives.at(0);
@@ -510,10 +509,7 @@ TEST(Materials, SceneMaterialsReadFactorsTexturesAndTransforms) {
 
 TEST(Materials, FoxTextureGolden) {
   auto m = load(fox_container());
-  LodSettings full;
-  full.mode = LodMode::kFull;
-  full.geomorph = false;
-  m->update_lod(full, 1.0f, 0.0f);
+  show_finest(*m);
   pose_mid_clip(*m);
   auto px = render_material(*m, camera_for(*m, 2.8f));
   // The texture's orange fur and white chest, not the flat grey of no material.
@@ -697,10 +693,7 @@ TEST(Materials, NormalMapsUseTheFileTangents) {
   EXPECT_GT(d_frames, 0.2 * field);      // and it is not the derivative frame
   // Through a container (pmbuild carries TANGENT into the PM), at full detail: the same picture.
   auto pm_model = load(field_container());
-  LodSettings full;
-  full.mode = LodMode::kFull;
-  full.geomorph = false;
-  pm_model->update_lod(full, 1.0f, 0.0f);
+  show_finest(*pm_model);
   EXPECT_LT(differing(render_material(*pm_model, field_camera(*pm_model)), rotated), 0.001);
 }
 
