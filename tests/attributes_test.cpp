@@ -399,6 +399,15 @@ TEST(MorphPoses, StaticMorphCubeFromTheSampleModels) {
   }
 }
 
+// The same scene built with no morph information: no weight channels, no morph training pose.
+Expected<BuildResult> build_without_morph_information(const Scene& scene) {
+  Scene blind = scene;
+  for (Clip& c : blind.clips) c.weight_channels.clear();
+  BuildOptions no_morphs;
+  no_morphs.poses.morphs = false;
+  return build_progressive_meshes(blind, no_morphs);
+}
+
 // Mean RMS/B between the input and `pm` at `triangles` over held-out swell weights in the bind
 // skeleton (the swell clip's training frames sit at weights (i + 0.5) / 8).
 double held_out_morph_error(const Scene& scene, const ProgressiveMesh& pm, std::size_t triangles) {
@@ -438,11 +447,7 @@ TEST(MorphPoses, LowerTheErrorInHeldOutMorphFrames) {
   EXPECT_EQ(morph_poses, 1);
   EXPECT_NE(describe_poses(scene, with->poses).find("1 morph target"), std::string::npos);
 
-  Scene blind = scene;
-  for (Clip& c : blind.clips) c.weight_channels.clear();
-  BuildOptions no_morphs;
-  no_morphs.poses.morphs = false;
-  auto without = build_progressive_meshes(blind, no_morphs);
+  auto without = build_without_morph_information(scene);
   ASSERT_TRUE(without) << without.error().message;
   ASSERT_LT(without->poses.size(), with->poses.size());
 
@@ -467,11 +472,7 @@ TEST(MorphPoses, HandFistLowersTheErrorInHeldOutClenchFrames) {
   EXPECT_NE(describe_poses(scene, with->poses).find("3 clips + 6 extremes (15 deg) + 1 morph target"), std::string::npos)
       << describe_poses(scene, with->poses);
 
-  Scene blind = scene;
-  for (Clip& c : blind.clips) c.weight_channels.clear();
-  BuildOptions no_morphs;
-  no_morphs.poses.morphs = false;
-  auto without = build_progressive_meshes(blind, no_morphs);
+  auto without = build_without_morph_information(scene);
   ASSERT_TRUE(without) << without.error().message;
   ASSERT_EQ(without->poses.size() + 1, with->poses.size());
 
