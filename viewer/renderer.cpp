@@ -195,14 +195,15 @@ Renderer::Mesh Renderer::make_mesh(int vertices, const std::vector<uint32_t>& in
   m.vertices = vertices;
   glGenVertexArrays(1, &m.vao);
   glBindVertexArray(m.vao);
-  glBindBuffer(GL_ARRAY_BUFFER, v.positions);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
-  if (v.normals) {
-    glBindBuffer(GL_ARRAY_BUFFER, v.normals);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
-  }
+  // A tightly packed float attribute from `buffer`, when there is one.
+  auto floats = [](GLuint buffer, GLuint location, GLint components) {
+    if (!buffer) return;
+    glBindBuffer(GL_ARRAY_BUFFER, buffer);
+    glEnableVertexAttribArray(location);
+    glVertexAttribPointer(location, components, GL_FLOAT, GL_FALSE, GLsizei(components * sizeof(float)), nullptr);
+  };
+  floats(v.positions, 0, 3);
+  floats(v.normals, 1, 3);
   glVertexAttrib3f(1, 0, 0, 0);  // no normals: the shader falls back to facet normals
   if (v.joints) {
     // Every JOINTS_n/WEIGHTS_n set (skin.vert's a_joints0..3, a_weights0..3) out of the
@@ -220,16 +221,8 @@ Renderer::Mesh Renderer::make_mesh(int vertices, const std::vector<uint32_t>& in
                             reinterpret_cast<void*>(std::size_t(16 * set)));
     }
   }
-  if (v.uvs) {
-    glBindBuffer(GL_ARRAY_BUFFER, v.uvs);
-    glEnableVertexAttribArray(6);
-    glVertexAttribPointer(6, 2, GL_FLOAT, GL_FALSE, sizeof(glm::vec2), nullptr);
-  }
-  if (v.tangents) {
-    glBindBuffer(GL_ARRAY_BUFFER, v.tangents);
-    glEnableVertexAttribArray(7);
-    glVertexAttribPointer(7, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
-  }
+  floats(v.uvs, 6, 2);
+  floats(v.tangents, 7, 4);
   glVertexAttrib4f(7, 0, 0, 0, 0);  // no tangents: the normal map derives a frame
   glGenBuffers(1, &m.indices);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.indices);
