@@ -199,16 +199,22 @@ TEST(Viewer, GpuSkinningMatchesCpuSkinning) {
   EXPECT_GT(covered(gpu), std::size_t(kW * kH / 20));
 }
 
+// Testwuson rewritten by scripts/`script` (extra attributes, influences, morph targets) and built
+// into a container; its path.
+std::string testwuson_container(const std::string& script, const std::string& name) {
+  const std::string input = tmp(name + ".glb"), container = tmp(name + ".pm.glb");
+  const std::string cmd = "python3 " + std::string(PM_SOURCE_DIR) + "/scripts/" + script + " " + PM_TEST_MODELS +
+                          "/Testwuson.glb " + input + " > /dev/null && " + PMBUILD + " -q -i " + input + " -o " +
+                          container + " > /dev/null";
+  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("failed: " + cmd);
+  return container;
+}
+
 // Every JOINTS_n/WEIGHTS_n set on the GPU: Testwuson with 12 influences per vertex in three sets
 // (scripts/add_influences.py), its container at the finest level mid clip, against eval::pose
 // with all 12; the CPU frame skinned with the 8 largest (renormalised) differs.
 TEST(Viewer, GpuSkinningUsesEveryInfluenceSet) {
-  const std::string input = tmp("testwuson_12.glb"), container = tmp("testwuson_12.pm.glb");
-  const std::string cmd = "python3 " + std::string(PM_SOURCE_DIR) + "/scripts/add_influences.py " + PM_TEST_MODELS +
-                          "/Testwuson.glb " + input + " > /dev/null && " + PMBUILD + " -q -i " + input + " -o " +
-                          container + " > /dev/null";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  auto m = load(container);
+  auto m = load(testwuson_container("add_influences.py", "testwuson_12"));
   show_finest(*m);
   pose_mid_clip(*m);
   Camera c = camera_for(*m);
@@ -235,11 +241,7 @@ TEST(Viewer, GpuSkinningUsesEveryInfluenceSet) {
 // weights): Testwuson with a swell target (scripts/add_attributes.py), its container at the
 // finest level, the swell clip's last frame (weight 1).
 TEST(Viewer, GpuMorphTargetsMatchCpuMorphTargets) {
-  const std::string input = tmp("testwuson_morph.glb"), container = tmp("testwuson_morph.pm.glb");
-  const std::string cmd = "python3 " + std::string(PM_SOURCE_DIR) + "/scripts/add_attributes.py " + PM_TEST_MODELS +
-                          "/Testwuson.glb " + input + " && " + PMBUILD + " -i " + input + " -o " + container + " > /dev/null";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  auto m = load(container);
+  auto m = load(testwuson_container("add_attributes.py", "testwuson_morph"));
   show_finest(*m);
   const int swell = clip_named(*m, "swell");
   ASSERT_GE(swell, 0);
