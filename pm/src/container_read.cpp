@@ -297,10 +297,6 @@ Expected<Container> load_container(const std::string& path, const LoadOptions& o
   return parse_container(std::move(*scene), path);
 }
 
-Expected<Container> container_from_scene(Scene scene, const std::string& name) {
-  return parse_container(std::move(scene), name);
-}
-
 Expected<Container> open_model(const std::string& path, const LoadOptions& options) {
   auto scene = load_scene(path, options);
   if (!scene) return scene.error();

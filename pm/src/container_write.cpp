@@ -18,6 +18,7 @@
 #include <tiny_gltf.h>
 
 #include "pm/container.h"
+#include "pm/file_access.h"
 #include "pm/split_order.h"
 #include "source_document.h"
 
@@ -143,6 +144,12 @@ void normalise_influences(JointSet& joints, WeightSet& weights, int sets) {
 // pixels and breaks on images it did not decode).
 bool keep_image_uri(const std::string*, const std::string*, const tinygltf::Image*, bool, std::string*, void*) {
   return false;
+}
+
+bool ends_with_glb(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext == ".glb";
 }
 
 class DocumentWriter {
@@ -378,18 +385,18 @@ class DocumentWriter {
   // Embedded images stay embedded (a data URI becomes a bufferView); an external one is embedded
   // into a .glb output, or its URI rewritten relative to a .gltf output's folder.
   void place_images() {
-    const bool glb = fs::path(output_path_).extension() == ".glb" || fs::path(output_path_).extension() == ".GLB";
+    const bool glb = ends_with_glb(output_path_);
     for (tinygltf::Image& image : m_.images) {
       if (image.bufferView >= 0) continue;
       const bool external = !image.uri.empty();
       if (external && image.uri.find(':') != std::string::npos) continue;  // an absolute URL stays
-      std::string mime = image.mimeType.empty() ? sniff_mime(image.image, image.uri) : image.mimeType;
+      std::string mime = image.mimeType.empty() ? sniff_mime(image.image) : image.mimeType;
       if ((!external || glb) && !image.image.empty() && !mime.empty()) {
         image.bufferView = add_view(image.image.data(), image.image.size(), 0);
         image.mimeType = mime;
         image.uri.clear();
       } else if (external && !scene_.source->base_dir.empty()) {
-        const fs::path target = fs::absolute(fs::path(scene_.source->base_dir) / percent_decode(image.uri));
+        const fs::path target = fs::absolute(fs::path(scene_.source->base_dir) / decode_uri(image.uri));  // as the reader found it
         const fs::path folder = fs::absolute(fs::path(output_path_)).parent_path();
         image.uri = percent_encode(target.lexically_normal().lexically_relative(folder.lexically_normal()).generic_string());
       }
@@ -397,27 +404,12 @@ class DocumentWriter {
     }
   }
 
-  static std::string sniff_mime(const std::vector<unsigned char>& b, const std::string& uri) {
+  static std::string sniff_mime(const std::vector<unsigned char>& b) {
     if (b.size() >= 4 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return "image/png";
     if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "image/jpeg";
     if (b.size() >= 12 && std::memcmp(b.data() + 8, "WEBP", 4) == 0) return "image/webp";
     if (b.size() >= 12 && std::memcmp(b.data() + 1, "KTX 20", 6) == 0) return "image/ktx2";
-    (void)uri;
     return "";
-  }
-
-  static std::string percent_decode(const std::string& uri) {
-    std::string out;
-    for (std::size_t i = 0; i < uri.size(); ++i) {
-      if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit((unsigned char)uri[i + 1]) &&
-          std::isxdigit((unsigned char)uri[i + 2])) {
-        out.push_back(char(std::stoi(uri.substr(i + 1, 2), nullptr, 16)));
-        i += 2;
-      } else {
-        out.push_back(uri[i]);
-      }
-    }
-    return out;
   }
 
   static std::string percent_encode(const std::string& path) {
@@ -794,12 +786,6 @@ class DocumentWriter {
   std::vector<bool> replaced_;
   std::vector<int> removed_animations_;
 };
-
-bool ends_with_glb(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext == ".glb";
-}
 
 // What was serialised must load again with the reader the tools use, or it is not written: a
 // file we cannot read back would fail every later step.

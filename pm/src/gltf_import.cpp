@@ -201,8 +201,7 @@ class Importer {
  public:
   Importer(const tinygltf::Model& model, uint64_t budget) : m_(model), budget_left_(budget) {}
 
-  Scene run() {
-    check_required_extensions(m_.extensionsRequired);
+  Scene run() {  // (extensionsRequired: checked by DocumentGate before tinygltf parsed the file)
     check_references();
     Scene scene;
     import_nodes(scene);
@@ -503,13 +502,18 @@ class Importer {
     // over the nodes (not one per mesh: 20k meshes x 200k nodes must not take seconds).
     std::vector<int> first_node(m_.meshes.size(), -1), first_skinned(m_.meshes.size(), -1);
     std::vector<std::set<int>> mesh_skins(m_.meshes.size());
+    std::vector<std::vector<int>> moved_skinned(m_.meshes.size());  // skinning nodes with a transform
     for (size_t i = 0; i < scene.nodes.size(); ++i) {
-      const int mesh = scene.nodes[i].mesh;
-      if (mesh < 0) continue;
-      if (first_node[size_t(mesh)] < 0) first_node[size_t(mesh)] = int(i);
-      if (scene.nodes[i].skin >= 0) {
-        if (first_skinned[size_t(mesh)] < 0) first_skinned[size_t(mesh)] = int(i);
-        mesh_skins[size_t(mesh)].insert(scene.nodes[i].skin);
+      const Node& n = scene.nodes[i];
+      if (n.mesh < 0) continue;
+      if (first_node[size_t(n.mesh)] < 0) first_node[size_t(n.mesh)] = int(i);
+      if (n.skin >= 0) {
+        if (first_skinned[size_t(n.mesh)] < 0) first_skinned[size_t(n.mesh)] = int(i);
+        mesh_skins[size_t(n.mesh)].insert(n.skin);
+        const bool moved = n.has_matrix ? n.matrix != glm::mat4(1.0f)
+                                        : n.translation != glm::vec3(0.0f) || n.scale != glm::vec3(1.0f) ||
+                                              n.rotation != glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
+        if (moved) moved_skinned[size_t(n.mesh)].push_back(int(i));
       }
     }
     for (size_t mesh = 0; mesh < m_.meshes.size(); ++mesh) {
@@ -519,16 +523,9 @@ class Importer {
       if (node < 0) continue;  // not instanced: not part of what is drawn
       if (skinned_node >= 0) node = skinned_node;
       const int skin = skinned_node >= 0 ? scene.nodes[size_t(skinned_node)].skin : -1;
-      for (size_t i = 0; i < scene.nodes.size(); ++i) {
-        const Node& n = scene.nodes[i];
-        if (n.mesh != int(mesh) || n.skin < 0) continue;
-        const bool moved = n.has_matrix ? n.matrix != glm::mat4(1.0f)
-                                        : n.translation != glm::vec3(0.0f) || n.scale != glm::vec3(1.0f) ||
-                                              n.rotation != glm::quat(1.0f, 0.0f, 0.0f, 0.0f);
-        if (moved)
-          scene.warnings.push_back("node " + std::to_string(i) + " skins mesh " + std::to_string(mesh) +
-                                   " and has a transform of its own, which glTF ignores (its joints place it)");
-      }
+      for (int i : moved_skinned[mesh])
+        scene.warnings.push_back("node " + std::to_string(i) + " skins mesh " + std::to_string(mesh) +
+                                 " and has a transform of its own, which glTF ignores (its joints place it)");
       if (skins.size() > 1)
         scene.warnings.push_back("mesh " + std::to_string(mesh) + " is instanced with " +
                                  std::to_string(skins.size()) + " skins; using skin " + std::to_string(skin) +
@@ -704,14 +701,10 @@ class Importer {
             prim.weights[v][size_t(4 * set + k)] = w[4 * v + k];
           }
       }
-      for (size_t v = 0; v < n; ++v) {
-        float sum = 0.0f;
-        for (float w : prim.weights[v]) {
+      // (A zero sum is filled in by fill_zero_weights once the whole mesh is read.)
+      for (size_t v = 0; v < n; ++v)
+        for (float w : prim.weights[v])
           if (w < 0.0f) fail(label + " vertex " + std::to_string(v) + ": negative weight " + std::to_string(w));
-          sum += w;
-        }
-        (void)sum;  // a zero sum is filled in by fill_zero_weights once the whole mesh is read
-      }
     }
     import_attributes(prim, src, label, carried);
     for (const auto& [name, accessor] : src.attributes)

@@ -51,10 +51,6 @@ Expected<Container> load_container_from_memory(const void* data, std::size_t siz
 // True when `scene` (from load_scene()) carries the SKELPM_progressive_mesh extension, sound or not.
 bool has_container_extension(const Scene& scene);
 
-// The container in a scene already loaded by load_scene() (`name` prefixes errors): the file is
-// not read again.
-Expected<Container> container_from_scene(Scene scene, const std::string& name);
-
 // What the tools open (pmview, pmeval's RESULT, pmbuild's input): the file is read once; a file
 // that carries the extension must pass the container's validation (its error otherwise); a plain
 // glTF gives a Container without domains.
