@@ -9,35 +9,23 @@
 
 namespace pm::detail {
 
-// Recorded cost: how much the collapse adds to the mesh's squared error, the new vertex's
-// quadrics at its poses less the endpoints' at theirs, mean over the poses. Needs yc_ from legal().
-double Simplifier::added_cost(uint32_t a, uint32_t b) const {
-  double sum = 0.0;
-  for (int p = 0; p < P_; ++p) {
-    Quadric q = q_[a * P_ + p];
-    q.add(q_[b * P_ + p]);
-    sum += q.eval(yc_[p]) - q_[a * P_ + p].eval(y_[a * P_ + p]) - q_[b * P_ + p].eval(y_[b * P_ + p]);
-  }
-  return sum / P_;
-}
-
-// Precondition: legal(a, b, place, ...) just passed (it leaves the new vertex's poses in yc_).
-void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place) {
+// Precondition: legal(a, b, place, j, w) just passed (it leaves the new vertex's poses in yc_);
+// j, w: the new vertex's weights, blended at place.t_weight.
+void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w) {
   Ecol ecol;
   // Recorded error: the worst pose's mean squared distance to the planes, as a distance.
-  double worst = 0.0;
+  // Recorded cost: how much the collapse adds to the mesh's squared error, the new vertex's
+  // quadrics at its poses less the endpoints' at theirs, mean over the poses.
+  double worst = 0.0, added = 0.0;
   for (int p = 0; p < P_; ++p) {
     Quadric q = q_[a * P_ + p];
     q.add(q_[b * P_ + p]);
-    if (q.area > 0.0) worst = std::max(worst, std::max(0.0, q.eval(yc_[p])) / q.area);
+    const double e = q.eval(yc_[p]);
+    if (q.area > 0.0) worst = std::max(worst, std::max(0.0, e) / q.area);
+    added += e - q_[a * P_ + p].eval(y_[a * P_ + p]) - q_[b * P_ + p].eval(y_[b * P_ + p]);
   }
   ecol.error = float(std::sqrt(worst));
-  ecol.cost = added_cost(a, b);
-  JointSet j;
-  WeightSet w;
-  bool exact;
-  blend_weights(a, b, place.t_weight, &j, &w, &exact);
-  (void)exact;
+  ecol.cost = added / P_;
   edge_faces(a, b, &tmp_faces_);
   ecol.removed_faces = tmp_faces_;
 

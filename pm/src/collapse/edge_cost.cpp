@@ -49,16 +49,14 @@ void Simplifier::init_quadrics() {
   });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   std::unordered_map<uint64_t, uint32_t> edge_count;
-  std::unordered_map<uint64_t, uint8_t> edge_seam;
   for (uint32_t f = 0; f < fv_.size(); ++f)
     for (int k = 0; k < 3; ++k) {
       uint32_t u = fv_[f][k], v = fv_[f][(k + 1) % 3];
-      ++edge_count[(uint64_t(std::min(u, v)) << 32) | std::max(u, v)];
+      ++edge_count[edge_key(u, v)];
     }
   auto is_constrained = [&](uint32_t f, int k) {
     uint32_t u = fv_[f][k], v = fv_[f][(k + 1) % 3];
-    uint64_t key = (uint64_t(std::min(u, v)) << 32) | std::max(u, v);
-    if (edge_count[key] != 2) return true;
+    if (edge_count[edge_key(u, v)] != 2) return true;
     // Seam: the neighbouring face uses other wedges on this edge.
     for (uint32_t g : vf_[u]) {
       if (g == f) continue;
@@ -193,16 +191,14 @@ void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::d
 // error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
 // for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
 // poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
-// Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
-// error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
-// for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
-// poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
 // Endpoints with the same weights (about half the edges of a real rig) share T in every pose:
 // the form is then the sum of their own forms, whatever the pose count, and t does not matter.
 void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
   if (sc.same_skin) {
+    const std::array<double, 10>& fa = own_form(a);
+    const std::array<double, 10>& fb = own_form(b);
     for (int i = 0; i < 10; ++i) {
-      sc.k0[i] = own_form(a)[i] + own_form(b)[i];
+      sc.k0[i] = fa[i] + fb[i];
       sc.k1[i] = sc.k2[i] = 0.0;
     }
     return;

@@ -8,19 +8,17 @@
 namespace pm::detail {
 
 void Simplifier::push_edges(uint32_t v) {
-  neighbours(v, &tmp_verts_);
-  std::vector<uint32_t> ns = tmp_verts_;
-  for (uint32_t n : ns) evaluate_and_push(v, n);
+  neighbours(v, &ring_);
+  for (uint32_t n : ring_) evaluate_and_push(v, n);
 }
 
 // The edges around b after `gone` collapsed into it. One whose kinds stayed and that was queued
 // before (as (b, n) or (gone, n)) waits at the lower of its old costs, marked dirty (the higher
 // is not a safe bound: it delays collapses that got cheaper, 8% worse on Fox at 10%); the others (new kinds can
 // lower a cost: a seam broken frees a vertex) are costed now.
-void Simplifier::recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded) {
-  neighbours(b, &tmp_verts_);
-  std::vector<uint32_t> ns = tmp_verts_;
-  for (uint32_t n : ns) {
+void Simplifier::recost_after_collapse(uint32_t b, uint32_t gone) {
+  neighbours(b, &ring_);
+  for (uint32_t n : ring_) {
     double bound = -1.0;
     for (uint64_t key : {edge_key(b, n), edge_key(gone, n)}) {
       auto it = last_cost_.find(key);
@@ -28,7 +26,7 @@ void Simplifier::recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinde
     }
     last_cost_.erase(edge_key(gone, n));
     if (std::find(rekinded_.begin(), rekinded_.end(), n) != rekinded_.end()) continue;  // push_edges(n)
-    if (b_rekinded) bound = -1.0;
+    if (b_rekinded_) bound = -1.0;
     if (bound >= 0.0) {
       Place p;
       p.cost = bound;
@@ -107,11 +105,11 @@ Simplified Simplifier::run() {
         if (a == e.a && legal_alternative(sc_, a, b, place, &alt)) push(alt, a, b);
         continue;
       }
-      collapse(a, b, place);
+      collapse(a, b, place, j, w);
       ++done;
       if (opt_.progress && done % 1024 == 0) opt_.progress(done, possible);
-      recost_after_collapse(b, a, b_rekinded_);
-      for (uint32_t v : std::vector<uint32_t>(rekinded_)) push_edges(v);
+      recost_after_collapse(b, a);
+      for (uint32_t v : rekinded_) push_edges(v);
     }
     if (done == before) break;
   }

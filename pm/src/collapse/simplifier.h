@@ -131,13 +131,12 @@ class Simplifier {
   bool legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out);
 
   // collapse.cpp
-  void collapse(uint32_t a, uint32_t b, const Place& place);
-  double added_cost(uint32_t a, uint32_t b) const;
+  void collapse(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w);
 
   // queue.cpp
   void push_edges(uint32_t v);
   void push_all_edges();
-  void recost_after_collapse(uint32_t b, uint32_t gone, bool b_rekinded);
+  void recost_after_collapse(uint32_t b, uint32_t gone);
   void push(const Place& place, uint32_t a, uint32_t b, bool dirty = false) {
     const Candidate c{place, a, b, version_[a], version_[b], dirty};
     uint32_t slot;
@@ -211,6 +210,7 @@ class Simplifier {
   // scratch
   std::vector<uint32_t> tmp_faces_, tmp_verts_, na_, nb_;
   std::vector<uint32_t> rekinded_;  // neighbours whose kind the last collapse changed
+  std::vector<uint32_t> ring_;      // the neighbours push_edges and recost_after_collapse go through
   std::vector<glm::dvec3> yc_;  // the new vertex in every pose, from legal() for collapse()
 };
 

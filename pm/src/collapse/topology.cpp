@@ -53,7 +53,7 @@ void Simplifier::classify() {
   for (uint32_t f = 0; f < fv_.size(); ++f)
     for (int k = 0; k < 3; ++k) {
       uint32_t u = fv_[f][k], v = fv_[f][(k + 1) % 3];
-      auto& e = edges[(uint64_t(std::min(u, v)) << 32) | std::max(u, v)];
+      auto& e = edges[edge_key(u, v)];
       if (e.first == 1) {
         const auto& g = fv_[e.second];
         for (int m = 0; m < 3; ++m)
