@@ -121,6 +121,11 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   u_morph_slots_ = glGetUniformLocation(program_, "u_morph_slots");
   u_morph_target_ = glGetUniformLocation(program_, "u_morph_target");
   u_morph_weight_ = glGetUniformLocation(program_, "u_morph_weight");
+  mu_ = {glGetUniformLocation(program_, "u_base_color"),       glGetUniformLocation(program_, "u_metal_rough"),
+         glGetUniformLocation(program_, "u_emissive"),         glGetUniformLocation(program_, "u_normal_scale"),
+         glGetUniformLocation(program_, "u_occlusion_strength"), glGetUniformLocation(program_, "u_alpha_mode"),
+         glGetUniformLocation(program_, "u_alpha_cutoff"),     glGetUniformLocation(program_, "u_textures"),
+         glGetUniformLocation(program_, "u_uv_transform")};
   glUseProgram(program_);
   for (int t = 0; t < 5; ++t) glUniform1i(glGetUniformLocation(program_, kTextureUniforms[t]), kMaterialTextures + t);
   glUseProgram(0);
@@ -425,18 +430,13 @@ void Renderer::bind_material(int material, bool material_mode) {
   static const pm::Material kDefault;
   const GpuMaterial* g = material >= 0 && material < int(materials_.size()) ? &materials_[std::size_t(material)] : nullptr;
   const pm::Material& m = g ? g->m : kDefault;
-  auto u = [&](const char* name) {
-    auto it = material_uniforms_.find(name);
-    if (it == material_uniforms_.end()) it = material_uniforms_.emplace(name, glGetUniformLocation(program_, name)).first;
-    return it->second;
-  };
-  glUniform4fv(u("u_base_color"), 1, glm::value_ptr(m.base_color));
-  glUniform2f(u("u_metal_rough"), m.metallic, m.roughness);
-  glUniform3fv(u("u_emissive"), 1, glm::value_ptr(m.emissive));
-  glUniform1f(u("u_normal_scale"), m.normal_scale);
-  glUniform1f(u("u_occlusion_strength"), m.occlusion_strength);
-  glUniform1i(u("u_alpha_mode"), int(m.alpha_mode));
-  glUniform1f(u("u_alpha_cutoff"), m.alpha_cutoff);
+  glUniform4fv(mu_.base_color, 1, glm::value_ptr(m.base_color));
+  glUniform2f(mu_.metal_rough, m.metallic, m.roughness);
+  glUniform3fv(mu_.emissive, 1, glm::value_ptr(m.emissive));
+  glUniform1f(mu_.normal_scale, m.normal_scale);
+  glUniform1f(mu_.occlusion_strength, m.occlusion_strength);
+  glUniform1i(mu_.alpha_mode, int(m.alpha_mode));
+  glUniform1f(mu_.alpha_cutoff, m.alpha_cutoff);
   const pm::TextureRef* refs[5] = {&m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture, &m.occlusion_texture,
                                    &m.emissive_texture};
   int present = 0;
@@ -447,10 +447,10 @@ void Renderer::bind_material(int material, bool material_mode) {
     if (t) present |= 1 << k;
   }
   glActiveTexture(GL_TEXTURE0);
-  glUniform1i(u("u_textures"), present);
+  glUniform1i(mu_.textures, present);
   glm::mat3 tr[5];
   for (int k = 0; k < 5; ++k) tr[k] = refs[k]->transform;
-  glUniformMatrix3fv(u("u_uv_transform"), 5, GL_FALSE, glm::value_ptr(tr[0]));
+  glUniformMatrix3fv(mu_.uv_transform, 5, GL_FALSE, glm::value_ptr(tr[0]));
   if (material_mode && !m.double_sided)
     glEnable(GL_CULL_FACE);
   else
@@ -584,7 +584,6 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
   }
-  glDisable(GL_CULL_FACE);
   if (o.highlight) {  // over the surface just drawn
     glEnable(GL_BLEND);
     glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
@@ -599,6 +598,7 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
     pass(5, glm::vec4(0.05f, 0.05f, 0.05f, 1.0f), -1);
     glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
   }
+  glDisable(GL_CULL_FACE);  // bind_material may have left it on (each draw sets it for itself)
   glBindVertexArray(0);
   glEndQuery(GL_TIME_ELAPSED);
   GLuint64 ns = 0;

@@ -5,7 +5,6 @@
 // Geomorph share one vertex buffer per domain and own only their index buffers.
 #pragma once
 #include <cstdint>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -126,7 +125,10 @@ class Renderer {
   std::vector<Instance> instances_;
   std::vector<GpuMaterial> materials_;
   std::vector<unsigned> textures_;
-  std::map<std::string, int> material_uniforms_;  // locations, looked up once
+  struct MaterialUniforms {
+    int base_color = -1, metal_rough = -1, emissive = -1, normal_scale = -1, occlusion_strength = -1, alpha_mode = -1,
+        alpha_cutoff = -1, textures = -1, uv_transform = -1;
+  } mu_;
   bool ready_ = false;
 };
 
