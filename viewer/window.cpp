@@ -71,8 +71,8 @@ class Builder {
       std::lock_guard<std::mutex> lock(m_);
       if (r) {
         char buf[128];
-        std::snprintf(buf, sizeof buf, "built a progressive mesh in %.1f s",
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        std::snprintf(buf, sizeof buf, "built a progressive mesh in %.0f ms",
+                      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
         message_ = buf;
         // What pmbuild would warn about: why the PM's finest level can have fewer triangles than the file.
         std::size_t degenerate = 0;
