@@ -452,6 +452,21 @@ TEST(ResourceLimits, MemoryBudgetOptionRefusesBeforeAllocating) {
   EXPECT_EQ(left, std::set<std::string>{"declared.gltf"});
 }
 
+// The gate's JSON pass is linear in the document: 200000 objects in one array load in a fraction
+// of a second (nlohmann's DOM parser with a callback, used before, rescanned the array after each
+// object: about 25 s here).
+TEST(ResourceLimits, ManySmallObjectsParseInLinearTime) {
+  std::string text = "{\"asset\":{\"version\":\"2.0\"},\"extras\":[{}";
+  for (int i = 1; i < 200000; ++i) text += ",{}";
+  text += "]}";
+  const auto start = std::chrono::steady_clock::now();
+  auto scene = load_scene_from_memory(text.data(), text.size(), "objects.gltf");
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(scene) << scene.error().message;
+  EXPECT_TRUE(scene->primitives.empty());
+  EXPECT_LT(ms, 3000);
+}
+
 // ---------------------------------------------------------------------------- the filesystem
 
 // A fresh folder under the test temp dir.

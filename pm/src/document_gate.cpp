@@ -1,5 +1,7 @@
 #include "document_gate.h"
 
+#include <optional>
+
 #include <nlohmann/json.hpp>
 
 #include "pm/container.h"
@@ -11,44 +13,260 @@ using json = nlohmann::json;
 
 [[noreturn]] void fail(const std::string& message) { throw Failure(message); }
 
-json parse_limited(const unsigned char* data, std::size_t size) {
-  const json::parser_callback_t limit = [](int depth, json::parse_event_t, json&) {
-    if (depth > kMaxJsonDepth)
-      fail("JSON nests arrays/objects deeper than " + std::to_string(kMaxJsonDepth) + " levels");
-    return true;
-  };
-  try {
-    return json::parse(data, data + size, limit);
-  } catch (const json::exception& e) {
-    fail(e.what());
+// The fields of one object in buffers, bufferViews, accessors or images that the gate reads.
+// Numbers are kept as JSON values (null: absent or not a number) so that a message prints them
+// as the document has them; a key given twice counts with its last value, as in a DOM.
+struct Element {
+  std::size_t index = 0;
+  json sizes[4];                          // byteOffset, byteLength, byteStride, count
+  json sparse_count, sparse_offsets[2];   // sparse.count, sparse.indices/values.byteOffset
+  std::optional<std::string> uri;
+  bool empty() const {
+    for (const json& v : sizes)
+      if (!v.is_null()) return false;
+    return sparse_count.is_null() && sparse_offsets[0].is_null() && sparse_offsets[1].is_null() && !uri;
   }
-}
+};
+
+constexpr const char* kSizeKeys[4] = {"byteOffset", "byteLength", "byteStride", "count"};
+constexpr const char* kSparseParts[2] = {"indices", "values"};
+enum List { kBuffers, kBufferViews, kAccessors, kImages, kListCount };
+constexpr const char* kListNames[kListCount] = {"buffers", "bufferViews", "accessors", "images"};
+constexpr const char* kListSingular[kListCount] = {"buffer", "bufferView", "accessor", "image"};
+
+// What the gate reads from the document, gathered in one pass of nlohmann's SAX parser: no DOM is
+// built (tinygltf parses the text again into its own). The depth is that of nlohmann's parser
+// callback: the arrays/objects open around an event. Past the limit the parse goes on (it is
+// iterative) only so that a glTF 1.0 document is still told as such.
+class Facts : public nlohmann::json_sax<json> {
+ public:
+  bool object = false;                       // the document is an object
+  std::optional<std::string> asset_version;  // asset.version, where asset is an object and it a string
+  bool dictionaries = false;                 // meshes, accessors, nodes or buffers is an object (glTF 1.0)
+  bool has_required = false;                 // extensionsRequired is an array
+  std::vector<std::string> required;         // its strings
+  std::vector<Element> lists[kListCount];    // only the objects that hold a field read here
+  std::string too_deep, syntax_error;        // the first of each ("": none)
+
+  bool gltf1() const {
+    if (!object) return false;
+    if (asset_version) return asset_version->rfind("1", 0) == 0;
+    return dictionaries;
+  }
+
+  bool null() override { return scalar(json()); }
+  bool boolean(bool v) override { return scalar(json(v)); }
+  bool number_integer(number_integer_t v) override { return scalar(json(v)); }
+  bool number_unsigned(number_unsigned_t v) override { return scalar(json(v)); }
+  bool number_float(number_float_t v, const string_t&) override { return scalar(json(v)); }
+  bool string(string_t& v) override {
+    check_depth();
+    if (frames_.empty()) return true;
+    Frame& f = frames_.back();
+    if (!f.is_object) {
+      ++f.items;
+      if (f.role == Role::kRequired) required.push_back(v);
+    } else if (f.role == Role::kAsset && f.key == 0) {
+      asset_version = v;
+    } else if (f.role == Role::kElement && f.key == 4) {
+      element().uri = v;
+    }
+    return true;
+  }
+  bool binary(binary_t&) override { return scalar(json()); }
+  bool start_object(std::size_t) override { return open(true); }
+  bool start_array(std::size_t) override { return open(false); }
+  bool key(string_t& k) override {
+    check_depth();
+    Frame& f = frames_.back();
+    f.key = key_code(f.role, k);
+    forget(f);
+    return true;
+  }
+  bool end_object() override { return close(); }
+  bool end_array() override { return close(); }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) override {
+    syntax_error = e.what();
+    return false;
+  }
+
+ private:
+  enum class Role { kOther, kRoot, kAsset, kRequired, kList, kElement, kSparse, kSparsePart };
+  // Key codes, per role. Root: 0 asset, 1 extensionsRequired, 2 + list, 6 meshes, 7 nodes.
+  // Element: 0..3 kSizeKeys, 4 uri, 5 sparse. Sparse: 0 count, 1 + part. Asset and sparse
+  // part: 0 version / byteOffset.
+  static constexpr int kNone = -1;
+  struct Frame {
+    Role role;
+    bool is_object;
+    int slot = kNone;       // kList, kElement: the list; kSparsePart: the part
+    int key = kNone;        // objects: the current key's code
+    std::size_t items = 0;  // arrays: elements so far
+  };
+
+  void check_depth() {
+    if (frames_.size() > std::size_t(kMaxJsonDepth) && too_deep.empty())
+      too_deep = "JSON nests arrays/objects deeper than " + std::to_string(kMaxJsonDepth) + " levels";
+  }
+
+  static int key_code(Role role, const std::string& k) {
+    auto find = [&](const char* const* names, int count) {
+      for (int i = 0; i < count; ++i)
+        if (k == names[i]) return i;
+      return kNone;
+    };
+    switch (role) {
+      case Role::kRoot: {
+        if (k == "asset") return 0;
+        if (k == "extensionsRequired") return 1;
+        const int list = find(kListNames, kListCount);
+        if (list != kNone) return 2 + list;
+        return k == "meshes" ? 6 : k == "nodes" ? 7 : kNone;
+      }
+      case Role::kAsset: return k == "version" ? 0 : kNone;
+      case Role::kElement: {
+        const int size = find(kSizeKeys, 4);
+        if (size != kNone) return size;
+        return k == "uri" ? 4 : k == "sparse" ? 5 : kNone;
+      }
+      case Role::kSparse: {
+        if (k == "count") return 0;
+        const int part = find(kSparseParts, 2);
+        return part == kNone ? kNone : 1 + part;
+      }
+      case Role::kSparsePart: return k == "byteOffset" ? 0 : kNone;
+      default: return kNone;
+    }
+  }
+
+  Element& element() { return lists[element_list_].back(); }
+
+  // A key given again replaces its earlier value: forget what that recorded.
+  void forget(const Frame& f) {
+    switch (f.role) {
+      case Role::kRoot:
+        if (f.key == 0) asset_version.reset();
+        if (f.key == 1) has_required = false, required.clear();
+        if (f.key >= 2 && f.key < 2 + kListCount) lists[f.key - 2].clear();
+        if (f.key >= 2) dictionary_[dictionary_slot(f.key)] = false;
+        break;
+      case Role::kAsset:
+        if (f.key == 0) asset_version.reset();
+        break;
+      case Role::kElement:
+        if (f.key >= 0 && f.key < 4) element().sizes[f.key] = json();
+        if (f.key == 4) element().uri.reset();
+        if (f.key == 5) element().sparse_count = element().sparse_offsets[0] = element().sparse_offsets[1] = json();
+        break;
+      case Role::kSparse:
+        if (f.key == 0) element().sparse_count = json();
+        if (f.key >= 1) element().sparse_offsets[f.key - 1] = json();
+        break;
+      case Role::kSparsePart:
+        if (f.key == 0) element().sparse_offsets[f.slot] = json();
+        break;
+      default: break;
+    }
+    update_dictionaries();
+  }
+
+  // glTF 1.0 has dictionaries where 2.0 has arrays: meshes, accessors, nodes, buffers.
+  static int dictionary_slot(int root_key) {
+    switch (root_key) {
+      case 2 + kAccessors: return 0;
+      case 2 + kBuffers: return 1;
+      case 6: return 2;
+      case 7: return 3;
+      default: return 4;  // not one of them
+    }
+  }
+  void update_dictionaries() {
+    dictionaries = dictionary_[0] || dictionary_[1] || dictionary_[2] || dictionary_[3];
+  }
+
+  // Where a scalar lands: the current key's value or the next array element. Only numbers and
+  // strings are ever kept.
+  bool scalar(json v) {
+    if (json* slot = number_slot(); slot && v.is_number()) *slot = std::move(v);
+    return true;
+  }
+  json* number_slot() {
+    check_depth();
+    if (frames_.empty()) return nullptr;
+    Frame& f = frames_.back();
+    if (!f.is_object) {
+      ++f.items;
+      return nullptr;
+    }
+    if (f.role == Role::kElement && f.key >= 0 && f.key < 4) return &element().sizes[f.key];
+    if (f.role == Role::kSparse && f.key == 0) return &element().sparse_count;
+    if (f.role == Role::kSparsePart && f.key == 0) return &element().sparse_offsets[f.slot];
+    return nullptr;
+  }
+  bool open(bool is_object) {
+    check_depth();
+    Frame child{Role::kOther, is_object};
+    if (frames_.empty()) {
+      if (is_object) child.role = Role::kRoot, object = true;
+      frames_.push_back(child);
+      return true;
+    }
+    Frame& f = frames_.back();
+    if (!f.is_object) {
+      const std::size_t index = f.items++;
+      if (f.role == Role::kList && is_object) {
+        child.role = Role::kElement;
+        child.slot = f.slot;
+        element_list_ = f.slot;
+        lists[f.slot].push_back(Element{});
+        lists[f.slot].back().index = index;
+      }
+      frames_.push_back(child);
+      return true;
+    }
+    switch (f.role) {
+      case Role::kRoot:
+        if (f.key == 0 && is_object) child.role = Role::kAsset;
+        if (f.key == 1 && !is_object) child.role = Role::kRequired, has_required = true;
+        if (f.key >= 2 && f.key < 2 + kListCount && !is_object) child.role = Role::kList, child.slot = f.key - 2;
+        if (f.key >= 2 && is_object) dictionary_[dictionary_slot(f.key)] = true, update_dictionaries();
+        break;
+      case Role::kElement:
+        if (f.key == 5 && is_object) child.role = Role::kSparse;
+        break;
+      case Role::kSparse:
+        if (f.key >= 1 && is_object) child.role = Role::kSparsePart, child.slot = f.key - 1;
+        break;
+      default: break;
+    }
+    frames_.push_back(child);
+    return true;
+  }
+
+  bool close() {
+    if (frames_.back().role == Role::kElement && element().empty()) lists[element_list_].pop_back();
+    frames_.pop_back();
+    return true;
+  }
+
+  std::vector<Frame> frames_;
+  int element_list_ = 0;       // the list of the element being read
+  bool dictionary_[5] = {};    // see dictionary_slot (the fifth collects the rest)
+};
 
 // tinygltf reads these as unsigned (a negative byteOffset becomes 0 and the data of another
 // attribute is read): refuse them here, where the sign is still visible.
-void check_non_negative(const json& doc) {
-  auto check = [](const json& object, const char* key, const std::string& label) {
-    if (!object.is_object()) return;
-    const auto it = object.find(key);
-    if (it != object.end() && it->is_number() && it->get<double>() < 0)
-      fail(label + ": " + key + " " + it->dump() + " is negative");
+void check_non_negative(const Facts& facts) {
+  auto check = [](const json& v, const char* key, const std::string& label) {
+    if (v.is_number() && v.get<double>() < 0) fail(label + ": " + key + " " + v.dump() + " is negative");
   };
-  for (const auto& [array, singular] : {std::pair{"buffers", "buffer"}, {"bufferViews", "bufferView"},
-                                        {"accessors", "accessor"}}) {
-    const auto it = doc.find(array);
-    if (it == doc.end() || !it->is_array()) continue;
-    for (std::size_t i = 0; i < it->size(); ++i) {
-      const json& o = (*it)[i];
-      const std::string label = std::string(singular) + " " + std::to_string(i);
-      for (const char* key : {"byteOffset", "byteLength", "byteStride", "count"}) check(o, key, label);
-      if (o.is_object() && o.contains("sparse") && o["sparse"].is_object()) {
-        const json& s = o["sparse"];
-        check(s, "count", label + " sparse");
-        for (const char* part : {"indices", "values"})
-          if (s.contains(part)) check(s[part], "byteOffset", label + " sparse " + part);
-      }
+  for (int list : {kBuffers, kBufferViews, kAccessors})
+    for (const Element& e : facts.lists[list]) {
+      const std::string label = std::string(kListSingular[list]) + " " + std::to_string(e.index);
+      for (int k = 0; k < 4; ++k) check(e.sizes[k], kSizeKeys[k], label);
+      check(e.sparse_count, "count", label + " sparse");
+      for (int p = 0; p < 2; ++p) check(e.sparse_offsets[p], "byteOffset", label + " sparse " + kSparseParts[p]);
     }
-  }
 }
 
 std::string join_path(const std::string& dir, const std::string& file) {  // as tinygltf joins
@@ -71,29 +289,26 @@ void check_required_extensions(const std::vector<std::string>& required) {
     if (!supported_required_extension(ext)) fail("extensionsRequired lists " + ext + ", which is not supported");
 }
 
-DocumentGate::DocumentGate(const unsigned char* text, std::size_t size, const std::string& base_dir, uint64_t budget)
+DocumentGate::DocumentGate(const unsigned char* text, std::size_t size, const std::string& base_dir, uint64_t budget,
+                           bool refuse_gltf1)
     : budget_left_(budget) {
-  const json doc = parse_limited(text, size);
-  if (!doc.is_object()) fail("the glTF JSON is not an object");
-  if (doc.contains("extensionsRequired") && doc["extensionsRequired"].is_array()) {
-    std::vector<std::string> required;
-    for (const json& e : doc["extensionsRequired"])
-      if (e.is_string()) required.push_back(e.get<std::string>());
-    check_required_extensions(required);
-  }
-  check_non_negative(doc);
+  Facts facts;
+  if (!json::sax_parse(text, text + size, &facts)) fail(facts.too_deep.empty() ? facts.syntax_error : facts.too_deep);
+  // glTF 1.0 gets that said, not the 2.0 checks' complaint about what it lacks.
+  if (refuse_gltf1 && facts.gltf1()) fail("glTF 1.0 is not supported (only glTF 2.0 is read)");
+  if (!facts.too_deep.empty()) fail(facts.too_deep);
+  if (!facts.object) fail("the glTF JSON is not an object");
+  if (facts.has_required) check_required_extensions(facts.required);
+  check_non_negative(facts);
 
   const InputFolder folder(base_dir);
-  for (const auto& [array, singular] : {std::pair{"buffers", "buffer"}, {"images", "image"}}) {
-    const bool image = std::string(singular) == "image";
-    const auto it = doc.find(array);
-    if (it == doc.end() || !it->is_array()) continue;
-    for (std::size_t i = 0; i < it->size(); ++i) {
-      const json& o = (*it)[i];
-      if (!o.is_object() || !o.contains("uri") || !o["uri"].is_string()) continue;
-      const std::string uri = o["uri"].get<std::string>();
+  for (int list : {kBuffers, kImages}) {
+    const bool image = list == kImages;
+    for (const Element& e : facts.lists[list]) {
+      if (!e.uri) continue;
+      const std::string& uri = *e.uri;
       if (uri.rfind("data:", 0) == 0) continue;  // embedded: tinygltf decodes it
-      const std::string label = std::string(singular) + " " + std::to_string(i) + " uri '" + uri + "'";
+      const std::string label = std::string(kListSingular[list]) + " " + std::to_string(e.index) + " uri '" + uri + "'";
       // An image need not be readable (the uri is kept as it is); a buffer must be.
       if (image && base_dir.empty()) continue;
       Approved a;
@@ -106,9 +321,9 @@ DocumentGate::DocumentGate(const unsigned char* text, std::size_t size, const st
       }
       if (a.path.empty()) continue;  // a missing image: tinygltf warns
       if (!image) {
-        const auto length = o.find("byteLength");
-        if (length == o.end() || !length->is_number_unsigned()) continue;  // tinygltf names it
-        a.bytes = length->get<uint64_t>();
+        const json& length = e.sizes[1];
+        if (!length.is_number_unsigned()) continue;  // tinygltf names it
+        a.bytes = length.get<uint64_t>();
         if (a.bytes > budget_left_)
           fail(label + ": byteLength " + std::to_string(a.bytes) + " is over the memory budget (" +
                std::to_string(budget_left_) + " bytes left)");

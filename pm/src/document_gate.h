@@ -1,8 +1,9 @@
-// Internal: what stands between an untrusted glTF document and tinygltf. The JSON is parsed once
-// with a nesting-depth limit (tinygltf's JSON-to-Value conversion recurses and would overflow the
-// stack), checked for what tinygltf reads wrongly (negative offsets read as 0) or refuses
-// unclearly, and every external file it names is resolved inside the input's folder and charged
-// against the memory budget before tinygltf may read it, through the callbacks given here.
+// Internal: what stands between an untrusted glTF document and tinygltf. The JSON is read once,
+// by a SAX pass that builds no document, with a nesting-depth limit (tinygltf's JSON-to-Value
+// conversion recurses and would overflow the stack), checked for what tinygltf reads wrongly
+// (negative offsets read as 0) or refuses unclearly (glTF 1.0, unsupported extensionsRequired),
+// and every external file it names is resolved inside the input's folder and charged against the
+// memory budget before tinygltf may read it, through the callbacks given here.
 #pragma once
 #include <cstdint>
 #include <map>
@@ -24,8 +25,10 @@ class DocumentGate {
  public:
   // `json`: the JSON text (a .gltf or a GLB's JSON chunk). `base_dir`: the folder passed to
   // tinygltf ("" = in-memory input, no external file). `budget`: bytes external files may take.
-  // Throws Failure naming the problem.
-  DocumentGate(const unsigned char* json, std::size_t size, const std::string& base_dir, uint64_t budget);
+  // `refuse_gltf1`: a .gltf, whose glTF 1.0 (asset.version "1.x", or dictionaries where 2.0 has
+  // arrays) is said as such (a GLB's version is in its header). Throws Failure naming the problem.
+  DocumentGate(const unsigned char* json, std::size_t size, const std::string& base_dir, uint64_t budget,
+               bool refuse_gltf1);
   DocumentGate(const DocumentGate&) = delete;
   DocumentGate& operator=(const DocumentGate&) = delete;
 

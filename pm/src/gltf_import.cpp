@@ -143,22 +143,6 @@ double load_component(const unsigned char* p, int component, bool normalized) {
 // a + b <= limit without overflow.
 bool fits(uint64_t a, uint64_t b, uint64_t limit) { return a <= limit && b <= limit - a; }
 
-// glTF 1.0 (asset.version "1.x", or dictionaries where 2.0 has arrays) gets that said, not the
-// 2.0 parser's complaint about what it lacks.
-bool is_gltf1(const unsigned char* data, std::size_t size, bool binary) {
-  if (binary) return false;  // a version 1 GLB is caught by its header
-  const nlohmann::json doc = nlohmann::json::parse(data, data + size, nullptr, /*allow_exceptions=*/false);
-  if (!doc.is_object()) return false;
-  const auto asset = doc.find("asset");
-  if (asset != doc.end() && asset->is_object() && asset->contains("version") && (*asset)["version"].is_string())
-    return (*asset)["version"].get<std::string>().rfind("1", 0) == 0;
-  for (const char* list : {"meshes", "accessors", "nodes", "buffers"}) {
-    const auto it = doc.find(list);
-    if (it != doc.end() && it->is_object()) return true;
-  }
-  return false;
-}
-
 // The GLB framing (header, JSON chunk, optional BIN chunk), checked before tinygltf sees it:
 // tinygltf answers every framing fault with "Invalid glTF binary.", which names nothing.
 void check_glb_framing(const unsigned char* data, std::size_t size) {
@@ -962,11 +946,9 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
       check_glb_framing(data, size);
     else
       check_json_start(data, size);
-    // glTF 1.0 gets that said, not the 2.0 checks' complaint about what it lacks.
-    if (is_gltf1(data, size, binary)) fail("glTF 1.0 is not supported (only glTF 2.0 is read)");
     uint32_t json_length = uint32_t(size);
     if (binary) std::memcpy(&json_length, data + 12, 4);
-    DocumentGate gate(binary ? data + 20 : data, json_length, base_dir, options.memory_budget - size);
+    DocumentGate gate(binary ? data + 20 : data, json_length, base_dir, options.memory_budget - size, !binary);
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(&keep_image_bytes, nullptr);
     loader.SetFsCallbacks(gate.callbacks());
