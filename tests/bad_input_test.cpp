@@ -454,7 +454,7 @@ TEST(ResourceLimits, MemoryBudgetOptionRefusesBeforeAllocating) {
 
 // The gate's JSON pass is linear in the document: 200000 objects in one array load in a fraction
 // of a second (nlohmann's DOM parser with a callback, used before, rescanned the array after each
-// object: about 25 s here).
+// object: 22 s here).
 TEST(ResourceLimits, ManySmallObjectsParseInLinearTime) {
   std::string text = "{\"asset\":{\"version\":\"2.0\"},\"extras\":[{}";
   for (int i = 1; i < 200000; ++i) text += ",{}";
