@@ -11,6 +11,7 @@
 #include <limits>
 #include <new>
 #include <set>
+#include <type_traits>
 #include <sstream>
 
 #include <glm/gtc/type_ptr.hpp>
@@ -108,36 +109,31 @@ std::string format_name(Format f) {
   return f.normalized ? "normalized " + base : base;
 }
 
-// One component as a double, with the glTF normalisation rules (signed: max(c / max, -1)).
-double load_component(const unsigned char* p, int component, bool normalized) {
+// Calls f with a value of the C++ type that stores `component` (FLOAT for any other: the
+// formats are checked before), so that a loop over an accessor's values is compiled per type.
+template <class F>
+decltype(auto) with_component_type(int component, F&& f) {
   switch (component) {
-    case TINYGLTF_COMPONENT_TYPE_BYTE: {
-      int8_t v;
-      std::memcpy(&v, p, 1);
-      return normalized ? std::max(v / 127.0, -1.0) : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? *p / 255.0 : *p;
-    case TINYGLTF_COMPONENT_TYPE_SHORT: {
-      int16_t v;
-      std::memcpy(&v, p, 2);
-      return normalized ? std::max(v / 32767.0, -1.0) : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-      uint16_t v;
-      std::memcpy(&v, p, 2);
-      return normalized ? v / 65535.0 : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
-      uint32_t v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
-    default: {
-      float v;
-      std::memcpy(&v, p, 4);
-      return v;
-    }
+    case TINYGLTF_COMPONENT_TYPE_BYTE: return f(int8_t{});
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return f(uint8_t{});
+    case TINYGLTF_COMPONENT_TYPE_SHORT: return f(int16_t{});
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return f(uint16_t{});
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return f(uint32_t{});
+    default: return f(float{});
   }
+}
+
+// One component stored as C, as a double, with the glTF normalisation rules (signed:
+// max(c / max, -1); UNSIGNED_INT and FLOAT are never normalised).
+template <class C>
+double load_as(const unsigned char* p, bool normalized) {
+  C v;
+  std::memcpy(&v, p, sizeof v);
+  if constexpr (std::is_same_v<C, int8_t>) return normalized ? std::max(v / 127.0, -1.0) : v;
+  else if constexpr (std::is_same_v<C, uint8_t>) return normalized ? v / 255.0 : v;
+  else if constexpr (std::is_same_v<C, int16_t>) return normalized ? std::max(v / 32767.0, -1.0) : v;
+  else if constexpr (std::is_same_v<C, uint16_t>) return normalized ? v / 65535.0 : v;
+  else return v;
 }
 
 // a + b <= limit without overflow.
@@ -250,42 +246,51 @@ class Importer {
       fail(label + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
     }
     std::vector<T> out(size_t(a.count * components), T(0));
-
-    auto store = [&](size_t element, const unsigned char* p) {
-      for (uint64_t c = 0; c < components; ++c) {
-        const double v = load_component(p + c * csize, format.component, format.normalized);
-        if (!std::isfinite(v)) fail(label + ": non-finite value at element " + std::to_string(element));
-        out[size_t(element * components + c)] = T(v);
-      }
-    };
-    if (base)
-      for (size_t i = 0; i < a.count; ++i) store(i, base + a.byteOffset + i * stride);
-    // No bufferView: the base is zeros (glTF), usually replaced by sparse values.
-
-    if (a.sparse.isSparse) {
-      const auto& s = a.sparse;
-      if (s.count < 1 || uint64_t(s.count) > a.count)
-        fail(label + ": sparse count " + std::to_string(s.count) + " is not in 1.." + std::to_string(a.count));
-      const Format index_format{s.indices.componentType, false};
-      if (index_format.component != kUByte.component && index_format.component != kUShort.component &&
-          index_format.component != kUInt.component)
-        fail(label + ": sparse indices stored as " + format_name(index_format) +
-             ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
-      const uint64_t isize = uint64_t(component_size(index_format.component));
-      const unsigned char* indices =
-          sparse_bytes(s.indices.bufferView, s.indices.byteOffset, uint64_t(s.count) * isize,
-                       label + " sparse indices");
-      const unsigned char* values =
-          sparse_bytes(s.values.bufferView, s.values.byteOffset, uint64_t(s.count) * elem, label + " sparse values");
-      for (uint64_t k = 0; k < uint64_t(s.count); ++k) {
-        const auto target = uint64_t(load_component(indices + k * isize, index_format.component, false));
-        if (target >= a.count)
-          fail(label + ": sparse index " + std::to_string(target) + " is past the accessor count " +
-               std::to_string(a.count));
-        store(size_t(target), values + k * elem);
-      }
-    }
+    with_component_type(format.component, [&](auto stored) {
+      using C = decltype(stored);
+      auto store = [&](size_t element, const unsigned char* p) {
+        for (uint64_t c = 0; c < components; ++c) {
+          const double v = load_as<C>(p + c * sizeof(C), format.normalized);
+          if constexpr (std::is_floating_point_v<C>)
+            if (!std::isfinite(v)) fail(label + ": non-finite value at element " + std::to_string(element));
+          out[size_t(element * components + c)] = T(v);
+        }
+      };
+      if (base)
+        for (size_t i = 0; i < a.count; ++i) store(i, base + a.byteOffset + i * stride);
+      // No bufferView: the base is zeros (glTF), usually replaced by sparse values.
+      if (a.sparse.isSparse) read_sparse(a, elem, label, store);
+    });
     return out;
+  }
+
+  // Sparse substitution: each listed element of accessor `a` (elements of `elem` bytes) goes
+  // through `store(element, bytes)`.
+  template <class Store>
+  void read_sparse(const tinygltf::Accessor& a, uint64_t elem, const std::string& label, Store& store) const {
+    const auto& s = a.sparse;
+    if (s.count < 1 || uint64_t(s.count) > a.count)
+      fail(label + ": sparse count " + std::to_string(s.count) + " is not in 1.." + std::to_string(a.count));
+    const Format index_format{s.indices.componentType, false};
+    if (index_format.component != kUByte.component && index_format.component != kUShort.component &&
+        index_format.component != kUInt.component)
+      fail(label + ": sparse indices stored as " + format_name(index_format) +
+           ", expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+    const uint64_t isize = uint64_t(component_size(index_format.component));
+    const unsigned char* indices =
+        sparse_bytes(s.indices.bufferView, s.indices.byteOffset, uint64_t(s.count) * isize,
+                     label + " sparse indices");
+    const unsigned char* values =
+        sparse_bytes(s.values.bufferView, s.values.byteOffset, uint64_t(s.count) * elem, label + " sparse values");
+    for (uint64_t k = 0; k < uint64_t(s.count); ++k) {
+      const auto target = with_component_type(index_format.component, [&](auto stored) {
+        return uint64_t(load_as<decltype(stored)>(indices + k * isize, false));
+      });
+      if (target >= a.count)
+        fail(label + ": sparse index " + std::to_string(target) + " is past the accessor count " +
+             std::to_string(a.count));
+      store(size_t(target), values + k * elem);
+    }
   }
 
   // Start of bufferView `index`, checked to lie inside its buffer.
