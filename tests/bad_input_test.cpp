@@ -467,6 +467,48 @@ TEST(ResourceLimits, ManySmallObjectsParseInLinearTime) {
   EXPECT_LT(ms, 3000);
 }
 
+// The gate reads a document by its quick scanner unless a string holds an escape (or the text is
+// not plain JSON), then by nlohmann's parser: both must find the same. Each pair differs only in
+// that; each document's message names what the gate refuses, or the first thing tinygltf or the
+// importer does.
+TEST(ResourceLimits, TheGateReadsEscapedAndPlainTextAlike) {
+  auto message = [](const std::string& text) {
+    auto scene = load_scene_from_memory(text.data(), text.size(), "mem.gltf");
+    return scene ? std::string("loads") : scene.error().message;
+  };
+  const std::string plain = "\"generator\":\"x\"", escaped = "\"generator\":\"\\u0078\\n\"";
+  for (const std::string& generator : {plain, escaped}) {
+    SCOPED_TRACE(generator);
+    const std::string asset = "\"asset\":{\"version\":\"2.0\"," + generator + "}";
+    EXPECT_EQ(message("{" + asset + ",\"bufferViews\":[{\"buffer\":0,\"byteLength\":4,\"byteOffset\":-12}]}"),
+              "mem.gltf: bufferView 0: byteOffset -12 is negative");
+    EXPECT_EQ(message("{" + asset + ",\"accessors\":[{\"count\":-1.5e2}]}"), "mem.gltf: accessor 0: count -150.0 is negative");
+    // A key given twice counts with its last value.
+    EXPECT_EQ(message("{" + asset + ",\"accessors\":[{\"count\":-1,\"count\":1,\"sparse\":{\"indices\":{\"byteOffset\":-4}}}]}"),
+              "mem.gltf: accessor 0 sparse indices: byteOffset -4 is negative");
+    EXPECT_EQ(message("{" + asset + ",\"extensionsRequired\":[\"EXT_x\"],\"extensionsRequired\":[\"KHR_mesh_quantization\"]}"),
+              "loads");
+    EXPECT_EQ(message("{" + asset + ",\"extras\":[1e400]}"), "mem.gltf: [json.exception.out_of_range.406] number overflow parsing '1e400'");
+    EXPECT_EQ(message("{" + asset + ",\"extras\":" + std::string(129, '[') + std::string(129, ']') + "}"),
+              "mem.gltf: JSON nests arrays/objects deeper than 128 levels");
+    EXPECT_EQ(message("{\"asset\":{\"version\":\"1.0\"," + generator + "},\"extras\":" + std::string(200, '[') + "}"),
+              "mem.gltf: JSON nests arrays/objects deeper than 128 levels");  // a syntax error past the depth
+    EXPECT_EQ(message("{\"asset\":{\"version\":\"1.0\"," + generator + "},\"extras\":" + std::string(200, '[') +
+                      std::string(200, ']') + "}"),
+              "mem.gltf: glTF 1.0 is not supported (only glTF 2.0 is read)");
+  }
+  // An escape where the gate reads the value.
+  EXPECT_EQ(message("{\"asset\":{\"version\":\"\\u0031.0\"}}"), "mem.gltf: glTF 1.0 is not supported (only glTF 2.0 is read)");
+  EXPECT_EQ(message("{\"asset\":{\"version\":\"2.0\"},\"bufferViews\":[{\"byte\\u004Fffset\":-5}]}"),
+            "mem.gltf: bufferView 0: byteOffset -5 is negative");
+  EXPECT_EQ(message("{\"asset\":{\"version\":\"2.0\"},\"extensionsRequired\":[\"EXT_\\u0066oo\"]}"),
+            "mem.gltf: extensionsRequired lists EXT_foo, which is not supported");
+  // Malformed UTF-8 and a lone surrogate are nlohmann's to name, wherever they are.
+  EXPECT_NE(message("{\"asset\":{\"version\":\"2.0\",\"generator\":\"\xC0\x80\"}}").find("parse_error.101"), std::string::npos);
+  EXPECT_NE(message("{\"asset\":{\"version\":\"2.0\",\"generator\":\"\\ud83d\"}}").find("parse_error.101"), std::string::npos);
+  EXPECT_EQ(message("{\"asset\":{\"version\":\"2.0\",\"generator\":\"\xE2\x82\xAC\"}}"), "loads");
+}
+
 // ---------------------------------------------------------------------------- the filesystem
 
 // A fresh folder under the test temp dir.

@@ -1,6 +1,8 @@
 #include "document_gate.h"
 
+#include <cstring>
 #include <optional>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -29,16 +31,17 @@ struct Element {
 };
 
 constexpr const char* kSizeKeys[4] = {"byteOffset", "byteLength", "byteStride", "count"};
-constexpr const char* kSparseParts[2] = {"indices", "values"};
+constexpr const char* kSparseParts[2] = {"indices", "values"};  // sparse.indices, sparse.values
 enum List { kBuffers, kBufferViews, kAccessors, kImages, kListCount };
 constexpr const char* kListNames[kListCount] = {"buffers", "bufferViews", "accessors", "images"};
 constexpr const char* kListSingular[kListCount] = {"buffer", "bufferView", "accessor", "image"};
 
-// What the gate reads from the document, gathered in one pass of nlohmann's SAX parser: no DOM is
-// built (tinygltf parses the text again into its own). The depth is that of nlohmann's parser
-// callback: the arrays/objects open around an event. Past the limit the parse goes on (it is
-// iterative) only so that a glTF 1.0 document is still told as such.
-class Facts : public nlohmann::json_sax<json> {
+// What the gate reads from the document, gathered from the events of one pass over it
+// (SimpleScanner's or nlohmann's SAX parser's): no DOM is built (tinygltf parses the text again
+// into its own). The depth is that of nlohmann's parser callback: the arrays/objects open around
+// an event. Past the limit the pass goes on (it is iterative) only so that a glTF 1.0 document is
+// still told as such.
+class Facts {
  public:
   bool object = false;                       // the document is an object
   std::optional<std::string> asset_version;  // asset.version, where asset is an object and it a string
@@ -54,40 +57,83 @@ class Facts : public nlohmann::json_sax<json> {
     return dictionaries;
   }
 
-  bool null() override { return scalar(json()); }
-  bool boolean(bool v) override { return scalar(json(v)); }
-  bool number_integer(number_integer_t v) override { return scalar(json(v)); }
-  bool number_unsigned(number_unsigned_t v) override { return scalar(json(v)); }
-  bool number_float(number_float_t v, const string_t&) override { return scalar(json(v)); }
-  bool string(string_t& v) override {
+  // The events, in document order (the depth is checked at each but a close).
+  void open(bool is_object) {
     check_depth();
-    if (frames_.empty()) return true;
+    Frame child{Role::kOther, is_object};
+    if (frames_.empty()) {
+      if (is_object) child.role = Role::kRoot, object = true;
+      frames_.push_back(child);
+      return;
+    }
     Frame& f = frames_.back();
     if (!f.is_object) {
-      ++f.items;
-      if (f.role == Role::kRequired) required.push_back(v);
-    } else if (f.role == Role::kAsset && f.key == 0) {
-      asset_version = v;
-    } else if (f.role == Role::kElement && f.key == 4) {
-      element().uri = v;
+      const std::size_t index = f.items++;
+      if (f.role == Role::kList && is_object) {
+        child.role = Role::kElement;
+        child.slot = f.slot;
+        element_list_ = f.slot;
+        lists[f.slot].push_back(Element{});
+        lists[f.slot].back().index = index;
+      }
+      frames_.push_back(child);
+      return;
     }
-    return true;
+    switch (f.role) {
+      case Role::kRoot:
+        if (f.key == 0 && is_object) child.role = Role::kAsset;
+        if (f.key == 1 && !is_object) child.role = Role::kRequired, has_required = true;
+        if (f.key >= 2 && f.key < 2 + kListCount && !is_object) child.role = Role::kList, child.slot = f.key - 2;
+        if (f.key >= 2 && is_object) dictionary_[dictionary_slot(f.key)] = true, update_dictionaries();
+        break;
+      case Role::kElement:
+        if (f.key == 5 && is_object) child.role = Role::kSparse;
+        break;
+      case Role::kSparse:
+        if (f.key >= 1 && is_object) child.role = Role::kSparsePart, child.slot = f.key - 1;
+        break;
+      default: break;
+    }
+    frames_.push_back(child);
   }
-  bool binary(binary_t&) override { return scalar(json()); }
-  bool start_object(std::size_t) override { return open(true); }
-  bool start_array(std::size_t) override { return open(false); }
-  bool key(string_t& k) override {
+
+  void close() {
+    if (frames_.back().role == Role::kElement && element().empty()) lists[element_list_].pop_back();
+    frames_.pop_back();
+  }
+
+  void key(std::string_view k) {
     check_depth();
     Frame& f = frames_.back();
     f.key = key_code(f.role, k);
     forget(f);
-    return true;
   }
-  bool end_object() override { return close(); }
-  bool end_array() override { return close(); }
-  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) override {
-    syntax_error = e.what();
-    return false;
+  void string(std::string_view v) {
+    check_depth();
+    if (frames_.empty()) return;
+    Frame& f = frames_.back();
+    if (!f.is_object) {
+      ++f.items;
+      if (f.role == Role::kRequired) required.emplace_back(v);
+    } else if (f.role == Role::kAsset && f.key == 0) {
+      asset_version = std::string(v);
+    } else if (f.role == Role::kElement && f.key == 4) {
+      element().uri = std::string(v);
+    }
+  }
+  // A number, true, false or null: where a number is kept, the place for it (else nullptr).
+  json* scalar() {
+    check_depth();
+    if (frames_.empty()) return nullptr;
+    Frame& f = frames_.back();
+    if (!f.is_object) {
+      ++f.items;
+      return nullptr;
+    }
+    if (f.role == Role::kElement && f.key >= 0 && f.key < 4) return &element().sizes[f.key];
+    if (f.role == Role::kSparse && f.key == 0) return &element().sparse_count;
+    if (f.role == Role::kSparsePart && f.key == 0) return &element().sparse_offsets[f.slot];
+    return nullptr;
   }
 
  private:
@@ -109,7 +155,7 @@ class Facts : public nlohmann::json_sax<json> {
       too_deep = "JSON nests arrays/objects deeper than " + std::to_string(kMaxJsonDepth) + " levels";
   }
 
-  static int key_code(Role role, const std::string& k) {
+  static int key_code(Role role, std::string_view k) {
     auto find = [&](const char* const* names, int count) {
       for (int i = 0; i < count; ++i)
         if (k == names[i]) return i;
@@ -184,88 +230,237 @@ class Facts : public nlohmann::json_sax<json> {
     dictionaries = dictionary_[0] || dictionary_[1] || dictionary_[2] || dictionary_[3];
   }
 
-  // Where a scalar lands: the current key's value or the next array element. Only numbers and
-  // strings are ever kept.
-  bool scalar(json v) {
-    if (json* slot = number_slot(); slot && v.is_number()) *slot = std::move(v);
-    return true;
-  }
-  json* number_slot() {
-    check_depth();
-    if (frames_.empty()) return nullptr;
-    Frame& f = frames_.back();
-    if (!f.is_object) {
-      ++f.items;
-      return nullptr;
-    }
-    if (f.role == Role::kElement && f.key >= 0 && f.key < 4) return &element().sizes[f.key];
-    if (f.role == Role::kSparse && f.key == 0) return &element().sparse_count;
-    if (f.role == Role::kSparsePart && f.key == 0) return &element().sparse_offsets[f.slot];
-    return nullptr;
-  }
-  bool open(bool is_object) {
-    check_depth();
-    Frame child{Role::kOther, is_object};
-    if (frames_.empty()) {
-      if (is_object) child.role = Role::kRoot, object = true;
-      frames_.push_back(child);
-      return true;
-    }
-    Frame& f = frames_.back();
-    if (!f.is_object) {
-      const std::size_t index = f.items++;
-      if (f.role == Role::kList && is_object) {
-        child.role = Role::kElement;
-        child.slot = f.slot;
-        element_list_ = f.slot;
-        lists[f.slot].push_back(Element{});
-        lists[f.slot].back().index = index;
-      }
-      frames_.push_back(child);
-      return true;
-    }
-    switch (f.role) {
-      case Role::kRoot:
-        if (f.key == 0 && is_object) child.role = Role::kAsset;
-        if (f.key == 1 && !is_object) child.role = Role::kRequired, has_required = true;
-        if (f.key >= 2 && f.key < 2 + kListCount && !is_object) child.role = Role::kList, child.slot = f.key - 2;
-        if (f.key >= 2 && is_object) dictionary_[dictionary_slot(f.key)] = true, update_dictionaries();
-        break;
-      case Role::kElement:
-        if (f.key == 5 && is_object) child.role = Role::kSparse;
-        break;
-      case Role::kSparse:
-        if (f.key >= 1 && is_object) child.role = Role::kSparsePart, child.slot = f.key - 1;
-        break;
-      default: break;
-    }
-    frames_.push_back(child);
-    return true;
-  }
-
-  bool close() {
-    if (frames_.back().role == Role::kElement && element().empty()) lists[element_list_].pop_back();
-    frames_.pop_back();
-    return true;
-  }
-
   std::vector<Frame> frames_;
   int element_list_ = 0;       // the list of the element being read
   bool dictionary_[5] = {};    // see dictionary_slot (the fifth collects the rest)
 };
 
+// nlohmann's SAX parser feeding Facts.
+class NlohmannEvents : public nlohmann::json_sax<json> {
+ public:
+  explicit NlohmannEvents(Facts& facts) : facts_(facts) {}
+  bool null() override { return value(json()); }
+  bool boolean(bool v) override { return value(json(v)); }
+  bool number_integer(number_integer_t v) override { return value(json(v)); }
+  bool number_unsigned(number_unsigned_t v) override { return value(json(v)); }
+  bool number_float(number_float_t v, const string_t&) override { return value(json(v)); }
+  bool string(string_t& v) override { return facts_.string(v), true; }
+  bool binary(binary_t&) override { return value(json()); }  // (JSON text has none)
+  bool start_object(std::size_t) override { return facts_.open(true), true; }
+  bool start_array(std::size_t) override { return facts_.open(false), true; }
+  bool key(string_t& k) override { return facts_.key(k), true; }
+  bool end_object() override { return facts_.close(), true; }
+  bool end_array() override { return facts_.close(), true; }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) override {
+    facts_.syntax_error = e.what();
+    return false;
+  }
+
+ private:
+  bool value(json v) {
+    if (json* slot = facts_.scalar(); slot && v.is_number()) *slot = std::move(v);
+    return true;
+  }
+  Facts& facts_;
+};
+
+// The common case read quickly: RFC 8259 JSON whose strings hold no escape and only well-formed
+// UTF-8, fed to Facts as nlohmann's parser feeds it. Returns false on anything else (an escape, a
+// byte-order mark, a syntax error, ...) and the document is then read by nlohmann's parser, whose
+// messages are the ones reported. Iterative: nesting costs one byte of stack per level.
+class SimpleScanner {
+ public:
+  SimpleScanner(const unsigned char* begin, const unsigned char* end, Facts& facts)
+      : p_(begin), end_(end), facts_(facts) {}
+
+  bool run() {
+    skip_space();
+    for (;;) {
+      const Read got = value();
+      if (got == Read::kFailed) return false;
+      if (got == Read::kOpened) continue;  // its first element (or first member's value) follows
+      // After a value: closes, then a comma and what follows it, or the end.
+      for (;;) {
+        skip_space();
+        if (open_.empty()) return p_ == end_;
+        if (p_ == end_) return false;
+        const bool in_object = open_.back();
+        const unsigned char c = *p_++;
+        if (c == (in_object ? '}' : ']')) {
+          open_.pop_back();
+          facts_.close();
+          continue;
+        }
+        if (c != ',') return false;
+        skip_space();
+        if (in_object && !member_key()) return false;
+        break;
+      }
+    }
+  }
+
+ private:
+  enum class Read { kFailed, kValue, kOpened };
+
+  void skip_space() {
+    while (p_ != end_ && (*p_ == ' ' || *p_ == '\n' || *p_ == '\r' || *p_ == '\t')) ++p_;
+  }
+
+  // A key, its colon and the whitespace after it.
+  bool member_key() {
+    std::string_view k;
+    if (p_ == end_ || *p_ != '"' || !string(&k)) return false;
+    facts_.key(k);
+    skip_space();
+    if (p_ == end_ || *p_ != ':') return false;
+    ++p_;
+    skip_space();
+    return true;
+  }
+
+  // One value. A container that is not empty is only opened (with an object's first key read):
+  // run() reads on, so that nesting never recurses.
+  Read value() {
+    if (p_ == end_) return Read::kFailed;
+    switch (*p_) {
+      case '{':
+      case '[': {
+        const bool is_object = *p_ == '{';
+        ++p_;
+        facts_.open(is_object);
+        skip_space();
+        if (p_ != end_ && *p_ == (is_object ? '}' : ']')) {
+          ++p_;
+          facts_.close();
+          return Read::kValue;
+        }
+        open_.push_back(is_object);
+        if (is_object && !member_key()) return Read::kFailed;
+        return Read::kOpened;
+      }
+      case '"': {
+        std::string_view v;
+        if (!string(&v)) return Read::kFailed;
+        facts_.string(v);
+        return Read::kValue;
+      }
+      case 't': return literal("true");
+      case 'f': return literal("false");
+      case 'n': return literal("null");
+      default: return number();
+    }
+  }
+
+  Read literal(std::string_view word) {
+    if (std::size_t(end_ - p_) < word.size() || std::memcmp(p_, word.data(), word.size()) != 0) return Read::kFailed;
+    p_ += word.size();
+    facts_.scalar();
+    return Read::kValue;
+  }
+
+  // -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?. A number that is kept is converted by
+  // nlohmann itself (integer, unsigned or float, as its lexer has it); so is one that might
+  // overflow a double, which nlohmann refuses (it is then read by nlohmann, for its message).
+  Read number() {
+    const unsigned char* start = p_;
+    auto digits = [&] {
+      const unsigned char* from = p_;
+      while (p_ != end_ && *p_ >= '0' && *p_ <= '9') ++p_;
+      return p_ - from;
+    };
+    if (p_ != end_ && *p_ == '-') ++p_;
+    const std::ptrdiff_t whole = digits();
+    if (whole == 0 || (whole > 1 && p_[-whole] == '0')) return Read::kFailed;
+    const bool fraction = p_ != end_ && *p_ == '.';
+    if (fraction && (++p_, digits() == 0)) return Read::kFailed;
+    bool exponent = false;
+    if (p_ != end_ && (*p_ == 'e' || *p_ == 'E')) {
+      exponent = true;
+      ++p_;
+      if (p_ != end_ && (*p_ == '+' || *p_ == '-')) ++p_;
+      if (digits() == 0) return Read::kFailed;
+    }
+    json* slot = facts_.scalar();
+    if (slot && !exponent && !fraction && whole <= 18) {  // what strtoull / strtoll give nlohmann
+      uint64_t x = 0;
+      for (const unsigned char* d = p_ - whole; d != p_; ++d) x = 10 * x + uint64_t(*d - '0');
+      *slot = *start == '-' ? json(-int64_t(x)) : json(x);
+    } else if (slot || exponent || whole > 300) {
+      try {
+        json v = json::parse(start, p_);
+        if (slot) *slot = std::move(v);
+      } catch (const json::exception&) {
+        return Read::kFailed;
+      }
+    }
+    return Read::kValue;
+  }
+
+  // A string without escapes, its bytes well-formed UTF-8 as nlohmann checks it (RFC 3629).
+  bool string(std::string_view* out) {
+    const unsigned char* start = ++p_;
+    while (p_ != end_) {
+      const unsigned char c = *p_;
+      if (c == '"') {
+        *out = std::string_view(reinterpret_cast<const char*>(start), std::size_t(p_ - start));
+        ++p_;
+        return true;
+      }
+      if (c < 0x20 || c == '\\') return false;
+      if (c < 0x80) {
+        ++p_;
+        continue;
+      }
+      int more;
+      unsigned char lo = 0x80, hi = 0xBF;  // the range of the byte after the first
+      if (c >= 0xC2 && c <= 0xDF) more = 1;
+      else if (c == 0xE0) more = 2, lo = 0xA0;
+      else if ((c >= 0xE1 && c <= 0xEC) || c == 0xEE || c == 0xEF) more = 2;
+      else if (c == 0xED) more = 2, hi = 0x9F;
+      else if (c == 0xF0) more = 3, lo = 0x90;
+      else if (c >= 0xF1 && c <= 0xF3) more = 3;
+      else if (c == 0xF4) more = 3, hi = 0x8F;
+      else return false;
+      ++p_;
+      for (int k = 0; k < more; ++k, ++p_) {
+        if (p_ == end_ || *p_ < (k == 0 ? lo : 0x80) || *p_ > (k == 0 ? hi : 0xBF)) return false;
+      }
+    }
+    return false;
+  }
+
+  const unsigned char* p_;
+  const unsigned char* end_;
+  Facts& facts_;
+  std::vector<bool> open_;  // the containers open: true for an object
+};
+
+// The facts of the document, by the quick scanner where it can, else by nlohmann's parser.
+Facts read_facts(const unsigned char* text, std::size_t size) {
+  {
+    Facts facts;
+    if (SimpleScanner(text, text + size, facts).run()) return facts;
+  }
+  Facts facts;
+  NlohmannEvents events(facts);
+  json::sax_parse(text, text + size, &events);
+  return facts;
+}
+
 // tinygltf reads these as unsigned (a negative byteOffset becomes 0 and the data of another
 // attribute is read): refuse them here, where the sign is still visible.
 void check_non_negative(const Facts& facts) {
-  auto check = [](const json& v, const char* key, const std::string& label) {
-    if (v.is_number() && v.get<double>() < 0) fail(label + ": " + key + " " + v.dump() + " is negative");
-  };
   for (int list : {kBuffers, kBufferViews, kAccessors})
     for (const Element& e : facts.lists[list]) {
-      const std::string label = std::string(kListSingular[list]) + " " + std::to_string(e.index);
-      for (int k = 0; k < 4; ++k) check(e.sizes[k], kSizeKeys[k], label);
-      check(e.sparse_count, "count", label + " sparse");
-      for (int p = 0; p < 2; ++p) check(e.sparse_offsets[p], "byteOffset", label + " sparse " + kSparseParts[p]);
+      auto check = [&](const json& v, const char* key, const char* where) {
+        if (v.is_number() && v.get<double>() < 0)
+          fail(std::string(kListSingular[list]) + " " + std::to_string(e.index) + where + ": " + key + " " + v.dump() +
+               " is negative");
+      };
+      for (int k = 0; k < 4; ++k) check(e.sizes[k], kSizeKeys[k], "");
+      check(e.sparse_count, "count", " sparse");
+      check(e.sparse_offsets[0], "byteOffset", " sparse indices");
+      check(e.sparse_offsets[1], "byteOffset", " sparse values");
     }
 }
 
@@ -292,8 +487,8 @@ void check_required_extensions(const std::vector<std::string>& required) {
 DocumentGate::DocumentGate(const unsigned char* text, std::size_t size, const std::string& base_dir, uint64_t budget,
                            bool refuse_gltf1)
     : budget_left_(budget) {
-  Facts facts;
-  if (!json::sax_parse(text, text + size, &facts)) fail(facts.too_deep.empty() ? facts.syntax_error : facts.too_deep);
+  const Facts facts = read_facts(text, size);
+  if (!facts.syntax_error.empty()) fail(facts.too_deep.empty() ? facts.syntax_error : facts.too_deep);
   // glTF 1.0 gets that said, not the 2.0 checks' complaint about what it lacks.
   if (refuse_gltf1 && facts.gltf1()) fail("glTF 1.0 is not supported (only glTF 2.0 is read)");
   if (!facts.too_deep.empty()) fail(facts.too_deep);

@@ -1,5 +1,6 @@
 // Internal: what stands between an untrusted glTF document and tinygltf. The JSON is read once,
-// by a SAX pass that builds no document, with a nesting-depth limit (tinygltf's JSON-to-Value
+// by a pass that builds no document (a quick scanner for plain JSON without escapes, else
+// nlohmann's SAX parser, whose messages are reported), with a nesting-depth limit (tinygltf's JSON-to-Value
 // conversion recurses and would overflow the stack), checked for what tinygltf reads wrongly
 // (negative offsets read as 0) or refuses unclearly (glTF 1.0, unsupported extensionsRequired),
 // and every external file it names is resolved inside the input's folder and charged against the
