@@ -79,22 +79,26 @@ PrimitiveOut primitive_out(const ProgressiveMesh& pm, std::size_t p, const Level
   }
   PrimitiveOut out;
   out.influence_sets = pm.influence_sets;
-  for (uint32_t w : wedges) {
-    out.positions.push_back(pm.positions[w]);
-    if (!pm.normals.empty()) out.normals.push_back(pm.normals[w]);
-    if (!pm.uvs.empty()) out.uvs.push_back(pm.uvs[w]);
-    if (pm.influence_sets > 0) {
-      out.joints.push_back(pm.joints[w]);
-      out.weights.push_back(pm.weights[w]);
-    }
+  auto gather = [&](const auto& from, auto& to) {
+    if (from.empty()) return;
+    to.resize(wedges.size());
+    for (std::size_t i = 0; i < wedges.size(); ++i) to[i] = from[wedges[i]];
+  };
+  gather(pm.positions, out.positions);
+  gather(pm.normals, out.normals);
+  gather(pm.uvs, out.uvs);
+  if (pm.influence_sets > 0) {
+    gather(pm.joints, out.joints);
+    gather(pm.weights, out.weights);
   }
   for (std::size_t a = 0; a < pm.attributes.size(); ++a) {
     if (a < prim.has_attribute.size() && !prim.has_attribute[a]) continue;
-    VertexAttribute attr = pm.attributes[a];
+    const VertexAttribute& from = pm.attributes[a];
+    VertexAttribute attr = from;
     const std::size_t c = std::size_t(attr.components);
-    attr.values.clear();
-    for (uint32_t w : wedges)
-      attr.values.insert(attr.values.end(), pm.attributes[a].values.begin() + w * c, pm.attributes[a].values.begin() + (w + 1) * c);
+    attr.values.resize(wedges.size() * c);
+    for (std::size_t i = 0; i < wedges.size(); ++i)
+      std::copy_n(from.values.begin() + wedges[i] * c, c, attr.values.begin() + i * c);
     out.attributes.push_back(std::move(attr));
   }
   out.indices.resize(corners);
@@ -548,23 +552,22 @@ class DocumentWriter {
         normalise_influences(joints[w], weights[w], out.influence_sets);
         for (uint16_t j : joints[w]) max_joint = std::max(max_joint, j);
       }
+      // Set `set` of every wedge: 4 joints (stored as J) or 4 weights each.
+      auto slots = [&](auto stored, const auto& from, int set) {
+        std::vector<decltype(stored)> v(4 * from.size());
+        for (std::size_t w = 0; w < from.size(); ++w)
+          for (int k = 0; k < 4; ++k) v[4 * w + std::size_t(k)] = decltype(stored)(from[w][std::size_t(4 * set + k)]);
+        return v;
+      };
       for (int set = 0; set < out.influence_sets; ++set) {
-        std::vector<float> wv;
-        std::vector<uint8_t> j8;
-        std::vector<uint16_t> j16;
-        for (std::size_t w = 0; w < joints.size(); ++w)
-          for (int k = 4 * set; k < 4 * set + 4; ++k) {
-            wv.push_back(weights[w][k]);
-            j8.push_back(uint8_t(joints[w][k]));
-            j16.push_back(joints[w][k]);
-          }
         const std::string suffix = std::to_string(set);
         attrs["JOINTS_" + suffix] =
-            max_joint < 256
-                ? add_accessor(j8, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER)
-                : add_accessor(j16, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
-        attrs["WEIGHTS_" + suffix] =
-            add_accessor(wv, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
+            max_joint < 256 ? add_accessor(slots(uint8_t{}, joints, set), TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                                           TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER)
+                            : add_accessor(slots(uint16_t{}, joints, set), TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
+                                           TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
+        attrs["WEIGHTS_" + suffix] = add_accessor(slots(float{}, weights, set), TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                                  TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER);
       }
     }
     for (const VertexAttribute& a : out.attributes) {

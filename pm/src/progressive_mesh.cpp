@@ -149,17 +149,18 @@ void check_stream(const ProgressiveMesh& pm) {
   if (pm.face_wedges.size() % 3 != 0) fail("face_wedges: size ", pm.face_wedges.size(), " not a multiple of 3");
   check_offsets(pm.face_offsets, "face_offsets", splits, pm.face_wedges.size() / 3, "face_wedges size / 3");
 
-  // Every face's three wedges exist and lie in one primitive.
+  // Every face's three wedges exist and lie in one primitive (the first wedge's: the primitives
+  // tile the wedges, checked above, so a wedge inside its range has no other owner).
   std::vector<uint16_t> face_prim(pm.face_wedges.size() / 3);
   for (std::size_t f = 0; f < face_prim.size(); ++f) {
     int p = -1;
     for (int k = 0; k < 3; ++k) {
       uint32_t w = pm.face_wedges[3 * f + k];
       if (w >= n) fail("face_wedges[", 3 * f + k, "]: wedge ", w, " out of range (", n, " wedges)");
-      int q = pm.primitive_of_wedge(w);
-      if (k == 0) p = q;
-      else if (q != p)
-        fail("face_wedges[", 3 * f + k, "]: wedge ", w, " is in primitive ", q, " but the face starts in primitive ", p);
+      if (k == 0) p = pm.primitive_of_wedge(w);
+      else if (!in_wedges(prims[p], w))
+        fail("face_wedges[", 3 * f + k, "]: wedge ", w, " is in primitive ", pm.primitive_of_wedge(w),
+             " but the face starts in primitive ", p);
     }
     face_prim[f] = uint16_t(p);
   }
