@@ -89,7 +89,14 @@ std::vector<Domain> make_domains(const Scene& scene) {
     // Static meshes use one implicit joint whose matrix is the identity in every pose.
     d.influence_limit = d.skin >= 0 ? 4 * d.influence_sets : 1;
 
+    // Vertices and wedges are told apart by their bytes; the keys are built in two buffers
+    // reused from vertex to vertex.
     std::unordered_map<std::string, uint32_t> vertex_of, wedge_of;
+    std::size_t corners = 0;
+    for (int pi : prims) corners += scene.primitives[pi].positions.size();
+    vertex_of.reserve(corners);
+    wedge_of.reserve(corners);
+    std::string vkey, wkey;
     for (std::size_t slot = 0; slot < prims.size(); ++slot) {
       const Primitive& p = scene.primitives[prims[slot]];
       std::vector<uint32_t> local(p.positions.size());
@@ -104,7 +111,7 @@ std::vector<Domain> make_domains(const Scene& scene) {
         }
         prune_influences(joints, weights, d.influence_limit);
         std::vector<float> attrs = gather_attributes(d.attributes, p, sources, v);
-        std::string vkey;
+        vkey.clear();
         append_bytes(vkey, p.positions[v]);
         append_bytes(vkey, joints);
         append_bytes(vkey, weights);
@@ -120,7 +127,7 @@ std::vector<Domain> make_domains(const Scene& scene) {
         w.primitive = uint16_t(slot);
         if (!p.normals.empty()) w.normal = p.normals[v];
         if (!p.uvs.empty()) w.uv = p.uvs[v];
-        std::string wkey = vkey;
+        wkey.assign(vkey);
         append_bytes(wkey, w.primitive);
         append_bytes(wkey, w.normal);
         append_bytes(wkey, w.uv);
