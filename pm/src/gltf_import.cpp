@@ -11,11 +11,10 @@
 #include <limits>
 #include <new>
 #include <set>
-#include <type_traits>
 #include <sstream>
+#include <type_traits>
 
 #include <glm/gtc/type_ptr.hpp>
-#include <nlohmann/json.hpp>
 
 #include "decode.h"
 #include "document_gate.h"
