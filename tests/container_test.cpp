@@ -92,6 +92,23 @@ TEST(ValidateTest, LevelMeshWalksTheStream) {
   EXPECT_EQ(level_mesh(pm, 99).indices, fine.indices);  // clamped to the finest level
 }
 
+// Each weight slot is named when it is bad: non-finite or negative in a used slot (influence_sets
+// 1: slots 0..3), anything but zero past them; a zero of either sign is fine there.
+TEST(ValidateTest, NamesTheBadWeightSlot) {
+  auto message = [](float x, int slot) {
+    ProgressiveMesh pm = hand_made();
+    pm.weights[3][std::size_t(slot)] = x;
+    auto r = validate(pm);
+    return r ? std::string("valid") : r.error().message;
+  };
+  EXPECT_EQ(message(std::nanf(""), 2), "progressive mesh: weights[3][2]: nan (must be finite and >= 0)");
+  EXPECT_EQ(message(-0.25f, 1), "progressive mesh: weights[3][1]: -0.25 (must be finite and >= 0)");
+  EXPECT_EQ(message(std::numeric_limits<float>::infinity(), 9), "progressive mesh: weights[3][9]: inf (must be finite and >= 0)");
+  EXPECT_EQ(message(0.5f, 4), "progressive mesh: weights[3][4]: 0.5 in a slot past influence_sets 1");
+  EXPECT_EQ(message(-0.0f, 15), "valid");
+  EXPECT_EQ(message(0.0f, 1), "progressive mesh: weights[3]: sum 0.25 (expected 1 within 1e-3)");
+}
+
 TEST(ValidateTest, RejectsOffsetPastEnd) {
   ProgressiveMesh pm = hand_made();
   pm.corner_offsets = {0, 3, 3};

@@ -96,14 +96,22 @@ void check_wedges(const ProgressiveMesh& pm) {
     fail("weights: ", pm.weights.size(), " entries (expected ", expected, ")");
   const int used = 4 * pm.influence_sets;
   for (std::size_t w = 0; w < pm.weights.size(); ++w) {
+    // Sound: the used slots finite and >= 0, the others zero (of either sign, which adds nothing
+    // to the sum). Otherwise the first bad slot is found for the message.
+    const WeightSet& x = pm.weights[w];
+    bool sound = true;
     double sum = 0.0;
-    for (int k = 0; k < kMaxInfluences; ++k) {
-      float x = pm.weights[w][k];
-      if (!std::isfinite(x) || x < 0.0f) fail("weights[", w, "][", k, "]: ", x, " (must be finite and >= 0)");
-      if (k >= used && x != 0.0f)
-        fail("weights[", w, "][", k, "]: ", x, " in a slot past influence_sets ", pm.influence_sets);
-      sum += x;
+    for (int k = 0; k < used; ++k) {
+      sound &= x[k] >= 0.0f && x[k] <= std::numeric_limits<float>::max();
+      sum += x[k];
     }
+    for (int k = used; k < kMaxInfluences; ++k) sound &= x[k] == 0.0f;
+    if (!sound)
+      for (int k = 0; k < kMaxInfluences; ++k) {
+        if (!std::isfinite(x[k]) || x[k] < 0.0f) fail("weights[", w, "][", k, "]: ", x[k], " (must be finite and >= 0)");
+        if (k >= used && x[k] != 0.0f)
+          fail("weights[", w, "][", k, "]: ", x[k], " in a slot past influence_sets ", pm.influence_sets);
+      }
     if (std::abs(sum - 1.0) > 1e-3) fail("weights[", w, "]: sum ", sum, " (expected 1 within 1e-3)");
   }
 }
