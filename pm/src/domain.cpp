@@ -4,7 +4,8 @@
 #include <cstring>
 #include <map>
 #include <string>
-#include <unordered_map>
+#include <string_view>
+#include <utility>
 
 #include "build_internal.h"
 
@@ -15,6 +16,39 @@ template <class T>
 void append_bytes(std::string& key, const T& value) {
   key.append(reinterpret_cast<const char*>(&value), sizeof(T));
 }
+
+// Numbers distinct byte strings (the welding keys) in the order they first come: open addressing
+// over the numbers, the keys kept back to back. `most`: at most this many keys are ever inserted.
+class KeyNumbers {
+ public:
+  explicit KeyNumbers(std::size_t most) {
+    std::size_t size = 16;
+    while (size < 2 * most) size *= 2;  // at most half full: probes stay short
+    slots_.assign(size, kEmpty);
+    ends_.push_back(0);
+  }
+
+  // The number of an earlier equal key, else the next number; and whether the key is new.
+  std::pair<uint32_t, bool> insert(std::string_view key) {
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = std::hash<std::string_view>{}(key) & mask;; i = (i + 1) & mask) {
+      const uint32_t n = slots_[i];
+      if (n == kEmpty) {
+        slots_[i] = uint32_t(ends_.size() - 1);
+        bytes_.append(key);
+        ends_.push_back(bytes_.size());
+        return {slots_[i], true};
+      }
+      if (std::string_view(bytes_).substr(ends_[n], ends_[n + 1] - ends_[n]) == key) return {n, false};
+    }
+  }
+
+ private:
+  static constexpr uint32_t kEmpty = 0xffffffffu;
+  std::vector<uint32_t> slots_;
+  std::string bytes_;
+  std::vector<std::size_t> ends_;  // key n is bytes_[ends_[n], ends_[n + 1])
+};
 
 }  // namespace
 
@@ -91,11 +125,9 @@ std::vector<Domain> make_domains(const Scene& scene) {
 
     // Vertices and wedges are told apart by their bytes; the keys are built in two buffers
     // reused from vertex to vertex.
-    std::unordered_map<std::string, uint32_t> vertex_of, wedge_of;
     std::size_t corners = 0;
     for (int pi : prims) corners += scene.primitives[pi].positions.size();
-    vertex_of.reserve(corners);
-    wedge_of.reserve(corners);
+    KeyNumbers vertex_of(corners), wedge_of(corners);
     std::string vkey, wkey;
     for (std::size_t slot = 0; slot < prims.size(); ++slot) {
       const Primitive& p = scene.primitives[prims[slot]];
@@ -116,14 +148,14 @@ std::vector<Domain> make_domains(const Scene& scene) {
         append_bytes(vkey, joints);
         append_bytes(vkey, weights);
         for (float x : position_deltas(d.attributes, attrs)) append_bytes(vkey, x);  // a morph moves the vertex
-        auto [vit, vnew] = vertex_of.try_emplace(vkey, uint32_t(d.positions.size()));
+        const auto [vertex, vnew] = vertex_of.insert(vkey);
         if (vnew) {
           d.positions.push_back(glm::dvec3(p.positions[v]));
           d.joints.push_back(joints);
           d.weights.push_back(weights);
         }
         DomainWedge w;
-        w.vertex = vit->second;
+        w.vertex = vertex;
         w.primitive = uint16_t(slot);
         if (!p.normals.empty()) w.normal = p.normals[v];
         if (!p.uvs.empty()) w.uv = p.uvs[v];
@@ -133,9 +165,9 @@ std::vector<Domain> make_domains(const Scene& scene) {
         append_bytes(wkey, w.uv);
         for (float x : attrs) append_bytes(wkey, x);
         w.attrs = std::move(attrs);
-        auto [wit, wnew] = wedge_of.try_emplace(wkey, uint32_t(d.wedges.size()));
+        const auto [wedge, wnew] = wedge_of.insert(wkey);
         if (wnew) d.wedges.push_back(w);
-        local[v] = wit->second;
+        local[v] = wedge;
       }
       for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
         std::array<uint32_t, 3> f{local[p.indices[t]], local[p.indices[t + 1]], local[p.indices[t + 2]]};
