@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -18,14 +19,16 @@ void append_bytes(std::string& key, const T& value) {
 }
 
 // Numbers distinct byte strings (the welding keys) in the order they first come: open addressing
-// over the numbers, the keys kept back to back. `most`: at most this many keys are ever inserted.
+// over the numbers, the keys kept back to back in blocks of 64 KiB (one arena of megabytes, once
+// freed, raised glibc's mmap threshold: the 60k-triangle build peaked at 153 MB, not 145 MB).
+// `most`: at most this many keys are ever inserted.
 class KeyNumbers {
  public:
   explicit KeyNumbers(std::size_t most) {
     std::size_t size = 16;
     while (size < 2 * most) size *= 2;  // at most half full: probes stay short
     slots_.assign(size, kEmpty);
-    ends_.push_back(0);
+    keys_.reserve(most);
   }
 
   // The number of an earlier equal key, else the next number; and whether the key is new.
@@ -34,20 +37,34 @@ class KeyNumbers {
     for (std::size_t i = std::hash<std::string_view>{}(key) & mask;; i = (i + 1) & mask) {
       const uint32_t n = slots_[i];
       if (n == kEmpty) {
-        slots_[i] = uint32_t(ends_.size() - 1);
-        bytes_.append(key);
-        ends_.push_back(bytes_.size());
+        slots_[i] = uint32_t(keys_.size());
+        keys_.push_back(store(key));
         return {slots_[i], true};
       }
-      if (std::string_view(bytes_).substr(ends_[n], ends_[n + 1] - ends_[n]) == key) return {n, false};
+      if (keys_[n] == key) return {n, false};
     }
   }
 
  private:
   static constexpr uint32_t kEmpty = 0xffffffffu;
+  static constexpr std::size_t kBlock = 64 << 10;
+
+  std::string_view store(std::string_view key) {
+    if (blocks_.empty() || used_ + key.size() > block_size_) {
+      block_size_ = std::max(kBlock, key.size());
+      blocks_.push_back(std::make_unique<char[]>(block_size_));
+      used_ = 0;
+    }
+    char* at = blocks_.back().get() + used_;
+    std::memcpy(at, key.data(), key.size());
+    used_ += key.size();
+    return std::string_view(at, key.size());
+  }
+
   std::vector<uint32_t> slots_;
-  std::string bytes_;
-  std::vector<std::size_t> ends_;  // key n is bytes_[ends_[n], ends_[n + 1])
+  std::vector<std::unique_ptr<char[]>> blocks_;
+  std::size_t block_size_ = 0, used_ = 0;  // of the last block
+  std::vector<std::string_view> keys_;     // key n
 };
 
 }  // namespace
