@@ -52,7 +52,7 @@ class KeyNumbers {
   std::string_view store(std::string_view key) {
     if (blocks_.empty() || used_ + key.size() > block_size_) {
       block_size_ = std::max(kBlock, key.size());
-      blocks_.push_back(std::make_unique<char[]>(block_size_));
+      blocks_.push_back(std::make_unique_for_overwrite<char[]>(block_size_));
       used_ = 0;
     }
     char* at = blocks_.back().get() + used_;
