@@ -205,6 +205,49 @@ TEST(Geomorph, BlendZeroSkinsLikeTheCoarseLevel) {
   }
 }
 
+// Morph target deltas blend too: at blend 0 every corner live at the coarse level draws the
+// coarse wedge's delta (so the hand's fist, applied, lands on the coarse surface), at blend 1
+// the fine wedge's own.
+TEST(Geomorph, BlendZeroMorphsLikeTheCoarseLevel) {
+  const ProgressiveMesh& pm = hand().pm;
+  std::size_t fist = pm.attributes.size();
+  for (std::size_t k = 0; k < pm.attributes.size(); ++k)
+    if (pm.attributes[k].kind == AttributeKind::kMorph && pm.attributes[k].name == "POSITION") fist = k;
+  ASSERT_LT(fist, pm.attributes.size()) << "the hand has no POSITION morph target";
+  const std::vector<float>& own = pm.attributes[fist].values;
+  const std::size_t n = pm.vsplit_count(), coarse = n / 4;
+  LodState lod(pm);
+  Geomorph g(pm, lod, {0.3f});
+  g.set_target(n);
+  g.finish();
+  ASSERT_EQ(g.morph_deltas().size(), 2u);  // the fist's POSITION and NORMAL deltas
+  const std::size_t k = g.morph_deltas()[0].name == "POSITION" ? 0 : 1;
+  ASSERT_EQ(g.morph_deltas()[k].name, "POSITION");
+  auto drawn = [&](uint32_t w) {
+    const std::vector<float>& v = g.morph_deltas()[k].values;
+    return glm::vec3(v[3 * w], v[3 * w + 1], v[3 * w + 2]);
+  };
+  auto delta = [&](uint32_t w) { return glm::vec3(own[3 * w], own[3 * w + 1], own[3 * w + 2]); };
+  ASSERT_TRUE(g.morph_deltas()[k].values == own);
+  g.set_blend(coarse, n, 0.0f);
+  const LevelMesh a = level_mesh(pm, coarse), b = level_mesh(pm, n);
+  std::size_t moved = 0;
+  const std::size_t f0 = pm.primitives[0].face_begin;
+  for (std::size_t c = 3 * f0; c < 3 * (f0 + a.active_faces[0]); ++c) {
+    const uint32_t wb = b.indices[c], wa = a.indices[c];
+    ASSERT_EQ(drawn(wb), delta(wa)) << "corner " << c;
+    ASSERT_EQ(g.positions()[wb] + drawn(wb), pm.positions[wa] + delta(wa)) << "corner " << c;
+    moved += delta(wb) != delta(wa);
+  }
+  EXPECT_GT(moved, 100u);  // corners whose own delta differs from the coarse one's
+  g.set_blend(coarse, n, 0.5f);
+  g.set_blend(coarse, n, 1.0f);
+  EXPECT_TRUE(g.morph_deltas()[k].values == own);
+  g.set_target(coarse);
+  g.finish();
+  EXPECT_TRUE(g.morph_deltas()[k].values == own);  // the retired wedges are reset to their own
+}
+
 TEST(Geomorph, AnySequenceEndsAtTargetWithOwnAttributes) {
   const ProgressiveMesh& pm = hand().pm;
   LodState lod(pm);

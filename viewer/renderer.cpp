@@ -66,6 +66,14 @@ std::vector<glm::vec4> primitive_tangents(const pm::Primitive& p) {
   return out;
 }
 
+// skin.vert's morph delta slot of a target's attribute: POSITION 0, NORMAL 1, TANGENT 2, else -1.
+int morph_slot(const std::string& name) { return name == "POSITION" ? 0 : name == "NORMAL" ? 1 : name == "TANGENT" ? 2 : -1; }
+
+// A morph target delta the shader applies, for `count` wedges.
+bool drawn_delta(const pm::VertexAttribute& a, std::size_t count) {
+  return a.target >= 0 && morph_slot(a.name) >= 0 && a.components == 3 && a.values.size() == 3 * count;
+}
+
 }  // namespace
 
 Renderer::~Renderer() {
@@ -150,19 +158,15 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
   // Morph POSITION, NORMAL and TANGENT deltas (skin.vert's slots 0, 1, 2; as many slots per target
   // as the mesh uses), target by target (a delta the mesh lacks is zeros), as RGBA32F (GL 3.3
   // texture buffers have no RGB32F).
-  auto slot_of = [](const std::string& name) { return name == "POSITION" ? 0 : name == "NORMAL" ? 1 : name == "TANGENT" ? 2 : -1; };
-  auto morphed = [&](const pm::VertexAttribute& a) {
-    return a.target >= 0 && slot_of(a.name) >= 0 && a.components == 3 && a.values.size() == 3 * positions.size();
-  };
   for (const pm::VertexAttribute& a : attributes)
-    if (morphed(a)) {
+    if (drawn_delta(a, positions.size())) {
       v.targets = std::max(v.targets, std::size_t(a.target) + 1);
-      v.morph_slots = std::max(v.morph_slots, slot_of(a.name) + 1);
+      v.morph_slots = std::max(v.morph_slots, morph_slot(a.name) + 1);
     }
   std::vector<glm::vec4> deltas(v.targets * std::size_t(v.morph_slots) * positions.size(), glm::vec4(0.0f));
   for (const pm::VertexAttribute& a : attributes)
-    if (morphed(a)) {
-      glm::vec4* out = &deltas[(std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(slot_of(a.name))) * positions.size()];
+    if (drawn_delta(a, positions.size())) {
+      glm::vec4* out = &deltas[(std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(morph_slot(a.name))) * positions.size()];
       for (std::size_t i = 0; i < positions.size(); ++i)
         out[i] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
     }
@@ -318,7 +322,7 @@ void Renderer::upload(const std::vector<ViewModel*>& models) {
       int v = -1;
       if (d.morph) {
         const pm::Geomorph& g = *d.morph;
-        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs, d.pm->attributes, g.tangents());
+        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs, g.morph_deltas(), g.tangents());
         d.morph->clear_dirty();
       } else {
         if (shared[k] < 0)
@@ -388,6 +392,17 @@ void Renderer::sync() {
         sub(v.tangents, g.tangents().data(), sizeof(glm::vec4));
         sub(v.joints, g.joints().data(), sizeof(pm::JointSet));
         sub(v.weights, g.weights().data(), sizeof(pm::WeightSet));
+        if (v.morph_buffer) {  // make_vertices' layout: target, slot, wedge
+          std::vector<glm::vec4> staging(w.end - w.begin);
+          glBindBuffer(GL_TEXTURE_BUFFER, v.morph_buffer);
+          for (const pm::VertexAttribute& a : g.morph_deltas()) {
+            if (!drawn_delta(a, v.vertex_count)) continue;
+            for (std::size_t i = w.begin; i < w.end; ++i)
+              staging[i - w.begin] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
+            const std::size_t first = (std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(morph_slot(a.name))) * v.vertex_count + w.begin;
+            glBufferSubData(GL_TEXTURE_BUFFER, GLintptr(first * sizeof(glm::vec4)), GLsizeiptr(staging.size() * sizeof(glm::vec4)), staging.data());
+          }
+        }
         d.morph->clear_dirty();
       }
     }

@@ -60,6 +60,15 @@ glm::vec4 blend_tangent(const glm::vec4& a, const glm::vec4& b, float u) {
   return glm::vec4(t / len, u < 0.5f && a.w != 0.0f ? a.w : b.w);
 }
 
+// Wedge w's n values in `to`: mix(from_a[w_a], from_b[w], u) (u = 1: exactly from_b's).
+void mix_values(std::vector<float>& to, const std::vector<float>& from_a, uint32_t wa, const std::vector<float>& from_b,
+                uint32_t w, int n, float u) {
+  for (int c = 0; c < n; ++c) {
+    const float a = from_a[std::size_t(wa) * n + c], b = from_b[std::size_t(w) * n + c];
+    to[std::size_t(w) * n + c] = u >= 1.0f ? b : u <= 0.0f ? a : a + (b - a) * u;
+  }
+}
+
 }  // namespace
 
 Geomorph::Geomorph(const ProgressiveMesh& pm, LodState& lod, GeomorphOptions options)
@@ -114,6 +123,11 @@ Geomorph::Geomorph(const ProgressiveMesh& pm, LodState& lod, GeomorphOptions opt
   tangents_ = own_tangents_;
   joints_ = pm.joints;
   weights_ = pm.weights;
+  for (std::size_t k = 0; k < pm.attributes.size(); ++k)
+    if (pm.attributes[k].kind == AttributeKind::kMorph) {
+      morph_deltas_.push_back(pm.attributes[k]);
+      morph_source_.push_back(k);
+    }
   dirty_ = {0, W};
 }
 
@@ -146,6 +160,10 @@ void Geomorph::reset(uint32_t w) {
   if (!joints_.empty()) {
     joints_[w] = pm_->joints[w];
     weights_[w] = pm_->weights[w];
+  }
+  for (std::size_t k = 0; k < morph_deltas_.size(); ++k) {
+    const VertexAttribute& own = pm_->attributes[morph_source_[k]];
+    mix_values(morph_deltas_[k].values, own.values, w, own.values, w, own.components, 1.0f);
   }
   touch(w);
 }
@@ -218,6 +236,10 @@ void Geomorph::evaluate() {
     const uint32_t p = source_[w];
     if (p == kNoParent) continue;
     const float u = blend_[w];
+    for (std::size_t k = 0; k < morph_deltas_.size(); ++k) {
+      std::vector<float>& drawn = morph_deltas_[k].values;
+      mix_values(drawn, drawn, p, pm.attributes[morph_source_[k]].values, w, morph_deltas_[k].components, u);
+    }
     if (u >= 1.0f) {  // exactly the own attributes, not p + (w - p)
       positions_[w] = pm.positions[w];
       if (!normals_.empty()) normals_[w] = pm.normals[w];

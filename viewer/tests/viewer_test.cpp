@@ -360,30 +360,56 @@ TEST(Viewer, LiveGpuIndexBufferMatchesReconstruction) {
   }
 }
 
-TEST(Viewer, GeomorphEndsRenderAsCoarseAndFine) {
-  auto m = load(hand_container(), 0.3f);
-  pose_mid_clip(*m);
-  Camera c = camera_for(*m);
-  DomainView& d = m->domains()[0];
+// Blend 0 draws the coarse level and blend 1 the fine one, in `m`'s pose (morph weights included).
+void expect_geomorph_ends(ViewModel& m, const char* what) {
+  Camera c = camera_for(m);
+  DomainView& d = m.domains()[0];
   const std::size_t n = d.pm->vsplit_count(), coarse = n / 10;
   LodSettings lod;
   lod.mode = LodMode::kLevel;
   lod.geomorph = false;
   lod.value = coarse;
-  m->update_lod(lod, 1, 0);
-  auto img_coarse = render(*m, c, Shading::kFacets);
+  m.update_lod(lod, 1, 0);
+  auto img_coarse = render(m, c, Shading::kFacets);
   lod.value = n;
-  m->update_lod(lod, 1, 0);
-  auto img_fine = render(*m, c, Shading::kFacets);
+  m.update_lod(lod, 1, 0);
+  auto img_fine = render(m, c, Shading::kFacets);
   d.morph->set_blend(coarse, n, 0.0f);
-  auto blend0 = render(*m, c, Shading::kFacets);
+  auto blend0 = render(m, c, Shading::kFacets);
   d.morph->set_blend(coarse, n, 1.0f);
-  auto blend1 = render(*m, c, Shading::kFacets);
+  auto blend1 = render(m, c, Shading::kFacets);
+  // Back to blend 0 through Renderer::sync, as a running viewer updates the arrays (no upload).
+  d.morph->set_blend(coarse, n, 0.0f);
+  Renderer& r = gl().r;
+  r.sync();
+  DrawOptions o;
+  o.shading = Shading::kFacets;
+  o.color = glm::vec4(1);
+  o.background = glm::vec4(0, 0, 0, 1);
+  r.draw(c, o, kW, kH);
+  const double ds = differing(r.read_pixels(kW, kH), img_coarse);
   double d0 = differing(blend0, img_coarse), d1 = differing(blend1, img_fine), dcf = differing(img_coarse, img_fine);
-  std::printf("geomorph blend 0 vs coarse %.4f%%, blend 1 vs fine %.4f%% (coarse vs fine %.3f%%)\n", 100 * d0, 100 * d1, 100 * dcf);
-  EXPECT_LE(d0, 0.001);
-  EXPECT_EQ(d1, 0.0);
-  EXPECT_GT(dcf, 0.01);  // the two levels do look different
+  std::printf("%s: geomorph blend 0 vs coarse %.4f%% (synced %.4f%%), blend 1 vs fine %.4f%% (coarse vs fine %.3f%%)\n", what,
+              100 * d0, 100 * ds, 100 * d1, 100 * dcf);
+  EXPECT_LE(d0, 0.001) << what;
+  EXPECT_LE(ds, 0.001) << what;
+  EXPECT_EQ(d1, 0.0) << what;
+  EXPECT_GT(dcf, 0.01) << what;  // the two levels do look different
+}
+
+TEST(Viewer, GeomorphEndsRenderAsCoarseAndFine) {
+  auto m = load(hand_container(), 0.3f);
+  pose_mid_clip(*m);
+  expect_geomorph_ends(*m, "first clip");
+  // Mid-clench the fist morph target is at weight 1: its deltas blend with the wedges.
+  const int clench = clip_named(*m, "clench");
+  ASSERT_GE(clench, 0);
+  const pm::Clip& k = m->scene().clips[std::size_t(clench)];
+  m->set_pose(clench, 0.5f * (k.start + k.end));
+  const int node = m->scene().primitives.at(0).node;
+  ASSERT_FALSE(m->morph_weights(node).empty());
+  ASSERT_GT(m->morph_weights(node)[0], 0.99f);
+  expect_geomorph_ends(*m, "mid-clench, fist applied");
 }
 
 TEST(Viewer, DistanceSweepCaptureTrianglesFall) {

@@ -1,7 +1,7 @@
 // Geomorphs (Hoppe 1996; Houle and Poulin's smooth transitions): instead of popping, a wedge a
 // split activates moves from its parent (ProgressiveMesh::parent) to its own position over a
 // short time, and before a collapse the wedges it retires move back onto their parents. Positions,
-// normals, tangents and skinning influences are blended, so at blend 0 the fine mesh draws exactly the
+// normals, tangents, skinning influences and morph target deltas are blended, so at blend 0 the fine mesh draws exactly the
 // coarse mesh's surface, in the bind pose and in every skinned pose. Standard library + GLM only:
 // the renderer uploads the arrays this hands out.
 #pragma once
@@ -54,6 +54,9 @@ class Geomorph {
   const std::vector<glm::vec4>& tangents() const { return tangents_; }
   const std::vector<JointSet>& joints() const { return joints_; }
   const std::vector<WeightSet>& weights() const { return weights_; }
+  // pm's morph target deltas (its attributes of kind kMorph, in their order) blended like the
+  // positions, so that at blend 0 a morphed pose also draws the coarse level's surface.
+  const std::vector<VertexAttribute>& morph_deltas() const { return morph_deltas_; }
 
   // Wedges written since clear_dirty() (begin == end when clean).
   LodState::Range dirty() const { return dirty_; }
@@ -85,6 +88,8 @@ class Geomorph {
   std::vector<glm::vec4> own_tangents_, tangents_;
   std::vector<JointSet> joints_;
   std::vector<WeightSet> weights_;
+  std::vector<VertexAttribute> morph_deltas_;
+  std::vector<std::size_t> morph_source_;  // per entry of morph_deltas_: its index in pm.attributes
   LodState::Range dirty_;
 };
 
