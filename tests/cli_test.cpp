@@ -222,6 +222,29 @@ TEST(Cli, BatchRebuildsWhatAnotherBuilderMade) {
   EXPECT_NE(log.find("2 file(s): 0 built, 2 up to date"), std::string::npos) << log;
 }
 
+// The same version string from another executable (here the same one with a byte appended, as a
+// rebuild from changed code would give) rebuilds every file: its manifest records a digest of it.
+TEST(Cli, BatchRebuildsWhatAnotherExecutableMade) {
+  const std::string in = test::temp_path("batch_binary_in"), out = test::temp_path("batch_binary_out");
+  const std::string other = test::temp_path("pmbuild-other");
+  fs::create_directories(in);
+  fs::copy_file(test::asset("hand.glb"), in + "/hand.glb");
+  fs::copy_file(test::test_model("Fox.glb"), in + "/Fox.glb");
+  fs::copy_file(PM_PMBUILD, other, fs::copy_options::overwrite_existing);
+  std::ofstream(other, std::ios::app | std::ios::binary) << '\n';
+  std::string log;
+  ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 0 built, 2 up to date"), std::string::npos) << log;
+  const std::string run_other = "'" + other + "' -i '" + in + "' -o '" + out + "'";
+  ASSERT_EQ(test::run_command(run_other, &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 2 built, 0 up to date"), std::string::npos) << log;
+  ASSERT_EQ(test::run_command(run_other, &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 0 built, 2 up to date"), std::string::npos) << log;
+  ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + out + "'", &log), 0) << log;
+  EXPECT_NE(log.find("2 file(s): 2 built, 0 up to date"), std::string::npos) << log;
+}
+
 // The lines of `log` that start with `prefix`, in order.
 std::vector<std::string> lines_starting(const std::string& log, const std::string& prefix) {
   std::vector<std::string> out;

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -122,6 +123,20 @@ void draw_bar(std::size_t done, std::size_t total, std::size_t failed) {
 }
 
 }  // namespace
+
+std::string executable_digest() {
+  std::ifstream f("/proc/self/exe", std::ios::binary);
+  if (!f) return "";
+  uint64_t h = 14695981039346656037ull;
+  std::vector<char> buf(1 << 16);
+  while (f.read(buf.data(), std::streamsize(buf.size())) || f.gcount() > 0) {
+    for (std::streamsize i = 0; i < f.gcount(); ++i) h = (h ^ uint8_t(buf[std::size_t(i)])) * 1099511628211ull;
+    if (f.eof()) break;
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return hex;
+}
 
 bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::string>& lists,
                 const std::string& out_dir, std::vector<BatchJob>* jobs, std::string* error) {

@@ -22,10 +22,15 @@ bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::s
 struct BatchOptions {
   int parallel = 1;       // files built at once
   std::string signature;  // the options that shape an output: a change rebuilds every file
-  std::string builder;    // pmbuild's and the container format's versions: a new builder rebuilds every file
+  std::string builder;    // pmbuild's and the container format's versions and executable_digest(): a new builder rebuilds every file
   bool quiet = false;     // no progress bar, no summary (failures are still listed)
   bool force = false;     // rebuild files that are up to date
 };
+
+// A digest of the running executable (64-bit FNV-1a of /proc/self/exe, in hex), empty where it
+// cannot be read: part of the builder a manifest records, so that a pmbuild built from other code
+// or by another compiler rebuilds every file even where the version string is the same.
+std::string executable_digest();
 
 // Builds one job: writes its errors (on failure) or its warnings (on success) to `messages`, one
 // line each naming the input, and returns an exit status. It calls `may_write` once, before it

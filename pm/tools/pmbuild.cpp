@@ -442,6 +442,7 @@ int run(int argc, char** argv) {
   bo.signature = sig.str();
   bo.builder = std::string("pmbuild ") + PM_VERSION + ", container format " + std::to_string(pm::kFormatMajor) + "." +
                std::to_string(pm::kFormatMinor);
+  if (const std::string digest = pmbuild::executable_digest(); !digest.empty()) bo.builder += ", build " + digest;
   settings.file_line = false;
   settings.build.threads = 1;
   return pmbuild::run_batch(jobs, output, bo, [&](const pmbuild::BatchJob& job, std::ostream& err,
