@@ -186,6 +186,10 @@ int run_window(const Options& opt) {
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGui::GetIO().IniFilename = nullptr;  // the panel is docked every frame: nothing to remember
+  // Thin, translucent slider handles: the value is drawn over the handle, and a full-height
+  // block hid the digits under it ("14|3|4").
+  ImGui::GetStyle().GrabMinSize = 4.0f;
+  ImGui::GetStyle().Colors[ImGuiCol_SliderGrab].w = 0.6f;
   ImGui_ImplGlfw_InitForOpenGL(win, true);
   ImGui_ImplOpenGL3_Init("#version 330 core");
   if (!opened) {
