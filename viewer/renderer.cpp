@@ -66,6 +66,16 @@ std::vector<glm::vec4> primitive_tangents(const pm::Primitive& p) {
   return out;
 }
 
+// A buffer with `bytes` of `data` (may be null) and a buffer texture over it of `format`.
+void texture_buffer(unsigned* buffer, unsigned* texture, GLenum format, const void* data, std::size_t bytes, GLenum usage) {
+  glGenBuffers(1, buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, *buffer);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(bytes), data, usage);
+  glGenTextures(1, texture);
+  glBindTexture(GL_TEXTURE_BUFFER, *texture);
+  glTexBuffer(GL_TEXTURE_BUFFER, format, *buffer);
+}
+
 // skin.vert's morph delta slot of a target's attribute: POSITION 0, NORMAL 1, TANGENT 2, else -1.
 int morph_slot(const std::string& name) { return name == "POSITION" ? 0 : name == "NORMAL" ? 1 : name == "TANGENT" ? 2 : -1; }
 
@@ -137,12 +147,7 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   glUseProgram(program_);
   for (int t = 0; t < 5; ++t) glUniform1i(glGetUniformLocation(program_, kTextureUniforms[t]), kMaterialTextures + t);
   glUseProgram(0);
-  glGenBuffers(1, &palette_buffer_);
-  glBindBuffer(GL_TEXTURE_BUFFER, palette_buffer_);
-  glBufferData(GL_TEXTURE_BUFFER, 64, nullptr, GL_STREAM_DRAW);
-  glGenTextures(1, &palette_texture_);
-  glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
-  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, palette_buffer_);
+  texture_buffer(&palette_buffer_, &palette_texture_, GL_RGBA32F, nullptr, 64, GL_STREAM_DRAW);
   glGenQueries(1, &query_);
   glGenVertexArrays(1, &line_vao_);
   glGenBuffers(1, &line_buffer_);
@@ -172,12 +177,7 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
     }
   v.vertex_count = positions.size();
   if (!deltas.empty()) {
-    glGenBuffers(1, &v.morph_buffer);
-    glBindBuffer(GL_TEXTURE_BUFFER, v.morph_buffer);
-    glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(deltas.size() * sizeof(glm::vec4)), deltas.data(), GL_STATIC_DRAW);
-    glGenTextures(1, &v.morph_texture);
-    glBindTexture(GL_TEXTURE_BUFFER, v.morph_texture);
-    glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, v.morph_buffer);
+    texture_buffer(&v.morph_buffer, &v.morph_texture, GL_RGBA32F, deltas.data(), deltas.size() * sizeof(glm::vec4), GL_DYNAMIC_DRAW);
     v.bytes += deltas.size() * sizeof(glm::vec4);
   }
   auto array = [&](unsigned& buffer, const void* data, std::size_t bytes) {
@@ -238,14 +238,9 @@ Renderer::Mesh Renderer::make_mesh(int vertices, const std::vector<uint32_t>& in
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * 4), indices.data(), GL_DYNAMIC_DRAW);
   m.index_count = indices.size();
   glBindVertexArray(0);
-  glGenBuffers(1, &m.face_buffer);
-  glBindBuffer(GL_TEXTURE_BUFFER, m.face_buffer);
   std::vector<float> fv = face_values;
   if (fv.empty()) fv.assign(std::max<std::size_t>(1, indices.size() / 3), -1.0f);
-  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(fv.size() * 4), fv.data(), GL_DYNAMIC_DRAW);
-  glGenTextures(1, &m.face_texture);
-  glBindTexture(GL_TEXTURE_BUFFER, m.face_texture);
-  glTexBuffer(GL_TEXTURE_BUFFER, GL_R32F, m.face_buffer);
+  texture_buffer(&m.face_buffer, &m.face_texture, GL_R32F, fv.data(), fv.size() * 4, GL_DYNAMIC_DRAW);
   m.bytes = indices.size() * 4 + fv.size() * 4;
   return m;
 }
