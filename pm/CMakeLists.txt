@@ -32,6 +32,7 @@ add_library(pm
   src/collapse/edge_cost.cpp
   src/collapse/legality.cpp
   src/collapse/queue.cpp
+  src/collapse/simplify.cpp
   src/collapse/topology.cpp
   src/edge_form.cpp
   src/stream.cpp

@@ -1,5 +1,5 @@
-// One collapse: its recorded error, the wedges it merges or copies, the connectivity update and
-// the kinds around the kept vertex (see simplifier.h).
+// One collapse: its recorded error, the wedges it merges or copies and the connectivity update
+// (the kinds around the kept vertex then: reclassify_around in topology.cpp; see simplifier.h).
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
@@ -9,56 +9,57 @@
 
 namespace pm::detail {
 
-// Precondition: legal(a, b, place, j, w) just passed (it leaves the new vertex's poses in yc_);
-// j, w: the new vertex's weights, blended at place.t_weight.
-void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w) {
+// Precondition: legal(m, pq, s, a, b, place, j, w) just passed (it leaves the new vertex's poses
+// in s.yc); j, w: the new vertex's weights, blended at place.t_weight.
+Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b, const Place& place,
+              const JointSet& j, const WeightSet& w) {
+  const int P = pq.P;
   Ecol ecol;
   // Recorded error: the worst pose's mean squared distance to the planes, as a distance.
   // Recorded cost: how much the collapse adds to the mesh's squared error, the new vertex's
   // quadrics at its poses less the endpoints' at theirs, mean over the poses.
   double worst = 0.0, added = 0.0;
-  for (int p = 0; p < P_; ++p) {
-    Quadric q = q_[a * P_ + p];
-    q.add(q_[b * P_ + p]);
-    const double e = q.eval(yc_[p]);
+  for (int p = 0; p < P; ++p) {
+    Quadric q = pq.q[a * P + p];
+    q.add(pq.q[b * P + p]);
+    const double e = q.eval(s.yc[p]);
     if (q.area > 0.0) worst = std::max(worst, std::max(0.0, e) / q.area);
-    added += e - q_[a * P_ + p].eval(y_[a * P_ + p]) - q_[b * P_ + p].eval(y_[b * P_ + p]);
+    added += e - pq.q[a * P + p].eval(pq.y[a * P + p]) - pq.q[b * P + p].eval(pq.y[b * P + p]);
   }
   ecol.error = float(std::sqrt(worst));
-  ecol.cost = added / P_;
-  edge_faces(a, b, &tmp_faces_);
-  ecol.removed_faces = tmp_faces_;
+  ecol.cost = added / P;
+  edge_faces(m, a, b, &s.faces);
+  ecol.removed_faces = s.faces;
 
   const glm::vec3 xf = glm::vec3(place.x);
-  const bool moved = glm::dvec3(xf) != x_[b] || j != joints_[b] || w != weights_[b];
+  const bool moved = glm::dvec3(xf) != m.x[b] || j != m.joints[b] || w != m.weights[b];
   auto new_wedge = [&](const FullWedge& like) {
     FullWedge o = like;
     o.position = xf;
     o.joints = j;
     o.weights = w;
-    wedges_.push_back(o);
-    wedge_vertex_.push_back(b);
-    return uint32_t(wedges_.size() - 1);
+    m.wedges.push_back(o);
+    return uint32_t(m.wedges.size() - 1);
   };
   std::unordered_map<uint32_t, uint32_t> map;  // retired wedge -> its replacement
-  for (uint32_t f : tmp_faces_) {
+  for (uint32_t f : s.faces) {
     uint32_t wa = ~0u, wb = ~0u;
     for (int k = 0; k < 3; ++k) {
-      if (fv_[f][k] == a) wa = fw_[f][k];
-      if (fv_[f][k] == b) wb = fw_[f][k];
+      if (m.fv[f][k] == a) wa = m.fw[f][k];
+      if (m.fv[f][k] == b) wb = m.fw[f][k];
     }
     if (map.count(wa) && map.count(wb)) continue;
     // Wedge creation: the pair's corners on this face merge into one wedge, attributes lerped
     // with t (where x lies between a and b); new_wedge() above gives it the new position and skin.
-    const FullWedge& A = wedges_[wa];
-    const FullWedge& B = wedges_[wb];
+    const FullWedge& A = m.wedges[wa];
+    const FullWedge& B = m.wedges[wb];
     float t = float(place.t_attr);
     FullWedge mixed = B;
     mixed.normal = glm::mix(A.normal, B.normal, t);
     float len = glm::length(mixed.normal);
     mixed.normal = len > 0.0f ? mixed.normal / len : B.normal;
     mixed.uv = glm::mix(A.uv, B.uv, t);
-    if (!d_.attributes.empty()) mixed.attrs = mix_attributes(d_.attributes, A.attrs, B.attrs, t, mixed.normal);
+    if (!m.domain->attributes.empty()) mixed.attrs = mix_attributes(m.domain->attributes, A.attrs, B.attrs, t, mixed.normal);
     uint32_t c;
     if (!moved && mixed.normal == B.normal && mixed.uv == B.uv && mixed.attrs == B.attrs)
       c = wb;  // b stays exactly as it was: keep its wedge
@@ -69,38 +70,38 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place, const Join
   }
   // Wedges of a or b away from the edge's faces: copied if the vertex moved.
   for (uint32_t v : {a, b})
-    for (uint32_t f : vf_[v])
+    for (uint32_t f : m.vf[v])
       for (int k = 0; k < 3; ++k) {
-        uint32_t wk = fw_[f][k];
-        if (fv_[f][k] != v || map.count(wk)) continue;
-        if (v == a || moved) map[wk] = new_wedge(wedges_[wk]);
+        uint32_t wk = m.fw[f][k];
+        if (m.fv[f][k] != v || map.count(wk)) continue;
+        if (v == a || moved) map[wk] = new_wedge(m.wedges[wk]);
       }
 
-  for (uint32_t f : tmp_faces_) face_alive_[f] = 0;
+  for (uint32_t f : s.faces) m.face_alive[f] = 0;
   for (uint32_t v : {a, b})
-    for (uint32_t f : vf_[v]) {
-      if (!face_alive_[f]) continue;
+    for (uint32_t f : m.vf[v]) {
+      if (!m.face_alive[f]) continue;
       for (int k = 0; k < 3; ++k) {
-        if (fv_[f][k] != a && fv_[f][k] != b) continue;
-        auto it = map.find(fw_[f][k]);
-        fv_[f][k] = b;
+        if (m.fv[f][k] != a && m.fv[f][k] != b) continue;
+        auto it = map.find(m.fw[f][k]);
+        m.fv[f][k] = b;
         if (it == map.end()) continue;
-        ecol.edits.push_back({f, uint32_t(k), fw_[f][k], it->second});
-        fw_[f][k] = it->second;
+        ecol.edits.push_back({f, uint32_t(k), m.fw[f][k], it->second});
+        m.fw[f][k] = it->second;
       }
     }
 
   // Connectivity: b takes a's faces; the removed faces leave every list.
-  for (uint32_t f : tmp_faces_)
+  for (uint32_t f : s.faces)
     for (int k = 0; k < 3; ++k) {
-      std::vector<uint32_t>& l = vf_[fv_[f][k]];
+      std::vector<uint32_t>& l = m.vf[m.fv[f][k]];
       l.erase(std::remove(l.begin(), l.end(), f), l.end());
     }
   {
-    std::vector<uint32_t>& la = vf_[a];
-    std::vector<uint32_t>& lb = vf_[b];
-    la.erase(std::remove_if(la.begin(), la.end(), [&](uint32_t f) { return !face_alive_[f]; }), la.end());
-    lb.erase(std::remove_if(lb.begin(), lb.end(), [&](uint32_t f) { return !face_alive_[f]; }), lb.end());
+    std::vector<uint32_t>& la = m.vf[a];
+    std::vector<uint32_t>& lb = m.vf[b];
+    la.erase(std::remove_if(la.begin(), la.end(), [&](uint32_t f) { return !m.face_alive[f]; }), la.end());
+    lb.erase(std::remove_if(lb.begin(), lb.end(), [&](uint32_t f) { return !m.face_alive[f]; }), lb.end());
     for (uint32_t f : la)
       if (std::find(lb.begin(), lb.end(), f) == lb.end()) lb.push_back(f);
     la.clear();
@@ -114,12 +115,12 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place, const Join
   auto drawn_at = [&](uint32_t v, uint32_t like, bool* used) {
     uint32_t sub = ~0u;
     *used = false;
-    for (uint32_t g : vf_[v])
-      for (int m = 0; m < 3; ++m) {
-        if (fv_[g][m] != v) continue;
-        const uint32_t w = fw_[g][m];
+    for (uint32_t g : m.vf[v])
+      for (int k = 0; k < 3; ++k) {
+        if (m.fv[g][k] != v) continue;
+        const uint32_t w = m.fw[g][k];
         *used = *used || w == like;
-        if (sub == ~0u || (wedges_[w].primitive == wedges_[like].primitive && wedges_[sub].primitive != wedges_[like].primitive))
+        if (sub == ~0u || (m.wedges[w].primitive == m.wedges[like].primitive && m.wedges[sub].primitive != m.wedges[like].primitive))
           sub = w;
       }
     return sub;
@@ -129,11 +130,11 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place, const Join
     uint32_t sub = drawn_at(b, to, &used);
     ecol.parents.emplace_back(from, used ? to : sub != ~0u ? sub : from);
   }
-  for (uint32_t f : tmp_faces_)
+  for (uint32_t f : s.faces)
     for (int k = 0; k < 3; ++k) {
-      const uint32_t wo = fw_[f][k];
+      const uint32_t wo = m.fw[f][k];
       if (map.count(wo)) continue;
-      const uint32_t o = fv_[f][k] == a ? b : fv_[f][k];  // a's corners now sit on b
+      const uint32_t o = m.fv[f][k] == a ? b : m.fv[f][k];  // a's corners now sit on b
       bool used;
       uint32_t sub = drawn_at(o, wo, &used);
       if (!used) ecol.parents.emplace_back(wo, sub != ~0u ? sub : wo);
@@ -141,34 +142,19 @@ void Simplifier::collapse(uint32_t a, uint32_t b, const Place& place, const Join
   std::sort(ecol.parents.begin(), ecol.parents.end());
   ecol.parents.erase(std::unique(ecol.parents.begin(), ecol.parents.end()), ecol.parents.end());
 
-  for (int p = 0; p < P_; ++p) q_[b * P_ + p].add(q_[a * P_ + p]);
-  x_[b] = glm::dvec3(xf);
-  joints_[b] = j;
-  weights_[b] = w;
-  for (int p = 0; p < P_; ++p) {
-    if (!morph_.empty()) morph_[b * P_ + p] = (1.0 - place.t_attr) * morph_[a * P_ + p] + place.t_attr * morph_[b * P_ + p];
-    y_[b * P_ + p] = yc_[p];
+  for (int p = 0; p < P; ++p) pq.q[b * P + p].add(pq.q[a * P + p]);
+  m.x[b] = glm::dvec3(xf);
+  m.joints[b] = j;
+  m.weights[b] = w;
+  for (int p = 0; p < P; ++p) {
+    if (!pq.morph.empty()) pq.morph[b * P + p] = (1.0 - place.t_attr) * pq.morph[a * P + p] + place.t_attr * pq.morph[b * P + p];
+    pq.y[b * P + p] = s.yc[p];
   }
-  own_form_ready_[b] = 0;
-  alive_[a] = 0;
-  ++version_[b];
-  ++version_[a];
-  // Kinds around the new vertex can change (a seam broken, a border shortened): classify again.
-  neighbours(b, &tmp_verts_);
-  tmp_verts_.push_back(b);
-  rekinded_.clear();
-  b_rekinded_ = false;
-  for (uint32_t v : tmp_verts_) {
-    const auto [k, g] = classify_vertex(v);
-    if (v == b) b_rekinded_ = k != kind_[v] || g != gkind_[v];
-    if (v != b && (k != kind_[v] || g != gkind_[v])) {
-      ++version_[v];  // its queued edges were costed under the old kind
-      rekinded_.push_back(v);
-    }
-    kind_[v] = k;
-    gkind_[v] = g;
-  }
-  ecols_.push_back(std::move(ecol));
+  pq.own_form_ready[b] = 0;
+  m.alive[a] = 0;
+  ++m.version[b];
+  ++m.version[a];
+  return ecol;
 }
 
 }  // namespace pm::detail

@@ -5,79 +5,91 @@
 #include <unordered_map>
 
 #include "../edge_form.h"
+#include "../parallel.h"
 #include "simplifier.h"
 
 namespace pm::detail {
 
-constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
-// A collapse that breaks a uv seam pays as if it moved the surface around it by sqrt of this
-// fraction of the edge's length in every pose (3%), so it waits for the collapses that keep
-// every seam at that scale of error.
-constexpr double kSeamPenalty = 0.001;
-constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
-
 // Made per costed pair and pose (not stored), so the sum is kept in registers.
-Affine Simplifier::skin_matrix(int p, const JointSet& j, const WeightSet& w) const {
+Affine skin_matrix(const CollapseMesh& m, const PoseQuadrics& pq, int p, const JointSet& j, const WeightSet& w) {
   double r[12] = {};
-  const std::vector<Affine>& joints = poses_[p];
-  for (int k = 0; k < d_.influence_limit; ++k) {  // slots past the domain's limit are zero
+  const std::vector<Affine>& joints = (*pq.joints)[p];
+  for (int k = 0; k < m.domain->influence_limit; ++k) {  // slots past the domain's limit are zero
     if (!(w[k] > 0.0f)) continue;
-    const double* m = joints[j[k]].m;
+    const double* s = joints[j[k]].m;
     const double wk = w[k];
 #pragma GCC unroll 12
-    for (int i = 0; i < 12; ++i) r[i] += wk * m[i];
+    for (int i = 0; i < 12; ++i) r[i] += wk * s[i];
   }
   Affine out;
   std::copy(r, r + 12, out.m);
   return out;
 }
 
-Affine Simplifier::morphed(Affine s, uint32_t a, uint32_t b, double t, int p) const {
-  if (morph_.empty()) return s;
-  const glm::dvec3 d = (1.0 - t) * morph_[a * P_ + p] + t * morph_[b * P_ + p];
+Affine morphed(const PoseQuadrics& pq, Affine s, uint32_t a, uint32_t b, double t, int p) {
+  if (pq.morph.empty()) return s;
+  const int P = pq.P;
+  const glm::dvec3 d = (1.0 - t) * pq.morph[a * P + p] + t * pq.morph[b * P + p];
   double* m = s.m;
   for (int r = 0; r < 3; ++r) m[4 * r + 3] += m[4 * r] * d.x + m[4 * r + 1] * d.y + m[4 * r + 2] * d.z;
   return s;
 }
 
-void Simplifier::init_quadrics() {
-  const std::size_t V = x_.size();
-  q_.assign(V * P_, Quadric{});
-  y_.resize(V * P_);
-  parallel_for(V, threads_, [&](std::size_t v, int) {
-    for (int p = 0; p < P_; ++p) y_[v * P_ + p] = apply(vertex_skin(uint32_t(v), p), x_[v]);
+namespace {
+
+// Vertex v's skinning matrix in pose p (its weights, then its morph offset).
+inline Affine vertex_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t v, int p) {
+  return pq.morph.empty() ? skin_matrix(m, pq, p, m.joints[v], m.weights[v])
+                          : morphed(pq, skin_matrix(m, pq, p, m.joints[v], m.weights[v]), v, v, 0.0, p);
+}
+
+}  // namespace
+
+constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
+
+PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, const std::vector<glm::dvec3>& morph,
+                                int threads) {
+  PoseQuadrics pq;
+  pq.joints = &poses;
+  const int P = pq.P = int(poses.size());
+  pq.morph = morph;
+  const std::size_t V = m.x.size();
+  pq.q.assign(V * P, Quadric{});
+  pq.y.resize(V * P);
+  parallel_for(V, threads, [&](std::size_t v, int) {
+    for (int p = 0; p < P; ++p) pq.y[v * P + p] = apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]);
   });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   std::unordered_map<uint64_t, uint32_t> edge_count;
-  for (uint32_t f = 0; f < fv_.size(); ++f)
+  for (uint32_t f = 0; f < m.fv.size(); ++f)
     for (int k = 0; k < 3; ++k) {
-      uint32_t u = fv_[f][k], v = fv_[f][(k + 1) % 3];
+      uint32_t u = m.fv[f][k], v = m.fv[f][(k + 1) % 3];
       ++edge_count[edge_key(u, v)];
     }
   auto is_constrained = [&](uint32_t f, int k) {
-    uint32_t u = fv_[f][k], v = fv_[f][(k + 1) % 3];
+    uint32_t u = m.fv[f][k], v = m.fv[f][(k + 1) % 3];
     if (edge_count[edge_key(u, v)] != 2) return true;
     // Seam: the neighbouring face uses other wedges on this edge.
-    for (uint32_t g : vf_[u]) {
+    for (uint32_t g : m.vf[u]) {
       if (g == f) continue;
       bool has_v = false;
-      for (int m = 0; m < 3; ++m) has_v = has_v || fv_[g][m] == v;
+      for (int c = 0; c < 3; ++c) has_v = has_v || m.fv[g][c] == v;
       if (!has_v) continue;
-      for (int m = 0; m < 3; ++m) {
-        if (fv_[g][m] == u && seam_between(fw_[g][m], fw_[f][k], false)) return true;
-        if (fv_[g][m] == v && seam_between(fw_[g][m], fw_[f][(k + 1) % 3], false)) return true;
+      for (int c = 0; c < 3; ++c) {
+        if (m.fv[g][c] == u && seam_between(m, m.fw[g][c], m.fw[f][k], false)) return true;
+        if (m.fv[g][c] == v && seam_between(m, m.fw[g][c], m.fw[f][(k + 1) % 3], false)) return true;
       }
     }
     return false;
   };
-  std::vector<std::array<bool, 3>> constrained(fv_.size());
-  for (uint32_t f = 0; f < fv_.size(); ++f)
+  std::vector<std::array<bool, 3>> constrained(m.fv.size());
+  for (uint32_t f = 0; f < m.fv.size(); ++f)
     for (int k = 0; k < 3; ++k) constrained[f][k] = is_constrained(f, k);
   // One pose per item: each thread adds to its own poses' quadrics, faces in order.
-  parallel_for(std::size_t(P_), threads_, [&](std::size_t pose, int) {
+  parallel_for(std::size_t(P), threads, [&](std::size_t pose, int) {
     const int p = int(pose);
-    for (uint32_t f = 0; f < fv_.size(); ++f) {
-      glm::dvec3 y0 = y_[fv_[f][0] * P_ + p], y1 = y_[fv_[f][1] * P_ + p], y2 = y_[fv_[f][2] * P_ + p];
+    for (uint32_t f = 0; f < m.fv.size(); ++f) {
+      glm::dvec3 y0 = pq.y[m.fv[f][0] * P + p], y1 = pq.y[m.fv[f][1] * P + p], y2 = pq.y[m.fv[f][2] * P + p];
       glm::dvec3 n = glm::cross(y1 - y0, y2 - y0);
       double len = glm::length(n);
       if (!(len > 0.0)) continue;
@@ -85,100 +97,158 @@ void Simplifier::init_quadrics() {
       Quadric q;
       q.add_plane(n, -glm::dot(n, y0), 0.5 * len);
       q.area = 0.5 * len;
-      for (int k = 0; k < 3; ++k) q_[fv_[f][k] * P_ + p].add(q);
+      for (int k = 0; k < 3; ++k) pq.q[m.fv[f][k] * P + p].add(q);
       const glm::dvec3 ys[3] = {y0, y1, y2};
       for (int k = 0; k < 3; ++k) {
         if (!constrained[f][k]) continue;
         glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
-        glm::dvec3 m = glm::cross(e, n);
-        double ml = glm::length(m);
+        glm::dvec3 mn = glm::cross(e, n);
+        double ml = glm::length(mn);
         if (!(ml > 0.0)) continue;
-        m /= ml;
+        mn /= ml;
         Quadric c;
-        c.add_plane(m, -glm::dot(m, ys[k]), kBoundaryWeight * glm::dot(e, e));
-        q_[fv_[f][k] * P_ + p].add(c);
-        q_[fv_[f][(k + 1) % 3] * P_ + p].add(c);
+        c.add_plane(mn, -glm::dot(mn, ys[k]), kBoundaryWeight * glm::dot(e, e));
+        pq.q[m.fv[f][k] * P + p].add(c);
+        pq.q[m.fv[f][(k + 1) % 3] * P + p].add(c);
       }
     }
   });
-  own_form_.resize(V);
-  own_form_ready_.assign(V, 0);
+  pq.own_form.resize(V);
+  pq.own_form_ready.assign(V, 0);
+  return pq;
 }
+
+// sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
+const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v) {
+  if (pq.own_form_ready[v]) return pq.own_form[v];
+  double k[10] = {};
+  for (int p = 0; p < pq.P; ++p) add_own_pose_form(pq.q[v * pq.P + p], vertex_skin(m, pq, v, p).m, k);
+  std::copy(k, k + 10, pq.own_form[v].begin());
+  pq.own_form_ready[v] = 1;
+  return pq.own_form[v];
+}
+
+namespace {
 
 // Weight of b in the new vertex's skin weights from where it lands (DESIGN.md: Eq. 2 corrected,
 // or as printed). kOptimal picks t itself where it can and falls back to the corrected rule.
-double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const {
-  double d1 = glm::length(x - x_[a]), d2 = glm::length(x - x_[b]);
+double weight_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) {
+  double d1 = glm::length(x - m.x[a]), d2 = glm::length(x - m.x[b]);
   if (!(d1 + d2 > 0.0)) return 0.5;
   return rule == WeightRule::kPrinted ? d2 / (d1 + d2) : d1 / (d1 + d2);
 }
 
-double Simplifier::weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const {
-  return weight_t(a, b, x, opt_.weights);
+double weight_t(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x) {
+  return weight_t(c.m, a, b, x, c.opt.weights);
 }
 
-double Simplifier::attr_t(uint32_t a, uint32_t b, const glm::dvec3& x) const {
-  double d1 = glm::length(x - x_[a]), d2 = glm::length(x - x_[b]);
+}  // namespace
+
+double attr_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x) {
+  double d1 = glm::length(x - m.x[a]), d2 = glm::length(x - m.x[b]);
   return d1 + d2 > 0.0 ? d1 / (d1 + d2) : 0.5;
 }
 
 // w = (1-t) w_a + t w_b pruned to the output's influence limit. `exact` tells whether no
 // influence was pruned, so that S(w) is exactly the blend of the endpoints' skinning matrices.
-void Simplifier::blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) const {
+void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) {
   if (t <= 0.0 || t >= 1.0) {  // an endpoint's weights, bit for bit
-    *j = t <= 0.0 ? joints_[a] : joints_[b];
-    *w = t <= 0.0 ? weights_[a] : weights_[b];
+    *j = t <= 0.0 ? m.joints[a] : m.joints[b];
+    *w = t <= 0.0 ? m.weights[a] : m.weights[b];
     *exact = true;
     return;
   }
+  const int limit = m.domain->influence_limit;
   JointSet jj{};
   WeightSet ww{};
   std::array<uint16_t, 2 * kMaxInfluences> uj{};
   std::array<double, 2 * kMaxInfluences> uw{};
   int n = 0;
   auto add = [&](const JointSet& js, const WeightSet& ws, double f) {
-    for (int k = 0; k < d_.influence_limit; ++k) {
+    for (int k = 0; k < limit; ++k) {
       if (!(ws[k] > 0.0f) || f <= 0.0) continue;
-      int m = 0;
-      while (m < n && uj[m] != js[k]) ++m;
-      if (m == n) {
+      int i = 0;
+      while (i < n && uj[i] != js[k]) ++i;
+      if (i == n) {
         uj[n] = js[k];
         uw[n++] = 0.0;
       }
-      uw[m] += f * ws[k];
+      uw[i] += f * ws[k];
     }
   };
-  add(joints_[a], weights_[a], 1.0 - t);
-  add(joints_[b], weights_[b], t);
-  *exact = n <= d_.influence_limit;
+  add(m.joints[a], m.weights[a], 1.0 - t);
+  add(m.joints[b], m.weights[b], t);
+  *exact = n <= limit;
   // Largest first; a stable pick of at most kMaxInfluences before the real pruning.
   std::array<int, 2 * kMaxInfluences> order{};
-  for (int m = 0; m < n; ++m) order[m] = m;
+  for (int i = 0; i < n; ++i) order[i] = i;
   std::sort(order.begin(), order.begin() + n, [&](int x, int y) { return uw[x] != uw[y] ? uw[x] > uw[y] : uj[x] < uj[y]; });
   int keep = std::min(n, kMaxInfluences);
-  for (int m = 0; m < keep; ++m) {
-    jj[m] = uj[order[m]];
-    ww[m] = float(uw[order[m]]);
+  for (int i = 0; i < keep; ++i) {
+    jj[i] = uj[order[i]];
+    ww[i] = float(uw[order[i]]);
   }
-  prune_influences(jj, ww, d_.influence_limit);
+  prune_influences(jj, ww, limit);
   *j = jj;
   *w = ww;
 }
 
+namespace {
+
+void pair_skins(const Costing& c, uint32_t a, uint32_t b) {
+  EdgeScratch& sc = c.sc;
+  auto make = [&](uint32_t v, std::vector<Affine>& skins, uint32_t& of, uint32_t& version) {
+    if (of == v && version == c.m.version[v]) return;  // a collapse into v bumps its version
+    skins.resize(c.pq.P);
+    for (int p = 0; p < c.pq.P; ++p) skins[p] = vertex_skin(c.m, c.pq, v, p);
+    of = v;
+    version = c.m.version[v];
+  };
+  make(a, sc.skin_a, sc.skin_a_of, sc.skin_a_version);
+  make(b, sc.skin_b, sc.skin_b_of, sc.skin_b_version);
+}
+
+}  // namespace
+
+// Starts costing the pair (a, b): its summed quadric in every pose (its skins: pair_skins).
+void pair_quadrics(const Costing& c, uint32_t a, uint32_t b) {
+  const int P = c.pq.P;
+  std::vector<Quadric>& qsum = c.sc.qsum;
+  qsum.resize(P);
+  for (int p = 0; p < P; ++p) {
+    qsum[p] = c.pq.q[a * P + p];
+    qsum[p].add(c.pq.q[b * P + p]);
+  }
+}
+
+// A collapse that breaks a uv seam pays as if it moved the surface around it by sqrt of this
+// fraction of the edge's length in every pose (3%), so it waits for the collapses that keep
+// every seam at that scale of error.
+constexpr double kSeamPenalty = 0.001;
+
+// Needs sc.qsum of the pair.
+double seam_penalty(const Costing& c, uint32_t a, uint32_t b) {
+  double area = 0.0;
+  for (int p = 0; p < c.pq.P; ++p) area += c.sc.qsum[p].area;
+  glm::dvec3 e = c.m.x[b] - c.m.x[a];
+  return kSeamPenalty * area * glm::dot(e, e);
+}
+
 // Cost of putting the new vertex at x (weights and skinning follow from x).
-void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+  EdgeScratch& sc = c.sc;
   glm::dvec3 x = to_stored(x_in);  // the stream stores floats: measure what it stores
-  double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
+  double tw = std::isnan(tw_in) ? weight_t(c, a, b, x) : tw_in;
   JointSet j;
   WeightSet w;
   bool exact = sc.pair_exact || tw <= 0.0 || tw >= 1.0;
-  if (!exact) blend_weights(a, b, tw, &j, &w, &exact);
-  if (exact) pair_skins(sc, a, b);
+  if (!exact) blend_weights(c.m, a, b, tw, &j, &w, &exact);
+  if (exact) pair_skins(c, a, b);
   double total = 0.0;
-  for (int p = 0; p < P_; ++p) {
-    Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw) : morphed(skin_matrix(p, j, w), a, b, tw, p);
+  for (int p = 0; p < c.pq.P; ++p) {
+    Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw) : morphed(c.pq, skin_matrix(c.m, c.pq, p, j, w), a, b, tw, p);
     double e = std::max(0.0, sc.qsum[p].eval(apply(s, x)));
-    total = opt_.combine == PoseCombine::kSum ? total + e : std::max(total, e);
+    total = c.opt.combine == PoseCombine::kSum ? total + e : std::max(total, e);
   }
   if (total < best->cost) {
     best->cost = total;
@@ -187,25 +257,28 @@ void Simplifier::try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::d
   }
 }
 
+namespace {
+
 // Pose p maps bind space to y = T_p [x;1] (T 3x4, the skinning matrix of a or b). The pose's
 // error y^T M y + 2 m.y + c pulled back through T is [x;1]^T (T^T M T + linear terms) [x;1];
 // for the blend y = (1-t) y_a + t y_b the cross form T_a^T M T_b is symmetrised. Summed over the
 // poses and stored as the polynomial K(t) = K0 + t K1 + t^2 K2 (entries 00 01 02 03 11 12 13 22 23 33).
 // Endpoints with the same weights (about half the edges of a real rig) share T in every pose:
 // the form is then the sum of their own forms, whatever the pose count, and t does not matter.
-void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
+void build_form(const Costing& c, uint32_t a, uint32_t b) {
+  EdgeScratch& sc = c.sc;
   if (sc.same_skin) {
-    const std::array<double, 10>& fa = own_form(a);
-    const std::array<double, 10>& fb = own_form(b);
+    const std::array<double, 10>& fa = own_form(c.m, c.pq, a);
+    const std::array<double, 10>& fb = own_form(c.m, c.pq, b);
     for (int i = 0; i < 10; ++i) {
       sc.k0[i] = fa[i] + fb[i];
       sc.k1[i] = sc.k2[i] = 0.0;
     }
     return;
   }
-  pair_skins(sc, a, b);
+  pair_skins(c, a, b);
   double aa[10] = {}, ab[10] = {}, bb[10] = {};
-  for (int p = 0; p < P_; ++p) add_pose_forms(sc.qsum[p], sc.skin_a[p].m, sc.skin_b[p].m, aa, ab, bb);
+  for (int p = 0; p < c.pq.P; ++p) add_pose_forms(sc.qsum[p], sc.skin_a[p].m, sc.skin_b[p].m, aa, ab, bb);
   // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
   for (int i = 0; i < 10; ++i) {
     sc.k0[i] = aa[i];
@@ -214,25 +287,16 @@ void Simplifier::build_form(EdgeScratch& sc, uint32_t a, uint32_t b) {
   }
 }
 
-// sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
-const std::array<double, 10>& Simplifier::own_form(uint32_t v) {
-  if (own_form_ready_[v]) return own_form_[v];
-  double k[10] = {};
-  for (int p = 0; p < P_; ++p) add_own_pose_form(q_[v * P_ + p], vertex_skin(v, p).m, k);
-  std::copy(k, k + 10, own_form_[v].begin());
-  own_form_ready_[v] = 1;
-  return own_form_[v];
-}
-
 // A candidate's cost: from the pair's form when it is valid (the winner is measured exactly
 // afterwards), else exactly.
-void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in) {
+void probe(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x_in, Place* best, double tw_in = kRuleT) {
+  const EdgeScratch& sc = c.sc;
   if (!sc.use_form) {
-    try_point(sc, a, b, x_in, best, tw_in);
+    try_point(c, a, b, x_in, best, tw_in);
     return;
   }
   glm::dvec3 x = to_stored(x_in);
-  double tw = std::isnan(tw_in) ? weight_t(a, b, x) : tw_in;
+  double tw = std::isnan(tw_in) ? weight_t(c, a, b, x) : tw_in;
   double k[10];
   form_at(sc.k0, sc.k1, sc.k2, tw, k);
   double cost = k[0] * x.x * x.x + k[4] * x.y * x.y + k[7] * x.z * x.z + k[9] +
@@ -248,18 +312,19 @@ void Simplifier::probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3
 // One optimum of sum_p E_p(S_p(w(t)) x) for a fixed t: H x = -g with H = sum A^T M A,
 // g = sum A^T (M b + m). The blend of the endpoints' skinning matrices is exact unless pruning
 // drops an influence; the cost of the answer is then measured exactly by try_point.
-bool Simplifier::solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const {
+bool solve_joint(const Costing& c, uint32_t a, uint32_t b, double t, glm::dvec3* x) {
+  const EdgeScratch& sc = c.sc;
   if (sc.use_form) {
     double k[10];
     form_at(sc.k0, sc.k1, sc.k2, t, k);
     const double h[6] = {k[0], k[1], k[2], k[4], k[5], k[7]};
     return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
   }
-  pair_skins(sc, a, b);
+  pair_skins(c, a, b);
   double h[6] = {0, 0, 0, 0, 0, 0};
   glm::dvec3 g(0.0);
   static const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
-  for (int p = 0; p < P_; ++p) {
+  for (int p = 0; p < c.pq.P; ++p) {
     const Affine s = blend(sc.skin_a[p], sc.skin_b[p], t);
     const Quadric& q = sc.qsum[p];
     const double M[3][3] = {{q.a00, q.a01, q.a02}, {q.a01, q.a11, q.a12}, {q.a02, q.a12, q.a22}};
@@ -267,28 +332,50 @@ bool Simplifier::solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, 
     const double bb[3] = {s.m[3], s.m[7], s.m[11]};
     double MA[3][3];
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) MA[r][c] = M[r][0] * A[0][c] + M[r][1] * A[1][c] + M[r][2] * A[2][c];
+      for (int col = 0; col < 3; ++col) MA[r][col] = M[r][0] * A[0][col] + M[r][1] * A[1][col] + M[r][2] * A[2][col];
     for (int k = 0; k < 6; ++k) {
-      int r = idx[k][0], c = idx[k][1];
-      h[k] += A[0][r] * MA[0][c] + A[1][r] * MA[1][c] + A[2][r] * MA[2][c];
+      int r = idx[k][0], col = idx[k][1];
+      h[k] += A[0][r] * MA[0][col] + A[1][r] * MA[1][col] + A[2][r] * MA[2][col];
     }
     double v[3];
     for (int r = 0; r < 3; ++r) v[r] = M[r][0] * bb[0] + M[r][1] * bb[1] + M[r][2] * bb[2];
     v[0] += q.b0;
     v[1] += q.b1;
     v[2] += q.b2;
-    for (int c = 0; c < 3; ++c) g[c] += A[0][c] * v[0] + A[1][c] * v[1] + A[2][c] * v[2];
+    for (int col = 0; col < 3; ++col) g[col] += A[0][col] * v[0] + A[1][col] * v[1] + A[2][col] * v[2];
   }
   return solve3(h, g, x);
 }
 
+// The best point on segment ab (borders and seams move only along themselves).
+void search_segment(const Costing& c, uint32_t a, uint32_t b, Place* best) {
+  const int kSteps = 4;
+  const std::vector<glm::dvec3>& xs = c.m.x;
+  double costs[kSteps + 1];
+  for (int i = 0; i <= kSteps; ++i) {
+    Place p;
+    probe(c, a, b, glm::mix(xs[a], xs[b], double(i) / kSteps), &p);
+    costs[i] = p.cost;
+    if (p.cost < best->cost) *best = p;
+  }
+  // Refine around the best sample with a parabola through it and its neighbours.
+  int i = int(std::min_element(costs, costs + kSteps + 1) - costs);
+  if (i == 0 || i == kSteps) return;
+  double c0 = costs[i - 1], c1 = costs[i], c2 = costs[i + 1];
+  double denom = c0 - 2 * c1 + c2;
+  if (!(denom > 0.0)) return;
+  double offset = 0.5 * (c0 - c2) / denom;  // in steps, within [-0.5, 0.5]
+  probe(c, a, b, glm::mix(xs[a], xs[b], (i + offset) / kSteps), best);
+}
+
 // The paper's placement: per pose, the optimum of that pose's quadric (Eq. 1); the pose with the
 // least error wins and its point, mapped back to bind space, is used in every pose.
-void Simplifier::solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
+void solve_per_pose(const Costing& c, uint32_t a, uint32_t b, Place* best) {
+  const EdgeScratch& sc = c.sc;
   int best_pose = -1;
   double best_e = std::numeric_limits<double>::infinity();
   glm::dvec3 best_y(0.0);
-  for (int p = 0; p < P_; ++p) {
+  for (int p = 0; p < c.pq.P; ++p) {
     const Quadric& q = sc.qsum[p];
     double h[6] = {q.a00, q.a01, q.a02, q.a11, q.a12, q.a22};
     glm::dvec3 y;
@@ -301,10 +388,10 @@ void Simplifier::solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* 
     }
   }
   if (best_pose < 0) {
-    search_segment(sc, a, b, best);
+    search_segment(c, a, b, best);
     return;
   }
-  pair_skins(sc, a, b);
+  pair_skins(c, a, b);
   double t = 0.5;
   for (int iter = 0; iter < 2; ++iter) {
     Affine s = blend(sc.skin_a[best_pose], sc.skin_b[best_pose], t);
@@ -313,135 +400,50 @@ void Simplifier::solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* 
     if (!(std::abs(det) > 1e-12)) return;
     glm::dvec3 x = glm::inverse(A) * (best_y - glm::dvec3(s.m[3], s.m[7], s.m[11]));
     if (!std::isfinite(x.x + x.y + x.z)) return;
-    try_point(sc, a, b, x, best);
-    t = weight_t(a, b, to_stored(x));
+    try_point(c, a, b, x, best);
+    t = weight_t(c, a, b, to_stored(x));
   }
 }
 
-// The best point on segment ab (borders and seams move only along themselves).
-void Simplifier::search_segment(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
-  const int kSteps = 4;
-  double costs[kSteps + 1];
-  for (int i = 0; i <= kSteps; ++i) {
-    Place p;
-    probe(sc, a, b, glm::mix(x_[a], x_[b], double(i) / kSteps), &p);
-    costs[i] = p.cost;
-    if (p.cost < best->cost) *best = p;
-  }
-  // Refine around the best sample with a parabola through it and its neighbours.
-  int i = int(std::min_element(costs, costs + kSteps + 1) - costs);
-  if (i == 0 || i == kSteps) return;
-  double c0 = costs[i - 1], c1 = costs[i], c2 = costs[i + 1];
-  double denom = c0 - 2 * c1 + c2;
-  if (!(denom > 0.0)) return;
-  double offset = 0.5 * (c0 - c2) / denom;  // in steps, within [-0.5, 0.5]
-  probe(sc, a, b, glm::mix(x_[a], x_[b], (i + offset) / kSteps), best);
-}
+constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
 
-bool Simplifier::evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best) {
-  uint32_t fixed_strict = 0, fixed_geom = 0;
-  const Mode strict = mode(a, b, &fixed_strict, true);
-  const Mode geom = mode(a, b, &fixed_geom, false);  // never more constrained than strict
-  if (geom == Mode::kIllegal) return false;
-  {
-    int n = 0;
-    std::array<uint16_t, 2 * kMaxInfluences> u{};
-    for (uint32_t v : {a, b})
-      for (int k = 0; k < d_.influence_limit; ++k) {
-        if (!(weights_[v][k] > 0.0f)) continue;
-        int m = 0;
-        while (m < n && u[m] != joints_[v][k]) ++m;
-        if (m == n) u[n++] = joints_[v][k];
-      }
-    sc.pair_exact = n <= d_.influence_limit;
-    // With morph targets the skinning matrices also carry each vertex's morph offset.
-    sc.same_skin = joints_[a] == joints_[b] && weights_[a] == weights_[b] &&
-                   (morph_.empty() || std::equal(morph_.begin() + a * P_, morph_.begin() + (a + 1) * P_, morph_.begin() + b * P_));
-  }
-  pair_quadrics(sc, a, b);
-  sc.form_ready = false;  // built by the first placement that needs it
-  place(sc, a, b, geom, fixed_geom, best);
-  if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {
-    best->t_attr = attr_t(a, b, best->x);
-    return std::isfinite(best->cost);
-  }
-  // The seam-keeping placement, if there is one, against the seam-breaking one plus its penalty.
-  if (std::isfinite(best->cost)) {
-    best->cost += seam_penalty(sc, a, b);
-    best->breaks_seam = true;
-  }
-  if (strict != Mode::kIllegal) {
-    Place keep;
-    place(sc, a, b, strict, fixed_strict, &keep);
-    if (keep.cost <= best->cost) *best = keep;
-  }
-  best->t_attr = attr_t(a, b, best->x);
-  return std::isfinite(best->cost);
-}
-
-// Starts costing the pair (a, b): its summed quadric in every pose (its skins: pair_skins).
-void Simplifier::pair_quadrics(EdgeScratch& sc, uint32_t a, uint32_t b) const {
-  sc.qsum.resize(P_);
-  for (int p = 0; p < P_; ++p) {
-    sc.qsum[p] = q_[a * P_ + p];
-    sc.qsum[p].add(q_[b * P_ + p]);
-  }
-}
-
-void Simplifier::pair_skins(EdgeScratch& sc, uint32_t a, uint32_t b) const {
-  auto make = [&](uint32_t v, std::vector<Affine>& skins, uint32_t& of, uint32_t& version) {
-    if (of == v && version == version_[v]) return;  // a collapse into v bumps its version
-    skins.resize(P_);
-    for (int p = 0; p < P_; ++p) skins[p] = vertex_skin(v, p);
-    of = v;
-    version = version_[v];
-  };
-  make(a, sc.skin_a, sc.skin_a_of, sc.skin_a_version);
-  make(b, sc.skin_b, sc.skin_b_of, sc.skin_b_version);
-}
-
-// Needs sc.qsum of the pair.
-double Simplifier::seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const {
-  double area = 0.0;
-  for (int p = 0; p < P_; ++p) area += sc.qsum[p].area;
-  glm::dvec3 e = x_[b] - x_[a];
-  return kSeamPenalty * area * glm::dot(e, e);
-}
-
-void Simplifier::place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best) {
+// The best placement in one mode (`fixed`: the end a kFixed collapse keeps).
+void place(const Costing& c, uint32_t a, uint32_t b, Mode how, uint32_t fixed, Place* best) {
+  EdgeScratch& sc = c.sc;
+  const std::vector<glm::dvec3>& xs = c.m.x;
   *best = Place{};
-  if (m == Mode::kFixed) {
-    try_point(sc, a, b, x_[fixed], best);
+  if (how == Mode::kFixed) {
+    try_point(c, a, b, xs[fixed], best);
     return;
   }
-  sc.use_form = opt_.combine == PoseCombine::kSum;
+  sc.use_form = c.opt.combine == PoseCombine::kSum;
   if (sc.use_form && !sc.form_ready) {
-    build_form(sc, a, b);
+    build_form(c, a, b);
     sc.form_ready = true;
   }
-  if (m == Mode::kSegment) {
-    search_segment(sc, a, b, best);
+  if (how == Mode::kSegment) {
+    search_segment(c, a, b, best);
   } else {
-    if (opt_.placement == Placement::kJoint) {
+    if (c.opt.placement == Placement::kJoint) {
       glm::dvec3 x;
       bool solved = false;
       // Fixed point of t -> x(t) -> t(x) for a distance rule: the weights follow the position.
       auto fixed_points = [&](WeightRule rule) {
         double t = 0.5;
-        for (int iter = 0; iter < 3 && solve_joint(sc, a, b, t, &x); ++iter) {
+        for (int iter = 0; iter < 3 && solve_joint(c, a, b, t, &x); ++iter) {
           solved = true;
-          t = weight_t(a, b, to_stored(x), rule);
-          probe(sc, a, b, x, best, t);
+          t = weight_t(c.m, a, b, to_stored(x), rule);
+          probe(c, a, b, x, best, t);
         }
       };
-      if (opt_.weights == WeightRule::kOptimal && sc.use_form) {
+      if (c.opt.weights == WeightRule::kOptimal && sc.use_form) {
         // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
         // With the same weights at both ends t changes nothing: one solve gives the answer.
         for (int i = 0; i <= (sc.same_skin ? 0 : kWeightSteps); ++i) {
           double t = double(i) / kWeightSteps;
-          if (solve_joint(sc, a, b, t, &x)) {
+          if (solve_joint(c, a, b, t, &x)) {
             solved = true;
-            probe(sc, a, b, x, best, t);
+            probe(c, a, b, x, best, t);
           }
         }
         if (!sc.same_skin) {
@@ -449,15 +451,15 @@ void Simplifier::place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t
           fixed_points(WeightRule::kPrinted);
         }
       } else {
-        fixed_points(opt_.weights);
+        fixed_points(c.opt.weights);
       }
-      if (!solved || sc.use_form) search_segment(sc, a, b, best);
+      if (!solved || sc.use_form) search_segment(c, a, b, best);
     } else {
-      solve_per_pose(sc, a, b, best);
+      solve_per_pose(c, a, b, best);
     }
-    probe(sc, a, b, x_[a], best);
-    probe(sc, a, b, x_[b], best);
-    probe(sc, a, b, 0.5 * (x_[a] + x_[b]), best);
+    probe(c, a, b, xs[a], best);
+    probe(c, a, b, xs[b], best);
+    probe(c, a, b, 0.5 * (xs[a] + xs[b]), best);
   }
   if (sc.use_form && !sc.pair_exact && std::isfinite(best->cost)) {
     // Pruning made the form approximate: measure the winner exactly.
@@ -465,9 +467,56 @@ void Simplifier::place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t
     double tw = best->t_weight;
     *best = Place{};
     sc.use_form = false;
-    try_point(sc, a, b, x, best, tw);
+    try_point(c, a, b, x, best, tw);
   }
   sc.use_form = false;
+}
+
+}  // namespace
+
+bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best) {
+  const CollapseMesh& m = c.m;
+  EdgeScratch& sc = c.sc;
+  uint32_t fixed_strict = 0, fixed_geom = 0;
+  const Mode strict = mode(m, a, b, &fixed_strict, true);
+  const Mode geom = mode(m, a, b, &fixed_geom, false);  // never more constrained than strict
+  if (geom == Mode::kIllegal) return false;
+  {
+    int n = 0;
+    std::array<uint16_t, 2 * kMaxInfluences> u{};
+    for (uint32_t v : {a, b})
+      for (int k = 0; k < m.domain->influence_limit; ++k) {
+        if (!(m.weights[v][k] > 0.0f)) continue;
+        int i = 0;
+        while (i < n && u[i] != m.joints[v][k]) ++i;
+        if (i == n) u[n++] = m.joints[v][k];
+      }
+    sc.pair_exact = n <= m.domain->influence_limit;
+    // With morph targets the skinning matrices also carry each vertex's morph offset.
+    const std::vector<glm::dvec3>& morph = c.pq.morph;
+    const int P = c.pq.P;
+    sc.same_skin = m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
+                   (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
+  }
+  pair_quadrics(c, a, b);
+  sc.form_ready = false;  // built by the first placement that needs it
+  place(c, a, b, geom, fixed_geom, best);
+  if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {
+    best->t_attr = attr_t(m, a, b, best->x);
+    return std::isfinite(best->cost);
+  }
+  // The seam-keeping placement, if there is one, against the seam-breaking one plus its penalty.
+  if (std::isfinite(best->cost)) {
+    best->cost += seam_penalty(c, a, b);
+    best->breaks_seam = true;
+  }
+  if (strict != Mode::kIllegal) {
+    Place keep;
+    place(c, a, b, strict, fixed_strict, &keep);
+    if (keep.cost <= best->cost) *best = keep;
+  }
+  best->t_attr = attr_t(m, a, b, best->x);
+  return std::isfinite(best->cost);
 }
 
 }  // namespace pm::detail

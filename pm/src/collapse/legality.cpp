@@ -11,49 +11,51 @@ namespace pm::detail {
 constexpr double kMinNormalCos = 0.05;    // a face may turn by up to ~87 degrees in one collapse
 constexpr double kMinQuality = 0.02;      // 4 sqrt(3) area / sum of squared edges (1 = equilateral)
 
-bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w) {
+bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b,
+           const Place& place, const JointSet& j, const WeightSet& w) {
+  const int P = pq.P;
   // Link condition: the common neighbours of a and b are exactly the apexes of the faces on ab.
-  edge_faces(a, b, &tmp_faces_);
-  if (tmp_faces_.empty() || tmp_faces_.size() > 2) return false;
-  std::vector<uint32_t>& na = na_;
-  std::vector<uint32_t>& nb = nb_;
-  neighbours(a, &na);
-  neighbours(b, &nb);
+  edge_faces(m, a, b, &s.faces);
+  if (s.faces.empty() || s.faces.size() > 2) return false;
+  std::vector<uint32_t>& na = s.na;
+  std::vector<uint32_t>& nb = s.nb;
+  neighbours(m, a, &na);
+  neighbours(m, b, &nb);
   std::size_t common = 0;
   for (std::size_t i = 0, k = 0; i < na.size() && k < nb.size();) {
     if (na[i] < nb[k]) ++i;
     else if (na[i] > nb[k]) ++k;
     else { ++common; ++i; ++k; }
   }
-  if (common != tmp_faces_.size()) return false;
+  if (common != s.faces.size()) return false;
   // No two faces of the result may share all three vertices (a tetrahedron would fold flat).
-  for (uint32_t f : vf_[a]) {
-    if (std::find(tmp_faces_.begin(), tmp_faces_.end(), f) != tmp_faces_.end()) continue;
-    std::array<uint32_t, 3> fa = fv_[f];
+  for (uint32_t f : m.vf[a]) {
+    if (std::find(s.faces.begin(), s.faces.end(), f) != s.faces.end()) continue;
+    std::array<uint32_t, 3> fa = m.fv[f];
     for (uint32_t& v : fa) v = v == a ? b : v;
     std::sort(fa.begin(), fa.end());
-    for (uint32_t g : vf_[b]) {
-      std::array<uint32_t, 3> gb = fv_[g];
+    for (uint32_t g : m.vf[b]) {
+      std::array<uint32_t, 3> gb = m.fv[g];
       std::sort(gb.begin(), gb.end());
       if (fa == gb) return false;
     }
   }
 
   // Geometry in every pose: no surviving face flips or turns into a needle.
-  std::vector<glm::dvec3>& yc = yc_;
-  yc.resize(P_);
-  for (int p = 0; p < P_; ++p) yc[p] = apply(morphed(skin_matrix(p, j, w), a, b, place.t_attr, p), place.x);
+  std::vector<glm::dvec3>& yc = s.yc;
+  yc.resize(P);
+  for (int p = 0; p < P; ++p) yc[p] = apply(morphed(pq, skin_matrix(m, pq, p, j, w), a, b, place.t_attr, p), place.x);
   for (uint32_t v : {a, b})
-    for (uint32_t f : vf_[v]) {
-      if (std::find(tmp_faces_.begin(), tmp_faces_.end(), f) != tmp_faces_.end()) continue;
+    for (uint32_t f : m.vf[v]) {
+      if (std::find(s.faces.begin(), s.faces.end(), f) != s.faces.end()) continue;
       if (v == b) {
-        bool has_a = fv_[f][0] == a || fv_[f][1] == a || fv_[f][2] == a;
+        bool has_a = m.fv[f][0] == a || m.fv[f][1] == a || m.fv[f][2] == a;
         if (has_a) continue;
       }
       // One corner moves (a face with both a and b is on the edge); its poses come from yc.
-      const int moving = fv_[f][0] == v ? 0 : fv_[f][1] == v ? 1 : 2;
-      const glm::dvec3* corner[3] = {&y_[fv_[f][0] * P_], &y_[fv_[f][1] * P_], &y_[fv_[f][2] * P_]};
-      for (int p = 0; p < P_; ++p) {
+      const int moving = m.fv[f][0] == v ? 0 : m.fv[f][1] == v ? 1 : 2;
+      const glm::dvec3* corner[3] = {&pq.y[m.fv[f][0] * P], &pq.y[m.fv[f][1] * P], &pq.y[m.fv[f][2] * P]};
+      for (int p = 0; p < P; ++p) {
         const glm::dvec3 before[3] = {corner[0][p], corner[1][p], corner[2][p]};
         glm::dvec3 after[3] = {before[0], before[1], before[2]};
         after[moving] = yc[p];
@@ -72,18 +74,19 @@ bool Simplifier::legal(uint32_t a, uint32_t b, const Place& place, const JointSe
 // When the best placement of a free or sliding collapse is refused (a face would flip or turn
 // into a needle in some pose), the cheapest legal one among the endpoints, the midpoint and points
 // along the edge, costed exactly.
-bool Simplifier::legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out) {
+bool legal_alternative(const Costing& c, CollapseScratch& s, uint32_t a, uint32_t b, const Place& refused, Place* out) {
+  const CollapseMesh& m = c.m;
   uint32_t fixed = 0;
-  const Mode m = mode(a, b, &fixed, !refused.breaks_seam);
-  if (m != Mode::kFree && m != Mode::kSegment) return false;
-  pair_quadrics(sc, a, b);
-  const double penalty = refused.breaks_seam ? seam_penalty(sc, a, b) : 0.0;
+  const Mode how = mode(m, a, b, &fixed, !refused.breaks_seam);
+  if (how != Mode::kFree && how != Mode::kSegment) return false;
+  pair_quadrics(c, a, b);
+  const double penalty = refused.breaks_seam ? seam_penalty(c, a, b) : 0.0;
   std::vector<Place> options;
   for (int i = 0; i <= 8; ++i) {
     Place p;
-    try_point(sc, a, b, glm::mix(x_[a], x_[b], i / 8.0), &p);
+    try_point(c, a, b, glm::mix(m.x[a], m.x[b], i / 8.0), &p);
     if (!std::isfinite(p.cost) || p.x == refused.x) continue;
-    p.t_attr = attr_t(a, b, p.x);
+    p.t_attr = attr_t(m, a, b, p.x);
     p.cost += penalty;
     p.breaks_seam = refused.breaks_seam;
     options.push_back(p);
@@ -93,8 +96,8 @@ bool Simplifier::legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, cons
     JointSet j;
     WeightSet w;
     bool exact;
-    blend_weights(a, b, p.t_weight, &j, &w, &exact);
-    if (legal(a, b, p, j, w)) {
+    blend_weights(m, a, b, p.t_weight, &j, &w, &exact);
+    if (legal(m, c.pq, s, a, b, p, j, w)) {
       *out = p;
       return true;
     }

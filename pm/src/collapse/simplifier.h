@@ -1,10 +1,13 @@
-// The multi-pose edge-collapse simplifier (simplify() in build_internal.h), in pieces:
-//   topology.cpp   connectivity, vertex kinds (manifold, border, seam, locked), collapse modes
-//   edge_cost.cpp  per-pose quadrics, per-edge forms and the candidate search (where the new
-//                  vertex goes, with which weights, at what cost)
+// The multi-pose edge-collapse simplifier (simplify() in build_internal.h): plain data below, and
+// free functions over it, a file per algorithm:
+//   simplify.cpp   the driver: the algorithm from top to bottom
+//   topology.cpp   CollapseMesh: connectivity, vertex kinds (manifold, border, seam, locked),
+//                  collapse modes
+//   edge_cost.cpp  PoseQuadrics: per-pose quadrics; the per-edge forms and the candidate search
+//                  (where the new vertex goes, with which weights, at what cost) in EdgeScratch
 //   legality.cpp   the link condition and no face flipping or turning into a needle in any pose
 //   collapse.cpp   one collapse: the recorded error, the wedges, the connectivity update
-//   queue.cpp      the queue, lazy re-costing and the passes (run)
+//   queue.cpp      CollapseQueue: the heap of candidates and lazy re-costing
 //
 // Each vertex keeps one quadric per training pose, built from its faces in that pose. Collapsing
 // (a, b) into c with bind position x and weights w(t) = (1-t) w_a + t w_b puts c at
@@ -26,12 +29,43 @@
 #include <vector>
 
 #include "../build_internal.h"
-#include "../parallel.h"
 
 namespace pm::detail {
 
 enum class Kind : uint8_t { kManifold, kBorder, kSeam, kLocked };
 enum class Mode : uint8_t { kIllegal, kFree, kFixed, kSegment };
+
+// The mesh as the collapses change it (make_mesh): faces, wedges, and per vertex its bind-space
+// data and how it may move.
+struct CollapseMesh {
+  const Domain* domain = nullptr;  // the input: attribute layout and influence limit
+  std::vector<std::array<uint32_t, 3>> fv, fw;  // per face, its vertices and its wedges
+  std::vector<uint8_t> face_alive;
+  std::vector<std::vector<uint32_t>> vf;  // per vertex, its faces
+  std::vector<FullWedge> wedges;          // the domain's, then those the collapses make
+  std::vector<glm::dvec3> x;              // per vertex from here: bind position
+  std::vector<JointSet> joints;
+  std::vector<WeightSet> weights;
+  std::vector<uint8_t> alive;
+  std::vector<uint32_t> version;  // bumped when the vertex changes: its queued edges are stale
+  // Kinds with uv seams (strict) and without (geometric). A collapse that only the geometric
+  // kinds allow breaks a uv seam: it costs a penalty, so such collapses wait until the cheap
+  // seam-keeping ones are done.
+  std::vector<Kind> kind, gkind;
+  std::vector<uint8_t> topo_locked;  // non-manifold, inconsistently oriented or bow-tie
+  std::size_t non_manifold_faces = 0;
+};
+
+// The training poses and every vertex in each of them (make_pose_quadrics), vertex * P + p.
+struct PoseQuadrics {
+  const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices
+  int P = 0;
+  std::vector<glm::dvec3> morph;  // morph displacement, see simplify(); empty without morph targets
+  std::vector<Quadric> q;
+  std::vector<glm::dvec3> y;  // posed position
+  std::vector<std::array<double, 10>> own_form;  // per vertex, see own_form()
+  std::vector<uint8_t> own_form_ready;
+};
 
 inline const double kRuleT = std::numeric_limits<double>::quiet_NaN();  // t from the weight rule
 
@@ -43,12 +77,6 @@ struct Place {
   bool breaks_seam = false;  // legal only with uv seams ignored
 };
 
-// Candidates live in a side array so the heap moves 24-byte entries only.
-struct Candidate {
-  Place place;  // kept so the winner is not evaluated twice
-  uint32_t a, b, va, vb;
-  bool dirty;  // costed before a neighbouring collapse: evaluate again when it reaches the top
-};
 // What costing one edge needs besides the mesh: one per thread, so edges are costed in parallel.
 struct EdgeScratch {
   std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
@@ -67,6 +95,21 @@ struct EdgeScratch {
   double k0[10], k1[10], k2[10];
 };
 
+// What costing an edge reads, and the scratch it costs in.
+struct Costing {
+  const BuildOptions& opt;
+  const CollapseMesh& m;
+  PoseQuadrics& pq;  // own forms are made when first asked for
+  EdgeScratch& sc;
+};
+
+// Candidates live in a side array so the heap moves 24-byte entries only.
+struct Candidate {
+  Place place;  // kept so the winner is not evaluated twice
+  uint32_t a, b, va, vb;
+  bool dirty;  // costed before a neighbouring collapse: evaluate again when it reaches the top
+};
+
 // Min-heap on cost. Equal costs (flat regions, where every cost is zero) go shortest edge first,
 // then the latest first: collapses then spread over the region instead of one vertex eating its
 // ever-growing fan (quadratic), and the triangles that are left stay well shaped. (Of the orders
@@ -82,136 +125,81 @@ struct HeapEntry {
     return order < o.order;
   }
 };
-inline uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
 
-class Simplifier {
- public:
-  Simplifier(const Domain& d, const PoseJoints& poses, const BuildOptions& options, const std::vector<glm::dvec3>& morph)
-      : d_(d), poses_(poses), opt_(options), P_(int(poses.size())), threads_(thread_count(options.threads)), morph_(morph) {}
-
-  Simplified run();
-
- private:
-  // topology.cpp: connectivity and the kinds of vertices.
-  void init_mesh();
-  void classify();
-  std::pair<Kind, Kind> classify_vertex(uint32_t v) const;
-  Mode mode(uint32_t a, uint32_t b, uint32_t* fixed, bool uv) const;
-  void edge_faces(uint32_t a, uint32_t b, std::vector<uint32_t>* out) const;
-  void neighbours(uint32_t v, std::vector<uint32_t>* out) const;
-
-  // edge_cost.cpp: quadrics, skins, forms and the candidate search.
-  void init_quadrics();
-  Affine skin_matrix(int p, const JointSet& j, const WeightSet& w) const;
-  // skin_matrix applied after a morph displacement: S [x + d; 1]. d = (1-t) of a + t of b in pose p.
-  Affine morphed(Affine s, uint32_t a, uint32_t b, double t, int p) const;
-  // Vertex v's skinning matrix in pose p (its weights, then its morph offset).
-  Affine vertex_skin(uint32_t v, int p) const {
-    return morph_.empty() ? skin_matrix(p, joints_[v], weights_[v]) : morphed(skin_matrix(p, joints_[v], weights_[v]), v, v, 0.0, p);
-  }
-  void blend_weights(uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact) const;
-  double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
-  double weight_t(uint32_t a, uint32_t b, const glm::dvec3& x, WeightRule rule) const;
-  double attr_t(uint32_t a, uint32_t b, const glm::dvec3& x) const;
-  bool evaluate(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
-  void pair_quadrics(EdgeScratch& sc, uint32_t a, uint32_t b) const;
-  void pair_skins(EdgeScratch& sc, uint32_t a, uint32_t b) const;
-  void place(EdgeScratch& sc, uint32_t a, uint32_t b, Mode m, uint32_t fixed, Place* best);
-  void try_point(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
-  void probe(EdgeScratch& sc, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
-  void build_form(EdgeScratch& sc, uint32_t a, uint32_t b);
-  const std::array<double, 10>& own_form(uint32_t v);
-  bool solve_joint(EdgeScratch& sc, uint32_t a, uint32_t b, double t, glm::dvec3* x) const;
-  void solve_per_pose(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
-  void search_segment(EdgeScratch& sc, uint32_t a, uint32_t b, Place* best);
-  double seam_penalty(EdgeScratch& sc, uint32_t a, uint32_t b) const;
-
-  // legality.cpp
-  bool legal(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w);
-  bool legal_alternative(EdgeScratch& sc, uint32_t a, uint32_t b, const Place& refused, Place* out);
-
-  // collapse.cpp
-  void collapse(uint32_t a, uint32_t b, const Place& place, const JointSet& j, const WeightSet& w);
-
-  // queue.cpp
-  void push_edges(uint32_t v);
-  void push_all_edges();
-  void recost_after_collapse(uint32_t b, uint32_t gone);
-  void push(const Place& place, uint32_t a, uint32_t b, bool dirty = false) {
-    const Candidate c{place, a, b, version_[a], version_[b], dirty};
-    uint32_t slot;
-    if (free_slots_.empty()) {
-      slot = uint32_t(candidates_.size());
-      candidates_.push_back(c);
-    } else {
-      slot = free_slots_.back();
-      free_slots_.pop_back();
-      candidates_[slot] = c;
-    }
-    const glm::dvec3 e = x_[b] - x_[a];
-    heap_.push({place.cost, float(glm::dot(e, e)), slot, pushes_++});
-    last_cost_[edge_key(a, b)] = place.cost;
-  }
-  void evaluate_and_push(uint32_t a, uint32_t b) {
-    Place place;
-    if (evaluate(sc_, a, b, &place)) push(place, a, b);
-    else last_cost_.erase(edge_key(a, b));
-  }
-
-  // A discontinuity across which a vertex may not move freely: another primitive (material)
-  // always, another uv chart or any other attribute seam (attribute_seam) in strict mode
-  // (uv = true). Normals alone may differ across an edge (flat shading, creases) without
-  // constraining it.
-  bool seam_between(uint32_t w1, uint32_t w2, bool uv) const {
-    return w1 != w2 && (wedges_[w1].primitive != wedges_[w2].primitive ||
-                        (uv && (wedges_[w1].uv != wedges_[w2].uv ||
-                                attribute_seam(d_.attributes, wedges_[w1].attrs, wedges_[w2].attrs))));
-  }
-
-  const Domain& d_;
-  const PoseJoints& poses_;
-  const BuildOptions& opt_;
-  int P_;
-  int threads_;
-  std::vector<glm::dvec3> morph_;  // vertex * P + p, see simplify(); empty without morph targets
-
-  std::vector<std::array<uint32_t, 3>> fv_, fw_;
-  std::vector<uint8_t> face_alive_;
-  std::vector<std::vector<uint32_t>> vf_;
-  // Kinds with uv seams (strict) and without (geometric). A collapse that only the geometric
-  // kinds allow breaks a uv seam: it costs a penalty, so such collapses wait until the cheap
-  // seam-keeping ones are done.
-  std::vector<Kind> kind_, gkind_;
-  std::vector<uint8_t> topo_locked_;  // non-manifold, inconsistently oriented or bow-tie
-  std::vector<uint32_t> version_;
-  std::vector<uint8_t> alive_;
-  std::vector<glm::dvec3> x_;
-  std::vector<JointSet> joints_;
-  std::vector<WeightSet> weights_;
-  std::vector<Quadric> q_;       // vertex * P + p
-  std::vector<glm::dvec3> y_;    // vertex * P + p: posed position
-  std::vector<FullWedge> wedges_;
-  std::vector<uint32_t> wedge_vertex_;
-  std::priority_queue<HeapEntry> heap_;
-  std::vector<Candidate> candidates_;
-  std::vector<uint32_t> free_slots_;  // popped candidates' slots: the array stays the heap's size
-  uint64_t pushes_ = 0;
+struct CollapseQueue {
+  std::priority_queue<HeapEntry> heap;
+  std::vector<Candidate> candidates;
+  std::vector<uint32_t> free_slots;  // popped candidates' slots: the array stays the heap's size
+  uint64_t pushes = 0;
   // Per edge, the cost it was last queued at: after a collapse next to it, the edge waits in the
   // queue at that cost (about a lower bound: quadrics only grow) and is costed again only if it
   // gets to the top, instead of at once (many are touched again before they get there).
-  std::unordered_map<uint64_t, double> last_cost_;
-  bool b_rekinded_ = false;  // the last collapse changed the kind of the vertex it kept
-  EdgeScratch sc_;  // for the costing done between collapses
-  std::vector<std::array<double, 10>> own_form_;  // per vertex, see own_form()
-  std::vector<uint8_t> own_form_ready_;
-  std::vector<Ecol> ecols_;
-  std::size_t non_manifold_faces_ = 0;
-
-  // scratch
-  std::vector<uint32_t> tmp_faces_, tmp_verts_, na_, nb_;
-  std::vector<uint32_t> rekinded_;  // neighbours whose kind the last collapse changed
-  std::vector<uint32_t> ring_;      // the neighbours push_edges and recost_after_collapse go through
-  std::vector<glm::dvec3> yc_;  // the new vertex in every pose, from legal() for collapse()
+  std::unordered_map<uint64_t, double> last_cost;
+  std::vector<uint32_t> ring;  // scratch: the neighbours push_edges and recost_after_collapse go through
 };
+
+// Scratch of legal() and collapse(), reused from one collapse to the next.
+struct CollapseScratch {
+  std::vector<uint32_t> faces, na, nb, verts;
+  std::vector<glm::dvec3> yc;  // the new vertex in every pose, from legal() for collapse()
+};
+
+inline uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
+
+// topology.cpp
+CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses);
+void classify(CollapseMesh& m);
+Mode mode(const CollapseMesh& m, uint32_t a, uint32_t b, uint32_t* fixed, bool uv);
+// Classifies the kept vertex b and its neighbours again after a collapse into b. Neighbours whose
+// kind changed go into `rekinded`; returns whether b's did.
+bool reclassify_around(CollapseMesh& m, uint32_t b, std::vector<uint32_t>* scratch, std::vector<uint32_t>* rekinded);
+void edge_faces(const CollapseMesh& m, uint32_t a, uint32_t b, std::vector<uint32_t>* out);
+void neighbours(const CollapseMesh& m, uint32_t v, std::vector<uint32_t>* out);
+
+// A discontinuity across which a vertex may not move freely: another primitive (material)
+// always, another uv chart or any other attribute seam (attribute_seam) in strict mode
+// (uv = true). Normals alone may differ across an edge (flat shading, creases) without
+// constraining it.
+inline bool seam_between(const CollapseMesh& m, uint32_t w1, uint32_t w2, bool uv) {
+  const std::vector<FullWedge>& wedges = m.wedges;
+  return w1 != w2 && (wedges[w1].primitive != wedges[w2].primitive ||
+                      (uv && (wedges[w1].uv != wedges[w2].uv ||
+                              attribute_seam(m.domain->attributes, wedges[w1].attrs, wedges[w2].attrs))));
+}
+
+// edge_cost.cpp
+PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, const std::vector<glm::dvec3>& morph,
+                                int threads);
+Affine skin_matrix(const CollapseMesh& m, const PoseQuadrics& pq, int p, const JointSet& j, const WeightSet& w);
+// skin_matrix applied after a morph displacement: S [x + d; 1]. d = (1-t) of a + t of b in pose p.
+Affine morphed(const PoseQuadrics& pq, Affine s, uint32_t a, uint32_t b, double t, int p);
+const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v);
+void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact);
+double attr_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x);
+// The best placement of collapsing (a, b), false when no collapse of it is allowed.
+bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best);
+void pair_quadrics(const Costing& c, uint32_t a, uint32_t b);
+double seam_penalty(const Costing& c, uint32_t a, uint32_t b);
+void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
+
+// legality.cpp
+bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b,
+           const Place& place, const JointSet& j, const WeightSet& w);
+bool legal_alternative(const Costing& c, CollapseScratch& s, uint32_t a, uint32_t b, const Place& refused, Place* out);
+
+// collapse.cpp
+Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b, const Place& place,
+              const JointSet& j, const WeightSet& w);
+
+// queue.cpp
+void clear(CollapseQueue& q);
+void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t a, uint32_t b, bool dirty = false);
+void evaluate_and_push(const Costing& c, CollapseQueue& q, uint32_t a, uint32_t b);
+void push_edges(const Costing& c, CollapseQueue& q, uint32_t v);
+void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m, PoseQuadrics& pq, CollapseQueue& q);
+void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone,
+                           const std::vector<uint32_t>& rekinded, bool b_rekinded);
+// The top candidate whose endpoints are as they were when it was queued; false when none is left.
+bool pop(CollapseQueue& q, const CollapseMesh& m, Candidate* out);
 
 }  // namespace pm::detail
