@@ -2,12 +2,31 @@
 // (the kinds around the kept vertex then: reclassify_around in topology.cpp; see simplifier.h).
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
 
 #include "../edge_form.h"
 #include "simplifier.h"
 
 namespace pm::detail {
+
+namespace {
+
+// Wedge w's replacement in `map`, or null.
+const uint32_t* replacement(const WedgeMap& map, uint32_t w) {
+  for (const auto& [from, to] : map)
+    if (from == w) return &to;
+  return nullptr;
+}
+
+void replace(WedgeMap& map, uint32_t from, uint32_t to) {
+  for (auto& entry : map)
+    if (entry.first == from) {
+      entry.second = to;
+      return;
+    }
+  map.emplace_back(from, to);
+}
+
+}  // namespace
 
 // Precondition: legal(m, pq, s, a, b, place, j, w) just passed (it leaves the new vertex's poses
 // in s.yc); j, w: the new vertex's weights, blended at place.t_weight.
@@ -41,14 +60,15 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
     m.wedges.push_back(o);
     return uint32_t(m.wedges.size() - 1);
   };
-  std::unordered_map<uint32_t, uint32_t> map;  // retired wedge -> its replacement
+  WedgeMap& map = s.replaced;
+  map.clear();
   for (uint32_t f : s.faces) {
     uint32_t wa = ~0u, wb = ~0u;
     for (int k = 0; k < 3; ++k) {
       if (m.fv[f][k] == a) wa = m.fw[f][k];
       if (m.fv[f][k] == b) wb = m.fw[f][k];
     }
-    if (map.count(wa) && map.count(wb)) continue;
+    if (replacement(map, wa) && replacement(map, wb)) continue;
     // Wedge creation: the pair's corners on this face merge into one wedge, attributes lerped
     // with t (where x lies between a and b); new_wedge() above gives it the new position and skin.
     const FullWedge& A = m.wedges[wa];
@@ -65,16 +85,16 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
       c = wb;  // b stays exactly as it was: keep its wedge
     else
       c = new_wedge(mixed);
-    map[wa] = c;
-    if (c != wb) map[wb] = c;
+    replace(map, wa, c);
+    if (c != wb) replace(map, wb, c);
   }
   // Wedges of a or b away from the edge's faces: copied if the vertex moved.
   for (uint32_t v : {a, b})
     for (uint32_t f : m.vf[v])
       for (int k = 0; k < 3; ++k) {
         uint32_t wk = m.fw[f][k];
-        if (m.fv[f][k] != v || map.count(wk)) continue;
-        if (v == a || moved) map[wk] = new_wedge(m.wedges[wk]);
+        if (m.fv[f][k] != v || replacement(map, wk)) continue;
+        if (v == a || moved) map.emplace_back(wk, new_wedge(m.wedges[wk]));
       }
 
   for (uint32_t f : s.faces) m.face_alive[f] = 0;
@@ -83,11 +103,11 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
       if (!m.face_alive[f]) continue;
       for (int k = 0; k < 3; ++k) {
         if (m.fv[f][k] != a && m.fv[f][k] != b) continue;
-        auto it = map.find(m.fw[f][k]);
+        const uint32_t* to = replacement(map, m.fw[f][k]);
         m.fv[f][k] = b;
-        if (it == map.end()) continue;
-        ecol.edits.push_back({f, uint32_t(k), m.fw[f][k], it->second});
-        m.fw[f][k] = it->second;
+        if (!to) continue;
+        ecol.edits.push_back({f, uint32_t(k), m.fw[f][k], *to});
+        m.fw[f][k] = *to;
       }
     }
 
@@ -133,7 +153,7 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
   for (uint32_t f : s.faces)
     for (int k = 0; k < 3; ++k) {
       const uint32_t wo = m.fw[f][k];
-      if (map.count(wo)) continue;
+      if (replacement(map, wo)) continue;
       const uint32_t o = m.fv[f][k] == a ? b : m.fv[f][k];  // a's corners now sit on b
       bool used;
       uint32_t sub = drawn_at(o, wo, &used);

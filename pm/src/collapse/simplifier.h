@@ -138,10 +138,15 @@ struct CollapseQueue {
   std::vector<uint32_t> ring;  // scratch: the neighbours push_edges and recost_after_collapse go through
 };
 
+// Retired wedge -> its replacement. One collapse retires the few wedges of its two vertices: a
+// flat list, searched in order (collapse.cpp).
+using WedgeMap = std::vector<std::pair<uint32_t, uint32_t>>;
+
 // Scratch of legal() and collapse(), reused from one collapse to the next.
 struct CollapseScratch {
   std::vector<uint32_t> faces, na, nb, verts;
   std::vector<glm::dvec3> yc;  // the new vertex in every pose, from legal() for collapse()
+  WedgeMap replaced;
 };
 
 inline uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }

@@ -111,10 +111,11 @@ void classify(CollapseMesh& m) {
     if (e.first > 2) m.topo_locked[key >> 32] = m.topo_locked[key & 0xffffffffu] = 1;
   // One fan only: faces around v connected through edges at v (a bow-tie vertex is locked).
   std::vector<uint32_t> stack;
+  std::vector<uint8_t> seen;
   for (uint32_t v = 0; v < V; ++v) {
     const std::vector<uint32_t>& faces = m.vf[v];
     if (faces.empty() || m.topo_locked[v]) continue;
-    std::vector<uint8_t> seen(faces.size(), 0);
+    seen.assign(faces.size(), 0);
     stack.assign(1, 0);
     seen[0] = 1;
     std::size_t reached = 1;
