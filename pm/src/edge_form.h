@@ -10,8 +10,9 @@ namespace pm::detail {
 
 // x rounded to float, as the stream stores positions: candidates are costed where they will be.
 // Each coordinate passes through a volatile float because GCC 12.2 at -O2 drops the round trip
-// where it vectorises it (SLP, two coordinates at once: seen in Simplifier::probe, x and y kept
-// unrounded, z rounded); which calls it hit changed with unrelated edits, and so did results.
+// where it vectorises it (SLP, two coordinates at once: seen in probe(), collapse/edge_cost.cpp,
+// x and y kept unrounded, z rounded); which calls it hit changed with unrelated edits, and so did
+// results.
 inline glm::dvec3 to_stored(const glm::dvec3& x) {
   volatile float f[3] = {float(x.x), float(x.y), float(x.z)};
   return {double(f[0]), double(f[1]), double(f[2])};

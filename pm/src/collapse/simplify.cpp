@@ -8,6 +8,23 @@
 
 namespace pm::detail {
 
+namespace {
+
+// The candidate as the collapse of a into b, with its place: a kFixed collapse keeps its fixed end.
+void orient(const CollapseMesh& m, const Candidate& e, uint32_t* a, uint32_t* b, Place* place) {
+  *place = e.place;
+  *a = e.a;
+  *b = e.b;
+  uint32_t fixed = *b;
+  if (mode(m, *a, *b, &fixed, !place->breaks_seam) == Mode::kFixed && fixed == *a) std::swap(*a, *b);
+  if (*a != e.a) {  // keep t relative to the (a, b) order used below
+    place->t_attr = 1.0 - place->t_attr;
+    place->t_weight = 1.0 - place->t_weight;
+  }
+}
+
+}  // namespace
+
 Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options,
                     const std::vector<glm::dvec3>& morph) {
   if (poses.empty()) throw Failure("no training poses");
@@ -40,13 +57,9 @@ Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOp
         evaluate_and_push(costing, queue, e.a, e.b);
         continue;
       }
-      Place place = e.place;
-      uint32_t a = e.a, b = e.b, fixed = b;
-      if (mode(mesh, a, b, &fixed, !place.breaks_seam) == Mode::kFixed && fixed == a) std::swap(a, b);
-      if (a != e.a) {  // keep t relative to the (a, b) order used below
-        place.t_attr = 1.0 - place.t_attr;
-        place.t_weight = 1.0 - place.t_weight;
-      }
+      uint32_t a, b;
+      Place place;
+      orient(mesh, e, &a, &b, &place);
       JointSet j;
       WeightSet w;
       bool exact;
