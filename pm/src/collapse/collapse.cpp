@@ -79,7 +79,8 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
     float len = glm::length(mixed.normal);
     mixed.normal = len > 0.0f ? mixed.normal / len : B.normal;
     mixed.uv = glm::mix(A.uv, B.uv, t);
-    if (!m.domain->attributes.empty()) mixed.attrs = mix_attributes(m.domain->attributes, A.attrs, B.attrs, t, mixed.normal);
+    const AttributeLayout& layout = m.domain->attributes;
+    if (!layout.empty()) mixed.attrs = mix_attributes(layout, A.attrs, B.attrs, t, mixed.normal);
     uint32_t c;
     if (!moved && mixed.normal == B.normal && mixed.uv == B.uv && mixed.attrs == B.attrs)
       c = wb;  // b stays exactly as it was: keep its wedge
@@ -135,12 +136,13 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
   auto drawn_at = [&](uint32_t v, uint32_t like, bool* used) {
     uint32_t sub = ~0u;
     *used = false;
+    const uint16_t primitive = m.wedges[like].primitive;
     for (uint32_t g : m.vf[v])
       for (int k = 0; k < 3; ++k) {
         if (m.fv[g][k] != v) continue;
         const uint32_t w = m.fw[g][k];
         *used = *used || w == like;
-        if (sub == ~0u || (m.wedges[w].primitive == m.wedges[like].primitive && m.wedges[sub].primitive != m.wedges[like].primitive))
+        if (sub == ~0u || (m.wedges[w].primitive == primitive && m.wedges[sub].primitive != primitive))
           sub = w;
       }
     return sub;
@@ -167,7 +169,8 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
   m.joints[b] = j;
   m.weights[b] = w;
   for (int p = 0; p < P; ++p) {
-    if (!pq.morph.empty()) pq.morph[b * P + p] = (1.0 - place.t_attr) * pq.morph[a * P + p] + place.t_attr * pq.morph[b * P + p];
+    std::vector<glm::dvec3>& morph = pq.morph;
+    if (!morph.empty()) morph[b * P + p] = (1.0 - place.t_attr) * morph[a * P + p] + place.t_attr * morph[b * P + p];
     pq.y[b * P + p] = s.yc[p];
   }
   pq.own_form_ready[b] = 0;

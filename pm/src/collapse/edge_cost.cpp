@@ -246,7 +246,8 @@ void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x_in,
   if (exact) pair_skins(c, a, b);
   double total = 0.0;
   for (int p = 0; p < c.pq.P; ++p) {
-    Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw) : morphed(c.pq, skin_matrix(c.m, c.pq, p, j, w), a, b, tw, p);
+    Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw)
+                     : morphed(c.pq, skin_matrix(c.m, c.pq, p, j, w), a, b, tw, p);
     double e = std::max(0.0, sc.qsum[p].eval(apply(s, x)));
     total = c.opt.combine == PoseCombine::kSum ? total + e : std::max(total, e);
   }
@@ -496,7 +497,8 @@ bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best) {
     const std::vector<glm::dvec3>& morph = c.pq.morph;
     const int P = c.pq.P;
     sc.same_skin = m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
-                   (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
+                   (morph.empty() ||
+                    std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
   }
   pair_quadrics(c, a, b);
   sc.form_ready = false;  // built by the first placement that needs it

@@ -41,9 +41,10 @@ struct CollapseMesh {
   const Domain* domain = nullptr;  // the input: attribute layout and influence limit
   std::vector<std::array<uint32_t, 3>> fv, fw;  // per face, its vertices and its wedges
   std::vector<uint8_t> face_alive;
-  std::vector<std::vector<uint32_t>> vf;  // per vertex, its faces
   std::vector<FullWedge> wedges;          // the domain's, then those the collapses make
-  std::vector<glm::dvec3> x;              // per vertex from here: bind position
+  // Per vertex.
+  std::vector<std::vector<uint32_t>> vf;  // its live faces
+  std::vector<glm::dvec3> x;              // bind position
   std::vector<JointSet> joints;
   std::vector<WeightSet> weights;
   std::vector<uint8_t> alive;
@@ -77,7 +78,8 @@ struct Place {
   bool breaks_seam = false;  // legal only with uv seams ignored
 };
 
-// What costing one edge needs besides the mesh: one per thread, so edges are costed in parallel.
+// What costing one edge needs besides the mesh and its quadrics: one per thread, so edges are
+// costed in parallel.
 struct EdgeScratch {
   std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
   // Per pose, the endpoints' skinning matrices, made from the joints when first needed (kept per

@@ -84,7 +84,8 @@ Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOp
   out.face_wedges = std::move(mesh.fw);
   out.face_alive = std::move(mesh.face_alive);
   out.ecols = std::move(ecols);
-  for (uint32_t v = 0; v < V; ++v) out.locked_vertices += mesh.alive[v] && !mesh.vf[v].empty() && mesh.kind[v] == Kind::kLocked;
+  for (uint32_t v = 0; v < V; ++v)
+    out.locked_vertices += mesh.alive[v] && !mesh.vf[v].empty() && mesh.kind[v] == Kind::kLocked;
   out.non_manifold_faces = mesh.non_manifold_faces;
   return out;
 }
