@@ -154,14 +154,17 @@ struct CollapseScratch {
 inline uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, b)) << 32) | std::max(a, b); }
 
 // topology.cpp
+// The domain's mesh, every vertex alive; Failure when a weight names a joint the skin lacks.
 CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses);
+// Every vertex's kinds; non-manifold, inconsistently oriented and bow-tie vertices locked for good.
 void classify(CollapseMesh& m);
+// How (a, b) may collapse under the strict (uv) or geometric kinds; kFixed: into *fixed.
 Mode mode(const CollapseMesh& m, uint32_t a, uint32_t b, uint32_t* fixed, bool uv);
 // Classifies the kept vertex b and its neighbours again after a collapse into b. Neighbours whose
 // kind changed go into `rekinded`; returns whether b's did.
 bool reclassify_around(CollapseMesh& m, uint32_t b, std::vector<uint32_t>* scratch, std::vector<uint32_t>* rekinded);
 void edge_faces(const CollapseMesh& m, uint32_t a, uint32_t b, std::vector<uint32_t>* out);
-void neighbours(const CollapseMesh& m, uint32_t v, std::vector<uint32_t>* out);
+void neighbours(const CollapseMesh& m, uint32_t v, std::vector<uint32_t>* out);  // sorted, unique
 
 // A discontinuity across which a vertex may not move freely: another primitive (material)
 // always, another uv chart or any other attribute seam (attribute_seam) in strict mode
@@ -175,34 +178,41 @@ inline bool seam_between(const CollapseMesh& m, uint32_t w1, uint32_t w2, bool u
 }
 
 // edge_cost.cpp
+// Every vertex posed in every pose, with its quadrics there (face planes, border planes).
 PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, const std::vector<glm::dvec3>& morph,
                                 int threads);
+// S_p(w) = sum_k w_k J_p,j_k, pose p's skinning matrix for joints j and weights w.
 Affine skin_matrix(const CollapseMesh& m, const PoseQuadrics& pq, int p, const JointSet& j, const WeightSet& w);
 // skin_matrix applied after a morph displacement: S [x + d; 1]. d = (1-t) of a + t of b in pose p.
 Affine morphed(const PoseQuadrics& pq, Affine s, uint32_t a, uint32_t b, double t, int p);
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v);
 void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact);
+// Where x lies between a and b, for the attributes.
 double attr_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x);
 // The best placement of collapsing (a, b), false when no collapse of it is allowed.
 bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best);
 void pair_quadrics(const Costing& c, uint32_t a, uint32_t b);
 double seam_penalty(const Costing& c, uint32_t a, uint32_t b);
+// The exact cost of the new vertex at x, into *best if lower; needs pair_quadrics.
 void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
 
 // legality.cpp
+// Whether a may collapse into b at place with weights (j, w); leaves the new vertex's poses in s.yc.
 bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b,
            const Place& place, const JointSet& j, const WeightSet& w);
 bool legal_alternative(const Costing& c, CollapseScratch& s, uint32_t a, uint32_t b, const Place& refused, Place* out);
 
 // collapse.cpp
+// Collapses a into b (legal() passed just before) and returns the record of it.
 Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b, const Place& place,
               const JointSet& j, const WeightSet& w);
 
 // queue.cpp
 void clear(CollapseQueue& q);
 void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t a, uint32_t b, bool dirty = false);
+// Costs (a, b) now and queues it, or forgets it where it may not collapse.
 void evaluate_and_push(const Costing& c, CollapseQueue& q, uint32_t a, uint32_t b);
-void push_edges(const Costing& c, CollapseQueue& q, uint32_t v);
+void push_edges(const Costing& c, CollapseQueue& q, uint32_t v);  // the edges around v, costed now
 void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m, PoseQuadrics& pq, CollapseQueue& q);
 void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone,
                            const std::vector<uint32_t>& rekinded, bool b_rekinded);
