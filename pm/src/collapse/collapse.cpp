@@ -26,37 +26,40 @@ void replace(WedgeMap& map, uint32_t from, uint32_t to) {
   map.emplace_back(from, to);
 }
 
-}  // namespace
-
-// Precondition: legal(m, pq, s, a, b, place, j, w) just passed (it leaves the new vertex's poses
-// in s.yc); j, w: the new vertex's weights, blended at place.t_weight.
-Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b, const Place& place,
-              const JointSet& j, const WeightSet& w) {
+// Recorded error: the worst pose's mean squared distance to the planes, as a distance.
+// Recorded cost: how much the collapse adds to the mesh's squared error, the new vertex's
+// quadrics at its poses less the endpoints' at theirs, mean over the poses.
+void record_error(const PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uint32_t a, uint32_t b, Ecol* ecol) {
   const int P = pq.P;
-  Ecol ecol;
-  // Recorded error: the worst pose's mean squared distance to the planes, as a distance.
-  // Recorded cost: how much the collapse adds to the mesh's squared error, the new vertex's
-  // quadrics at its poses less the endpoints' at theirs, mean over the poses.
   double worst = 0.0, added = 0.0;
   for (int p = 0; p < P; ++p) {
     Quadric q = pq.q[a * P + p];
     q.add(pq.q[b * P + p]);
-    const double e = q.eval(s.yc[p]);
+    const double e = q.eval(yc[p]);
     if (q.area > 0.0) worst = std::max(worst, std::max(0.0, e) / q.area);
     added += e - pq.q[a * P + p].eval(pq.y[a * P + p]) - pq.q[b * P + p].eval(pq.y[b * P + p]);
   }
-  ecol.error = float(std::sqrt(worst));
-  ecol.cost = added / P;
-  edge_faces(m, a, b, &s.faces);
-  ecol.removed_faces = s.faces;
+  ecol->error = float(std::sqrt(worst));
+  ecol->cost = added / P;
+}
 
-  const glm::vec3 xf = glm::vec3(place.x);
-  const bool moved = glm::dvec3(xf) != m.x[b] || j != m.joints[b] || w != m.weights[b];
+// The vertex a and b become: what its wedges carry.
+struct NewVertex {
+  glm::vec3 x;  // bind position, as the stream stores it
+  const JointSet& joints;
+  const WeightSet& weights;
+  double t_attr;  // where x lies between a and b
+};
+
+// The wedges of a and b that the collapse retires, each with its replacement, into s.replaced.
+// Needs s.faces: the faces on ab.
+void replace_wedges(CollapseMesh& m, CollapseScratch& s, uint32_t a, uint32_t b, const NewVertex& c) {
+  const bool moved = glm::dvec3(c.x) != m.x[b] || c.joints != m.joints[b] || c.weights != m.weights[b];
   auto new_wedge = [&](const FullWedge& like) {
     FullWedge o = like;
-    o.position = xf;
-    o.joints = j;
-    o.weights = w;
+    o.position = c.x;
+    o.joints = c.joints;
+    o.weights = c.weights;
     m.wedges.push_back(o);
     return uint32_t(m.wedges.size() - 1);
   };
@@ -73,7 +76,7 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
     // with t (where x lies between a and b); new_wedge() above gives it the new position and skin.
     const FullWedge& A = m.wedges[wa];
     const FullWedge& B = m.wedges[wb];
-    float t = float(place.t_attr);
+    float t = float(c.t_attr);
     FullWedge mixed = B;
     mixed.normal = glm::mix(A.normal, B.normal, t);
     float len = glm::length(mixed.normal);
@@ -81,13 +84,13 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
     mixed.uv = glm::mix(A.uv, B.uv, t);
     const AttributeLayout& layout = m.domain->attributes;
     if (!layout.empty()) mixed.attrs = mix_attributes(layout, A.attrs, B.attrs, t, mixed.normal);
-    uint32_t c;
+    uint32_t w;
     if (!moved && mixed.normal == B.normal && mixed.uv == B.uv && mixed.attrs == B.attrs)
-      c = wb;  // b stays exactly as it was: keep its wedge
+      w = wb;  // b stays exactly as it was: keep its wedge
     else
-      c = new_wedge(mixed);
-    replace(map, wa, c);
-    if (c != wb) replace(map, wb, c);
+      w = new_wedge(mixed);
+    replace(map, wa, w);
+    if (w != wb) replace(map, wb, w);
   }
   // Wedges of a or b away from the edge's faces: copied if the vertex moved.
   for (uint32_t v : {a, b})
@@ -97,17 +100,21 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
         if (m.fv[f][k] != v || replacement(map, wk)) continue;
         if (v == a || moved) map.emplace_back(wk, new_wedge(m.wedges[wk]));
       }
+}
 
+// The faces on ab die; the others of a and b move their corners onto b and to the replacement
+// wedges (recorded in edits); b takes a's faces.
+void rewire_faces(CollapseMesh& m, const CollapseScratch& s, uint32_t a, uint32_t b, std::vector<CornerEdit>* edits) {
   for (uint32_t f : s.faces) m.face_alive[f] = 0;
   for (uint32_t v : {a, b})
     for (uint32_t f : m.vf[v]) {
       if (!m.face_alive[f]) continue;
       for (int k = 0; k < 3; ++k) {
         if (m.fv[f][k] != a && m.fv[f][k] != b) continue;
-        const uint32_t* to = replacement(map, m.fw[f][k]);
+        const uint32_t* to = replacement(s.replaced, m.fw[f][k]);
         m.fv[f][k] = b;
         if (!to) continue;
-        ecol.edits.push_back({f, uint32_t(k), m.fw[f][k], *to});
+        edits->push_back({f, uint32_t(k), m.fw[f][k], *to});
         m.fw[f][k] = *to;
       }
     }
@@ -118,21 +125,23 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
       std::vector<uint32_t>& l = m.vf[m.fv[f][k]];
       l.erase(std::remove(l.begin(), l.end(), f), l.end());
     }
-  {
-    std::vector<uint32_t>& la = m.vf[a];
-    std::vector<uint32_t>& lb = m.vf[b];
-    la.erase(std::remove_if(la.begin(), la.end(), [&](uint32_t f) { return !m.face_alive[f]; }), la.end());
-    lb.erase(std::remove_if(lb.begin(), lb.end(), [&](uint32_t f) { return !m.face_alive[f]; }), lb.end());
-    for (uint32_t f : la)
-      if (std::find(lb.begin(), lb.end(), f) == lb.end()) lb.push_back(f);
-    la.clear();
-  }
-  // Parents for geomorphs must be wedges the coarser mesh draws. A replacement no surviving face
-  // uses (its pair's faces were all removed, as with flat shading) gives way to a wedge of the
-  // new vertex that is drawn; an apex wedge that only a removed face used leaves without moving,
-  // and its parent is a drawn wedge of the same vertex. The same primitive's is preferred. Where
-  // the vertex keeps no face (a small closed piece collapsed away) the wedge is its own parent:
-  // the piece appears without a blend.
+  std::vector<uint32_t>& la = m.vf[a];
+  std::vector<uint32_t>& lb = m.vf[b];
+  la.erase(std::remove_if(la.begin(), la.end(), [&](uint32_t f) { return !m.face_alive[f]; }), la.end());
+  lb.erase(std::remove_if(lb.begin(), lb.end(), [&](uint32_t f) { return !m.face_alive[f]; }), lb.end());
+  for (uint32_t f : la)
+    if (std::find(lb.begin(), lb.end(), f) == lb.end()) lb.push_back(f);
+  la.clear();
+}
+
+// Parents for geomorphs must be wedges the coarser mesh draws. A replacement no surviving face
+// uses (its pair's faces were all removed, as with flat shading) gives way to a wedge of the
+// new vertex that is drawn; an apex wedge that only a removed face used leaves without moving,
+// and its parent is a drawn wedge of the same vertex. The same primitive's is preferred. Where
+// the vertex keeps no face (a small closed piece collapsed away) the wedge is its own parent:
+// the piece appears without a blend. After rewire_faces.
+void find_parents(const CollapseMesh& m, const CollapseScratch& s, uint32_t a, uint32_t b,
+                  std::vector<std::pair<uint32_t, uint32_t>>* parents) {
   auto drawn_at = [&](uint32_t v, uint32_t like, bool* used) {
     uint32_t sub = ~0u;
     *used = false;
@@ -147,36 +156,58 @@ Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a,
       }
     return sub;
   };
-  for (auto& [from, to] : map) {
+  for (auto& [from, to] : s.replaced) {
     bool used;
     uint32_t sub = drawn_at(b, to, &used);
-    ecol.parents.emplace_back(from, used ? to : sub != ~0u ? sub : from);
+    parents->emplace_back(from, used ? to : sub != ~0u ? sub : from);
   }
   for (uint32_t f : s.faces)
     for (int k = 0; k < 3; ++k) {
       const uint32_t wo = m.fw[f][k];
-      if (replacement(map, wo)) continue;
+      if (replacement(s.replaced, wo)) continue;
       const uint32_t o = m.fv[f][k] == a ? b : m.fv[f][k];  // a's corners now sit on b
       bool used;
       uint32_t sub = drawn_at(o, wo, &used);
-      if (!used) ecol.parents.emplace_back(wo, sub != ~0u ? sub : wo);
+      if (!used) parents->emplace_back(wo, sub != ~0u ? sub : wo);
     }
-  std::sort(ecol.parents.begin(), ecol.parents.end());
-  ecol.parents.erase(std::unique(ecol.parents.begin(), ecol.parents.end()), ecol.parents.end());
+  std::sort(parents->begin(), parents->end());
+  parents->erase(std::unique(parents->begin(), parents->end()), parents->end());
+}
 
+// b becomes the new vertex (its poses from legal(), in yc); a dies.
+void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uint32_t a, uint32_t b,
+                 const NewVertex& c) {
+  const int P = pq.P;
   for (int p = 0; p < P; ++p) pq.q[b * P + p].add(pq.q[a * P + p]);
-  m.x[b] = glm::dvec3(xf);
-  m.joints[b] = j;
-  m.weights[b] = w;
+  m.x[b] = glm::dvec3(c.x);
+  m.joints[b] = c.joints;
+  m.weights[b] = c.weights;
   for (int p = 0; p < P; ++p) {
     std::vector<glm::dvec3>& morph = pq.morph;
-    if (!morph.empty()) morph[b * P + p] = (1.0 - place.t_attr) * morph[a * P + p] + place.t_attr * morph[b * P + p];
-    pq.y[b * P + p] = s.yc[p];
+    if (!morph.empty()) morph[b * P + p] = (1.0 - c.t_attr) * morph[a * P + p] + c.t_attr * morph[b * P + p];
+    pq.y[b * P + p] = yc[p];
   }
   pq.own_form_ready[b] = 0;
   m.alive[a] = 0;
   ++m.version[b];
   ++m.version[a];
+}
+
+}  // namespace
+
+// Precondition: legal(m, pq, s, a, b, place, j, w) just passed (it leaves the new vertex's poses
+// in s.yc); j, w: the new vertex's weights, blended at place.t_weight.
+Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b, const Place& place,
+              const JointSet& j, const WeightSet& w) {
+  Ecol ecol;
+  record_error(pq, s.yc, a, b, &ecol);
+  edge_faces(m, a, b, &s.faces);
+  ecol.removed_faces = s.faces;
+  const NewVertex c{glm::vec3(place.x), j, w, place.t_attr};
+  replace_wedges(m, s, a, b, c);
+  rewire_faces(m, s, a, b, &ecol.edits);
+  find_parents(m, s, a, b, &ecol.parents);
+  move_vertex(m, pq, s.yc, a, b, c);
   return ecol;
 }
 
