@@ -408,6 +408,41 @@ void solve_per_pose(const Costing& c, uint32_t a, uint32_t b, Place* best) {
 
 constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
 
+// The joint placement of a free collapse: the optimum x(t) over all poses, t from the weight rule;
+// then the segment's best point too, when nothing solved or the form makes it cheap.
+void search_joint(const Costing& c, uint32_t a, uint32_t b, Place* best) {
+  const EdgeScratch& sc = c.sc;
+  glm::dvec3 x;
+  bool solved = false;
+  // Fixed point of t -> x(t) -> t(x) for a distance rule: the weights follow the position.
+  auto fixed_points = [&](WeightRule rule) {
+    double t = 0.5;
+    for (int iter = 0; iter < 3 && solve_joint(c, a, b, t, &x); ++iter) {
+      solved = true;
+      t = weight_t(c.m, a, b, to_stored(x), rule);
+      probe(c, a, b, x, best, t);
+    }
+  };
+  if (c.opt.weights == WeightRule::kOptimal && sc.use_form) {
+    // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
+    // With the same weights at both ends t changes nothing: one solve gives the answer.
+    for (int i = 0; i <= (sc.same_skin ? 0 : kWeightSteps); ++i) {
+      double t = double(i) / kWeightSteps;
+      if (solve_joint(c, a, b, t, &x)) {
+        solved = true;
+        probe(c, a, b, x, best, t);
+      }
+    }
+    if (!sc.same_skin) {
+      fixed_points(WeightRule::kBarycentric);
+      fixed_points(WeightRule::kPrinted);
+    }
+  } else {
+    fixed_points(c.opt.weights);
+  }
+  if (!solved || sc.use_form) search_segment(c, a, b, best);
+}
+
 // The best placement in one mode (`fixed`: the end a kFixed collapse keeps).
 void place(const Costing& c, uint32_t a, uint32_t b, Mode how, uint32_t fixed, Place* best) {
   EdgeScratch& sc = c.sc;
@@ -425,39 +460,8 @@ void place(const Costing& c, uint32_t a, uint32_t b, Mode how, uint32_t fixed, P
   if (how == Mode::kSegment) {
     search_segment(c, a, b, best);
   } else {
-    if (c.opt.placement == Placement::kJoint) {
-      glm::dvec3 x;
-      bool solved = false;
-      // Fixed point of t -> x(t) -> t(x) for a distance rule: the weights follow the position.
-      auto fixed_points = [&](WeightRule rule) {
-        double t = 0.5;
-        for (int iter = 0; iter < 3 && solve_joint(c, a, b, t, &x); ++iter) {
-          solved = true;
-          t = weight_t(c.m, a, b, to_stored(x), rule);
-          probe(c, a, b, x, best, t);
-        }
-      };
-      if (c.opt.weights == WeightRule::kOptimal && sc.use_form) {
-        // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
-        // With the same weights at both ends t changes nothing: one solve gives the answer.
-        for (int i = 0; i <= (sc.same_skin ? 0 : kWeightSteps); ++i) {
-          double t = double(i) / kWeightSteps;
-          if (solve_joint(c, a, b, t, &x)) {
-            solved = true;
-            probe(c, a, b, x, best, t);
-          }
-        }
-        if (!sc.same_skin) {
-          fixed_points(WeightRule::kBarycentric);
-          fixed_points(WeightRule::kPrinted);
-        }
-      } else {
-        fixed_points(c.opt.weights);
-      }
-      if (!solved || sc.use_form) search_segment(c, a, b, best);
-    } else {
-      solve_per_pose(c, a, b, best);
-    }
+    if (c.opt.placement == Placement::kJoint) search_joint(c, a, b, best);
+    else solve_per_pose(c, a, b, best);
     probe(c, a, b, xs[a], best);
     probe(c, a, b, xs[b], best);
     probe(c, a, b, 0.5 * (xs[a] + xs[b]), best);
