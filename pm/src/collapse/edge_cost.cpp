@@ -43,23 +43,9 @@ inline Affine vertex_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_
                           : morphed(pq, skin_matrix(m, pq, p, m.joints[v], m.weights[v]), v, v, 0.0, p);
 }
 
-}  // namespace
-
-constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
-
-PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, const std::vector<glm::dvec3>& morph,
-                                int threads) {
-  PoseQuadrics pq;
-  pq.joints = &poses;
-  const int P = pq.P = int(poses.size());
-  pq.morph = morph;
-  const std::size_t V = m.x.size();
-  pq.q.assign(V * P, Quadric{});
-  pq.y.resize(V * P);
-  parallel_for(V, threads, [&](std::size_t v, int) {
-    for (int p = 0; p < P; ++p) pq.y[v * P + p] = apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]);
-  });
-  // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
+// Per face and corner k, whether the edge from corner k to k + 1 is a border or a material
+// boundary (seam_between with uv = false).
+std::vector<std::array<bool, 3>> constrained_edges(const CollapseMesh& m) {
   std::unordered_map<uint64_t, uint32_t> edge_count;
   for (uint32_t f = 0; f < m.fv.size(); ++f)
     for (int k = 0; k < 3; ++k) {
@@ -85,6 +71,27 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
   std::vector<std::array<bool, 3>> constrained(m.fv.size());
   for (uint32_t f = 0; f < m.fv.size(); ++f)
     for (int k = 0; k < 3; ++k) constrained[f][k] = is_constrained(f, k);
+  return constrained;
+}
+
+}  // namespace
+
+constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
+
+PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, const std::vector<glm::dvec3>& morph,
+                                int threads) {
+  PoseQuadrics pq;
+  pq.joints = &poses;
+  const int P = pq.P = int(poses.size());
+  pq.morph = morph;
+  const std::size_t V = m.x.size();
+  pq.q.assign(V * P, Quadric{});
+  pq.y.resize(V * P);
+  parallel_for(V, threads, [&](std::size_t v, int) {
+    for (int p = 0; p < P; ++p) pq.y[v * P + p] = apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]);
+  });
+  // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
+  const std::vector<std::array<bool, 3>> constrained = constrained_edges(m);
   // One pose per item: each thread adds to its own poses' quadrics, faces in order.
   parallel_for(std::size_t(P), threads, [&](std::size_t pose, int) {
     const int p = int(pose);

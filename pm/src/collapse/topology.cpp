@@ -7,6 +7,44 @@
 
 namespace pm::detail {
 
+CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses) {
+  CollapseMesh m;
+  const std::size_t V = d.positions.size(), F = d.face_wedges.size();
+  m.domain = &d;
+  m.x = d.positions;
+  m.joints = d.joints;
+  m.weights = d.weights;
+  for (std::size_t v = 0; v < V; ++v)
+    for (int k = 0; k < kMaxInfluences; ++k)
+      if (m.weights[v][k] > 0.0f && m.joints[v][k] >= poses[0].size())
+        throw Failure("vertex " + std::to_string(v) + " uses joint " + std::to_string(m.joints[v][k]) +
+                      " but the skin has " + std::to_string(poses[0].size()) + " joints");
+  m.wedges.resize(d.wedges.size());
+  for (std::size_t i = 0; i < d.wedges.size(); ++i) {
+    const DomainWedge& w = d.wedges[i];
+    FullWedge& o = m.wedges[i];
+    o.position = glm::vec3(d.positions[w.vertex]);
+    o.normal = w.normal;
+    o.uv = w.uv;
+    o.attrs = w.attrs;
+    o.joints = d.joints[w.vertex];
+    o.weights = d.weights[w.vertex];
+    o.primitive = w.primitive;
+  }
+  m.fw = d.face_wedges;
+  m.fv.resize(F);
+  m.face_alive.assign(F, 1);
+  m.vf.assign(V, {});
+  for (std::size_t f = 0; f < F; ++f)
+    for (int k = 0; k < 3; ++k) {
+      m.fv[f][k] = d.wedges[m.fw[f][k]].vertex;
+      m.vf[m.fv[f][k]].push_back(uint32_t(f));
+    }
+  m.alive.assign(V, 1);
+  m.version.assign(V, 0);
+  return m;
+}
+
 namespace {
 
 // Manifold: interior, no seam; Border: on one border chain; Seam: on one seam chain; else Locked.
@@ -49,52 +87,10 @@ std::pair<Kind, Kind> classify_vertex(const CollapseMesh& m, uint32_t v) {
   return {kind(seam_uv), kind(seam_geom)};
 }
 
-}  // namespace
-
-CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses) {
-  CollapseMesh m;
-  const std::size_t V = d.positions.size(), F = d.face_wedges.size();
-  m.domain = &d;
-  m.x = d.positions;
-  m.joints = d.joints;
-  m.weights = d.weights;
-  for (std::size_t v = 0; v < V; ++v)
-    for (int k = 0; k < kMaxInfluences; ++k)
-      if (m.weights[v][k] > 0.0f && m.joints[v][k] >= poses[0].size())
-        throw Failure("vertex " + std::to_string(v) + " uses joint " + std::to_string(m.joints[v][k]) +
-                      " but the skin has " + std::to_string(poses[0].size()) + " joints");
-  m.wedges.resize(d.wedges.size());
-  for (std::size_t i = 0; i < d.wedges.size(); ++i) {
-    const DomainWedge& w = d.wedges[i];
-    FullWedge& o = m.wedges[i];
-    o.position = glm::vec3(d.positions[w.vertex]);
-    o.normal = w.normal;
-    o.uv = w.uv;
-    o.attrs = w.attrs;
-    o.joints = d.joints[w.vertex];
-    o.weights = d.weights[w.vertex];
-    o.primitive = w.primitive;
-  }
-  m.fw = d.face_wedges;
-  m.fv.resize(F);
-  m.face_alive.assign(F, 1);
-  m.vf.assign(V, {});
-  for (std::size_t f = 0; f < F; ++f)
-    for (int k = 0; k < 3; ++k) {
-      m.fv[f][k] = d.wedges[m.fw[f][k]].vertex;
-      m.vf[m.fv[f][k]].push_back(uint32_t(f));
-    }
-  m.alive.assign(V, 1);
-  m.version.assign(V, 0);
-  return m;
-}
-
-void classify(CollapseMesh& m) {
-  const std::size_t V = m.x.size();
-  // Non-manifold or inconsistently oriented edges lock their vertices for good.
+// Non-manifold or inconsistently oriented edges lock their vertices for good.
+void lock_bad_edges(CollapseMesh& m) {
   std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> edges;  // faces, face of the first
   edges.reserve(m.fv.size() * 2);
-  m.topo_locked.assign(V, 0);
   for (uint32_t f = 0; f < m.fv.size(); ++f)
     for (int k = 0; k < 3; ++k) {
       uint32_t u = m.fv[f][k], v = m.fv[f][(k + 1) % 3];
@@ -109,10 +105,13 @@ void classify(CollapseMesh& m) {
     }
   for (auto& [key, e] : edges)
     if (e.first > 2) m.topo_locked[key >> 32] = m.topo_locked[key & 0xffffffffu] = 1;
-  // One fan only: faces around v connected through edges at v (a bow-tie vertex is locked).
+}
+
+// One fan only: faces around v connected through edges at v (a bow-tie vertex is locked).
+void lock_bow_ties(CollapseMesh& m) {
   std::vector<uint32_t> stack;
   std::vector<uint8_t> seen;
-  for (uint32_t v = 0; v < V; ++v) {
+  for (uint32_t v = 0; v < m.vf.size(); ++v) {
     const std::vector<uint32_t>& faces = m.vf[v];
     if (faces.empty() || m.topo_locked[v]) continue;
     seen.assign(faces.size(), 0);
@@ -137,6 +136,15 @@ void classify(CollapseMesh& m) {
     }
     if (reached != faces.size()) m.topo_locked[v] = 1;
   }
+}
+
+}  // namespace
+
+void classify(CollapseMesh& m) {
+  const std::size_t V = m.x.size();
+  m.topo_locked.assign(V, 0);
+  lock_bad_edges(m);
+  lock_bow_ties(m);
   m.kind.resize(V);
   m.gkind.resize(V);
   for (uint32_t v = 0; v < V; ++v) {
