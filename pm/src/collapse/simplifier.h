@@ -8,6 +8,8 @@
 //   legality.cpp   the link condition and no face flipping or turning into a needle in any pose
 //   collapse.cpp   one collapse: the recorded error, the wedges, the connectivity update
 //   queue.cpp      CollapseQueue: the heap of candidates and lazy re-costing
+// simplify() owns one of each; a Costing names what costing an edge reads, with the EdgeScratch
+// it costs in (one per thread for the first costing of every edge).
 //
 // Each vertex keeps one quadric per training pose, built from its faces in that pose. Collapsing
 // (a, b) into c with bind position x and weights w(t) = (1-t) w_a + t w_b puts c at
