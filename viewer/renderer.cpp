@@ -66,6 +66,24 @@ std::vector<glm::vec4> primitive_tangents(const pm::Primitive& p) {
   return out;
 }
 
+// A buffer with `bytes` of `data` (may be null) and a buffer texture over it of `format`.
+void texture_buffer(unsigned* buffer, unsigned* texture, GLenum format, const void* data, std::size_t bytes, GLenum usage) {
+  glGenBuffers(1, buffer);
+  glBindBuffer(GL_TEXTURE_BUFFER, *buffer);
+  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(bytes), data, usage);
+  glGenTextures(1, texture);
+  glBindTexture(GL_TEXTURE_BUFFER, *texture);
+  glTexBuffer(GL_TEXTURE_BUFFER, format, *buffer);
+}
+
+// skin.vert's morph delta slot of a target's attribute: POSITION 0, NORMAL 1, TANGENT 2, else -1.
+int morph_slot(const std::string& name) { return name == "POSITION" ? 0 : name == "NORMAL" ? 1 : name == "TANGENT" ? 2 : -1; }
+
+// A morph target delta the shader applies, for `count` wedges.
+bool drawn_delta(const pm::VertexAttribute& a, std::size_t count) {
+  return a.target >= 0 && morph_slot(a.name) >= 0 && a.components == 3 && a.values.size() == 3 * count;
+}
+
 }  // namespace
 
 Renderer::~Renderer() {
@@ -129,12 +147,7 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   glUseProgram(program_);
   for (int t = 0; t < 5; ++t) glUniform1i(glGetUniformLocation(program_, kTextureUniforms[t]), kMaterialTextures + t);
   glUseProgram(0);
-  glGenBuffers(1, &palette_buffer_);
-  glBindBuffer(GL_TEXTURE_BUFFER, palette_buffer_);
-  glBufferData(GL_TEXTURE_BUFFER, 64, nullptr, GL_STREAM_DRAW);
-  glGenTextures(1, &palette_texture_);
-  glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
-  glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, palette_buffer_);
+  texture_buffer(&palette_buffer_, &palette_texture_, GL_RGBA32F, nullptr, 64, GL_STREAM_DRAW);
   glGenQueries(1, &query_);
   glGenVertexArrays(1, &line_vao_);
   glGenBuffers(1, &line_buffer_);
@@ -150,30 +163,21 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
   // Morph POSITION, NORMAL and TANGENT deltas (skin.vert's slots 0, 1, 2; as many slots per target
   // as the mesh uses), target by target (a delta the mesh lacks is zeros), as RGBA32F (GL 3.3
   // texture buffers have no RGB32F).
-  auto slot_of = [](const std::string& name) { return name == "POSITION" ? 0 : name == "NORMAL" ? 1 : name == "TANGENT" ? 2 : -1; };
-  auto morphed = [&](const pm::VertexAttribute& a) {
-    return a.target >= 0 && slot_of(a.name) >= 0 && a.components == 3 && a.values.size() == 3 * positions.size();
-  };
   for (const pm::VertexAttribute& a : attributes)
-    if (morphed(a)) {
+    if (drawn_delta(a, positions.size())) {
       v.targets = std::max(v.targets, std::size_t(a.target) + 1);
-      v.morph_slots = std::max(v.morph_slots, slot_of(a.name) + 1);
+      v.morph_slots = std::max(v.morph_slots, morph_slot(a.name) + 1);
     }
   std::vector<glm::vec4> deltas(v.targets * std::size_t(v.morph_slots) * positions.size(), glm::vec4(0.0f));
   for (const pm::VertexAttribute& a : attributes)
-    if (morphed(a)) {
-      glm::vec4* out = &deltas[(std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(slot_of(a.name))) * positions.size()];
+    if (drawn_delta(a, positions.size())) {
+      glm::vec4* out = &deltas[(std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(morph_slot(a.name))) * positions.size()];
       for (std::size_t i = 0; i < positions.size(); ++i)
         out[i] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
     }
   v.vertex_count = positions.size();
   if (!deltas.empty()) {
-    glGenBuffers(1, &v.morph_buffer);
-    glBindBuffer(GL_TEXTURE_BUFFER, v.morph_buffer);
-    glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(deltas.size() * sizeof(glm::vec4)), deltas.data(), GL_STATIC_DRAW);
-    glGenTextures(1, &v.morph_texture);
-    glBindTexture(GL_TEXTURE_BUFFER, v.morph_texture);
-    glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, v.morph_buffer);
+    texture_buffer(&v.morph_buffer, &v.morph_texture, GL_RGBA32F, deltas.data(), deltas.size() * sizeof(glm::vec4), GL_DYNAMIC_DRAW);
     v.bytes += deltas.size() * sizeof(glm::vec4);
   }
   auto array = [&](unsigned& buffer, const void* data, std::size_t bytes) {
@@ -234,14 +238,9 @@ Renderer::Mesh Renderer::make_mesh(int vertices, const std::vector<uint32_t>& in
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * 4), indices.data(), GL_DYNAMIC_DRAW);
   m.index_count = indices.size();
   glBindVertexArray(0);
-  glGenBuffers(1, &m.face_buffer);
-  glBindBuffer(GL_TEXTURE_BUFFER, m.face_buffer);
   std::vector<float> fv = face_values;
   if (fv.empty()) fv.assign(std::max<std::size_t>(1, indices.size() / 3), -1.0f);
-  glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(fv.size() * 4), fv.data(), GL_DYNAMIC_DRAW);
-  glGenTextures(1, &m.face_texture);
-  glBindTexture(GL_TEXTURE_BUFFER, m.face_texture);
-  glTexBuffer(GL_TEXTURE_BUFFER, GL_R32F, m.face_buffer);
+  texture_buffer(&m.face_buffer, &m.face_texture, GL_R32F, fv.data(), fv.size() * 4, GL_DYNAMIC_DRAW);
   m.bytes = indices.size() * 4 + fv.size() * 4;
   return m;
 }
@@ -318,7 +317,7 @@ void Renderer::upload(const std::vector<ViewModel*>& models) {
       int v = -1;
       if (d.morph) {
         const pm::Geomorph& g = *d.morph;
-        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs, d.pm->attributes, g.tangents());
+        v = make_vertices(g.positions(), g.normals(), g.joints(), g.weights(), d.pm->uvs, g.morph_deltas(), g.tangents());
         d.morph->clear_dirty();
       } else {
         if (shared[k] < 0)
@@ -388,6 +387,17 @@ void Renderer::sync() {
         sub(v.tangents, g.tangents().data(), sizeof(glm::vec4));
         sub(v.joints, g.joints().data(), sizeof(pm::JointSet));
         sub(v.weights, g.weights().data(), sizeof(pm::WeightSet));
+        if (v.morph_buffer) {  // make_vertices' layout: target, slot, wedge
+          std::vector<glm::vec4> staging(w.end - w.begin);
+          glBindBuffer(GL_TEXTURE_BUFFER, v.morph_buffer);
+          for (const pm::VertexAttribute& a : g.morph_deltas()) {
+            if (!drawn_delta(a, v.vertex_count)) continue;
+            for (std::size_t i = w.begin; i < w.end; ++i)
+              staging[i - w.begin] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
+            const std::size_t first = (std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(morph_slot(a.name))) * v.vertex_count + w.begin;
+            glBufferSubData(GL_TEXTURE_BUFFER, GLintptr(first * sizeof(glm::vec4)), GLsizeiptr(staging.size() * sizeof(glm::vec4)), staging.data());
+          }
+        }
         d.morph->clear_dirty();
       }
     }
