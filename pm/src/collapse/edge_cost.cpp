@@ -217,14 +217,30 @@ void pair_skins(const Costing& c, uint32_t a, uint32_t b) {
 
 }  // namespace
 
-// Starts costing the pair (a, b): its summed quadric in every pose (its skins: pair_skins).
-void pair_quadrics(const Costing& c, uint32_t a, uint32_t b) {
+// Starts costing the pair (a, b): whether its influences fit the output and whether its ends
+// share one skin, and its summed quadric in every pose (its skins: pair_skins).
+void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
+  const CollapseMesh& m = c.m;
+  EdgeScratch& sc = c.sc;
   const int P = c.pq.P;
-  std::vector<Quadric>& qsum = c.sc.qsum;
-  qsum.resize(P);
+  int n = 0;
+  std::array<uint16_t, 2 * kMaxInfluences> u{};
+  for (uint32_t v : {a, b})
+    for (int k = 0; k < m.domain->influence_limit; ++k) {
+      if (!(m.weights[v][k] > 0.0f)) continue;
+      int i = 0;
+      while (i < n && u[i] != m.joints[v][k]) ++i;
+      if (i == n) u[n++] = m.joints[v][k];
+    }
+  sc.pair_exact = n <= m.domain->influence_limit;
+  // With morph targets the skinning matrices also carry each vertex's morph offset.
+  const std::vector<glm::dvec3>& morph = c.pq.morph;
+  sc.same_skin = m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
+                 (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
+  sc.qsum.resize(P);
   for (int p = 0; p < P; ++p) {
-    qsum[p] = c.pq.q[a * P + p];
-    qsum[p].add(c.pq.q[b * P + p]);
+    sc.qsum[p] = c.pq.q[a * P + p];
+    sc.qsum[p].add(c.pq.q[b * P + p]);
   }
 }
 
@@ -248,13 +264,18 @@ void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x_in,
   double tw = std::isnan(tw_in) ? weight_t(c, a, b, x) : tw_in;
   JointSet j;
   WeightSet w;
-  bool exact = sc.pair_exact || tw <= 0.0 || tw >= 1.0;
+  // With morph targets the new vertex's displacement blends at t_attr (as collapse() stores it
+  // and legal() checks it), not with the weights, so the endpoints' morphed skins do not blend.
+  const bool morphs = !c.pq.morph.empty();
+  bool exact = !morphs && (sc.pair_exact || tw <= 0.0 || tw >= 1.0);
   if (!exact) blend_weights(c.m, a, b, tw, &j, &w, &exact);
+  exact = exact && !morphs;
   if (exact) pair_skins(c, a, b);
+  const double tm = morphs ? attr_t(c.m, a, b, x) : tw;
   double total = 0.0;
   for (int p = 0; p < c.pq.P; ++p) {
     Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw)
-                     : morphed(c.pq, skin_matrix(c.m, c.pq, p, j, w), a, b, tw, p);
+                     : morphed(c.pq, skin_matrix(c.m, c.pq, p, j, w), a, b, tm, p);
     double e = std::max(0.0, sc.qsum[p].eval(apply(s, x)));
     total = c.opt.combine == PoseCombine::kSum ? total + e : std::max(total, e);
   }
@@ -493,25 +514,7 @@ bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best) {
   const Mode strict = mode(m, a, b, &fixed_strict, true);
   const Mode geom = mode(m, a, b, &fixed_geom, false);  // never more constrained than strict
   if (geom == Mode::kIllegal) return false;
-  {
-    int n = 0;
-    std::array<uint16_t, 2 * kMaxInfluences> u{};
-    for (uint32_t v : {a, b})
-      for (int k = 0; k < m.domain->influence_limit; ++k) {
-        if (!(m.weights[v][k] > 0.0f)) continue;
-        int i = 0;
-        while (i < n && u[i] != m.joints[v][k]) ++i;
-        if (i == n) u[n++] = m.joints[v][k];
-      }
-    sc.pair_exact = n <= m.domain->influence_limit;
-    // With morph targets the skinning matrices also carry each vertex's morph offset.
-    const std::vector<glm::dvec3>& morph = c.pq.morph;
-    const int P = c.pq.P;
-    sc.same_skin = m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
-                   (morph.empty() ||
-                    std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
-  }
-  pair_quadrics(c, a, b);
+  begin_pair(c, a, b);
   sc.form_ready = false;  // built by the first placement that needs it
   place(c, a, b, geom, fixed_geom, best);
   if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {

@@ -79,7 +79,7 @@ bool legal_alternative(const Costing& c, CollapseScratch& s, uint32_t a, uint32_
   uint32_t fixed = 0;
   const Mode how = mode(m, a, b, &fixed, !refused.breaks_seam);
   if (how != Mode::kFree && how != Mode::kSegment) return false;
-  pair_quadrics(c, a, b);
+  begin_pair(c, a, b);
   const double penalty = refused.breaks_seam ? seam_penalty(c, a, b) : 0.0;
   std::vector<Place> options;
   for (int i = 0; i <= 8; ++i) {

@@ -193,9 +193,10 @@ void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, Join
 double attr_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x);
 // The best placement of collapsing (a, b), false when no collapse of it is allowed.
 bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best);
-void pair_quadrics(const Costing& c, uint32_t a, uint32_t b);
+// Starts costing (a, b): its influence flags and summed quadrics in the scratch.
+void begin_pair(const Costing& c, uint32_t a, uint32_t b);
 double seam_penalty(const Costing& c, uint32_t a, uint32_t b);
-// The exact cost of the new vertex at x, into *best if lower; needs pair_quadrics.
+// The exact cost of the new vertex at x, into *best if lower; needs begin_pair.
 void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
 
 // legality.cpp
