@@ -30,6 +30,7 @@ add_library(pm
   src/quadric.cpp
   src/collapse/collapse.cpp
   src/collapse/edge_cost.cpp
+  src/collapse/pose_quadrics.cpp
   src/collapse/legality.cpp
   src/collapse/queue.cpp
   src/collapse/simplify.cpp

@@ -1,13 +1,14 @@
 // The multi-pose edge-collapse simplifier (simplify() in build_internal.h): plain data below, and
 // free functions over it, a file per algorithm:
-//   simplify.cpp   the driver: the algorithm from top to bottom
-//   topology.cpp   CollapseMesh: connectivity, vertex kinds (manifold, border, seam, locked),
-//                  collapse modes
-//   edge_cost.cpp  PoseQuadrics: per-pose quadrics; the per-edge forms and the candidate search
-//                  (where the new vertex goes, with which weights, at what cost) in EdgeScratch
-//   legality.cpp   the link condition and no face flipping or turning into a needle in any pose
-//   collapse.cpp   one collapse: the recorded error, the wedges, the connectivity update
-//   queue.cpp      CollapseQueue: the heap of candidates and lazy re-costing
+//   simplify.cpp       the driver: the algorithm from top to bottom
+//   topology.cpp       CollapseMesh: connectivity, vertex kinds (manifold, border, seam, locked),
+//                      collapse modes
+//   pose_quadrics.cpp  PoseQuadrics: every vertex posed, its quadrics in every pose, its own form
+//   edge_cost.cpp      the per-edge forms and the candidate search (where the new vertex goes,
+//                      with which weights, at what cost) in EdgeScratch
+//   legality.cpp       the link condition and no face flipping or turning into a needle in any pose
+//   collapse.cpp       one collapse: the recorded error, the wedges, the connectivity update
+//   queue.cpp          CollapseQueue: the heap of candidates and lazy re-costing
 // simplify() owns one of each; a Costing names what costing an edge reads, with the EdgeScratch
 // it costs in (one per thread for the first costing of every edge).
 //
@@ -179,7 +180,7 @@ inline bool seam_between(const CollapseMesh& m, uint32_t w1, uint32_t w2, bool u
                               attribute_seam(m.domain->attributes, wedges[w1].attrs, wedges[w2].attrs))));
 }
 
-// edge_cost.cpp
+// pose_quadrics.cpp
 // Every vertex posed in every pose, with its quadrics there (face planes, border planes).
 PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, const std::vector<glm::dvec3>& morph,
                                 int threads);
@@ -187,7 +188,15 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
 Affine skin_matrix(const CollapseMesh& m, const PoseQuadrics& pq, int p, const JointSet& j, const WeightSet& w);
 // skin_matrix applied after a morph displacement: S [x + d; 1]. d = (1-t) of a + t of b in pose p.
 Affine morphed(const PoseQuadrics& pq, Affine s, uint32_t a, uint32_t b, double t, int p);
+// Vertex v's skinning matrix in pose p (its weights, then its morph offset).
+inline Affine vertex_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t v, int p) {
+  return pq.morph.empty() ? skin_matrix(m, pq, p, m.joints[v], m.weights[v])
+                          : morphed(pq, skin_matrix(m, pq, p, m.joints[v], m.weights[v]), v, v, 0.0, p);
+}
+// sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v);
+
+// edge_cost.cpp
 void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact);
 // Where x lies between a and b, for the attributes.
 double attr_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x);

@@ -1,0 +1,131 @@
+// PoseQuadrics: every vertex posed and its quadric in every training pose, the skinning
+// matrices they come from, and each vertex's own error form in bind space (see simplifier.h).
+#include <algorithm>
+#include <unordered_map>
+
+#include "../edge_form.h"
+#include "../parallel.h"
+#include "simplifier.h"
+
+namespace pm::detail {
+
+// Made per costed pair and pose (not stored), so the sum is kept in registers.
+Affine skin_matrix(const CollapseMesh& m, const PoseQuadrics& pq, int p, const JointSet& j, const WeightSet& w) {
+  double r[12] = {};
+  const std::vector<Affine>& joints = (*pq.joints)[p];
+  for (int k = 0; k < m.domain->influence_limit; ++k) {  // slots past the domain's limit are zero
+    if (!(w[k] > 0.0f)) continue;
+    const double* s = joints[j[k]].m;
+    const double wk = w[k];
+#pragma GCC unroll 12
+    for (int i = 0; i < 12; ++i) r[i] += wk * s[i];
+  }
+  Affine out;
+  std::copy(r, r + 12, out.m);
+  return out;
+}
+
+Affine morphed(const PoseQuadrics& pq, Affine s, uint32_t a, uint32_t b, double t, int p) {
+  if (pq.morph.empty()) return s;
+  const int P = pq.P;
+  const glm::dvec3 d = (1.0 - t) * pq.morph[a * P + p] + t * pq.morph[b * P + p];
+  double* m = s.m;
+  for (int r = 0; r < 3; ++r) m[4 * r + 3] += m[4 * r] * d.x + m[4 * r + 1] * d.y + m[4 * r + 2] * d.z;
+  return s;
+}
+
+namespace {
+
+// Per face and corner k, whether the edge from corner k to k + 1 is a border or a material
+// boundary (seam_between with uv = false).
+std::vector<std::array<bool, 3>> constrained_edges(const CollapseMesh& m) {
+  std::unordered_map<uint64_t, uint32_t> edge_count;
+  for (uint32_t f = 0; f < m.fv.size(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t u = m.fv[f][k], v = m.fv[f][(k + 1) % 3];
+      ++edge_count[edge_key(u, v)];
+    }
+  auto is_constrained = [&](uint32_t f, int k) {
+    uint32_t u = m.fv[f][k], v = m.fv[f][(k + 1) % 3];
+    if (edge_count[edge_key(u, v)] != 2) return true;
+    // Seam: the neighbouring face uses other wedges on this edge.
+    for (uint32_t g : m.vf[u]) {
+      if (g == f) continue;
+      bool has_v = false;
+      for (int c = 0; c < 3; ++c) has_v = has_v || m.fv[g][c] == v;
+      if (!has_v) continue;
+      for (int c = 0; c < 3; ++c) {
+        if (m.fv[g][c] == u && seam_between(m, m.fw[g][c], m.fw[f][k], false)) return true;
+        if (m.fv[g][c] == v && seam_between(m, m.fw[g][c], m.fw[f][(k + 1) % 3], false)) return true;
+      }
+    }
+    return false;
+  };
+  std::vector<std::array<bool, 3>> constrained(m.fv.size());
+  for (uint32_t f = 0; f < m.fv.size(); ++f)
+    for (int k = 0; k < 3; ++k) constrained[f][k] = is_constrained(f, k);
+  return constrained;
+}
+
+}  // namespace
+
+constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
+
+PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, const std::vector<glm::dvec3>& morph,
+                                int threads) {
+  PoseQuadrics pq;
+  pq.joints = &poses;
+  const int P = pq.P = int(poses.size());
+  pq.morph = morph;
+  const std::size_t V = m.x.size();
+  pq.q.assign(V * P, Quadric{});
+  pq.y.resize(V * P);
+  parallel_for(V, threads, [&](std::size_t v, int) {
+    for (int p = 0; p < P; ++p) pq.y[v * P + p] = apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]);
+  });
+  // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
+  const std::vector<std::array<bool, 3>> constrained = constrained_edges(m);
+  // One pose per item: each thread adds to its own poses' quadrics, faces in order.
+  parallel_for(std::size_t(P), threads, [&](std::size_t pose, int) {
+    const int p = int(pose);
+    for (uint32_t f = 0; f < m.fv.size(); ++f) {
+      glm::dvec3 y0 = pq.y[m.fv[f][0] * P + p], y1 = pq.y[m.fv[f][1] * P + p], y2 = pq.y[m.fv[f][2] * P + p];
+      glm::dvec3 n = glm::cross(y1 - y0, y2 - y0);
+      double len = glm::length(n);
+      if (!(len > 0.0)) continue;
+      n /= len;
+      Quadric q;
+      q.add_plane(n, -glm::dot(n, y0), 0.5 * len);
+      q.area = 0.5 * len;
+      for (int k = 0; k < 3; ++k) pq.q[m.fv[f][k] * P + p].add(q);
+      const glm::dvec3 ys[3] = {y0, y1, y2};
+      for (int k = 0; k < 3; ++k) {
+        if (!constrained[f][k]) continue;
+        glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
+        glm::dvec3 mn = glm::cross(e, n);
+        double ml = glm::length(mn);
+        if (!(ml > 0.0)) continue;
+        mn /= ml;
+        Quadric c;
+        c.add_plane(mn, -glm::dot(mn, ys[k]), kBoundaryWeight * glm::dot(e, e));
+        pq.q[m.fv[f][k] * P + p].add(c);
+        pq.q[m.fv[f][(k + 1) % 3] * P + p].add(c);
+      }
+    }
+  });
+  pq.own_form.resize(V);
+  pq.own_form_ready.assign(V, 0);
+  return pq;
+}
+
+// sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
+const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v) {
+  if (pq.own_form_ready[v]) return pq.own_form[v];
+  double k[10] = {};
+  for (int p = 0; p < pq.P; ++p) add_own_pose_form(pq.q[v * pq.P + p], vertex_skin(m, pq, v, p).m, k);
+  std::copy(k, k + 10, pq.own_form[v].begin());
+  pq.own_form_ready[v] = 1;
+  return pq.own_form[v];
+}
+
+}  // namespace pm::detail
