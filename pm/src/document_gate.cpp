@@ -81,16 +81,16 @@ class Facts {
     }
     switch (f.role) {
       case Role::kRoot:
-        if (f.key == 0 && is_object) child.role = Role::kAsset;
-        if (f.key == 1 && !is_object) child.role = Role::kRequired, has_required = true;
-        if (f.key >= 2 && f.key < 2 + kListCount && !is_object) child.role = Role::kList, child.slot = f.key - 2;
-        if (f.key >= 2 && is_object) dictionary_[dictionary_slot(f.key)] = true, update_dictionaries();
+        if (f.key == kAssetKey && is_object) child.role = Role::kAsset;
+        if (f.key == kRequiredKey && !is_object) child.role = Role::kRequired, has_required = true;
+        if (is_list_key(f.key) && !is_object) child.role = Role::kList, child.slot = f.key - kListKey;
+        if (f.key >= kListKey && is_object) dictionary_[f.key] = true, update_dictionaries();
         break;
       case Role::kElement:
-        if (f.key == 5 && is_object) child.role = Role::kSparse;
+        if (f.key == kSparseKey && is_object) child.role = Role::kSparse;
         break;
       case Role::kSparse:
-        if (f.key >= 1 && is_object) child.role = Role::kSparsePart, child.slot = f.key - 1;
+        if (f.key >= kPartKey && is_object) child.role = Role::kSparsePart, child.slot = f.key - kPartKey;
         break;
       default: break;
     }
@@ -115,9 +115,9 @@ class Facts {
     if (!f.is_object) {
       ++f.items;
       if (f.role == Role::kRequired) required.emplace_back(v);
-    } else if (f.role == Role::kAsset && f.key == 0) {
+    } else if (f.role == Role::kAsset && f.key == kVersionKey) {
       asset_version = std::string(v);
-    } else if (f.role == Role::kElement && f.key == 4) {
+    } else if (f.role == Role::kElement && f.key == kUriKey) {
       element().uri = std::string(v);
     }
   }
@@ -130,18 +130,24 @@ class Facts {
       ++f.items;
       return nullptr;
     }
-    if (f.role == Role::kElement && f.key >= 0 && f.key < 4) return &element().sizes[f.key];
-    if (f.role == Role::kSparse && f.key == 0) return &element().sparse_count;
-    if (f.role == Role::kSparsePart && f.key == 0) return &element().sparse_offsets[f.slot];
+    if (f.role == Role::kElement && is_size_key(f.key)) return &element().sizes[f.key];
+    if (f.role == Role::kSparse && f.key == kCountKey) return &element().sparse_count;
+    if (f.role == Role::kSparsePart && f.key == kOffsetKey) return &element().sparse_offsets[f.slot];
     return nullptr;
   }
 
  private:
   enum class Role { kOther, kRoot, kAsset, kRequired, kList, kElement, kSparse, kSparsePart };
-  // Key codes, per role. Root: 0 asset, 1 extensionsRequired, 2 + list, 6 meshes, 7 nodes.
-  // Element: 0..3 kSizeKeys, 4 uri, 5 sparse. Sparse: 0 count, 1 + part. Asset and sparse
-  // part: 0 version / byteOffset.
+  // Key codes (Frame::key), by the role of the object holding the key; kNone: not read here.
   static constexpr int kNone = -1;
+  // In the root: asset, extensionsRequired, a list (+ List), meshes, nodes.
+  static constexpr int kAssetKey = 0, kRequiredKey = 1, kListKey = 2, kMeshesKey = kListKey + kListCount,
+                       kNodesKey = kMeshesKey + 1;
+  // In an element: kSizeKeys (0..3), uri, sparse. In sparse: count, indices / values (+ part). In
+  // asset: version. In a sparse part: byteOffset.
+  static constexpr int kUriKey = 4, kSparseKey = 5, kCountKey = 0, kPartKey = 1, kVersionKey = 0, kOffsetKey = 0;
+  static bool is_list_key(int key) { return key >= kListKey && key < kListKey + kListCount; }
+  static bool is_size_key(int key) { return key >= 0 && key < 4; }
   struct Frame {
     Role role;
     bool is_object;
@@ -163,24 +169,24 @@ class Facts {
     };
     switch (role) {
       case Role::kRoot: {
-        if (k == "asset") return 0;
-        if (k == "extensionsRequired") return 1;
+        if (k == "asset") return kAssetKey;
+        if (k == "extensionsRequired") return kRequiredKey;
         const int list = find(kListNames, kListCount);
-        if (list != kNone) return 2 + list;
-        return k == "meshes" ? 6 : k == "nodes" ? 7 : kNone;
+        if (list != kNone) return kListKey + list;
+        return k == "meshes" ? kMeshesKey : k == "nodes" ? kNodesKey : kNone;
       }
-      case Role::kAsset: return k == "version" ? 0 : kNone;
+      case Role::kAsset: return k == "version" ? kVersionKey : kNone;
       case Role::kElement: {
         const int size = find(kSizeKeys, 4);
         if (size != kNone) return size;
-        return k == "uri" ? 4 : k == "sparse" ? 5 : kNone;
+        return k == "uri" ? kUriKey : k == "sparse" ? kSparseKey : kNone;
       }
       case Role::kSparse: {
-        if (k == "count") return 0;
+        if (k == "count") return kCountKey;
         const int part = find(kSparseParts, 2);
-        return part == kNone ? kNone : 1 + part;
+        return part == kNone ? kNone : kPartKey + part;
       }
-      case Role::kSparsePart: return k == "byteOffset" ? 0 : kNone;
+      case Role::kSparsePart: return k == "byteOffset" ? kOffsetKey : kNone;
       default: return kNone;
     }
   }
@@ -191,25 +197,25 @@ class Facts {
   void forget(const Frame& f) {
     switch (f.role) {
       case Role::kRoot:
-        if (f.key == 0) asset_version.reset();
-        if (f.key == 1) has_required = false, required.clear();
-        if (f.key >= 2 && f.key < 2 + kListCount) lists[f.key - 2].clear();
-        if (f.key >= 2) dictionary_[dictionary_slot(f.key)] = false;
+        if (f.key == kAssetKey) asset_version.reset();
+        if (f.key == kRequiredKey) has_required = false, required.clear();
+        if (is_list_key(f.key)) lists[f.key - kListKey].clear();
+        if (f.key >= kListKey) dictionary_[f.key] = false;
         break;
       case Role::kAsset:
-        if (f.key == 0) asset_version.reset();
+        if (f.key == kVersionKey) asset_version.reset();
         break;
       case Role::kElement:
-        if (f.key >= 0 && f.key < 4) element().sizes[f.key] = json();
-        if (f.key == 4) element().uri.reset();
-        if (f.key == 5) element().sparse_count = element().sparse_offsets[0] = element().sparse_offsets[1] = json();
+        if (is_size_key(f.key)) element().sizes[f.key] = json();
+        if (f.key == kUriKey) element().uri.reset();
+        if (f.key == kSparseKey) element().sparse_count = element().sparse_offsets[0] = element().sparse_offsets[1] = json();
         break;
       case Role::kSparse:
-        if (f.key == 0) element().sparse_count = json();
-        if (f.key >= 1) element().sparse_offsets[f.key - 1] = json();
+        if (f.key == kCountKey) element().sparse_count = json();
+        if (f.key >= kPartKey) element().sparse_offsets[f.key - kPartKey] = json();
         break;
       case Role::kSparsePart:
-        if (f.key == 0) element().sparse_offsets[f.slot] = json();
+        if (f.key == kOffsetKey) element().sparse_offsets[f.slot] = json();
         break;
       default: break;
     }
@@ -217,22 +223,14 @@ class Facts {
   }
 
   // glTF 1.0 has dictionaries where 2.0 has arrays: meshes, accessors, nodes, buffers.
-  static int dictionary_slot(int root_key) {
-    switch (root_key) {
-      case 2 + kAccessors: return 0;
-      case 2 + kBuffers: return 1;
-      case 6: return 2;
-      case 7: return 3;
-      default: return 4;  // not one of them
-    }
-  }
   void update_dictionaries() {
-    dictionaries = dictionary_[0] || dictionary_[1] || dictionary_[2] || dictionary_[3];
+    dictionaries = dictionary_[kMeshesKey] || dictionary_[kListKey + kAccessors] || dictionary_[kNodesKey] ||
+                   dictionary_[kListKey + kBuffers];
   }
 
   std::vector<Frame> frames_;
   int element_list_ = 0;       // the list of the element being read
-  bool dictionary_[5] = {};    // see dictionary_slot (the fifth collects the rest)
+  bool dictionary_[kNodesKey + 1] = {};  // per root key: its value is an object
 };
 
 // nlohmann's SAX parser feeding Facts.
