@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <string>
-#include <unordered_map>
+#include <string_view>
+#include <utility>
 
 #include "build_internal.h"
 
@@ -15,6 +17,55 @@ template <class T>
 void append_bytes(std::string& key, const T& value) {
   key.append(reinterpret_cast<const char*>(&value), sizeof(T));
 }
+
+// Numbers distinct byte strings (the welding keys) in the order they first come: open addressing
+// over the numbers, the keys kept back to back in blocks of 64 KiB (one arena of megabytes, once
+// freed, raised glibc's mmap threshold: the 60k-triangle build peaked at 153 MB, not 145 MB).
+// `most`: at most this many keys are ever inserted.
+class KeyNumbers {
+ public:
+  explicit KeyNumbers(std::size_t most) {
+    std::size_t size = 16;
+    while (size < 2 * most) size *= 2;  // at most half full: probes stay short
+    slots_.assign(size, kEmpty);
+    keys_.reserve(most);
+  }
+
+  // The number of an earlier equal key, else the next number; and whether the key is new.
+  std::pair<uint32_t, bool> insert(std::string_view key) {
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = std::hash<std::string_view>{}(key) & mask;; i = (i + 1) & mask) {
+      const uint32_t n = slots_[i];
+      if (n == kEmpty) {
+        slots_[i] = uint32_t(keys_.size());
+        keys_.push_back(store(key));
+        return {slots_[i], true};
+      }
+      if (keys_[n] == key) return {n, false};
+    }
+  }
+
+ private:
+  static constexpr uint32_t kEmpty = 0xffffffffu;
+  static constexpr std::size_t kBlock = 64 << 10;
+
+  std::string_view store(std::string_view key) {
+    if (blocks_.empty() || used_ + key.size() > block_size_) {
+      block_size_ = std::max(kBlock, key.size());
+      blocks_.push_back(std::make_unique_for_overwrite<char[]>(block_size_));
+      used_ = 0;
+    }
+    char* at = blocks_.back().get() + used_;
+    std::memcpy(at, key.data(), key.size());
+    used_ += key.size();
+    return std::string_view(at, key.size());
+  }
+
+  std::vector<uint32_t> slots_;
+  std::vector<std::unique_ptr<char[]>> blocks_;
+  std::size_t block_size_ = 0, used_ = 0;  // of the last block
+  std::vector<std::string_view> keys_;     // key n
+};
 
 }  // namespace
 
@@ -89,7 +140,12 @@ std::vector<Domain> make_domains(const Scene& scene) {
     // Static meshes use one implicit joint whose matrix is the identity in every pose.
     d.influence_limit = d.skin >= 0 ? 4 * d.influence_sets : 1;
 
-    std::unordered_map<std::string, uint32_t> vertex_of, wedge_of;
+    // Vertices and wedges are told apart by their bytes; the keys are built in two buffers
+    // reused from vertex to vertex.
+    std::size_t corners = 0;
+    for (int pi : prims) corners += scene.primitives[pi].positions.size();
+    KeyNumbers vertex_of(corners), wedge_of(corners);
+    std::string vkey, wkey;
     for (std::size_t slot = 0; slot < prims.size(); ++slot) {
       const Primitive& p = scene.primitives[prims[slot]];
       std::vector<uint32_t> local(p.positions.size());
@@ -104,31 +160,31 @@ std::vector<Domain> make_domains(const Scene& scene) {
         }
         prune_influences(joints, weights, d.influence_limit);
         std::vector<float> attrs = gather_attributes(d.attributes, p, sources, v);
-        std::string vkey;
+        vkey.clear();
         append_bytes(vkey, p.positions[v]);
         append_bytes(vkey, joints);
         append_bytes(vkey, weights);
         for (float x : position_deltas(d.attributes, attrs)) append_bytes(vkey, x);  // a morph moves the vertex
-        auto [vit, vnew] = vertex_of.try_emplace(vkey, uint32_t(d.positions.size()));
+        const auto [vertex, vnew] = vertex_of.insert(vkey);
         if (vnew) {
           d.positions.push_back(glm::dvec3(p.positions[v]));
           d.joints.push_back(joints);
           d.weights.push_back(weights);
         }
         DomainWedge w;
-        w.vertex = vit->second;
+        w.vertex = vertex;
         w.primitive = uint16_t(slot);
         if (!p.normals.empty()) w.normal = p.normals[v];
         if (!p.uvs.empty()) w.uv = p.uvs[v];
-        std::string wkey = vkey;
+        wkey.assign(vkey);
         append_bytes(wkey, w.primitive);
         append_bytes(wkey, w.normal);
         append_bytes(wkey, w.uv);
         for (float x : attrs) append_bytes(wkey, x);
         w.attrs = std::move(attrs);
-        auto [wit, wnew] = wedge_of.try_emplace(wkey, uint32_t(d.wedges.size()));
+        const auto [wedge, wnew] = wedge_of.insert(wkey);
         if (wnew) d.wedges.push_back(w);
-        local[v] = wit->second;
+        local[v] = wedge;
       }
       for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
         std::array<uint32_t, 3> f{local[p.indices[t]], local[p.indices[t + 1]], local[p.indices[t + 2]]};

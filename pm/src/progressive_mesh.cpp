@@ -96,14 +96,22 @@ void check_wedges(const ProgressiveMesh& pm) {
     fail("weights: ", pm.weights.size(), " entries (expected ", expected, ")");
   const int used = 4 * pm.influence_sets;
   for (std::size_t w = 0; w < pm.weights.size(); ++w) {
+    // Sound: the used slots finite and >= 0, the others zero (of either sign, which adds nothing
+    // to the sum). Otherwise the first bad slot is found for the message.
+    const WeightSet& x = pm.weights[w];
+    bool sound = true;
     double sum = 0.0;
-    for (int k = 0; k < kMaxInfluences; ++k) {
-      float x = pm.weights[w][k];
-      if (!std::isfinite(x) || x < 0.0f) fail("weights[", w, "][", k, "]: ", x, " (must be finite and >= 0)");
-      if (k >= used && x != 0.0f)
-        fail("weights[", w, "][", k, "]: ", x, " in a slot past influence_sets ", pm.influence_sets);
-      sum += x;
+    for (int k = 0; k < used; ++k) {
+      sound &= x[k] >= 0.0f && x[k] <= std::numeric_limits<float>::max();
+      sum += x[k];
     }
+    for (int k = used; k < kMaxInfluences; ++k) sound &= x[k] == 0.0f;
+    if (!sound)
+      for (int k = 0; k < kMaxInfluences; ++k) {
+        if (!std::isfinite(x[k]) || x[k] < 0.0f) fail("weights[", w, "][", k, "]: ", x[k], " (must be finite and >= 0)");
+        if (k >= used && x[k] != 0.0f)
+          fail("weights[", w, "][", k, "]: ", x[k], " in a slot past influence_sets ", pm.influence_sets);
+      }
     if (std::abs(sum - 1.0) > 1e-3) fail("weights[", w, "]: sum ", sum, " (expected 1 within 1e-3)");
   }
 }
@@ -149,17 +157,18 @@ void check_stream(const ProgressiveMesh& pm) {
   if (pm.face_wedges.size() % 3 != 0) fail("face_wedges: size ", pm.face_wedges.size(), " not a multiple of 3");
   check_offsets(pm.face_offsets, "face_offsets", splits, pm.face_wedges.size() / 3, "face_wedges size / 3");
 
-  // Every face's three wedges exist and lie in one primitive.
+  // Every face's three wedges exist and lie in one primitive (the first wedge's: the primitives
+  // tile the wedges, checked above, so a wedge inside its range has no other owner).
   std::vector<uint16_t> face_prim(pm.face_wedges.size() / 3);
   for (std::size_t f = 0; f < face_prim.size(); ++f) {
     int p = -1;
     for (int k = 0; k < 3; ++k) {
       uint32_t w = pm.face_wedges[3 * f + k];
       if (w >= n) fail("face_wedges[", 3 * f + k, "]: wedge ", w, " out of range (", n, " wedges)");
-      int q = pm.primitive_of_wedge(w);
-      if (k == 0) p = q;
-      else if (q != p)
-        fail("face_wedges[", 3 * f + k, "]: wedge ", w, " is in primitive ", q, " but the face starts in primitive ", p);
+      if (k == 0) p = pm.primitive_of_wedge(w);
+      else if (!in_wedges(prims[p], w))
+        fail("face_wedges[", 3 * f + k, "]: wedge ", w, " is in primitive ", pm.primitive_of_wedge(w),
+             " but the face starts in primitive ", p);
     }
     face_prim[f] = uint16_t(p);
   }
