@@ -30,18 +30,17 @@ namespace {
 
 using json = nlohmann::json;
 
-// Testwuson with the attributes added, made once per run.
+// Testwuson with the attributes added, made once per test process under a name of its own:
+// ctest runs these tests in parallel processes, and temp_path() removes what it names, so a
+// shared file could vanish under another process that is reading it.
 const std::string& augmented_testwuson() {
   static const std::string path = [] {
-    // Written under a name of this process's own, then renamed into place: ctest runs these
-    // tests in parallel processes, and none may read another's half-written file.
-    const std::string out = test::temp_path("testwuson_attributes.glb"), part = out + "." + std::to_string(getpid());
+    const std::string out = test::temp_path("testwuson_attributes." + std::to_string(getpid()) + ".glb");
     std::string log;
     const int rc = test::run_command("python3 '" PM_SOURCE_DIR "/scripts/add_attributes.py' '" +
-                                         test::test_model("Testwuson.glb") + "' '" + part + "'",
+                                         test::test_model("Testwuson.glb") + "' '" + out + "'",
                                      &log);
     if (rc != 0) throw std::runtime_error("add_attributes.py failed: " + log);
-    std::filesystem::rename(part, out);
     return out;
   }();
   return path;
@@ -294,10 +293,11 @@ TEST(Attributes, LodOutputsKeepEveryAttribute) {
   expect_morph_kept(out);
 }
 
-// Testwuson with 12 influences per vertex in JOINTS_0..2 (scripts/add_influences.py), made once.
+// Testwuson with 12 influences per vertex in JOINTS_0..2 (scripts/add_influences.py), made once
+// per test process under a name of its own (see augmented_testwuson).
 const std::string& twelve_influence_testwuson() {
   static const std::string path = [] {
-    const std::string out = test::temp_path("testwuson_12_influences.glb");
+    const std::string out = test::temp_path("testwuson_12_influences." + std::to_string(getpid()) + ".glb");
     std::string log;
     const int rc = test::run_command("python3 '" PM_SOURCE_DIR "/scripts/add_influences.py' '" +
                                          test::test_model("Testwuson.glb") + "' '" + out + "'",
