@@ -30,19 +30,22 @@ namespace {
 
 using json = nlohmann::json;
 
-// Testwuson with the attributes added, made once per test process under a name of its own:
-// ctest runs these tests in parallel processes, and temp_path() removes what it names, so a
-// shared file could vanish under another process that is reading it.
+// Testwuson rewritten by scripts/`script`, under a name of this test process's own: ctest runs
+// these tests in parallel processes, and temp_path() removes what it names, so a shared file
+// could vanish under another process that is reading it.
+std::string testwuson_made_by(const std::string& script, const std::string& name) {
+  const std::string out = test::temp_path(name + "." + std::to_string(getpid()) + ".glb");
+  std::string log;
+  const int rc = test::run_command("python3 '" PM_SOURCE_DIR "/scripts/" + script + "' '" +
+                                       test::test_model("Testwuson.glb") + "' '" + out + "'",
+                                   &log);
+  if (rc != 0) throw std::runtime_error(script + " failed: " + log);
+  return out;
+}
+
+// Testwuson with the attributes added, made once per process.
 const std::string& augmented_testwuson() {
-  static const std::string path = [] {
-    const std::string out = test::temp_path("testwuson_attributes." + std::to_string(getpid()) + ".glb");
-    std::string log;
-    const int rc = test::run_command("python3 '" PM_SOURCE_DIR "/scripts/add_attributes.py' '" +
-                                         test::test_model("Testwuson.glb") + "' '" + out + "'",
-                                     &log);
-    if (rc != 0) throw std::runtime_error("add_attributes.py failed: " + log);
-    return out;
-  }();
+  static const std::string path = testwuson_made_by("add_attributes.py", "testwuson_attributes");
   return path;
 }
 
@@ -293,18 +296,9 @@ TEST(Attributes, LodOutputsKeepEveryAttribute) {
   expect_morph_kept(out);
 }
 
-// Testwuson with 12 influences per vertex in JOINTS_0..2 (scripts/add_influences.py), made once
-// per test process under a name of its own (see augmented_testwuson).
+// Testwuson with 12 influences per vertex in JOINTS_0..2, made once per process.
 const std::string& twelve_influence_testwuson() {
-  static const std::string path = [] {
-    const std::string out = test::temp_path("testwuson_12_influences." + std::to_string(getpid()) + ".glb");
-    std::string log;
-    const int rc = test::run_command("python3 '" PM_SOURCE_DIR "/scripts/add_influences.py' '" +
-                                         test::test_model("Testwuson.glb") + "' '" + out + "'",
-                                     &log);
-    if (rc != 0) throw std::runtime_error("add_influences.py failed: " + log);
-    return out;
-  }();
+  static const std::string path = testwuson_made_by("add_influences.py", "testwuson_12_influences");
   return path;
 }
 
