@@ -84,6 +84,18 @@ bool drawn_delta(const pm::VertexAttribute& a, std::size_t count) {
   return a.target >= 0 && morph_slot(a.name) >= 0 && a.components == 3 && a.values.size() == 3 * count;
 }
 
+// Where delta `a` starts among the deltas of every target and slot (target after target, `slots`
+// per target, `count` wedges each), in RGBA32F texels.
+std::size_t delta_first(const pm::VertexAttribute& a, int slots, std::size_t count) {
+  return (std::size_t(a.target) * std::size_t(slots) + std::size_t(morph_slot(a.name))) * count;
+}
+
+// Wedges [begin, end) of delta `a` as RGBA32F texels.
+void pack_delta(const pm::VertexAttribute& a, std::size_t begin, std::size_t end, glm::vec4* out) {
+  for (std::size_t i = begin; i < end; ++i)
+    out[i - begin] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
+}
+
 }  // namespace
 
 Renderer::~Renderer() {
@@ -170,11 +182,8 @@ int Renderer::make_vertices(const std::vector<glm::vec3>& positions, const std::
     }
   std::vector<glm::vec4> deltas(v.targets * std::size_t(v.morph_slots) * positions.size(), glm::vec4(0.0f));
   for (const pm::VertexAttribute& a : attributes)
-    if (drawn_delta(a, positions.size())) {
-      glm::vec4* out = &deltas[(std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(morph_slot(a.name))) * positions.size()];
-      for (std::size_t i = 0; i < positions.size(); ++i)
-        out[i] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
-    }
+    if (drawn_delta(a, positions.size()))
+      pack_delta(a, 0, positions.size(), deltas.data() + delta_first(a, v.morph_slots, positions.size()));
   v.vertex_count = positions.size();
   if (!deltas.empty()) {
     texture_buffer(&v.morph_buffer, &v.morph_texture, GL_RGBA32F, deltas.data(), deltas.size() * sizeof(glm::vec4), GL_DYNAMIC_DRAW);
@@ -387,15 +396,16 @@ void Renderer::sync() {
         sub(v.tangents, g.tangents().data(), sizeof(glm::vec4));
         sub(v.joints, g.joints().data(), sizeof(pm::JointSet));
         sub(v.weights, g.weights().data(), sizeof(pm::WeightSet));
-        if (v.morph_buffer) {  // make_vertices' layout: target, slot, wedge
-          std::vector<glm::vec4> staging(w.end - w.begin);
+        if (v.morph_buffer) {  // each delta's dirty wedges, where make_vertices put them
+          const std::size_t n = w.end - w.begin;
+          morph_staging_.resize(n);
           glBindBuffer(GL_TEXTURE_BUFFER, v.morph_buffer);
           for (const pm::VertexAttribute& a : g.morph_deltas()) {
             if (!drawn_delta(a, v.vertex_count)) continue;
-            for (std::size_t i = w.begin; i < w.end; ++i)
-              staging[i - w.begin] = glm::vec4(a.values[3 * i], a.values[3 * i + 1], a.values[3 * i + 2], 0.0f);
-            const std::size_t first = (std::size_t(a.target) * std::size_t(v.morph_slots) + std::size_t(morph_slot(a.name))) * v.vertex_count + w.begin;
-            glBufferSubData(GL_TEXTURE_BUFFER, GLintptr(first * sizeof(glm::vec4)), GLsizeiptr(staging.size() * sizeof(glm::vec4)), staging.data());
+            pack_delta(a, w.begin, w.end, morph_staging_.data());
+            const std::size_t first = delta_first(a, v.morph_slots, v.vertex_count) + w.begin;
+            glBufferSubData(GL_TEXTURE_BUFFER, GLintptr(first * sizeof(glm::vec4)), GLsizeiptr(n * sizeof(glm::vec4)),
+                            morph_staging_.data());
           }
         }
         d.morph->clear_dirty();

@@ -118,6 +118,7 @@ class Renderer {
   float view_radius(const Camera& camera) const;
   void set_camera(const Camera& camera, glm::ivec4 viewport, float radius);
   unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0, line_vao_ = 0, line_buffer_ = 0;
+  std::vector<glm::vec4> morph_staging_;  // sync()'s dirty morph deltas, kept between frames
   int u_palette_ = -1, u_skinned_ = -1, u_model_ = -1, u_view_ = -1, u_proj_ = -1, u_heat_ = -1, u_mode_ = -1, u_color_ = -1,
       u_face_value_ = -1, u_face_begin_ = -1, u_light_dir_ = -1, u_up_ = -1, u_morph_ = -1, u_morph_count_ = -1,
       u_morph_stride_ = -1, u_morph_slots_ = -1, u_morph_target_ = -1, u_morph_weight_ = -1;
