@@ -163,7 +163,8 @@ void Geomorph::reset(uint32_t w) {
   }
   for (std::size_t k = 0; k < morph_deltas_.size(); ++k) {
     const VertexAttribute& own = pm_->attributes[morph_source_[k]];
-    mix_values(morph_deltas_[k].values, own.values, w, own.values, w, own.components, 1.0f);
+    const std::size_t n = std::size_t(own.components);
+    std::copy_n(own.values.begin() + w * n, n, morph_deltas_[k].values.begin() + w * n);
   }
   touch(w);
 }
