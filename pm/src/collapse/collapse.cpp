@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../edge_form.h"
 #include "simplifier.h"
 
 namespace pm::detail {
@@ -125,12 +124,9 @@ void rewire_faces(CollapseMesh& m, const CollapseScratch& s, uint32_t a, uint32_
       std::vector<uint32_t>& l = m.vf[m.fv[f][k]];
       l.erase(std::remove(l.begin(), l.end(), f), l.end());
     }
+  // What a and b shared were the removed faces: b's list just takes a's.
   std::vector<uint32_t>& la = m.vf[a];
-  std::vector<uint32_t>& lb = m.vf[b];
-  la.erase(std::remove_if(la.begin(), la.end(), [&](uint32_t f) { return !m.face_alive[f]; }), la.end());
-  lb.erase(std::remove_if(lb.begin(), lb.end(), [&](uint32_t f) { return !m.face_alive[f]; }), lb.end());
-  for (uint32_t f : la)
-    if (std::find(lb.begin(), lb.end(), f) == lb.end()) lb.push_back(f);
+  m.vf[b].insert(m.vf[b].end(), la.begin(), la.end());
   la.clear();
 }
 
@@ -195,13 +191,12 @@ void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3
 
 }  // namespace
 
-// Precondition: legal(m, pq, s, a, b, place, j, w) just passed (it leaves the new vertex's poses
-// in s.yc); j, w: the new vertex's weights, blended at place.t_weight.
+// Precondition: legal(m, pq, s, a, b, place, j, w) just passed (it leaves the pair's faces in
+// s.faces and the new vertex's poses in s.yc); j, w: the new vertex's weights, blended at place.t_weight.
 Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b, const Place& place,
               const JointSet& j, const WeightSet& w) {
   Ecol ecol;
   record_error(pq, s.yc, a, b, &ecol);
-  edge_faces(m, a, b, &s.faces);
   ecol.removed_faces = s.faces;
   const NewVertex c{glm::vec3(place.x), j, w, place.t_attr};
   replace_wedges(m, s, a, b, c);

@@ -25,8 +25,7 @@ double weight_t(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x) {
 }  // namespace
 
 double attr_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x) {
-  double d1 = glm::length(x - m.x[a]), d2 = glm::length(x - m.x[b]);
-  return d1 + d2 > 0.0 ? d1 / (d1 + d2) : 0.5;
+  return weight_t(m, a, b, x, WeightRule::kBarycentric);
 }
 
 // w = (1-t) w_a + t w_b pruned to the output's influence limit. `exact` tells whether no
@@ -110,6 +109,7 @@ void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
   const std::vector<glm::dvec3>& morph = c.pq.morph;
   sc.same_skin = m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
                  (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
+  sc.form_ready = false;  // built by the first placement that needs it
   sc.qsum.resize(P);
   for (int p = 0; p < P; ++p) {
     sc.qsum[p] = c.pq.q[a * P + p];
@@ -382,13 +382,11 @@ void place(const Costing& c, uint32_t a, uint32_t b, Mode how, uint32_t fixed, P
 
 bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best) {
   const CollapseMesh& m = c.m;
-  EdgeScratch& sc = c.sc;
   uint32_t fixed_strict = 0, fixed_geom = 0;
   const Mode strict = mode(m, a, b, &fixed_strict, true);
   const Mode geom = mode(m, a, b, &fixed_geom, false);  // never more constrained than strict
   if (geom == Mode::kIllegal) return false;
   begin_pair(c, a, b);
-  sc.form_ready = false;  // built by the first placement that needs it
   place(c, a, b, geom, fixed_geom, best);
   if (strict == geom && (strict != Mode::kFixed || fixed_strict == fixed_geom)) {
     best->t_attr = attr_t(m, a, b, best->x);

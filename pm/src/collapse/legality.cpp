@@ -47,11 +47,8 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
   for (int p = 0; p < P; ++p) yc[p] = apply(morphed(pq, skin_matrix(m, pq, p, j, w), a, b, place.t_attr, p), place.x);
   for (uint32_t v : {a, b})
     for (uint32_t f : m.vf[v]) {
+      // Every face with both a and b is on the edge (s.faces).
       if (std::find(s.faces.begin(), s.faces.end(), f) != s.faces.end()) continue;
-      if (v == b) {
-        bool has_a = m.fv[f][0] == a || m.fv[f][1] == a || m.fv[f][2] == a;
-        if (has_a) continue;
-      }
       // One corner moves (a face with both a and b is on the edge); its poses come from yc.
       const int moving = m.fv[f][0] == v ? 0 : m.fv[f][1] == v ? 1 : 2;
       const glm::dvec3* corner[3] = {&pq.y[m.fv[f][0] * P], &pq.y[m.fv[f][1] * P], &pq.y[m.fv[f][2] * P]};

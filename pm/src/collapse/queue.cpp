@@ -48,10 +48,9 @@ void push_edges(const Costing& c, CollapseQueue& q, uint32_t v) {
 // before (as (b, n) or (gone, n)) waits at the lower of its old costs, marked dirty (the higher
 // is not a safe bound: it delays collapses that got cheaper, 8% worse on Fox at 10%); the others (new kinds can
 // lower a cost: a seam broken frees a vertex) are costed now.
-void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone,
+void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone, const std::vector<uint32_t>& ring,
                            const std::vector<uint32_t>& rekinded, bool b_rekinded) {
-  neighbours(c.m, b, &q.ring);
-  for (uint32_t n : q.ring) {
+  for (uint32_t n : ring) {
     double bound = -1.0;
     for (uint64_t key : {edge_key(b, n), edge_key(gone, n)}) {
       auto it = q.last_cost.find(key);

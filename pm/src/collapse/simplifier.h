@@ -149,7 +149,7 @@ using WedgeMap = std::vector<std::pair<uint32_t, uint32_t>>;
 
 // Scratch of legal() and collapse(), reused from one collapse to the next.
 struct CollapseScratch {
-  std::vector<uint32_t> faces, na, nb, verts;
+  std::vector<uint32_t> faces, na, nb, ring;  // ring: the kept vertex's neighbours after a collapse
   std::vector<glm::dvec3> yc;  // the new vertex in every pose, from legal() for collapse()
   WedgeMap replaced;
 };
@@ -163,9 +163,9 @@ CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses);
 void classify(CollapseMesh& m);
 // How (a, b) may collapse under the strict (uv) or geometric kinds; kFixed: into *fixed.
 Mode mode(const CollapseMesh& m, uint32_t a, uint32_t b, uint32_t* fixed, bool uv);
-// Classifies the kept vertex b and its neighbours again after a collapse into b. Neighbours whose
-// kind changed go into `rekinded`; returns whether b's did.
-bool reclassify_around(CollapseMesh& m, uint32_t b, std::vector<uint32_t>* scratch, std::vector<uint32_t>* rekinded);
+// Classifies b's neighbours (`ring`) and then the kept vertex b again after a collapse into b.
+// Neighbours whose kind changed go into `rekinded`; returns whether b's did.
+bool reclassify_around(CollapseMesh& m, uint32_t b, const std::vector<uint32_t>& ring, std::vector<uint32_t>* rekinded);
 void edge_faces(const CollapseMesh& m, uint32_t a, uint32_t b, std::vector<uint32_t>* out);
 void neighbours(const CollapseMesh& m, uint32_t v, std::vector<uint32_t>* out);  // sorted, unique
 
@@ -226,7 +226,8 @@ void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t 
 void evaluate_and_push(const Costing& c, CollapseQueue& q, uint32_t a, uint32_t b);
 void push_edges(const Costing& c, CollapseQueue& q, uint32_t v);  // the edges around v, costed now
 void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m, PoseQuadrics& pq, CollapseQueue& q);
-void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone,
+// The edges from b to its neighbours `ring` after `gone` collapsed into b.
+void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone, const std::vector<uint32_t>& ring,
                            const std::vector<uint32_t>& rekinded, bool b_rekinded);
 // The top candidate whose endpoints are as they were when it was queued; false when none is left.
 bool pop(CollapseQueue& q, const CollapseMesh& m, Candidate* out);

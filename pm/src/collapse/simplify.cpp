@@ -72,8 +72,9 @@ Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOp
       ecols.push_back(collapse(mesh, pq, scratch, a, b, place, j, w));
       ++done;
       if (options.progress && done % 1024 == 0) options.progress(done, possible);
-      const bool b_rekinded = reclassify_around(mesh, b, &scratch.verts, &rekinded);
-      recost_after_collapse(costing, queue, b, a, rekinded, b_rekinded);
+      neighbours(mesh, b, &scratch.ring);
+      const bool b_rekinded = reclassify_around(mesh, b, scratch.ring, &rekinded);
+      recost_after_collapse(costing, queue, b, a, scratch.ring, rekinded, b_rekinded);
       for (uint32_t v : rekinded) push_edges(costing, queue, v);
     }
     if (done == before) break;

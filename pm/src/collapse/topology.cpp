@@ -185,21 +185,21 @@ Mode mode(const CollapseMesh& m, uint32_t a, uint32_t b, uint32_t* fixed, bool u
 }
 
 // Kinds around the new vertex can change (a seam broken, a border shortened): classify again.
-bool reclassify_around(CollapseMesh& m, uint32_t b, std::vector<uint32_t>* scratch, std::vector<uint32_t>* rekinded) {
-  neighbours(m, b, scratch);
-  scratch->push_back(b);
+bool reclassify_around(CollapseMesh& m, uint32_t b, const std::vector<uint32_t>& ring, std::vector<uint32_t>* rekinded) {
   rekinded->clear();
-  bool b_rekinded = false;
-  for (uint32_t v : *scratch) {
+  for (uint32_t v : ring) {
     const auto [k, g] = classify_vertex(m, v);
-    if (v == b) b_rekinded = k != m.kind[v] || g != m.gkind[v];
-    if (v != b && (k != m.kind[v] || g != m.gkind[v])) {
+    if (k != m.kind[v] || g != m.gkind[v]) {
       ++m.version[v];  // its queued edges were costed under the old kind
       rekinded->push_back(v);
     }
     m.kind[v] = k;
     m.gkind[v] = g;
   }
+  const auto [k, g] = classify_vertex(m, b);
+  const bool b_rekinded = k != m.kind[b] || g != m.gkind[b];
+  m.kind[b] = k;
+  m.gkind[b] = g;
   return b_rekinded;
 }
 
