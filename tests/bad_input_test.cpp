@@ -467,8 +467,7 @@ TEST(ResourceLimits, ManySmallObjectsParseInLinearTime) {
   EXPECT_LT(ms, 3000);
 }
 
-// The gate reads a document by its quick scanner unless a string holds an escape (or the text is
-// not plain JSON), then by nlohmann's parser: both must find the same. Each pair differs only in
+// Escapes in a document's strings change nothing the gate finds: each pair differs only in
 // that; each document's message names what the gate refuses, or the first thing tinygltf or the
 // importer does.
 TEST(ResourceLimits, TheGateReadsEscapedAndPlainTextAlike) {

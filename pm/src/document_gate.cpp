@@ -1,6 +1,5 @@
 #include "document_gate.h"
 
-#include <cstring>
 #include <optional>
 #include <string_view>
 
@@ -36,8 +35,8 @@ enum List { kBuffers, kBufferViews, kAccessors, kImages, kListCount };
 constexpr const char* kListNames[kListCount] = {"buffers", "bufferViews", "accessors", "images"};
 constexpr const char* kListSingular[kListCount] = {"buffer", "bufferView", "accessor", "image"};
 
-// What the gate reads from the document, gathered from the events of one pass over it
-// (SimpleScanner's or nlohmann's SAX parser's): no DOM is built (tinygltf parses the text again
+// What the gate reads from the document, gathered from the events of nlohmann's SAX parser in one
+// pass over it: no DOM is built (tinygltf parses the text again
 // into its own). The depth is that of nlohmann's parser callback: the arrays/objects open around
 // an event. Past the limit the pass goes on (it is iterative) only so that a glTF 1.0 document is
 // still told as such.
@@ -45,8 +44,6 @@ class Facts {
  public:
   bool object = false;                       // the document is an object
   std::optional<std::string> asset_version;  // asset.version, where asset is an object and it a string
-  bool dictionaries = false;                 // meshes, accessors, nodes or buffers is an object (glTF 1.0)
-  bool has_required = false;                 // extensionsRequired is an array
   std::vector<std::string> required;         // its strings
   std::vector<Element> lists[kListCount];    // only the objects that hold a field read here
   std::string too_deep, syntax_error;        // the first of each ("": none)
@@ -54,7 +51,9 @@ class Facts {
   bool gltf1() const {
     if (!object) return false;
     if (asset_version) return asset_version->rfind("1", 0) == 0;
-    return dictionaries;
+    // glTF 1.0 has dictionaries where 2.0 has arrays: meshes, accessors, nodes, buffers.
+    return dictionary_[kMeshesKey] || dictionary_[kListKey + kAccessors] || dictionary_[kNodesKey] ||
+           dictionary_[kListKey + kBuffers];
   }
 
   // The events, in document order (the depth is checked at each but a close).
@@ -71,7 +70,6 @@ class Facts {
       const std::size_t index = f.items++;
       if (f.role == Role::kList && is_object) {
         child.role = Role::kElement;
-        child.slot = f.slot;
         element_list_ = f.slot;
         lists[f.slot].push_back(Element{});
         lists[f.slot].back().index = index;
@@ -82,9 +80,9 @@ class Facts {
     switch (f.role) {
       case Role::kRoot:
         if (f.key == kAssetKey && is_object) child.role = Role::kAsset;
-        if (f.key == kRequiredKey && !is_object) child.role = Role::kRequired, has_required = true;
+        if (f.key == kRequiredKey && !is_object) child.role = Role::kRequired;
         if (is_list_key(f.key) && !is_object) child.role = Role::kList, child.slot = f.key - kListKey;
-        if (f.key >= kListKey && is_object) dictionary_[f.key] = true, update_dictionaries();
+        if (f.key >= kListKey && is_object) dictionary_[f.key] = true;
         break;
       case Role::kElement:
         if (f.key == kSparseKey && is_object) child.role = Role::kSparse;
@@ -151,7 +149,7 @@ class Facts {
   struct Frame {
     Role role;
     bool is_object;
-    int slot = kNone;       // kList, kElement: the list; kSparsePart: the part
+    int slot = kNone;       // kList: the list; kSparsePart: the part
     int key = kNone;        // objects: the current key's code
     std::size_t items = 0;  // arrays: elements so far
   };
@@ -198,7 +196,7 @@ class Facts {
     switch (f.role) {
       case Role::kRoot:
         if (f.key == kAssetKey) asset_version.reset();
-        if (f.key == kRequiredKey) has_required = false, required.clear();
+        if (f.key == kRequiredKey) required.clear();
         if (is_list_key(f.key)) lists[f.key - kListKey].clear();
         if (f.key >= kListKey) dictionary_[f.key] = false;
         break;
@@ -219,13 +217,6 @@ class Facts {
         break;
       default: break;
     }
-    update_dictionaries();
-  }
-
-  // glTF 1.0 has dictionaries where 2.0 has arrays: meshes, accessors, nodes, buffers.
-  void update_dictionaries() {
-    dictionaries = dictionary_[kMeshesKey] || dictionary_[kListKey + kAccessors] || dictionary_[kNodesKey] ||
-                   dictionary_[kListKey + kBuffers];
   }
 
   std::vector<Frame> frames_;
@@ -262,183 +253,8 @@ class NlohmannEvents : public nlohmann::json_sax<json> {
   Facts& facts_;
 };
 
-// The common case read quickly: RFC 8259 JSON whose strings hold no escape and only well-formed
-// UTF-8, fed to Facts as nlohmann's parser feeds it. Returns false on anything else (an escape, a
-// byte-order mark, a syntax error, ...) and the document is then read by nlohmann's parser, whose
-// messages are the ones reported. Iterative: nesting costs one byte of stack per level.
-class SimpleScanner {
- public:
-  SimpleScanner(const unsigned char* begin, const unsigned char* end, Facts& facts)
-      : p_(begin), end_(end), facts_(facts) {}
-
-  bool run() {
-    skip_space();
-    for (;;) {
-      const Read got = value();
-      if (got == Read::kFailed) return false;
-      if (got == Read::kOpened) continue;  // its first element (or first member's value) follows
-      // After a value: closes, then a comma and what follows it, or the end.
-      for (;;) {
-        skip_space();
-        if (open_.empty()) return p_ == end_;
-        if (p_ == end_) return false;
-        const bool in_object = open_.back();
-        const unsigned char c = *p_++;
-        if (c == (in_object ? '}' : ']')) {
-          open_.pop_back();
-          facts_.close();
-          continue;
-        }
-        if (c != ',') return false;
-        skip_space();
-        if (in_object && !member_key()) return false;
-        break;
-      }
-    }
-  }
-
- private:
-  enum class Read { kFailed, kValue, kOpened };
-
-  void skip_space() {
-    while (p_ != end_ && (*p_ == ' ' || *p_ == '\n' || *p_ == '\r' || *p_ == '\t')) ++p_;
-  }
-
-  // A key, its colon and the whitespace after it.
-  bool member_key() {
-    std::string_view k;
-    if (p_ == end_ || *p_ != '"' || !string(&k)) return false;
-    facts_.key(k);
-    skip_space();
-    if (p_ == end_ || *p_ != ':') return false;
-    ++p_;
-    skip_space();
-    return true;
-  }
-
-  // One value. A container that is not empty is only opened (with an object's first key read):
-  // run() reads on, so that nesting never recurses.
-  Read value() {
-    if (p_ == end_) return Read::kFailed;
-    switch (*p_) {
-      case '{':
-      case '[': {
-        const bool is_object = *p_ == '{';
-        ++p_;
-        facts_.open(is_object);
-        skip_space();
-        if (p_ != end_ && *p_ == (is_object ? '}' : ']')) {
-          ++p_;
-          facts_.close();
-          return Read::kValue;
-        }
-        open_.push_back(is_object);
-        if (is_object && !member_key()) return Read::kFailed;
-        return Read::kOpened;
-      }
-      case '"': {
-        std::string_view v;
-        if (!string(&v)) return Read::kFailed;
-        facts_.string(v);
-        return Read::kValue;
-      }
-      case 't': return literal("true");
-      case 'f': return literal("false");
-      case 'n': return literal("null");
-      default: return number();
-    }
-  }
-
-  Read literal(std::string_view word) {
-    if (std::size_t(end_ - p_) < word.size() || std::memcmp(p_, word.data(), word.size()) != 0) return Read::kFailed;
-    p_ += word.size();
-    facts_.scalar();
-    return Read::kValue;
-  }
-
-  // -?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?. A number that is kept is converted by
-  // nlohmann itself (integer, unsigned or float, as its lexer has it); so is one that might
-  // overflow a double, which nlohmann refuses (it is then read by nlohmann, for its message).
-  Read number() {
-    const unsigned char* start = p_;
-    auto digits = [&] {
-      const unsigned char* from = p_;
-      while (p_ != end_ && *p_ >= '0' && *p_ <= '9') ++p_;
-      return p_ - from;
-    };
-    if (p_ != end_ && *p_ == '-') ++p_;
-    const std::ptrdiff_t whole = digits();
-    if (whole == 0 || (whole > 1 && p_[-whole] == '0')) return Read::kFailed;
-    const bool fraction = p_ != end_ && *p_ == '.';
-    if (fraction && (++p_, digits() == 0)) return Read::kFailed;
-    bool exponent = false;
-    if (p_ != end_ && (*p_ == 'e' || *p_ == 'E')) {
-      exponent = true;
-      ++p_;
-      if (p_ != end_ && (*p_ == '+' || *p_ == '-')) ++p_;
-      if (digits() == 0) return Read::kFailed;
-    }
-    json* slot = facts_.scalar();
-    if (slot && !exponent && !fraction && whole <= 18) {  // what strtoull / strtoll give nlohmann
-      uint64_t x = 0;
-      for (const unsigned char* d = p_ - whole; d != p_; ++d) x = 10 * x + uint64_t(*d - '0');
-      *slot = *start == '-' ? json(-int64_t(x)) : json(x);
-    } else if (slot || exponent || whole > 300) {
-      try {
-        json v = json::parse(start, p_);
-        if (slot) *slot = std::move(v);
-      } catch (const json::exception&) {
-        return Read::kFailed;
-      }
-    }
-    return Read::kValue;
-  }
-
-  // A string without escapes, its bytes well-formed UTF-8 as nlohmann checks it (RFC 3629).
-  bool string(std::string_view* out) {
-    const unsigned char* start = ++p_;
-    while (p_ != end_) {
-      const unsigned char c = *p_;
-      if (c == '"') {
-        *out = std::string_view(reinterpret_cast<const char*>(start), std::size_t(p_ - start));
-        ++p_;
-        return true;
-      }
-      if (c < 0x20 || c == '\\') return false;
-      if (c < 0x80) {
-        ++p_;
-        continue;
-      }
-      int more;
-      unsigned char lo = 0x80, hi = 0xBF;  // the range of the byte after the first
-      if (c >= 0xC2 && c <= 0xDF) more = 1;
-      else if (c == 0xE0) more = 2, lo = 0xA0;
-      else if ((c >= 0xE1 && c <= 0xEC) || c == 0xEE || c == 0xEF) more = 2;
-      else if (c == 0xED) more = 2, hi = 0x9F;
-      else if (c == 0xF0) more = 3, lo = 0x90;
-      else if (c >= 0xF1 && c <= 0xF3) more = 3;
-      else if (c == 0xF4) more = 3, hi = 0x8F;
-      else return false;
-      ++p_;
-      for (int k = 0; k < more; ++k, ++p_) {
-        if (p_ == end_ || *p_ < (k == 0 ? lo : 0x80) || *p_ > (k == 0 ? hi : 0xBF)) return false;
-      }
-    }
-    return false;
-  }
-
-  const unsigned char* p_;
-  const unsigned char* end_;
-  Facts& facts_;
-  std::vector<bool> open_;  // the containers open: true for an object
-};
-
-// The facts of the document, by the quick scanner where it can, else by nlohmann's parser.
+// The facts of the document, from nlohmann's SAX parser.
 Facts read_facts(const unsigned char* text, std::size_t size) {
-  {
-    Facts facts;
-    if (SimpleScanner(text, text + size, facts).run()) return facts;
-  }
   Facts facts;
   NlohmannEvents events(facts);
   json::sax_parse(text, text + size, &events);
@@ -467,8 +283,6 @@ std::string join_path(const std::string& dir, const std::string& file) {  // as 
   return dir.back() == '/' ? dir + file : dir + "/" + file;
 }
 
-}  // namespace
-
 bool supported_required_extension(const std::string& name) {
   // Material extensions only change how surfaces look; the geometry and skin are readable
   // without them. Compressed and quantised data is decoded on import (decode.cpp). Our own
@@ -477,10 +291,13 @@ bool supported_required_extension(const std::string& name) {
          name == "KHR_draco_mesh_compression" || name == "EXT_meshopt_compression" || name == kExtensionName;
 }
 
+// Fails naming the first extension in extensionsRequired that the importer cannot honour.
 void check_required_extensions(const std::vector<std::string>& required) {
   for (const std::string& ext : required)
     if (!supported_required_extension(ext)) fail("extensionsRequired lists " + ext + ", which is not supported");
 }
+
+}  // namespace
 
 DocumentGate::DocumentGate(const unsigned char* text, std::size_t size, const std::string& base_dir, uint64_t budget,
                            bool refuse_gltf1)
@@ -491,7 +308,7 @@ DocumentGate::DocumentGate(const unsigned char* text, std::size_t size, const st
   if (refuse_gltf1 && facts.gltf1()) fail("glTF 1.0 is not supported (only glTF 2.0 is read)");
   if (!facts.too_deep.empty()) fail(facts.too_deep);
   if (!facts.object) fail("the glTF JSON is not an object");
-  if (facts.has_required) check_required_extensions(facts.required);
+  check_required_extensions(facts.required);
   check_non_negative(facts);
 
   const InputFolder folder(base_dir);

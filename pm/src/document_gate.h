@@ -1,6 +1,5 @@
 // Internal: what stands between an untrusted glTF document and tinygltf. The JSON is read once,
-// by a pass that builds no document (a quick scanner for plain JSON without escapes, else
-// nlohmann's SAX parser, whose messages are reported), with a nesting-depth limit (tinygltf's JSON-to-Value
+// by nlohmann's SAX parser, building no document (its messages are the ones reported), with a nesting-depth limit (tinygltf's JSON-to-Value
 // conversion recurses and would overflow the stack), checked for what tinygltf reads wrongly
 // (negative offsets read as 0) or refuses unclearly (glTF 1.0, unsupported extensionsRequired),
 // and every external file it names is resolved inside the input's folder and charged against the
@@ -18,9 +17,6 @@
 namespace pm {
 
 constexpr int kMaxJsonDepth = 128;
-
-// Fails naming the first extension in extensionsRequired that the importer cannot honour.
-void check_required_extensions(const std::vector<std::string>& required);
 
 class DocumentGate {
  public:
