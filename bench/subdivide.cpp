@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <stdexcept>
+#include <vector>
 
 #include "pm/build.h"
 #include "pm/container.h"
@@ -17,7 +19,8 @@ int main(int argc, char** argv) {
   }
   try {
     pm::Scene s = pm::bench::load_model(argv[1]);
-    for (int i = 0; i < std::atoi(argv[2]); ++i) s = pm::bench::subdivided(s);
+    const int times = std::atoi(argv[2]);
+    for (int i = 0; i < times; ++i) s = pm::bench::subdivided(s);
     // No collapse: the finest level is the subdivided mesh itself, written as it is.
     pm::BuildOptions o;
     o.max_collapses = 0;

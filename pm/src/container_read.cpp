@@ -222,7 +222,7 @@ ProgressiveMesh parse_domain(const Value& v, const std::string& where, const Sce
   pm.face_offsets = reader.array<uint32_t>(v, "faceOffsets", where, uint64_t(splits) + 1);
   pm.face_wedges = reader.array<uint32_t>(v, "faces", where, 3 * uint64_t(pm.face_offsets.back()));
   pm.errors = reader.array<float>(v, "errors", where, uint64_t(splits));
-  if (v.Has("costs")) pm.costs = reader.array<float>(v, "costs", where, uint64_t(splits));  // 2.2
+  if (v.Has("costs")) pm.costs = reader.array<float>(v, "costs", where, uint64_t(splits));  // 2.3
   pm.parent = reader.array<uint32_t>(v, "parents", where, wedges);
 
   auto valid = validate(pm);

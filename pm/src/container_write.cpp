@@ -94,7 +94,13 @@ PrimitiveOut primitive_out(const ProgressiveMesh& pm, std::size_t p, const Level
   for (std::size_t a = 0; a < pm.attributes.size(); ++a) {
     if (a < prim.has_attribute.size() && !prim.has_attribute[a]) continue;
     const VertexAttribute& from = pm.attributes[a];
-    VertexAttribute attr = from;
+    VertexAttribute attr;  // from's description, this primitive's wedges' values
+    attr.name = from.name;
+    attr.target = from.target;
+    attr.kind = from.kind;
+    attr.components = from.components;
+    attr.component_type = from.component_type;
+    attr.normalized = from.normalized;
     const std::size_t c = std::size_t(attr.components);
     attr.values.resize(wedges.size() * c);
     for (std::size_t i = 0; i < wedges.size(); ++i)

@@ -281,15 +281,16 @@ class Importer {
                      label + " sparse indices");
     const unsigned char* values =
         sparse_bytes(s.values.bufferView, s.values.byteOffset, uint64_t(s.count) * elem, label + " sparse values");
-    for (uint64_t k = 0; k < uint64_t(s.count); ++k) {
-      const auto target = with_component_type(index_format.component, [&](auto stored) {
-        return uint64_t(load_as<decltype(stored)>(indices + k * isize, false));
-      });
-      if (target >= a.count)
-        fail(label + ": sparse index " + std::to_string(target) + " is past the accessor count " +
-             std::to_string(a.count));
-      store(size_t(target), values + k * elem);
-    }
+    with_component_type(index_format.component, [&](auto stored) {
+      for (uint64_t k = 0; k < uint64_t(s.count); ++k) {
+        const uint64_t target = uint64_t(load_as<decltype(stored)>(indices + k * isize, false));
+        if (target >= a.count)
+          fail(label + ": sparse index " + std::to_string(target) + " is past the accessor count " +
+               std::to_string(a.count));
+        store(size_t(target), values + k * elem);
+      }
+      return 0;
+    });
   }
 
   // Start of bufferView `index`, checked to lie inside its buffer.

@@ -133,20 +133,19 @@ void check_stream(const ProgressiveMesh& pm) {
   const std::size_t splits = pm.vsplit_count();
   const std::size_t n = pm.wedge_count();
 
-  for (std::size_t i = 0; i < splits; ++i) {
-    float e = pm.errors[i];
-    if (!std::isfinite(e) || e < 0.0f) fail("errors[", i, "]: ", e, " (must be finite and >= 0)");
-    if (i > 0 && e > pm.errors[i - 1])
-      fail("errors[", i, "]: ", e, " > errors[", i - 1, "] = ", pm.errors[i - 1], " (must be non-increasing)");
-  }
+  // errors (one per split) and costs (none or one per split): finite, >= 0, non-increasing.
+  auto check_non_increasing = [](const std::vector<float>& v, std::size_t count, const char* name) {
+    for (std::size_t i = 0; i < count; ++i) {
+      const float e = v[i];
+      if (!std::isfinite(e) || e < 0.0f) fail(name, "[", i, "]: ", e, " (must be finite and >= 0)");
+      if (i > 0 && e > v[i - 1])
+        fail(name, "[", i, "]: ", e, " > ", name, "[", i - 1, "] = ", v[i - 1], " (must be non-increasing)");
+    }
+  };
+  check_non_increasing(pm.errors, splits, "errors");
   if (!pm.costs.empty() && pm.costs.size() != splits)
     fail("costs: ", pm.costs.size(), " entries (expected none or one per split, ", splits, ")");
-  for (std::size_t i = 0; i < pm.costs.size(); ++i) {
-    float c = pm.costs[i];
-    if (!std::isfinite(c) || c < 0.0f) fail("costs[", i, "]: ", c, " (must be finite and >= 0)");
-    if (i > 0 && c > pm.costs[i - 1])
-      fail("costs[", i, "]: ", c, " > costs[", i - 1, "] = ", pm.costs[i - 1], " (must be non-increasing)");
-  }
+  check_non_increasing(pm.costs, pm.costs.size(), "costs");
 
   uint64_t base_faces = 0;
   for (const PmPrimitive& p : prims) base_faces += p.base_faces;
