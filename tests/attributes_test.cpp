@@ -8,6 +8,9 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <map>
 
 #include <unistd.h>
@@ -47,6 +50,18 @@ std::string testwuson_made_by(const std::string& script, const std::string& name
 const std::string& augmented_testwuson() {
   static const std::string path = testwuson_made_by("add_attributes.py", "testwuson_attributes");
   return path;
+}
+
+// The SKELPM_progressive_mesh version a .glb container declares ("" when it has none).
+std::string container_version(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  const std::string b((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (b.size() < 20) return "";
+  uint32_t n = 0;
+  std::memcpy(&n, b.data() + 12, 4);
+  const json doc = json::parse(b.substr(20, n), nullptr, false);
+  if (doc.is_discarded()) return "";
+  return doc.value("/extensions/SKELPM_progressive_mesh/version"_json_pointer, std::string());
 }
 
 int pmbuild(const std::string& args, std::string* out) {
@@ -168,15 +183,7 @@ TEST(Attributes, ContainerFinestLevelEqualsInput) {
   ASSERT_EQ(c->domains.size(), 1u);
   const ProgressiveMesh& pm = c->domains[0];
   ASSERT_EQ(pm.attributes.size(), 4u);  // COLOR_0, TANGENT, TEXCOORD_1, target 0 POSITION
-  std::string log;
-  ASSERT_EQ(test::run_command("python3 -c \"import json,struct,sys;b=open(sys.argv[1],'rb').read();"
-                              "n=struct.unpack('<I',b[12:16])[0];"
-                              "print(json.loads(b[20:20+n])['extensions']['SKELPM_progressive_mesh']['version'])\" '" +
-                                  path + "'",
-                              &log),
-            0)
-      << log;
-  EXPECT_EQ(log, "2.3\n");  // it uses 2.1's fields, and the builder's split costs (2.3)
+  EXPECT_EQ(container_version(path), "2.3");  // it uses 2.1's fields, and the builder's split costs (2.3)
 
   // Faces keyed by their corner positions (rotated to start at the smallest), valued by every
   // corner's attributes, in both.
@@ -347,14 +354,7 @@ TEST(InfluenceSets, ThreeSetsSurviveEveryOutput) {
   std::printf("12 influences, held-out frames: RMS/B %.2e at the container's finest level, %.2e cut to 8\n", kept, cut);
   EXPECT_LT(kept, 1e-6);
   EXPECT_GT(cut, 100 * kept + 1e-5);
-  ASSERT_EQ(test::run_command("python3 -c \"import json,struct,sys;b=open(sys.argv[1],'rb').read();"
-                              "n=struct.unpack('<I',b[12:16])[0];"
-                              "print(json.loads(b[20:20+n])['extensions']['SKELPM_progressive_mesh']['version'])\" '" +
-                                  container + "'",
-                              &log),
-            0)
-      << log;
-  EXPECT_EQ(log, "2.3\n");  // more than 2 sets (2.2), and the builder's split costs (2.3)
+  EXPECT_EQ(container_version(container), "2.3");  // more than 2 sets (2.2), and the builder's split costs (2.3)
 
   for (const std::string option : {"--ratio 0.25", "--lods 0.5"}) {
     SCOPED_TRACE(option);

@@ -1,5 +1,6 @@
 // Rendering tests through OSMesa (headless, run by ctest): the same GL pipeline as pmview.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -30,14 +31,18 @@ std::string tmp(const std::string& name) {
   return std::string(PM_TEST_TMP) + "/" + name;
 }
 
-// The hand asset's container, built once per run with pmbuild.
+// `input` built into tmp(`name`) with pmbuild (which writes it whole or not at all, so parallel
+// test processes building the same file never read half of it).
+std::string built_container(const std::string& input, const std::string& name) {
+  const std::string out = tmp(name);
+  const std::string cmd = std::string(PMBUILD) + " -i " + input + " -o " + out + " > /dev/null";
+  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("pmbuild failed: " + cmd);
+  return out;
+}
+
+// The hand asset's container, built once per process.
 const std::string& hand_container() {
-  static std::string path = [] {
-    std::string out = tmp("hand_pm.glb");
-    std::string cmd = std::string(PMBUILD) + " -i " + PM_SOURCE_DIR + "/assets/hand.glb -o " + out + " > /dev/null";
-    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("pmbuild failed: " + cmd);
-    return out;
-  }();
+  static const std::string path = built_container(std::string(PM_SOURCE_DIR) + "/assets/hand.glb", "hand_pm.glb");
   return path;
 }
 
@@ -72,13 +77,6 @@ void show_finest(ViewModel& m) {
   full.mode = LodMode::kFull;
   full.geomorph = false;
   m.update_lod(full, 1.0f, 0.0f);
-}
-
-// The index of the clip called `name`, -1 when there is none.
-int clip_named(const ViewModel& m, const std::string& name) {
-  for (std::size_t c = 0; c < m.scene().clips.size(); ++c)
-    if (m.scene().clips[c].name == name) return int(c);
-  return -1;
 }
 
 Camera camera_for(const ViewModel& m, float radii = 2.2f) {
@@ -130,9 +128,9 @@ double overlap(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
   return any ? double(both) / double(any) : 1.0;
 }
 
-void pose_mid_clip(ViewModel& m) {
-  const pm::Clip& c = m.scene().clips.at(0);
-  m.set_pose(0, 0.5f * (c.start + c.end));
+void pose_mid_clip(ViewModel& m, int clip = 0) {
+  const pm::Clip& c = m.scene().clips.at(std::size_t(clip));
+  m.set_pose(clip, 0.5f * (c.start + c.end));
 }
 
 TEST(Viewer, OsMesaGivesACoreContextAndTheShadersCompile) {
@@ -243,7 +241,7 @@ TEST(Viewer, GpuSkinningUsesEveryInfluenceSet) {
 TEST(Viewer, GpuMorphTargetsMatchCpuMorphTargets) {
   auto m = load(testwuson_container("add_attributes.py", "testwuson_morph"));
   show_finest(*m);
-  const int swell = clip_named(*m, "swell");
+  const int swell = find_clip(m->scene(), "swell");
   ASSERT_GE(swell, 0);
   m->set_pose(swell, 1.0f);
   const int node = m->scene().primitives[0].node;
@@ -274,7 +272,7 @@ TEST(Viewer, GpuMorphTargetsMatchCpuMorphTargets) {
 TEST(Viewer, GpuMorphNormalsMatchCpuMorphNormals) {
   auto m = load(hand_container());
   show_finest(*m);
-  const int clench = clip_named(*m, "clench");
+  const int clench = find_clip(m->scene(), "clench");
   ASSERT_GE(clench, 0);
   m->set_pose(clench, 1.0f);
   const pm::Primitive& p = m->scene().primitives.at(0);
@@ -402,10 +400,9 @@ TEST(Viewer, GeomorphEndsRenderAsCoarseAndFine) {
   pose_mid_clip(*m);
   expect_geomorph_ends(*m, "first clip");
   // Mid-clench the fist morph target is at weight 1: its deltas blend with the wedges.
-  const int clench = clip_named(*m, "clench");
+  const int clench = find_clip(m->scene(), "clench");
   ASSERT_GE(clench, 0);
-  const pm::Clip& k = m->scene().clips[std::size_t(clench)];
-  m->set_pose(clench, 0.5f * (k.start + k.end));
+  pose_mid_clip(*m, clench);
   const int node = m->scene().primitives.at(0).node;
   ASSERT_FALSE(m->morph_weights(node).empty());
   ASSERT_GT(m->morph_weights(node)[0], 0.99f);
@@ -493,12 +490,7 @@ double colour_share(const std::vector<uint8_t>& px, glm::ivec3 rgb, int tol) {
 }
 
 const std::string& fox_container() {
-  static std::string path = [] {
-    std::string out = tmp("fox_pm.glb");
-    std::string cmd = std::string(PMBUILD) + " -i " + PM_TEST_MODELS + "/Fox.glb -o " + out + " > /dev/null";
-    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("pmbuild failed: " + cmd);
-    return out;
-  }();
+  static const std::string path = built_container(std::string(PM_TEST_MODELS) + "/Fox.glb", "fox_pm.glb");
   return path;
 }
 
@@ -635,7 +627,8 @@ enum class Tangents { kNone, kAligned, kRotated, kBaked };
 
 std::string normal_mapped_field(Tangents kind) {
   static const char* const names[] = {"none", "aligned", "rotated", "baked"};
-  const std::string dir = tmp(std::string("field_") + names[int(kind)]);
+  // A folder per process: parallel test processes rewriting one file would read each other's half.
+  const std::string dir = tmp(std::string("field_") + names[int(kind)] + "." + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   const glm::vec3 map_normal = glm::normalize(glm::vec3(0.55f, 0.35f, 0.75f));
   std::vector<uint8_t> texels;
@@ -688,12 +681,7 @@ std::string normal_mapped_field(Tangents kind) {
 }
 
 const std::string& field_container() {
-  static std::string path = [] {
-    std::string out = tmp("field_rotated_pm.glb");
-    std::string cmd = std::string(PMBUILD) + " -i " + normal_mapped_field(Tangents::kRotated) + " -o " + out + " > /dev/null";
-    if (std::system(cmd.c_str()) != 0) throw std::runtime_error("pmbuild failed: " + cmd);
-    return out;
-  }();
+  static const std::string path = built_container(normal_mapped_field(Tangents::kRotated), "field_rotated_pm.glb");
   return path;
 }
 
@@ -1010,8 +998,6 @@ TEST(Window, KeysDriveTheLevelAndTheWindowShotMatchesHeadless) {
   EXPECT_LT(differing(first, a, 8), 0.05);
 }
 
-// The screenshot pattern is never a printf format: only "%d" becomes the frame number, "%n" and
-// "%x" stay in the file name as they are.
 // Files dropped on the window as a file manager drops them (XDND, text/uri-list, through
 // xdnd_drop): a container opens (its title, its levels), a damaged file leaves the model and
 // says why, a plain glTF is built on a worker thread and its PM then shown.
@@ -1071,6 +1057,8 @@ TEST(Window, DroppedFilesOpen) {
   x.quit();
 }
 
+// The screenshot pattern is never a printf format: only "%d" becomes the frame number, "%n" and
+// "%x" stay in the file name as they are.
 TEST(Viewer, ScreenshotPatternIsNotAFormat) {
   EXPECT_EQ(numbered_path("s%d%n%x.png", 12), "s12%n%x.png");
   EXPECT_EQ(numbered_path("plain.png", 3), "plain.png");
