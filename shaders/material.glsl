@@ -26,17 +26,16 @@ vec2 texture_uv(int k, vec2 uv) { return (u_uv_transform[k] * vec3(uv, 1.0)).xy;
 // else one from screen-space derivatives (Schuler 2006's cotangent frame, bitangent flipped to
 // glTF's convention).
 vec3 perturb_normal(vec3 n, vec3 t, vec3 b, vec3 p, vec2 uv) {
-  if (dot(t, t) > 0.0 && dot(b, b) > 0.0) {
+  bool file_frame = dot(t, t) > 0.0 && dot(b, b) > 0.0;
+  if (file_frame) {
     t = t - n * dot(n, t);
-    if (dot(t, t) > 0.0) {
-      t = normalize(t);
-      vec3 nt = cross(n, t);
-      b = dot(nt, b) < 0.0 ? -nt : nt;
-    } else {
-      t = vec3(0.0);
-    }
+    file_frame = dot(t, t) > 0.0;  // else the file's tangent lies along the normal
   }
-  if (dot(t, t) == 0.0) {
+  if (file_frame) {
+    t = normalize(t);
+    vec3 nt = cross(n, t);
+    b = dot(nt, b) < 0.0 ? -nt : nt;
+  } else {
     vec3 dp1 = dFdx(p), dp2 = dFdy(p);
     vec2 duv1 = dFdx(uv), duv2 = dFdy(uv);
     vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
