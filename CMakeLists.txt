@@ -59,29 +59,30 @@ if(PM_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
-# The package: find_package(skelpm CONFIG) gives skelpm::runtime (STL + GLM) and skelpm::pm (the
-# builder and the container loader). The libraries are static by default (BUILD_SHARED_LIBS=ON
-# makes them shared); a static libpm's private dependencies (TinyGLTF, draco, meshoptimizer) must be
-# linked by the consumer too, so skelpmConfig.cmake finds them, but only when the pm component is asked for:
+# The package: find_package(skelpm CONFIG) gives skelpm::runtime (STL + GLM), skelpm::builder (the
+# simplifier; STL + GLM) and skelpm::gltf (the importer and the container writer and reader). The
+# libraries are static by default (BUILD_SHARED_LIBS=ON makes them shared); a static gltf library's
+# private dependencies (TinyGLTF, draco, meshoptimizer) must be linked by the consumer too, so
+# skelpmConfig.cmake finds them, but only when the gltf component is asked for:
 # find_package(skelpm COMPONENTS runtime) needs GLM alone.
 if(PM_INSTALL)
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
-  install(TARGETS runtime EXPORT skelpmRuntimeTargets
-    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  set(_pm_dest ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
     RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  install(TARGETS pm EXPORT skelpmTargets
-    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-  install(DIRECTORY pm/include/pm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+  install(TARGETS runtime EXPORT skelpmRuntimeTargets ${_pm_dest})
+  install(TARGETS builder EXPORT skelpmBuilderTargets ${_pm_dest})
+  install(TARGETS gltf EXPORT skelpmGltfTargets ${_pm_dest})
+  foreach(_lib runtime builder gltf)
+    install(DIRECTORY pm/${_lib}/include/pm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+  endforeach()
   if(PM_BUILD_TOOLS)
     install(TARGETS pmbuild pmeval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
   set(_pm_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/skelpm)
-  install(EXPORT skelpmRuntimeTargets NAMESPACE skelpm:: DESTINATION ${_pm_cmake_dir})
-  install(EXPORT skelpmTargets NAMESPACE skelpm:: DESTINATION ${_pm_cmake_dir})
+  foreach(_export Runtime Builder Gltf)
+    install(EXPORT skelpm${_export}Targets NAMESPACE skelpm:: DESTINATION ${_pm_cmake_dir})
+  endforeach()
   configure_package_config_file(cmake/skelpmConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/skelpmConfig.cmake
     INSTALL_DESTINATION ${_pm_cmake_dir})
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/skelpmConfigVersion.cmake

@@ -13,7 +13,7 @@ add_library(pm_eval
 # Debian's libstb-dev puts the single-header libraries under include/stb/.
 find_path(PM_STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 target_include_directories(pm_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${PM_STB_INCLUDE_DIR})
-target_link_libraries(pm_eval PUBLIC pm PRIVATE meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools)
+target_link_libraries(pm_eval PUBLIC gltf PRIVATE meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools)
 target_compile_options(pm_eval PRIVATE -Wall -Wextra)
 target_compile_definitions(pm_eval PRIVATE _USE_MATH_DEFINES)
 

@@ -7,7 +7,7 @@ bash scripts/setup.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build --target pmbuild
 mkdir -p out
-./build/pm/pmbuild -i assets/hand.glb -o out/hand.pm.glb --lods 0.5,0.25,0.1 --report out/hand.report.json
+./build/pm/tools/pmbuild -i assets/hand.glb -o out/hand.pm.glb --lods 0.5,0.25,0.1 --report out/hand.report.json
 ls -l out/hand.pm.glb out/hand.report.json
 echo "glTF-Validator on out/hand.pm.glb:"
 bash scripts/validate_gltf.sh out/hand.pm.glb

@@ -13,7 +13,7 @@ cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DPM_BUILD_VIEWER=ON >/d
 cmake --build build --target pmbuild pmview >/dev/null
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-./build/pm/pmbuild -i "$model" -o "$tmp/pm.glb" -q
+./build/pm/tools/pmbuild -i "$model" -o "$tmp/pm.glb" -q
 shots=()
 for n in "${counts[@]}"; do
   # 30 frames at 30 per second: the pose one second into the clip.

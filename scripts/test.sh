@@ -26,7 +26,7 @@ if [ $sanitize = 1 ]; then
   # Every test under ASan + UBSan (leaks included) except the quality bar (Quality.*: minutes of
   # multi-model builds and metric sampling that the normal pass already covers, several times
   # slower here), the asset zoo (AssetZoo.*: every skinned assimp test model through pmbuild and the
-  # validator, likewise covered by the normal pass) and the package test (a consumer cannot link a sanitized static libpm).
+  # validator, likewise covered by the normal pass) and the package test (a consumer cannot link sanitized static libraries).
   start=$(date +%s)
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
     -DPM_SANITIZE=ON >/dev/null

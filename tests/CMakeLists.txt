@@ -26,7 +26,7 @@ add_executable(pm_tests
   scenes_test.cpp
 )
 find_package(nlohmann_json REQUIRED)
-target_link_libraries(pm_tests PRIVATE pm pm_eval GTest::gtest nlohmann_json::nlohmann_json)
+target_link_libraries(pm_tests PRIVATE gltf pm_eval GTest::gtest nlohmann_json::nlohmann_json)
 target_compile_options(pm_tests PRIVATE -Wall -Wextra)
 target_compile_definitions(pm_tests PRIVATE
   PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -9,7 +9,7 @@
 #include <random>
 
 #include "gltf_text.h"
-#include "../pm/src/source_document.h"
+#include "../pm/gltf/src/source_document.h"
 #include "pm/gltf_import.h"
 #include "test_data.h"
 

@@ -17,10 +17,8 @@ namespace {
 
 using nlohmann::json;
 
-// pmeval sits beside pmbuild in the build tree (eval/ next to pm/).
 std::string pmeval() {
-  const std::filesystem::path pmbuild(PM_PMBUILD);
-  const std::string path = (pmbuild.parent_path().parent_path() / "eval" / "pmeval").string();
+  const std::string path = PM_PMEVAL;
   if (!std::filesystem::exists(path)) {
     ADD_FAILURE() << "missing " << path << ": build the pmeval target (cmake --build BUILD)";
     throw std::runtime_error("missing pmeval");

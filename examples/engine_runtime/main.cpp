@@ -1,7 +1,7 @@
 // An engine's side of skelpm: its own (minimal) GLB loader reads the SKELPM_progressive_mesh
 // extension's buffer views and the PM primitives' vertex accessors into pm::ProgressiveMesh,
 // which it hands to the runtime: validate(), SplitOrder, select_level(), LodState, Geomorph.
-// Nothing here needs tinygltf or skelpm::pm (docs/integration.md walks through it).
+// Nothing here needs tinygltf or skelpm::gltf (docs/integration.md walks through it).
 //
 //   engine_runtime MODEL.pm.glb     (a container written by pmbuild)
 #include <cstdint>

@@ -23,7 +23,8 @@ set(prefix "${WORK_DIR}/prefix")
 run(${CMAKE_COMMAND} --install "${PM_BUILD_DIR}" --prefix "${prefix}")
 foreach(f include/pm/build.h include/pm/lod_state.h include/pm/container.h include/pm/split_order.h bin/pmbuild
           bin/pmeval lib/cmake/skelpm/skelpmConfig.cmake lib/cmake/skelpm/skelpmConfigVersion.cmake
-          lib/cmake/skelpm/skelpmTargets.cmake lib/cmake/skelpm/skelpmRuntimeTargets.cmake)
+          lib/cmake/skelpm/skelpmRuntimeTargets.cmake lib/cmake/skelpm/skelpmBuilderTargets.cmake
+          lib/cmake/skelpm/skelpmGltfTargets.cmake)
   if(NOT EXISTS "${prefix}/${f}")
     message(FATAL_ERROR "not installed: ${f}")
   endif()
@@ -42,10 +43,12 @@ foreach(f ${package_files})
     message(FATAL_ERROR "the installed package mentions OpenMesh: ${f}")
   endif()
 endforeach()
-file(READ "${prefix}/lib/cmake/skelpm/skelpmRuntimeTargets.cmake" text)
-if(text MATCHES "TinyGLTF|tinygltf")
-  message(FATAL_ERROR "skelpm::runtime depends on TinyGLTF")
-endif()
+foreach(lib Runtime Builder)
+  file(READ "${prefix}/lib/cmake/skelpm/skelpm${lib}Targets.cmake" text)
+  if(text MATCHES "TinyGLTF|tinygltf")
+    message(FATAL_ERROR "skelpm's ${lib} library depends on TinyGLTF")
+  endif()
+endforeach()
 
 run(${CMAKE_COMMAND} -S "${PM_SOURCE_DIR}/examples/engine_runtime" -B "${WORK_DIR}/engine" -G Ninja
     "-DCMAKE_PREFIX_PATH=${prefix}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_DISABLE_FIND_PACKAGE_TinyGLTF=ON

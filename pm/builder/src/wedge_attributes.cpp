@@ -1,4 +1,4 @@
-#include "wedge_attributes.h"
+#include "pm/wedge_attributes.h"
 
 #include <algorithm>
 #include <cmath>

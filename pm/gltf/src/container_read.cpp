@@ -12,7 +12,7 @@
 #include "pm/container.h"
 #include "pm/gltf_import.h"
 #include "source_document.h"
-#include "wedge_attributes.h"
+#include "pm/wedge_attributes.h"
 
 namespace pm {
 namespace {

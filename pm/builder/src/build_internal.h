@@ -9,7 +9,7 @@
 #include "pm/build.h"
 #include "pm/poses.h"
 #include "pm/scene.h"
-#include "wedge_attributes.h"
+#include "pm/wedge_attributes.h"
 
 namespace pm::detail {
 
