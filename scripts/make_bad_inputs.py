@@ -12,8 +12,8 @@ scratch here (no copied models), a few hundred bytes to a few KB each:
     field out of range or inconsistent, built by mutating a tiny valid container written here by
     hand (3 triangles, one vertex split with one corner change; pm_valid.glb itself must load);
   * odd/*: valid but odd geometry the builder must simplify around (non-manifold edges, degenerate
-    and duplicate faces, isolated vertices). A zero-area mesh (no triangle with area in any pose)
-    is rejected with a clear error instead: bad/gltf_zero_area_mesh.glb.
+    and duplicate faces, isolated vertices), and odd/odd_zero_area_mesh.glb, a model no triangle of
+    which has area: valid, so it is passed through unsimplified with a warning.
 
 tests/bad_input_test.cpp holds the expected message of every file: a new case needs a row there.
 """
@@ -533,19 +533,18 @@ def odd_cases():
         for x in range(n + 1):
             pos += [(x + y) / (2 * n), 0.0, 0.0]
     rigid = [1.0, 0.0, 0.0, 0.0] * nv
-    zero_area = skinned_grid(positions=pos, faces=grid()[1], weights=rigid)[0].glb()
-    return cases, zero_area
+    cases["odd_zero_area_mesh.glb"] = skinned_grid(positions=pos, faces=grid()[1], weights=rigid)[0].glb()
+    return cases
 
 
 def main():
     root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "tests", "data")
-    odd, zero_area = odd_cases()
-    # A zero-area mesh is rejected (nothing to simplify), so it belongs to the bad catalogue.
+    odd = odd_cases()
     gltf = gltf_cases()
     # Cases named odd_ are variations of the bad catalogue's base document that are valid.
     odd.update({k: v for k, v in gltf.items() if k.startswith("odd_")})
     gltf = {k: v for k, v in gltf.items() if not k.startswith("odd_")}
-    bad = {**gltf, **external_cases(), **container_cases(), "gltf_zero_area_mesh.glb": zero_area}
+    bad = {**gltf, **external_cases(), **container_cases()}
     for sub, cases in (("bad", bad), ("odd", odd)):
         folder = os.path.join(root, sub)
         os.makedirs(folder, exist_ok=True)

@@ -2,6 +2,7 @@
 """Generate a multi-part robot as glTF 2.0 binary (.glb): the case of a model of many domains.
 
 Usage: python3 scripts/make_robot.py assets/robot.glb
+       python3 scripts/make_robot.py --extras robot_extras.glb   (the tests make this one)
 
 Python 3 standard library only (shares make_hand.py's glTF helpers); deterministic output.
 
@@ -16,6 +17,14 @@ Model (world units: metres, 1.8 m tall, +Y up, T pose, facing +Z):
     skin over the whole skeleton, weighted smoothly from the upper to the lower joint; their bind
     space is the world (inverse bind matrices undo the x100);
   * materials orange, grey and black; one clip "walk" (2 s, LINEAR rotations).
+
+--extras adds what real characters of many parts bring (the tests build it at test time):
+  * two skinned gloves whose own nodes hang from the wrists and are scaled x100 themselves (glTF
+    ignores a skinned mesh's node transform: only their joints place them), authored like the rigid
+    parts in 1/100 of the world, with inverse bind matrices that keep the x100;
+  * two eyes and a visor slit on the helmet: small open patches of 2-8 triangles, the first parts
+    one budget over the whole model would spend entirely;
+  * a morph target "open" on the helmet (a rigid part), driven by a weights channel in "walk".
 """
 import math
 import os
@@ -184,7 +193,38 @@ def walk_keys(times):
     return keys
 
 
-def main(out_path):
+def patch(centre, half_u, half_v, n_u, n_v, normal_axis):
+    """Flat open grid of (n_u x n_v) quads facing +normal_axis: (positions, triangles)."""
+    others = [a for a in range(3) if a != normal_axis]
+    pos = []
+    for j in range(n_v + 1):
+        for i in range(n_u + 1):
+            v = list(centre)
+            v[others[0]] += half_u * (2.0 * i / n_u - 1.0)
+            v[others[1]] += half_v * (2.0 * j / n_v - 1.0)
+            pos.append(tuple(v))
+    tris = []
+    for j in range(n_v):
+        for i in range(n_u):
+            a, b = j * (n_u + 1) + i, j * (n_u + 1) + i + 1
+            c, d = a + n_u + 1, b + n_u + 1
+            tris += [(a, b, d), (a, d, c)]
+    n = cross(sub(pos[tris[0][1]], pos[tris[0][0]]), sub(pos[tris[0][2]], pos[tris[0][0]]))
+    if n[normal_axis] < 0:
+        tris = [(a, c, b) for a, b, c in tris]
+    return pos, tris
+
+
+# Small parts (--extras): name, joint, material, centre (m), half extents (m) in the patch plane,
+# quads along each, facing +z.
+SMALL_PARTS = [
+    ('eye_l', 'head', BLACK, (0.04, 1.77, 0.112), (0.018, 0.012), (2, 2)),
+    ('eye_r', 'head', BLACK, (-0.04, 1.77, 0.112), (0.018, 0.012), (2, 2)),
+    ('visor_slit', 'head', BLACK, (0.0, 1.72, 0.113), (0.06, 0.004), (1, 1)),
+]
+
+
+def main(out_path, extras=False):
     b = Bin()
     FLOAT, USHORT, UBYTE = 5126, 5123, 5121
     S = ROOT_SCALE
@@ -204,11 +244,33 @@ def main(out_path):
                                'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962)},
                 'indices': b.accessor('H', USHORT, 'SCALAR', [i for t in tris for i in t], 34963),
                 'material': material, 'mode': 4}
-        meshes.append({'name': name, 'primitives': [prim]})
+        mesh = {'name': name, 'primitives': [prim]}
+        if extras and name == 'helmet':
+            # "open": the front half of the helmet pushed forward (a jaw or visor opening).
+            deltas = [(0.0, 0.0, 0.3 * half[2] / S * max(0.0, p[2] / (half[2] / S)) ** 2) for p in pos]
+            prim['targets'] = [{'POSITION': b.accessor('f', FLOAT, 'VEC3', deltas, 34962, minmax=True)}]
+            mesh['weights'] = [0.0]
+            mesh['extras'] = {'targetNames': ['open']}
+            morph_node = len(nodes)
+        meshes.append(mesh)
         triangles += len(tris)
         jp = JOINTS[JOINT_INDEX[joint]][2]
         nodes.append({'name': name, 'mesh': len(meshes) - 1, 'translation': [(centre[k] - jp[k]) / S for k in range(3)]})
         nodes[1 + JOINT_INDEX[joint]].setdefault('children', []).append(len(nodes) - 1)
+
+    if extras:
+        for name, joint, material, centre, half, quads in SMALL_PARTS:
+            jp = JOINTS[JOINT_INDEX[joint]][2]
+            pos, tris = patch(tuple((centre[k] - jp[k]) / S for k in range(3)), half[0] / S, half[1] / S,
+                              quads[0], quads[1], 2)
+            prim = {'attributes': {'POSITION': b.accessor('f', FLOAT, 'VEC3', pos, 34962, minmax=True),
+                                   'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962)},
+                    'indices': b.accessor('H', USHORT, 'SCALAR', [i for t in tris for i in t], 34963),
+                    'material': material, 'mode': 4}
+            meshes.append({'name': name, 'primitives': [prim]})
+            triangles += len(tris)
+            nodes.append({'name': name, 'mesh': len(meshes) - 1})
+            nodes[1 + JOINT_INDEX[joint]].setdefault('children', []).append(len(nodes) - 1)
 
     # Inverse bind matrices: the inverse of each joint's world matrix at rest, S(100) T(p / 100).
     ibms = []
@@ -249,12 +311,56 @@ def main(out_path):
         nodes.append({'name': name, 'mesh': len(meshes) - 1, 'skin': len(skins) - 1})
         skinned_nodes.append(len(nodes) - 1)
 
+    if extras:
+        # Gloves: authored in 1/100 of the world like the rigid parts; J = G(joint) IBM must keep the
+        # x100, so IBM = T(-p / 100) (G = S(100) T(p / 100)). Their nodes hang from the wrists with a
+        # x100 scale of their own, which glTF ignores for a skinned mesh.
+        ibms_glove = []
+        for _, _, p in JOINTS:
+            m = [0.0] * 16
+            for k in range(3):
+                m[k * 5] = 1.0
+                m[12 + k] = -p[k] / S
+            m[15] = 1.0
+            ibms_glove.append(m)
+        a_ibm_glove = b.accessor('f', FLOAT, 'MAT4', ibms_glove)
+        for side, sx in (('l', 1.0), ('r', -1.0)):
+            name = 'glove_' + side
+            centre = (0.86 * sx, 1.48, 0.0)
+            pos, tris = superellipsoid(tuple(c / S for c in centre), (0.045 / S, 0.03 / S, 0.045 / S), 0, (0.8, 0.8), 10, 6)
+            wrist, elbow = JOINT_INDEX['wrist_' + side], JOINT_INDEX['elbow_' + side]
+            joints, weights = [], []
+            for p in pos:
+                w = smoothstep(0.0, 1.0, (abs(p[0] * S) - 0.815) / 0.03)  # the cuff follows the forearm
+                if w <= 0.0 or w >= 1.0:  # one influence: unused slots hold joint 0 with weight 0
+                    joints.append((wrist if w >= 1.0 else elbow, 0, 0, 0))
+                    weights.append((1.0, 0.0, 0.0, 0.0))
+                else:
+                    joints.append((wrist, elbow, 0, 0))
+                    weights.append((w, 1.0 - w, 0.0, 0.0))
+            prim = {'attributes': {'POSITION': b.accessor('f', FLOAT, 'VEC3', pos, 34962, minmax=True),
+                                   'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962),
+                                   'JOINTS_0': b.accessor('B', UBYTE, 'VEC4', joints, 34962),
+                                   'WEIGHTS_0': b.accessor('f', FLOAT, 'VEC4', weights, 34962)},
+                    'indices': b.accessor('H', USHORT, 'SCALAR', [i for t in tris for i in t], 34963),
+                    'material': GREY, 'mode': 4}
+            meshes.append({'name': name, 'primitives': [prim]})
+            triangles += len(tris)
+            skins.append({'name': name, 'inverseBindMatrices': a_ibm_glove, 'skeleton': 1,
+                          'joints': [1 + j for j in range(len(JOINTS))]})
+            nodes.append({'name': name, 'mesh': len(meshes) - 1, 'skin': len(skins) - 1, 'scale': [S, S, S]})
+            nodes[1 + wrist].setdefault('children', []).append(len(nodes) - 1)
+
     times = [0.25 * i for i in range(9)]
     a_time = b.accessor('f', FLOAT, 'SCALAR', times, minmax=True)
     samplers, channels = [], []
     for joint, keys in sorted(walk_keys(times).items()):
         samplers.append({'input': a_time, 'output': b.accessor('f', FLOAT, 'VEC4', keys), 'interpolation': 'LINEAR'})
         channels.append({'sampler': len(samplers) - 1, 'target': {'node': 1 + JOINT_INDEX[joint], 'path': 'rotation'}})
+    if extras:
+        opening = [0.5 - 0.5 * math.cos(math.pi * t) for t in times]
+        samplers.append({'input': a_time, 'output': b.accessor('f', FLOAT, 'SCALAR', opening), 'interpolation': 'LINEAR'})
+        channels.append({'sampler': len(samplers) - 1, 'target': {'node': morph_node, 'path': 'weights'}})
 
     def material(name, rgb, metal, rough):
         return {'name': name, 'pbrMetallicRoughness': {'baseColorFactor': list(rgb) + [1.0], 'metallicFactor': metal,
@@ -275,11 +381,15 @@ def main(out_path):
         'buffers': [{'byteLength': len(b.data)}],
     }
     size = write_glb(out_path, gltf, b.data)
-    print('%s: %d triangles, %d domains (%d rigid, %d skinned), %d joints, %d bytes' % (
-        out_path, triangles, len(meshes), len(PARTS), len(BELLOWS), len(JOINTS), size))
+    rigid = len(PARTS) + (len(SMALL_PARTS) if extras else 0)
+    print('%s: %d triangles, %d meshes (%d rigid, %d skinned), %d joints, %d bytes' % (
+        out_path, triangles, len(meshes), rigid, len(skins), len(JOINTS), size))
 
 
 if __name__ == '__main__':
-    if len(sys.argv) != 2:
-        sys.exit('usage: make_robot.py OUT.glb')
-    main(sys.argv[1])
+    args = sys.argv[1:]
+    extras = '--extras' in args
+    args = [a for a in args if a != '--extras']
+    if len(args) != 1:
+        sys.exit('usage: make_robot.py [--extras] OUT.glb')
+    main(args[0], extras)

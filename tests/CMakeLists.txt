@@ -22,6 +22,7 @@ add_executable(pm_tests
   eval_test.cpp
   bad_input_test.cpp
   compressed_input_test.cpp
+  parts_test.cpp
   references_test.cpp
   scenes_test.cpp
 )

@@ -100,7 +100,6 @@ const Case kBad[] = {
     {"gltf_version_1_header.glb", "glTF 1.0 is not supported (GLB version 1; only glTF 2.0 is read)"},
     {"gltf_weight_negative.glb", "mesh 0 primitive 0 vertex 5: negative weight -0.250000"},
     {"gltf_wrong_magic.glb", "not a glTF file: no GLB magic 'glTF' and no JSON object"},
-    {"gltf_zero_area_mesh.glb", "no triangles to simplify (all 72 triangles have zero area)", kBuilder},
     // Found by fuzz_import (UBSan: memcpy from an empty POSITION accessor).
     {"fuzz_position_count_zero.glb", "accessor 1 (mesh 0 primitive 0 JOINTS_0): count 5 differs from POSITION count 0"},
     // Second round (issue 9): the JSON parse, external files, numbers that overflow floats,
@@ -388,6 +387,36 @@ INSTANTIATE_TEST_SUITE_P(Catalogue, OddInput,
                            return info.param.substr(4, info.param.size() - 8);
                          });
 
+// A valid model no triangle of which has area: every tool takes it, pmbuild passing it through
+// unsimplified with a warning in each output mode, the outputs as valid as the input.
+TEST(OddInputZeroArea, PassesThroughWithAWarning) {
+  const std::string input = odd_dir() + "/odd_zero_area_mesh.glb";
+  const std::string dir = temp_path("odd_zero_area");
+  fs::create_directories(dir);
+  const std::vector<std::vector<std::string>> modes = {{}, {"--ratio", "0.25"}, {"--target-tris", "10"}, {"--lods", "0.5,0.1"}};
+  for (std::size_t m = 0; m < modes.size(); ++m) {
+    const std::string out = dir + "/out" + std::to_string(m) + ".glb";
+    std::vector<std::string> args = {PM_PMBUILD, "-i", input, "-o", out};
+    args.insert(args.end(), modes[m].begin(), modes[m].end());
+    Spawned run = spawn(args);
+    ASSERT_TRUE(run.exited) << run.output;
+    ASSERT_EQ(run.status, 0) << run.output;
+    EXPECT_NE(run.output.find("pmbuild: warning: " + input + ": all 72 triangles have zero area: nothing to simplify, "
+                              "the model is passed through unsimplified"), std::string::npos) << run.output;
+    EXPECT_NE(run.output.find(": 72 -> 72 triangles"), std::string::npos) << run.output;
+    auto scene = load_scene(out);
+    ASSERT_TRUE(scene) << scene.error().message;
+    std::size_t triangles = 0;
+    for (const Primitive& p : scene->primitives) triangles += p.indices.size() / 3;
+    EXPECT_EQ(triangles, 72u) << out;
+  }
+#ifdef PM_PMVIEW
+  Spawned view = spawn({PM_PMVIEW, "--headless", "--frames", "2", "--size", "32x32", dir + "/out0.glb"});
+  ASSERT_TRUE(view.exited) << view.output;
+  EXPECT_EQ(view.status, 0) << view.output;
+#endif
+}
+
 // A skinned grid of n x n quads (2 joints) as .gltf text, written to `path`; with `uri`, its
 // buffer is that external file (written beside it unless `write_bin` is false). Returns the
 // buffer's bytes.
@@ -439,12 +468,13 @@ TEST(ResourceLimits, MemoryBudgetOptionRefusesBeforeAllocating) {
   EXPECT_EQ(tight.status, 1);
   EXPECT_NE(tight.output.find("accessor 0 (mesh 0 primitive 0 POSITION): count 999999 is over the memory budget"),
             std::string::npos) << tight.output;
-  // Within the default budget it imports, then is refused for having no area.
-  Spawned roomy = spawn({PM_PMBUILD, "-q", "-i", input, "-o", dir + "/out.glb"});
+  // Within the default budget it imports, and having no area it passes through with a warning.
+  Spawned roomy = spawn({PM_PMBUILD, "-i", input, "-o", dir + "/out.glb"});
   ASSERT_TRUE(roomy.exited) << roomy.output;
-  EXPECT_EQ(roomy.status, 1);
-  EXPECT_NE(roomy.output.find("no triangles to simplify (all 333333 triangles have zero area)"), std::string::npos)
-      << roomy.output;
+  EXPECT_EQ(roomy.status, 0) << roomy.output;
+  EXPECT_NE(roomy.output.find("warning: " + input + ": all 333333 triangles have zero area: nothing to simplify, the model is passed through unsimplified"),
+            std::string::npos) << roomy.output;
+  fs::remove(dir + "/out.glb");
   Spawned bad = spawn({PM_PMBUILD, "--memory-budget", "0", "-i", input, "-o", dir + "/out.glb"});
   EXPECT_EQ(bad.status, 1) << bad.output;
   std::set<std::string> left;

@@ -198,17 +198,14 @@ int build_file(const Settings& settings, const std::string& input, const std::st
     err << "pmbuild: " << input << ": no triangles to simplify (the input has no triangle primitive that a node instances)\n";
     return 1;
   }
-  // A mesh without area passes through unsimplified; a file with nothing else is refused by the
-  // builder ("no triangles to simplify").
+  // A mesh without area passes through unsimplified (with a warning), and so does a file that has
+  // nothing else.
   pm::BuildOptions build = opt;
   build.memory_budget = budget_mb << 20;
   auto result = pm::build_progressive_meshes(*scene, build);
   if (tty) std::fprintf(stderr, "\r\033[K");
   if (!result) {
     err << "pmbuild: " << input << ": " << result.error().message;
-    // The builder drops faces without area in every pose; if that was all of them, say so.
-    if (result.error().message == "no triangles to simplify")
-      err << " (all " << imported_tris << " imported triangles have zero area in every training pose)";
     err << "\n";
     return 1;
   }
@@ -220,6 +217,7 @@ int build_file(const Settings& settings, const std::string& input, const std::st
     tris_base += d.base_face_count();
     levels += d.vsplit_count();
   }
+  if (result->domains.empty()) tris_in = tris_base = imported_tris;  // all passed through
   std::vector<std::size_t> single_levels;  // --ratio / --target-tris: each domain's level
   if (ratio > 0.0 || target_tris >= 0) {
     // One budget over the whole model: the model level (one world-space error for every domain)
@@ -303,7 +301,7 @@ int build_file(const Settings& settings, const std::string& input, const std::st
   }
   if (!written) {
     if (!report_tmp.empty()) std::remove(report_tmp.c_str());
-    err << "pmbuild: " << output << ": " << written.error().message << "\n";
+    err << "pmbuild: " << written.error().message << "\n";  // it names the output
     return 1;
   }
   if (!report_tmp.empty() && std::rename(report_tmp.c_str(), report.c_str()) != 0) {
@@ -319,6 +317,7 @@ int build_file(const Settings& settings, const std::string& input, const std::st
                                 ? std::string("static meshes, bind pose only")
                                 : std::to_string(result->poses.size()) + " poses (" +
                                       pm::describe_poses(*scene, result->poses) + ")";
+  if (result->domains.empty()) tris_out = tris_in;  // passed through whole
   if (!quiet && settings.file_line)
     std::printf("pmbuild: %s -> %s: %zu -> %zu triangles (coarsest %zu), %zu domain(s), %zu levels, %s%s, %.0f ms\n",
                 input.c_str(), output.c_str(), tris_in, tris_out, tris_base, result->domains.size(), levels,

@@ -67,7 +67,8 @@ bool has_area(const Primitive& p) {
 
 // A mesh none of whose triangles has area has no shape to keep: it is left out of the build (the
 // writers then copy it unchanged) with a warning. Returns the scene without such meshes, or
-// nullptr when every mesh has area; when no mesh has any, there is nothing to build.
+// nullptr when every mesh has area; when no mesh has any, the scene has no primitive left and the
+// build has no domain (the whole file passes through).
 std::unique_ptr<Scene> without_flat_meshes(const Scene& scene, std::vector<std::string>& warnings) {
   std::map<int, bool> area;  // glTF mesh -> some primitive has area
   for (const Primitive& p : scene.primitives) area[p.mesh] = area[p.mesh] || has_area(p);
@@ -80,9 +81,10 @@ std::unique_ptr<Scene> without_flat_meshes(const Scene& scene, std::vector<std::
   if (kept->primitives.empty()) {
     std::size_t triangles = 0;
     for (const Primitive& p : scene.primitives) triangles += p.indices.size() / 3;
-    throw Failure("no triangles to simplify (all " + std::to_string(triangles) + " triangles have zero area)");
+    warnings.push_back("all " + std::to_string(triangles) + " triangles have zero area: nothing to simplify, the model is passed through unsimplified");
+  } else {
+    warnings.push_back("mesh " + flat + ": no triangle has area, passed through unsimplified");
   }
-  warnings.push_back("mesh " + flat + ": no triangle has area, passed through unsimplified");
   return kept;
 }
 
@@ -143,7 +145,9 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
     const std::unique_ptr<Scene> filtered = without_flat_meshes(input, result.warnings);
     const Scene& scene = filtered ? *filtered : input;
     std::vector<detail::Domain> domains = detail::make_domains(scene);
-    if (domains.empty()) return Error{"no triangles to simplify"};
+    if (domains.empty() && !filtered)
+      result.warnings.push_back("every triangle is degenerate once vertices at one position are welded: nothing to "
+                                "simplify, the model is passed through unsimplified");
     for (const detail::Domain& d : domains)
       if (d.skin >= 0) {
         result.poses = choose_poses(scene, d.skin, options.poses);
@@ -164,7 +168,7 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
     }
     // Domains in parallel, each with its share of the threads; each writes its own slot.
     const int threads = detail::thread_count(options.threads);
-    const int domain_threads = int(std::min<std::size_t>(std::size_t(threads), domains.size()));
+    const int domain_threads = std::max(1, int(std::min<std::size_t>(std::size_t(threads), domains.size())));
     BuildOptions inner = options;
     inner.threads = std::max(1, threads / domain_threads);
     if (domains.size() > 1) inner.progress = nullptr;  // progress of one domain would mislead
@@ -189,8 +193,12 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
         morph = morph_offsets(scene, d, specs);
         if (specs.size() > 1) static_shapes[i] = specs;
       } else {
+        const float bind_scale = float(detail::bind_pose_scale(scene, d));
         for (std::size_t k = 0; k < result.poses.size(); ++k) {
-          const std::vector<glm::mat4> matrices = pose_joint_matrices(scene, d.skin, result.poses[k]);
+          std::vector<glm::mat4> matrices = pose_joint_matrices(scene, d.skin, result.poses[k]);
+          const PoseSpec::Kind kind = result.poses[k].kind;
+          if (bind_scale != 1.0f && (kind == PoseSpec::Kind::kBind || kind == PoseSpec::Kind::kMorph))
+            for (glm::mat4& m : matrices) m = glm::mat4(glm::mat3(bind_scale)) * m;
           check_pose(scene, d.skin, k, result.poses[k], matrices);
           std::vector<detail::Affine> joints;
           for (const glm::mat4& m : matrices) joints.push_back(to_affine(m));

@@ -106,10 +106,15 @@ Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOp
 // Node world matrices of the poses that can stretch a domain: the rest pose and the training
 // frames among `poses`.
 std::vector<std::vector<glm::mat4>> scale_poses(const Scene& scene, const std::vector<PoseSpec>& poses);
-// Mesh units -> world units for the errors of `domain`: the largest stretch of its node's world
-// matrix (static) or of its used joints' skinning matrices (skinned) over `globals` (from
-// scale_poses()). 1 when nothing places it.
+// Mesh units -> world units for the errors of a static `domain`: the largest stretch of its node's
+// world matrix over `globals` (from scale_poses()); 1 when nothing places it, and 1 for a skinned
+// domain, whose training poses are world space already.
 double world_scale(const Scene& scene, const Domain& domain, const std::vector<std::vector<glm::mat4>>& globals);
+// The bind pose of a skinned domain as the world sees its size: the largest stretch of its used
+// joints' skinning matrices at rest (e.g. 100 for a mesh authored in centimetres under a x100
+// node), 1 when within 1e-3 of 1. The bind (and morph) poses are s * identity, so that every
+// pose's error is in world units.
+double bind_pose_scale(const Scene& scene, const Domain& domain);
 
 // Turns the collapse record into the coarse-to-fine vertex-split stream.
 ProgressiveMesh make_stream(const Scene& scene, const Domain& domain, const Simplified& s);

@@ -186,9 +186,12 @@ class DocumentWriter {
     drop_unused_primitive_extensions();
     drop_unused_quantization();
     while (bin_.size() % 4) bin_.push_back(0);
-    tinygltf::Buffer buffer;
-    buffer.data = std::move(bin_);
-    m_.buffers = {std::move(buffer)};
+    m_.buffers.clear();
+    if (!bin_.empty()) {  // no data at all (a file passed through whole): no buffer, no empty BIN chunk
+      tinygltf::Buffer buffer;
+      buffer.data = std::move(bin_);
+      m_.buffers = {std::move(buffer)};
+    }
     return std::move(m_);
   }
 

@@ -104,7 +104,10 @@ void replace_wedges(CollapseMesh& m, CollapseScratch& s, uint32_t a, uint32_t b,
 // The faces on ab die; the others of a and b move their corners onto b and to the replacement
 // wedges (recorded in edits); b takes a's faces.
 void rewire_faces(CollapseMesh& m, const CollapseScratch& s, uint32_t a, uint32_t b, std::vector<CornerEdit>* edits) {
-  for (uint32_t f : s.faces) m.face_alive[f] = 0;
+  for (uint32_t f : s.faces) {
+    m.face_alive[f] = 0;
+    --m.primitive_faces[m.wedges[m.fw[f][0]].primitive];
+  }
   for (uint32_t v : {a, b})
     for (uint32_t f : m.vf[v]) {
       if (!m.face_alive[f]) continue;

@@ -1,5 +1,6 @@
-// Legality of a collapse: the link condition, no duplicate face, and no surviving face that flips
-// or turns into a needle in any training pose (see simplifier.h).
+// Legality of a collapse: the link condition, no duplicate face, no primitive losing its last
+// faces, and no surviving face that flips or turns into a needle in any training pose (see
+// simplifier.h).
 #include <algorithm>
 #include <cmath>
 
@@ -17,6 +18,13 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
   // Link condition: the common neighbours of a and b are exactly the apexes of the faces on ab.
   edge_faces(m, a, b, &s.faces);
   if (s.faces.empty() || s.faces.size() > 2) return false;
+  // Every primitive keeps a face: the one or two faces on ab may not be all that is left of theirs.
+  for (uint32_t f : s.faces) {
+    const uint16_t p = m.wedges[m.fw[f][0]].primitive;
+    uint32_t dying = 0;
+    for (uint32_t g : s.faces) dying += m.wedges[m.fw[g][0]].primitive == p;
+    if (dying >= m.primitive_faces[p]) return false;
+  }
   std::vector<uint32_t>& na = s.na;
   std::vector<uint32_t>& nb = s.nb;
   neighbours(m, a, &na);

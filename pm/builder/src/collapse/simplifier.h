@@ -19,8 +19,8 @@
 // (build_form, from edge_form.h) give that error for any (x, t) in a few dozen flops, whatever the
 // pose count.
 //
-// Legality: the link condition, no duplicate face, and no surviving face that flips or becomes a
-// needle in any training pose. Borders and material boundaries only slide along themselves; uv
+// Legality: the link condition, no duplicate face, no primitive losing its last faces, and no
+// surviving face that flips or becomes a needle in any training pose. Borders and material boundaries only slide along themselves; uv
 // seams may be crossed at a penalty (kSeamPenalty).
 #pragma once
 #include <array>
@@ -44,6 +44,9 @@ struct CollapseMesh {
   const Domain* domain = nullptr;  // the input: attribute layout and influence limit
   std::vector<std::array<uint32_t, 3>> fv, fw;  // per face, its vertices and its wedges
   std::vector<uint8_t> face_alive;
+  // Live faces of each of the domain's primitives: a collapse may not take a primitive's last
+  // ones (a part that vanishes, an eye or a shoulder piece, shows at any distance).
+  std::vector<uint32_t> primitive_faces;
   std::vector<FullWedge> wedges;          // the domain's, then those the collapses make
   // Per vertex.
   std::vector<std::vector<uint32_t>> vf;  // its live faces

@@ -34,6 +34,8 @@ CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses) {
   m.fw = d.face_wedges;
   m.fv.resize(F);
   m.face_alive.assign(F, 1);
+  m.primitive_faces.assign(d.primitives.size(), 0);
+  for (const auto& fw : m.fw) ++m.primitive_faces[m.wedges[fw[0]].primitive];
   m.vf.assign(V, {});
   for (std::size_t f = 0; f < F; ++f)
     for (int k = 0; k < 3; ++k) {
