@@ -28,10 +28,14 @@ Usage: pmview [options] FILE.glb
   --size WxH            framebuffer / window size (default 1280x720)
   --instances N         a crowd: N animated copies on a grid 2.5 radii apart, each its own LOD;
                         --distance is then in radii of the whole crowd
-  --clip NAME           animation clip (default the first; "none" = rest pose)
-  --capture FILE.csv    headless: per frame time,distance,level,triangles,vsplits,lod_ms,draw_ms
-                        (GL timer query), draw_wall_ms (submit to glFinish)
-  --screenshot FILE.png headless: the last frame (with --every N: FILE may hold %d, every Nth frame)
+  --clip NAME           animation clip, any case (default the first; "none" = rest pose)
+  --list-clips          print the file's clips and quit
+  --capture FILE.csv    headless: per frame time, distance_radii (as --distance), distance_world,
+                        level (the target level; with geomorphs on, triangles reaches it within
+                        --geomorph seconds), triangles (drawn), vsplits, lod_ms, draw_ms (GL timer
+                        query), draw_wall_ms (submit to glFinish)
+  --screenshot FILE.png headless: the last frame (with --every N: FILE may hold %d, every Nth frame
+                        and the last)
   --every N
   --wireframe           wireframe overlay
   --shading MODE        material | shaded | facets | silhouette | levels | heat (default material)
@@ -87,6 +91,8 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
       return true;
     } else if (a == "--headless") {
       o->headless = true;
+    } else if (a == "--list-clips") {
+      o->list_clips = true;
     } else if (a == "--orbit") {
       o->orbit = true;
     } else if (a == "--instances") {
@@ -181,7 +187,29 @@ int find_clip(const pm::Scene& scene, const std::string& name) {
   if (name.empty()) return scene.clips.empty() ? -1 : 0;
   for (std::size_t i = 0; i < scene.clips.size(); ++i)
     if (scene.clips[i].name == name) return int(i);
+  auto lower = [](std::string t) {
+    for (char& c : t) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return t;
+  };
+  for (std::size_t i = 0; i < scene.clips.size(); ++i)
+    if (lower(scene.clips[i].name) == lower(name)) return int(i);
   return -2;
+}
+
+std::string clip_list(const pm::Scene& scene) {
+  if (scene.clips.empty()) return "the file has no clips";
+  std::string out;
+  for (std::size_t i = 0; i < scene.clips.size(); ++i) {
+    const pm::Clip& c = scene.clips[i];
+    char len[32];
+    std::snprintf(len, sizeof len, " (%.3g s)", double(c.end - c.start));
+    out += (i ? ", '" : "'") + (c.name.empty() ? "clip " + std::to_string(i) : c.name) + "'" + len;
+  }
+  return out;
+}
+
+std::string unknown_clip(const pm::Scene& scene, const std::string& name) {
+  return "no clip named '" + name + "' (" + clip_list(scene) + "; none: the rest pose)";
 }
 
 float lod_distance(const ViewModel& model, const Camera& camera) {
@@ -282,9 +310,12 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
   if (!ctx) return false;
   int clip = find_clip(first->scene(), o.clip);
   if (clip == -2) {
-    *error = "no clip named '" + o.clip + "'";
+    *error = unknown_clip(first->scene(), o.clip);
     return false;
   }
+  if (o.lod.mode == LodMode::kLevel && o.lod.value > first->max_level())
+    std::fprintf(stderr, "pmview: note: --lod level:%zu is past the finest level, %zu: showing that\n", o.lod.value,
+                 first->max_level());
   Crowd crowd = make_crowd(std::move(first), o.instances);
   Renderer r;
   if (!r.init(*ctx, error)) return false;
@@ -301,7 +332,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
       *error = "cannot write " + o.capture;
       return false;
     }
-    csv << "frame,time,distance,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms\n";
+    csv << "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms\n";
   }
   DrawOptions draw;
   draw.shading = o.shading;
@@ -331,9 +362,10 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
     st.level = crowd.level();
     st.triangles = crowd.triangles();
     if (csv.is_open())
-      csv << f << ',' << st.time << ',' << st.distance << ',' << st.level << ',' << st.triangles << ',' << st.vsplits << ','
-          << st.lod_ms << ',' << st.draw_ms << ',' << st.draw_wall_ms << '\n';
-    bool shot = !o.screenshot.empty() && (o.screenshot_every > 0 ? f % o.screenshot_every == 0 : f == o.frames - 1);
+      csv << f << ',' << st.time << ',' << st.distance / crowd.radius << ',' << st.distance << ',' << st.level << ','
+          << st.triangles << ',' << st.vsplits << ',' << st.lod_ms << ',' << st.draw_ms << ',' << st.draw_wall_ms << '\n';
+    const bool last = f == o.frames - 1;
+    const bool shot = !o.screenshot.empty() && (last || (o.screenshot_every > 0 && f % o.screenshot_every == 0));
     if (shot) {
       const std::string path = o.screenshot_every > 0 ? numbered_path(o.screenshot, f) : o.screenshot;
       if (!write_png(path, o.width, o.height, r.read_pixels(o.width, o.height))) {

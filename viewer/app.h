@@ -18,7 +18,8 @@ struct Options {
   LodSettings lod;
   int width = 1280, height = 720;
   int instances = 1;                 // a crowd of copies on a square grid
-  std::string clip;                  // name; empty = first clip, "none" = rest pose
+  std::string clip;                  // name (any case); empty = first clip, "none" = rest pose
+  bool list_clips = false;           // print the clips and quit
   std::string capture;               // CSV path
   std::string screenshot;            // PNG path (last frame), or a pattern with %d with screenshot_every
   int screenshot_every = 0;
@@ -41,6 +42,10 @@ std::string numbered_path(const std::string& pattern, int frame);
 
 // Clip index for a name ("" = 0 when there are clips, "none" = -1); -2 when not found.
 int find_clip(const pm::Scene& scene, const std::string& name);
+// "'walk' (2 s), 'run' (1 s)": the clips for a message or --list-clips.
+std::string clip_list(const pm::Scene& scene);
+// The message for a --clip that names none of the file's clips.
+std::string unknown_clip(const pm::Scene& scene, const std::string& name);
 
 // Distance from the camera to the model used for LOD selection: to the bounding sphere's surface.
 float lod_distance(const ViewModel& model, const Camera& camera);
@@ -67,7 +72,7 @@ Crowd make_crowd(std::unique_ptr<ViewModel> model, int instances);
 std::size_t instance_cpu_bytes(const ViewModel& model);
 
 struct FrameStats {
-  float time = 0, distance = 0;
+  float time = 0, distance = 0;  // distance: world units (the capture also gives it in radii)
   std::size_t level = 0, triangles = 0, vsplits = 0;  // sums over the crowd
   double lod_ms = 0, draw_ms = 0, draw_wall_ms = 0;  // draw_ms: GL timer query; wall: submit to glFinish
 };

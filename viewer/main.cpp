@@ -1,6 +1,8 @@
 // pmview FILE: the window (GLFW + Dear ImGui inspector) or --headless (OSMesa).
+#include <algorithm>
 #include <cstdio>
 #include <exception>
+#include <memory>
 
 #include "app.h"
 
@@ -15,11 +17,25 @@ int run(int argc, char** argv) {
   bool help = false;
   std::string error;
   if (!pmview::parse_options(argc, argv, &o, &help, &error)) {
-    std::fprintf(stderr, "pmview: %s\n%s", error.c_str(), pmview::usage().c_str());
+    std::fprintf(stderr, "pmview: %s (pmview --help lists the options)\n", error.c_str());
     return 1;
   }
   if (help) {
     std::printf("%s", pmview::usage().c_str());
+    return 0;
+  }
+  if (o.list_clips) {
+    std::string note;
+    std::unique_ptr<pmview::ViewModel> m = pmview::load_model(o.file, 0.0f, &error, &note);
+    if (!m) {
+      std::fprintf(stderr, "pmview: %s\n", error.c_str());
+      return 1;
+    }
+    for (std::size_t i = 0; i < m->scene().clips.size(); ++i) {
+      const pm::Clip& c = m->scene().clips[i];
+      std::printf("%zu\t%s\t%.3f s\n", i, c.name.c_str(), double(c.end - c.start));
+    }
+    if (m->scene().clips.empty()) std::printf("pmview: %s has no clips\n", o.file.c_str());
     return 0;
   }
   if (!o.headless) return pmview::run_window(o);
@@ -29,11 +45,22 @@ int run(int argc, char** argv) {
     std::fprintf(stderr, "pmview: %s\n", error.c_str());
     return 1;
   }
-  double draw = 0, wall = 0, lod = 0, tris = 0;
-  for (auto& s : stats) draw += s.draw_ms, wall += s.draw_wall_ms, lod += s.lod_ms, tris += double(s.triangles);
-  const double n = double(stats.size());
-  std::printf("pmview: %zu frames %dx%d, mean %.0f triangles, draw %.3f ms (timer query) %.3f ms (wall), LOD update %.4f ms per frame\n",
-              stats.size(), o.width, o.height, tris / n, draw / n, wall / n, lod / n);
+  // Frame 0 compiles shaders and uploads buffers: medians over the frames after it (all frames when
+  // there is only one).
+  const std::size_t first = stats.size() > 1 ? 1 : 0;
+  auto median = [&](double pmview::FrameStats::*field) {
+    std::vector<double> v;
+    for (std::size_t i = first; i < stats.size(); ++i) v.push_back(stats[i].*field);
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  double tris = 0;
+  for (auto& s : stats) tris += double(s.triangles);
+  std::printf("pmview: %zu frames %dx%d, mean %.0f triangles; median over frames %zu-%zu: draw %.3f ms (timer query) "
+              "%.3f ms (wall), LOD update %.4f ms; frame 0 (warm-up) %.3f ms wall\n",
+              stats.size(), o.width, o.height, tris / double(stats.size()), first, stats.size() - 1,
+              median(&pmview::FrameStats::draw_ms), median(&pmview::FrameStats::draw_wall_ms),
+              median(&pmview::FrameStats::lod_ms), stats[0].draw_wall_ms);
   if (o.instances > 1)
     std::printf("pmview: %d instances; per instance %zu bytes CPU (LOD state, pose) + %zu bytes GPU (index buffer); "
                 "%zu bytes GPU shared (vertex buffers)\n",

@@ -197,7 +197,8 @@ int run_window(const Options& opt) {
     // is never shown as if it were sound.
     std::fprintf(stderr, "pmview: %s\n", error.c_str());
     const auto clear = reinterpret_cast<void (*)(unsigned)>(glfwGetProcAddress("glClear"));
-    while (!glfwWindowShouldClose(win) && !ImGui::IsKeyPressed(ImGuiKey_Escape)) {
+    // glfwGetKey, not ImGui::IsKeyPressed(ImGuiKey_Escape): Dear ImGui 1.86 takes a native key code there.
+    while (!glfwWindowShouldClose(win) && glfwGetKey(win, GLFW_KEY_ESCAPE) != GLFW_PRESS) {
       glfwWaitEventsTimeout(0.1);
       ImGui_ImplOpenGL3_NewFrame();
       ImGui_ImplGlfw_NewFrame();
@@ -253,7 +254,11 @@ int run_window(const Options& opt) {
   ui.draw.shading = o.shading;
   ui.draw.wireframe = o.wireframe;
   ui.draw.heat_joint = heaviest_joint(*session.crowd.models[0]);
-  ui.clip = std::max(-1, find_clip(session.crowd.models[0]->scene(), o.clip));
+  ui.clip = find_clip(session.crowd.models[0]->scene(), o.clip);
+  if (ui.clip == -2) {
+    std::fprintf(stderr, "pmview: %s: showing the rest pose\n", unknown_clip(session.crowd.models[0]->scene(), o.clip).c_str());
+    ui.clip = -1;
+  }
   double last = glfwGetTime();
   int frame = 0;
   unsigned diff_texture = 0;
@@ -379,7 +384,8 @@ int run_window(const Options& opt) {
     const int w = ctx.width(), h = ctx.height();
     ImGuiIO& io = ImGui::GetIO();
     io.FontGlobalScale = std::clamp(float(h) / 720.0f, 1.0f, 2.5f);
-    const int panel_w = ui.panel ? (ui.panel_collapsed ? 0 : int(std::clamp(0.3f * float(w), 300.0f * io.FontGlobalScale, 0.5f * float(w)))) : 0;
+    // 30% of the window, at least 300 px (scaled), never more than half (std::clamp needs lo <= hi).
+    const int panel_w = ui.panel ? (ui.panel_collapsed ? 0 : int(std::min(std::max(0.3f * float(w), 300.0f * io.FontGlobalScale), 0.5f * float(w)))) : 0;
     const int vw = std::max(1, w - panel_w), vh = std::max(1, h);
     ui.fixed_level = std::clamp(ui.fixed_level, 0, int(levels));
     o.lod.value = std::size_t(ui.fixed_level);

@@ -1,5 +1,6 @@
 // Rendering tests through OSMesa (headless, run by ctest): the same GL pipeline as pmview.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -409,6 +410,40 @@ TEST(Viewer, GeomorphEndsRenderAsCoarseAndFine) {
   expect_geomorph_ends(*m, "mid-clench, fist applied");
 }
 
+// pmview's stdout and stderr together, and its exit status.
+int pmview_output(const std::string& args, std::string* out) {
+  const std::string file = tmp("pmview_output_" + std::to_string(::getpid()) + ".txt");
+  const int status = std::system((std::string(PMVIEW) + " " + args + " > " + file + " 2>&1").c_str());
+  std::ifstream in(file);
+  *out = std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// The options as a user meets them: one line for a mistake, clips by any case and listed when
+// one is unknown, a level past the finest said so, the last frame always shot, and a summary
+// whose times leave frame 0's warm-up out.
+TEST(Viewer, OptionsAsUsersExpect) {
+  std::string out;
+  EXPECT_EQ(pmview_output("--bogus " + hand_container(), &out), 1);
+  EXPECT_EQ(out, "pmview: Unrecognized option: --bogus (pmview --help lists the options)\n");
+  EXPECT_EQ(pmview_output("--list-clips " + hand_container(), &out), 0);
+  EXPECT_NE(out.find("\tclench\t"), std::string::npos) << out;
+  EXPECT_EQ(pmview_output("--headless --frames 1 --size 64x64 --clip CLENCH " + hand_container(), &out), 0) << out;
+  EXPECT_EQ(pmview_output("--headless --frames 1 --size 64x64 --clip nope " + hand_container(), &out), 1);
+  EXPECT_NE(out.find("no clip named 'nope' ('"), std::string::npos) << out;
+  EXPECT_NE(out.find("'clench' ("), std::string::npos) << out;
+  EXPECT_EQ(pmview_output("--headless --frames 2 --size 64x64 --lod level:99999 " + hand_container(), &out), 0) << out;
+  EXPECT_NE(out.find("--lod level:99999 is past the finest level"), std::string::npos) << out;
+  EXPECT_NE(out.find("median over frames 1-1"), std::string::npos) << out;
+  const std::string shots = tmp("every_%d.png");
+  for (int f : {0, 3, 4}) std::filesystem::remove(tmp("every_" + std::to_string(f) + ".png"));
+  EXPECT_EQ(pmview_output("--headless --frames 5 --size 64x64 --every 3 --screenshot " + shots + " " + hand_container(), &out), 0);
+  for (int f : {0, 3, 4}) EXPECT_TRUE(std::filesystem::exists(tmp("every_" + std::to_string(f) + ".png"))) << "frame " << f;
+  EXPECT_FALSE(std::filesystem::exists(tmp("every_1.png")));
+}
+
+float radius_of(const std::string& path) { return load(path)->radius(); }
+
 TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   std::string csv = tmp("sweep.csv"), png = tmp("sweep.png");
   std::string cmd = std::string(PMVIEW) + " --headless " + hand_container() + " --frames 40 --distance 1.5:60 --size 320x240 --capture " +
@@ -417,18 +452,19 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   std::ifstream in(csv);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "frame,time,distance,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms");
+  EXPECT_EQ(line, "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms");
   std::vector<double> tris, dist;
   while (std::getline(in, line)) {
     std::stringstream ss(line);
     std::string f;
     std::vector<double> v;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
-    ASSERT_EQ(v.size(), 9u);
-    dist.push_back(v[2]);
-    tris.push_back(v[4]);
-    EXPECT_GE(v[7], 0.0);
-    EXPECT_GT(v[8], 0.0);
+    ASSERT_EQ(v.size(), 10u);
+    dist.push_back(v[3]);
+    tris.push_back(v[5]);
+    EXPECT_NEAR(v[3], v[2] * radius_of(hand_container()), 1e-3 * v[3]);  // world = radii x the radius
+    EXPECT_GE(v[8], 0.0);
+    EXPECT_GT(v[9], 0.0);
   }
   ASSERT_EQ(tris.size(), 40u);
   for (std::size_t i = 1; i < tris.size(); ++i) {
@@ -812,11 +848,11 @@ TEST(Crowd, HeadlessCrowdCapture) {
     std::stringstream ss(line);
     std::string f;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
-    ASSERT_EQ(v.size(), 9u);
+    ASSERT_EQ(v.size(), 10u);
     const pm::ProgressiveMesh& pm = *full->domains()[0].pm;
-    EXPECT_GE(v[4], 16.0 * double(pm.base_face_count()));  // the total over the crowd
-    EXPECT_LT(v[4], 16.0 * 0.5 * double(pm.face_count()));  // seen from 1.5 crowd radii, all are coarse
-    EXPECT_GT(v[8], 0.0);
+    EXPECT_GE(v[5], 16.0 * double(pm.base_face_count()));  // the total over the crowd
+    EXPECT_LT(v[5], 16.0 * 0.5 * double(pm.face_count()));  // seen from 1.5 crowd radii, all are coarse
+    EXPECT_GT(v[9], 0.0);
     ++rows;
   }
   EXPECT_EQ(rows, 3);
@@ -1126,13 +1162,13 @@ TEST(Viewer, RobotLevelIsTheModelLevel) {
     std::ifstream f(csv);
     std::string line, last;
     while (std::getline(f, line)) last = line;
-    // frame,time,distance,level,triangles,...
+    // frame,time,distance_radii,distance_world,level,triangles,...
     std::stringstream row(last);
     std::string cell;
     std::vector<std::string> cells;
     while (std::getline(row, cell, ',')) cells.push_back(cell);
-    ASSERT_GE(cells.size(), 5u) << last;
-    const std::size_t level = std::stoul(cells[3]), tris = std::stoul(cells[4]);
+    ASSERT_GE(cells.size(), 6u) << last;
+    const std::size_t level = std::stoul(cells[4]), tris = std::stoul(cells[5]);
     const double kept = double(tris) / double(m->full_triangles());
     std::printf("robot at %s radii, tau 1 px, pmview's default size: level %zu of %zu, %zu triangles (%.1f%%)\n", k,
                 level, m->max_level(), tris, 100 * kept);
