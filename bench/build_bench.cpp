@@ -1,6 +1,6 @@
 // Build-time benchmark: full progressive-mesh builds with 1..32 training poses, beside
 // meshoptimizer's meshopt_simplify and OpenMesh's Decimater on the same mesh in the same run.
-//   ./build/bench/pm_bench --benchmark_filter=Build   (see README for the figures)
+//   ./build/bench/pm_bench --benchmark_filter=Build   (docs/performance.md has the figures)
 #include <benchmark/benchmark.h>
 
 #include <map>

@@ -1,7 +1,7 @@
 // Runtime benchmark: vsplit + ecol throughput of LodState and a full refine from the base mesh to
 // the finest level, on the largest real model (BCN_Epileptic) and the hand asset subdivided
 // twice (4x and 16x the triangles).
-//   ./build/bench/pm_runtime_bench   (see README, section Viewer, for the figures)
+//   ./build/bench/pm_runtime_bench   (docs/performance.md has the figures)
 #include <benchmark/benchmark.h>
 
 #include <map>

@@ -215,7 +215,7 @@ std::string markdown(const std::vector<ModelReport>& reports, const CompareOptio
            "level (every domain's splits merged by the squared error each takes away per triangle) with at least "
            "the fraction of all triangles; "
            "**skelpm-per-domain** is skelpm with one ratio per domain (each domain's smallest level with the fraction "
-           "of its own triangles), as pmbuild did before; meshopt and OpenMesh simplify each part on its own at the "
+           "of its own triangles), the simpler rule; meshopt and OpenMesh simplify each part on its own at the "
            "fraction, and gltfpack the whole file (its output posed by its own node hierarchy, each named node where "
            "the original's is).\n\n";
       break;
