@@ -36,6 +36,7 @@
 #include "pm/skeleton.h"
 #include "pm/split_order.h"
 #include "pmeval_compare.h"
+#include "pmeval_gate.h"
 
 namespace {
 
@@ -111,7 +112,8 @@ int run(int argc, char** argv) {
   std::string original_path, result_path, levels_text, tris_text, ratios_text, json_path, fractions_text,
       out_dir = "docs", gltfpack = "gltfpack";
   int frames = 10, random = 0, samples = 20000, threads = 0;
-  bool bind_only = false, quiet = false, compare = false, no_gltfpack = false;
+  bool bind_only = false, quiet = false, compare = false, no_gltfpack = false, gate = false;
+  std::string methods_text;
   std::vector<std::string> files;
   app.add_option("FILES", files,
                  "ORIGINAL RESULT: the original skinned .glb/.gltf (skeleton and clips are taken from it) and a "
@@ -122,6 +124,11 @@ int run(int argc, char** argv) {
   app.add_option("--fractions", fractions_text, "--compare: triangle fractions (default 0.5,0.25,0.1,0.05)");
   app.add_option("--out-dir", out_dir, "--compare: folder for the table and charts")->capture_default_str();
   app.add_option("--gltfpack", gltfpack, "--compare: the gltfpack executable")->capture_default_str();
+  app.add_option("--methods", methods_text, "--compare: only these methods, e.g. skelpm,meshopt,openmesh,gltfpack (default all)");
+  app.add_flag("--gate", gate,
+               "REFERENCE.json NEW.json (pmeval --compare output): pass when the geometric mean of skelpm's new / "
+               "reference RMS/B is <= 1.00 over all cells, <= 1.03 per model, no cell > 1.15 and skelpm leads every "
+               "cell it led (exit 1 on a fail)");
   app.add_flag("--no-gltfpack", no_gltfpack, "--compare: leave gltfpack out");
   auto* levels_opt =
       app.add_option("--levels", levels_text, "Container model levels (splits applied over every domain in one order, 0 = coarsest), e.g. 0,100,500");
@@ -152,8 +159,16 @@ int run(int argc, char** argv) {
     std::cerr << "pmeval: " << e.what() << " (pmeval -h lists the options)\n";
     return 1;
   }
+  if (gate) {
+    if (files.size() != 2) throw Fail{"--gate wants REFERENCE.json and NEW.json (got " + std::to_string(files.size()) + " files)"};
+    return run_gate(files[0], files[1]);
+  }
   if (compare) {
     CompareOptions co;
+    if (!methods_text.empty()) {
+      std::stringstream ss(methods_text);
+      for (std::string m; std::getline(ss, m, ',');) co.methods.push_back(m);
+    }
     co.models = files;
     if (!fractions_text.empty()) co.fractions = parse_list<double>(fractions_text, "--fractions");
     for (double f : co.fractions)

@@ -119,7 +119,11 @@ ModelReport measure_model(const std::string& path, const CompareOptions& o, cons
       r.entries.push_back(std::move(e));
     }
   };
+  auto wanted = [&](const std::string& name) {
+    return o.methods.empty() || std::find(o.methods.begin(), o.methods.end(), name) != o.methods.end();
+  };
   for (Method m : all_methods()) {
+    if (!wanted(method_name(m))) continue;
     if (!o.quiet) std::fprintf(stderr, "pmeval: %s: %s\n", r.name.c_str(), method_name(m));
     if (!r.multi_part) {
       add(simplify_with(*scene, skin, m, o.fractions), method_name(m), is_skelpm(m) ? "whole progressive mesh" : "");
@@ -132,7 +136,7 @@ ModelReport measure_model(const std::string& path, const CompareOptions& o, cons
       add(simplify_whole(*scene, whole, m, o.fractions, true), "skelpm-per-domain", "one ratio per domain");
   }
 
-  if (!o.gltfpack.empty()) {
+  if (!o.gltfpack.empty() && wanted("gltfpack")) {
     if (!o.quiet) std::fprintf(stderr, "pmeval: %s: gltfpack\n", r.name.c_str());
     for (double f : o.fractions) {
       Entry e;

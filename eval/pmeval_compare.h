@@ -15,6 +15,7 @@ struct CompareOptions {
   int threads = 0;
   std::string out_dir = "docs";
   std::string gltfpack = "gltfpack";  // empty: leave gltfpack out
+  std::vector<std::string> methods;   // by name (method_name, "gltfpack"); empty: all
   std::string command;                // the command line, quoted in the markdown
   bool quiet = false;
 };
