@@ -4,6 +4,13 @@ add_library(gltf
   src/document_gate.cpp
   src/file_access.cpp
   src/gltf_import.cpp
+  src/import_accessors.cpp
+  src/import_references.cpp
+  src/import_nodes.cpp
+  src/import_skins.cpp
+  src/import_primitives.cpp
+  src/import_attributes.cpp
+  src/import_animations.cpp
   src/decode.cpp
   src/container_write.cpp
   src/container_read.cpp
