@@ -13,6 +13,12 @@ add_library(gltf
   src/import_animations.cpp
   src/decode.cpp
   src/container_write.cpp
+  src/write_plan.cpp
+  src/write_kept.cpp
+  src/write_buffers.cpp
+  src/write_primitives.cpp
+  src/write_extension.cpp
+  src/write_lods.cpp
   src/container_read.cpp
   src/materials.cpp
 )
