@@ -42,6 +42,11 @@ if(PM_BUILD_VIEWER)
   add_dependencies(pm_tests pmview)
 endif()
 add_dependencies(pm_tests pmbuild pmeval)
+if(PM_BUILD_BENCH)
+  # The quality gate's corpus has a subdivided character (scripts/gate.sh).
+  target_compile_definitions(pm_tests PRIVATE PM_SUBDIVIDE="$<TARGET_FILE:pm_subdivide>")
+  add_dependencies(pm_tests pm_subdivide)
+endif()
 gtest_discover_tests(pm_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 # The installed package and a consumer built against it (tests/consumer).

@@ -1,8 +1,8 @@
 // The quality bar of issue 2: on every real model, at 25% and 10% of the triangles, skelpm's
 // default settings must have a lower mean RMS/B than bind-pose-only training, the printed Eq. 2,
 // meshopt_simplify and OpenMesh's Decimater, over held-out animation frames and, separately, over
-// random poses (every joint rotated up to 30 degrees). Plus the issue's absolute targets, and no
-// figure more than 1% above the published docs/compare.json.
+// random poses (every joint rotated up to 30 degrees). Plus the issue's absolute targets, and the
+// corpus gate (scripts/gate.sh, pmeval --gate) against docs/gate_reference.json.
 //
 // The figures are printed as a table (and recorded as test properties) so they can be quoted:
 //   build-quality/tests/pm_tests --gtest_filter='*Quality*'
@@ -129,27 +129,6 @@ std::string table(const std::string& name, const ModelResult& r) {
 
 class Quality : public ::testing::TestWithParam<const char*> {};
 
-// docs/compare.json's skelpm figures for `model` at `fraction` (frames mean/max, random mean,
-// bind RMS/B), or none when the document lacks them.
-bool published(const std::string& model, double fraction, Row* out) {
-  std::ifstream f(std::string(PM_SOURCE_DIR) + "/docs/compare.json");
-  const nlohmann::json doc = nlohmann::json::parse(f, nullptr, false);
-  if (doc.is_discarded()) return false;
-  for (const auto& m : doc.value("models", nlohmann::json::array())) {
-    if (m.value("model", "") != model) continue;
-    for (const auto& r : m.value("results", nlohmann::json::array()))
-      if (r.value("method", "") == "skelpm" && std::abs(r.value("fraction", 0.0) - fraction) < 1e-9) {
-        out->triangles = r.value("triangles", 0u);
-        out->animated = r["frames"]["mean"]["rms"];
-        out->animated_max = r["frames"]["max"]["rms"];
-        out->random = r["random"]["mean"]["rms"];
-        out->bind = r["bind"]["rms"];
-        return true;
-      }
-  }
-  return false;
-}
-
 std::string model_path(const std::string& name) {
   return name == "hand.glb" ? pm::test::asset(name) : pm::test::test_model(name);
 }
@@ -179,20 +158,6 @@ TEST_P(Quality, DefaultBeatsTheAlternatives) {
           << theirs.triangles << " tris)";
     }
   }
-  // No drop from the published comparison: each skelpm RMS/B figure of docs/compare.json at
-  // most 1% above (regenerate it with scripts/compare.sh when the builder improves).
-  for (std::size_t f = 0; f < kFractions.size(); ++f) {
-    Row doc;
-    ASSERT_TRUE(published(name, kFractions[f], &doc)) << "docs/compare.json has no skelpm row for " << name;
-    const Row& ours = r.rows.at(Method::kSkelpm)[f];
-    const std::string at = name + " at " + std::to_string(int(100.0 * kFractions[f] + 0.5)) + "%: ";
-    EXPECT_LE(std::abs(double(ours.triangles) - double(doc.triangles)), 0.01 * double(doc.triangles))
-        << at << ours.triangles << " triangles, docs/compare.json's level has " << doc.triangles;
-    EXPECT_LE(ours.animated, 1.01 * doc.animated) << at << "held-out animated mean RMS/B above docs/compare.json's";
-    EXPECT_LE(ours.animated_max, 1.01 * doc.animated_max) << at << "held-out animated max RMS/B above docs/compare.json's";
-    EXPECT_LE(ours.random, 1.01 * doc.random) << at << "random-pose mean RMS/B above docs/compare.json's";
-    EXPECT_LE(ours.bind, 1.01 * doc.bind) << at << "bind-pose RMS/B above docs/compare.json's";
-  }
   // Issue 2's absolute targets at 10% (Blender's Decimate: 3.6e-3 and 4.4e-3). Testwuson misses
   // its target (3.37e-3 measured, 9% over): the bound holds the measured level.
   const std::map<std::string, double> targets = {{"BCN_Epileptic.glb", 2.5e-3}, {"Testwuson.glb", 3.5e-3}};
@@ -217,7 +182,7 @@ INSTANTIATE_TEST_SUITE_P(RealModels, Quality,
 // A model of many parts (assets/robot.glb: 15 rigid parts and 4 skinned bellows), scored whole as
 // pmeval --compare does: skelpm's one budget over the model must have a lower mean RMS/B than
 // one ratio per domain at every fraction of docs/compare.md, on held-out frames and random poses,
-// with no more triangles; and no figure more than 1% above docs/compare.json's.
+// with no more triangles.
 TEST(QualityWholeModel, RobotOneBudgetBeatsOneRatioPerDomain) {
   auto scene = load_scene(pm::test::asset("robot.glb"));
   ASSERT_TRUE(scene) << scene.error().message;
@@ -246,13 +211,26 @@ TEST(QualityWholeModel, RobotOneBudgetBeatsOneRatioPerDomain) {
     EXPECT_LE(t1, t2) << at;
     EXPECT_LT(a1, a2) << at << "held-out animated mean RMS/B of the one budget not below one ratio per domain's";
     EXPECT_LT(r1, r2) << at << "random-pose mean RMS/B of the one budget not below one ratio per domain's";
-    Row doc;
-    if (fractions[f] == 0.25 || fractions[f] == 0.10) {
-      ASSERT_TRUE(published("robot.glb", fractions[f], &doc)) << "docs/compare.json has no skelpm row for robot.glb";
-      EXPECT_LE(a1, 1.01 * doc.animated) << at << "held-out animated mean RMS/B above docs/compare.json's";
-      EXPECT_LE(r1, 1.01 * doc.random) << at << "random-pose mean RMS/B above docs/compare.json's";
-    }
   }
+}
+
+// The corpus gate (docs/quality.md): skelpm over every model of the corpus, at 50, 25, 10 and 5%,
+// held-out animated and random-pose mean RMS/B against docs/gate_reference.json: geometric mean of
+// new / reference <= 1.00 over all cells, <= 1.03 per model, no cell above 1.15, and skelpm first
+// wherever it led. A builder change that fails it does not land; one that passes may change every
+// output byte (then `bash scripts/gate.sh --reference` records the new reference).
+TEST(QualityCorpus, GatePassesAgainstTheReference) {
+#ifndef PM_SUBDIVIDE
+  FAIL() << "the corpus needs pm_subdivide: configure with PM_BUILD_BENCH=ON";
+#else
+  const std::string out = pm::test::temp_path("gate");
+  std::string log;
+  const int status = pm::test::run_command("PMEVAL='" PM_PMEVAL "' PM_SUBDIVIDE='" PM_SUBDIVIDE "' bash '" PM_SOURCE_DIR
+                                           "/scripts/gate.sh' '" + out + "'", &log);
+  std::cout << log << std::flush;
+  EXPECT_EQ(status, 0) << log;
+  EXPECT_NE(log.find("pmeval: gate: pass"), std::string::npos) << log;
+#endif
 }
 
 // The harness itself: held-out frames avoid the training frames, random poses are reproducible,
