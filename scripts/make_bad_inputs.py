@@ -11,6 +11,8 @@ scratch here (no copied models), a few hundred bytes to a few KB each:
   * bad/pm_*: skelpm containers (docs/format.md) whose SKELPM_progressive_mesh extension has one
     field out of range or inconsistent, built by mutating a tiny valid container written here by
     hand (3 triangles, one vertex split with one corner change; pm_valid.glb itself must load);
+  * bad/manifest_*.json: damaged pmbuild batch manifests (out/pmbuild-manifest.json): a batch
+    given one warns and rebuilds everything (tests/bad_input_test.cpp, BadManifest);
   * odd/*: valid but odd geometry the builder must simplify around (non-manifold edges, degenerate
     and duplicate faces, isolated vertices). A zero-area mesh (no triangle with area in any pose)
     is rejected with a clear error instead: bad/gltf_zero_area_mesh.glb.
@@ -498,6 +500,26 @@ def container_cases():
     return cases
 
 
+# --------------------------------------------------------------------------------------- manifests
+def manifest_cases():
+    """pmbuild-manifest.json files a batch must survive: each is a warning, every file rebuilt."""
+    entry = '{"builder":"pmbuild 0.1.0","input":"in/hand.glb","options":"frames=30"}'
+    return {
+        "manifest_empty.json": b"",
+        "manifest_syntax_error.json": ('{"hand.glb":' + entry[:-1]).encode(),
+        "manifest_not_object.json": b'["hand.glb"]\n',
+        "manifest_entry_not_object.json": b'{"hand.glb":"in/hand.glb"}\n',
+        # nlohmann's value("input", "") threw type_error.302 on this and the batch ended.
+        "manifest_field_wrong_type.json": b'{"hand.glb":{"builder":"pmbuild 0.1.0","input":42,"options":"frames=30"}}\n',
+        # Deeper than the JSON gate's 128 levels, in a field the reader does not know.
+        "manifest_deep_nesting.json": ('{"hand.glb":{"extras":' + "[" * 1000 + "]" * 1000 + "}}\n").encode(),
+        # Written back with one more space per level, 1000 levels took 1 MB (40000 took 1.6 GB).
+        "manifest_deep_entry.json": ('{"old.glb":' + "[" * 1000 + "]" * 1000 + "}\n").encode(),
+        "manifest_not_utf8.json": b'{"hand\xff.glb":' + entry.encode() + b"}\n",
+        "manifest_trailing_garbage.json": ('{"hand.glb":' + entry + "}\n}").encode(),
+    }
+
+
 # --------------------------------------------------------------------------------------- odd but valid
 
 def odd_cases():
@@ -545,13 +567,13 @@ def main():
     # Cases named odd_ are variations of the bad catalogue's base document that are valid.
     odd.update({k: v for k, v in gltf.items() if k.startswith("odd_")})
     gltf = {k: v for k, v in gltf.items() if not k.startswith("odd_")}
-    bad = {**gltf, **external_cases(), **container_cases(), "gltf_zero_area_mesh.glb": zero_area}
+    bad = {**gltf, **external_cases(), **container_cases(), **manifest_cases(), "gltf_zero_area_mesh.glb": zero_area}
     for sub, cases in (("bad", bad), ("odd", odd)):
         folder = os.path.join(root, sub)
         os.makedirs(folder, exist_ok=True)
         for old in os.listdir(folder):
             # fuzz_*: inputs the fuzzers found, committed as they were found, not generated here.
-            if old.endswith((".glb", ".gltf")) and not old.startswith("fuzz_"):
+            if (old.endswith((".glb", ".gltf")) or old.startswith("manifest_")) and not old.startswith("fuzz_"):
                 os.remove(os.path.join(folder, old))
         for name, data in sorted(cases.items()):
             with open(os.path.join(folder, name), "wb") as f:

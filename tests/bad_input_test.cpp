@@ -171,6 +171,21 @@ const Case kBad[] = {
     {"pm_weights_not_normalised.glb", "SKELPM_progressive_mesh.domains[0]: progressive mesh: weights[1]: sum 0.75 (expected 1 within 1e-3)"},
 };
 
+// Damaged pmbuild batch manifests (tests/data/bad/manifest_*.json): a batch whose
+// out/pmbuild-manifest.json is one of these warns "pmbuild: warning: MANIFEST: <message>;
+// rebuilding everything" and builds every file (BadManifest).
+const Case kBadManifest[] = {
+    {"manifest_empty.json", "empty file"},
+    {"manifest_syntax_error.json", "parse error at line 1, column 83: syntax error while parsing object - unexpected end of input; expected '}'"},
+    {"manifest_not_object.json", "the manifest is an array, not a JSON object"},
+    {"manifest_entry_not_object.json", "entry \"hand.glb\" is a string, not an object"},
+    {"manifest_field_wrong_type.json", "entry \"hand.glb\": \"input\" is a number, not a string"},
+    {"manifest_deep_nesting.json", "JSON nests arrays/objects deeper than 128 levels"},
+    {"manifest_deep_entry.json", "entry \"old.glb\" is an array, not an object"},
+    {"manifest_not_utf8.json", "parse error at line 1, column 7: syntax error while parsing object key - invalid string: ill-formed UTF-8 byte; last read: '\"hand\\xFF'; expected string literal"},
+    {"manifest_trailing_garbage.json", "parse error at line 2, column 1: syntax error while parsing value - unexpected '}'; expected end of input"},
+};
+
 // Test names and failure lines show the file, not the struct's bytes.
 void PrintTo(const Case& c, std::ostream* os) { *os << c.file; }
 
@@ -341,9 +356,10 @@ INSTANTIATE_TEST_SUITE_P(Catalogue, BadInput, testing::ValuesIn(kBad), case_name
 TEST(BadInputCatalogue, IsCompleteAndLargeEnough) {
   std::set<std::string> rows, files;
   for (const Case& c : kBad) rows.insert(c.file);
+  for (const Case& c : kBadManifest) rows.insert(c.file);
   for (const std::string& f : folder_entries(bad_dir()))
     if (f != "pm_valid.glb") files.insert(f);
-  EXPECT_EQ(rows, files) << "tests/data/bad/ and kBad differ: regenerate with scripts/make_bad_inputs.py and update the table";
+  EXPECT_EQ(rows, files) << "tests/data/bad/ and kBad + kBadManifest differ: regenerate with scripts/make_bad_inputs.py and update the table";
   EXPECT_GE(rows.size(), 25u);
 }
 
@@ -778,6 +794,244 @@ TEST(ResourceLimits, InterruptLeavesNoPartialOutput) {
     }
   }
   EXPECT_GE(killed, 3) << "the build (" << total_ms << " ms, fastest " << fastest_ms << " ms) finished before most interrupts";
+}
+
+// ------------------------------------------------- pmbuild's batch mode: the manifest and folders
+// The output folder's manifest and the input folder's entries are untrusted (issue 20): a damaged
+// manifest is a warning and a full rebuild, never a failed batch, a crash or a hang; no file
+// outside a folder is read or written through a planted symlink; no temporary file is left.
+
+// A batch input folder holding grid.gltf (a tiny skinned grid: quick to build).
+std::string batch_input(const std::string& name) {
+  const std::string in = fresh_dir(name);
+  write_grid(in + "/grid.gltf", 4);
+  return in;
+}
+
+// pmbuild -i IN -o OUT, killed after 60 s (a FIFO must not hang it).
+Spawned batch(const std::string& in, const std::string& out) {
+  return spawn({PM_PMBUILD, "-i", in, "-o", out}, 60);
+}
+
+std::string manifest_warning(const std::string& out, const std::string& what) {
+  return "pmbuild: warning: " + out + "/pmbuild-manifest.json: " + what + "; rebuilding everything\n";
+}
+
+// OUT after a batch: exactly `outputs` (each a container that loads), the manifest, and `extra`
+// (what the test planted); no temporary file; the manifest a regular file of valid JSON that
+// records `recorded` (default: every output).
+void expect_complete(const std::string& out, const std::set<std::string>& outputs,
+                     const std::set<std::string>& extra = {}, const std::set<std::string>* recorded = nullptr) {
+  std::set<std::string> expected = outputs, left;
+  expected.insert("pmbuild-manifest.json");
+  expected.insert(extra.begin(), extra.end());
+  for (const std::string& f : folder_entries(out)) left.insert(f);
+  EXPECT_EQ(left, expected) << out;
+  for (const std::string& f : left)
+    if (!extra.count(f)) {
+      EXPECT_EQ(f.find(".tmp"), std::string::npos) << "left behind: " << f;
+    }
+  for (const std::string& f : outputs) {
+    auto c = load_container(out + "/" + f);
+    EXPECT_TRUE(c) << f << " is not whole: " << (c ? "" : c.error().message);
+  }
+  const fs::path manifest = out + "/pmbuild-manifest.json";
+  ASSERT_TRUE(fs::is_regular_file(fs::symlink_status(manifest))) << manifest;
+  std::ifstream f(manifest);
+  const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
+  ASSERT_TRUE(j.is_object()) << manifest << " is not a JSON object";
+  std::set<std::string> names;
+  for (const auto& e : j.items()) names.insert(e.key());
+  EXPECT_EQ(names, recorded ? *recorded : outputs);
+}
+
+class BadManifest : public testing::TestWithParam<Case> {};
+
+TEST_P(BadManifest, IsAWarningAndEveryFileIsRebuilt) {
+  const Case& c = GetParam();
+  const std::string in = batch_input(std::string("manifest_in_") + c.file), out = fresh_dir(std::string("manifest_out_") + c.file);
+  fs::copy_file(bad_dir() + "/" + c.file, out + "/pmbuild-manifest.json");
+  const Spawned run = batch(in, out);
+  ASSERT_FALSE(run.timed_out) << "pmbuild hung";
+  ASSERT_TRUE(run.exited) << "pmbuild died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find(manifest_warning(out, c.message)), std::string::npos)
+      << "expected: " << manifest_warning(out, c.message) << "got: " << run.output;
+  EXPECT_NE(run.output.find("1 file(s): 1 built, 0 up to date, 0 failed"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("exception"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("runtime error"), std::string::npos) << run.output;  // sanitizer builds
+  expect_complete(out, {"grid.glb"});
+  // The manifest written is sound: the next run skips the file, without a warning.
+  const Spawned again = batch(in, out);
+  EXPECT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("1 file(s): 0 built, 1 up to date"), std::string::npos) << again.output;
+  EXPECT_EQ(again.output.find("warning"), std::string::npos) << again.output;
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, BadManifest, testing::ValuesIn(kBadManifest), case_name);
+
+// 200000 nested arrays (400 KB) crashed pmbuild: the manifest's writer recursed.
+TEST(BatchInput, AManifestNestedDeeperThanTheStackIsAWarning) {
+  const std::string in = batch_input("manifest_deep_in"), out = fresh_dir("manifest_deep_out");
+  std::ofstream(out + "/pmbuild-manifest.json") << "{\"old.glb\":{\"extras\":" << std::string(200000, '[')
+                                                << std::string(200000, ']') << "}}";
+  const Spawned run = batch(in, out);
+  ASSERT_FALSE(run.timed_out) << "pmbuild hung";
+  ASSERT_TRUE(run.exited) << "pmbuild died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find(manifest_warning(out, "JSON nests arrays/objects deeper than 128 levels")), std::string::npos)
+      << run.output;
+  expect_complete(out, {"grid.glb"});
+  EXPECT_LT(fs::file_size(out + "/pmbuild-manifest.json"), 1000u);
+}
+
+// A manifest over the size cap (a sparse file: costs no disk) is not read.
+TEST(BatchInput, AHugeManifestIsNotRead) {
+  const std::string in = batch_input("manifest_huge_in"), out = fresh_dir("manifest_huge_out");
+  { std::ofstream(out + "/pmbuild-manifest.json") << "{}"; }
+  fs::resize_file(out + "/pmbuild-manifest.json", (std::uint64_t(64) << 20) + 1);
+  const Spawned run = batch(in, out);
+  ASSERT_TRUE(run.exited) << "pmbuild died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find(manifest_warning(out, "file size 67108865 is over the memory budget (67108864 bytes)")),
+            std::string::npos) << run.output;
+  expect_complete(out, {"grid.glb"});
+}
+
+// Opening a FIFO for reading blocks until a writer comes: the manifest is checked first.
+TEST(BatchInput, AManifestThatIsAFifoIsNotRead) {
+  const std::string in = batch_input("manifest_fifo_in"), out = fresh_dir("manifest_fifo_out");
+  ASSERT_EQ(mkfifo((out + "/pmbuild-manifest.json").c_str(), 0600), 0);
+  const Spawned run = batch(in, out);
+  ASSERT_FALSE(run.timed_out) << "pmbuild blocked on the FIFO";
+  ASSERT_TRUE(run.exited) << "pmbuild died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find(manifest_warning(out, "is a FIFO (named pipe), not a regular file")), std::string::npos)
+      << run.output;
+  expect_complete(out, {"grid.glb"});  // the FIFO replaced by the manifest
+}
+
+// A folder where the manifest goes: warned about, left alone (the manifest cannot be written).
+TEST(BatchInput, AManifestThatIsAFolderIsNotRead) {
+  const std::string in = batch_input("manifest_dir_in"), out = fresh_dir("manifest_dir_out");
+  fs::create_directories(out + "/pmbuild-manifest.json/inside");
+  const Spawned run = batch(in, out);
+  ASSERT_TRUE(run.exited) << "pmbuild died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find(manifest_warning(out, "is a directory, not a regular file")), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("basic_filebuf"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("pmbuild: cannot write " + out + "/pmbuild-manifest.json ("), std::string::npos) << run.output;
+  std::set<std::string> left;
+  for (const std::string& f : folder_entries(out)) left.insert(f);
+  EXPECT_EQ(left, (std::set<std::string>{"grid.glb", "pmbuild-manifest.json"}));
+  EXPECT_TRUE(fs::is_directory(out + "/pmbuild-manifest.json/inside"));
+  EXPECT_TRUE(load_container(out + "/grid.glb"));
+}
+
+// A manifest that is a symlink out of the output folder is not read (here it would say the
+// output is up to date), and the link, not its target, is replaced; one inside the folder is read.
+TEST(BatchInput, AManifestSymlinkLeavingTheOutputFolderIsNotRead) {
+  const std::string root = fresh_dir("manifest_link");
+  const std::string in = batch_input("manifest_link/in"), out = root + "/out";
+  ASSERT_EQ(batch(in, out).status, 0);
+  fs::rename(out + "/pmbuild-manifest.json", root + "/outside.json");
+  std::ifstream f(root + "/outside.json");
+  const std::string outside((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  fs::create_symlink("../outside.json", out + "/pmbuild-manifest.json");
+  const Spawned run = batch(in, out);
+  ASSERT_TRUE(run.exited) << "pmbuild died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find(manifest_warning(out, "is a symlink leading outside the folder " + fs::canonical(out).string())),
+            std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("1 file(s): 1 built, 0 up to date"), std::string::npos) << run.output;
+  expect_complete(out, {"grid.glb"});
+  std::ifstream g(root + "/outside.json");
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(g)), std::istreambuf_iterator<char>()), outside);
+
+  fs::rename(out + "/pmbuild-manifest.json", out + "/kept.json");
+  fs::create_symlink("kept.json", out + "/pmbuild-manifest.json");
+  const Spawned inside = batch(in, out);
+  EXPECT_EQ(inside.status, 0) << inside.output;
+  EXPECT_EQ(inside.output.find("warning"), std::string::npos) << inside.output;
+  EXPECT_NE(inside.output.find("1 file(s): 0 built, 1 up to date"), std::string::npos) << inside.output;
+  expect_complete(out, {"grid.glb"}, {"kept.json"});
+}
+
+// pmbuild-manifest.json.tmp planted as a symlink to a file outside, or as a FIFO: the manifest
+// goes to a fresh temporary file instead (O_EXCL), the planted one is neither written nor opened.
+TEST(BatchInput, APlantedTemporaryManifestIsNotWrittenThrough) {
+  const std::string root = fresh_dir("manifest_tmp");
+  const std::string in = batch_input("manifest_tmp/in"), out = root + "/out";
+  fs::create_directories(out);
+  std::ofstream(root + "/victim.txt") << "precious";
+  fs::create_symlink("../victim.txt", out + "/pmbuild-manifest.json.tmp");
+  for (int run = 0; run < 3; ++run) {  // (a fixed name was written through in 2 of 3 runs)
+    const Spawned r = spawn({PM_PMBUILD, "--force", "-i", in, "-o", out}, 60);
+    ASSERT_TRUE(r.exited) << "pmbuild died by signal " << r.status << "\n" << r.output;
+    EXPECT_EQ(r.status, 0) << r.output;
+    std::ifstream v(root + "/victim.txt");
+    EXPECT_EQ(std::string((std::istreambuf_iterator<char>(v)), std::istreambuf_iterator<char>()), "precious");
+    EXPECT_TRUE(fs::is_symlink(out + "/pmbuild-manifest.json.tmp"));
+    expect_complete(out, {"grid.glb"}, {"pmbuild-manifest.json.tmp"});
+  }
+  fs::remove(out + "/pmbuild-manifest.json.tmp");
+  ASSERT_EQ(mkfifo((out + "/pmbuild-manifest.json.tmp").c_str(), 0600), 0);
+  const Spawned fifo = spawn({PM_PMBUILD, "--force", "-i", in, "-o", out}, 60);
+  ASSERT_FALSE(fifo.timed_out) << "pmbuild blocked on the planted FIFO";
+  ASSERT_TRUE(fifo.exited) << "pmbuild died by signal " << fifo.status << "\n" << fifo.output;
+  EXPECT_EQ(fifo.status, 0) << fifo.output;
+  expect_complete(out, {"grid.glb"}, {"pmbuild-manifest.json.tmp"});
+}
+
+// An uploaded folder: only its regular files are built; a symlink is followed only when its real
+// path stays inside the folder; what is skipped is named in a warning; FIFOs do not block.
+TEST(BatchInput, AFolderEntryLeadingOutsideOrNotAFileIsSkipped) {
+  const std::string root = fresh_dir("batch_folder");
+  const std::string in = batch_input("batch_folder/in"), out = root + "/out";
+  write_grid(root + "/secret.gltf", 4);
+  fs::create_directories(root + "/models");
+  write_grid(root + "/models/other.gltf", 4);
+  fs::create_symlink("grid.gltf", in + "/link_in.gltf");
+  fs::create_symlink("../secret.gltf", in + "/link_out.gltf");
+  fs::create_symlink(root + "/secret.gltf", in + "/link_absolute.glb");
+  fs::create_symlink("../models", in + "/folder_out.glb");
+  fs::create_symlink("missing.glb", in + "/dangling.glb");
+  ASSERT_EQ(mkfifo((in + "/pipe.glb").c_str(), 0600), 0);
+  fs::create_directories(in + "/folder.glb");
+  const Spawned run = batch(in, out);
+  ASSERT_FALSE(run.timed_out) << "pmbuild blocked on the FIFO";
+  ASSERT_TRUE(run.exited) << "pmbuild died by signal " << run.status << "\n" << run.output;
+  EXPECT_EQ(run.status, 0) << run.output;
+  const std::string real_in = fs::canonical(in).string();
+  for (const std::string& line : {
+           "pmbuild: warning: " + in + "/link_out.gltf: is a symlink leading outside the folder " + real_in + "; skipped\n",
+           "pmbuild: warning: " + in + "/link_absolute.glb: is a symlink leading outside the folder " + real_in + "; skipped\n",
+           "pmbuild: warning: " + in + "/folder_out.glb: is a symlink leading outside the folder " + real_in + "; skipped\n",
+           "pmbuild: warning: " + in + "/dangling.glb: is a symlink that cannot be resolved (No such file or directory); skipped\n",
+           "pmbuild: warning: " + in + "/pipe.glb: is a FIFO (named pipe), not a regular file; skipped\n",
+           "pmbuild: warning: " + in + "/folder.glb: is a directory, not a regular file; skipped\n"})
+    EXPECT_NE(run.output.find(line), std::string::npos) << "expected: " << line << "got: " << run.output;
+  EXPECT_NE(run.output.find("2 file(s): 2 built, 0 up to date, 0 failed"), std::string::npos) << run.output;
+  expect_complete(out, {"grid.glb", "link_in.glb"});
+}
+
+// A file name that is not UTF-8 (JSON cannot hold it) is built, not recorded, and said so; the
+// batch and its manifest carry on (nlohmann's type_error.316 ended it, leaving the .tmp).
+TEST(BatchInput, ANonUtf8NameIsBuiltButNotRecorded) {
+  const std::string in = batch_input("batch_utf8_in"), out = fresh_dir("batch_utf8_out");
+  write_grid(in + "/odd\xff.gltf", 4);
+  for (int run = 0; run < 2; ++run) {
+    const Spawned r = batch(in, out);
+    ASSERT_TRUE(r.exited) << "pmbuild died by signal " << r.status << "\n" << r.output;
+    EXPECT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("pmbuild: warning: " + in + "/odd\xff.gltf: its path is not UTF-8, so the manifest cannot "
+                            "record it (it is rebuilt on every run)\n"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("exception"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(run == 0 ? "2 file(s): 2 built, 0 up to date" : "2 file(s): 1 built, 1 up to date"),
+              std::string::npos) << r.output;
+    const std::set<std::string> recorded = {"grid.glb"};
+    expect_complete(out, {"grid.glb", "odd\xff.glb"}, {}, &recorded);
+  }
 }
 
 }  // namespace

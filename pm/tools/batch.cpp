@@ -1,24 +1,33 @@
 // pmbuild's batch mode (see batch.h).
 #include "batch.h"
 
+#include <fcntl.h>
 #include <pthread.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <chrono>
 #include <condition_variable>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "pm/file_access.h"
 
 namespace fs = std::filesystem;
 
@@ -33,33 +42,183 @@ bool is_model(const fs::path& p) {
   return ext == ".glb" || ext == ".gltf";
 }
 
-// out_dir/pmbuild-manifest.json: output file name -> {input, options, builder} of its last build.
-nlohmann::json read_manifest(const fs::path& dir) {
-  std::ifstream f(dir / kManifest);
-  if (!f) return nlohmann::json::object();
-  nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
-  return j.is_object() ? j : nlohmann::json::object();
-}
+// A manifest larger than this is damaged, not read (an entry takes a few hundred bytes).
+constexpr std::uint64_t kMaxManifestBytes = std::uint64_t(64) << 20;
 
-bool write_manifest(const fs::path& dir, const nlohmann::json& j) {
-  const fs::path tmp = dir / (std::string(kManifest) + ".tmp");
-  {
-    std::ofstream f(tmp);
-    f << j.dump(1) << "\n";
-    if (!f) return false;
+// `text` for a one-line message: JSON-quoted (control characters escaped), cut after 80 bytes.
+std::string quoted(std::string text) {
+  if (text.size() > 80) {
+    std::size_t cut = 80;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;  // a whole UTF-8 character
+    text = text.substr(0, cut) + "...";
   }
-  std::error_code ec;
-  fs::rename(tmp, dir / kManifest, ec);
-  return !ec;
+  return nlohmann::json(text).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
-bool up_to_date(const BatchJob& job, const nlohmann::json& manifest, const std::string& signature,
+// True when `text` is valid UTF-8 as nlohmann's writer sees it (it throws on anything else).
+bool is_utf8(const std::string& text) {
+  try {
+    (void)nlohmann::json(text).dump();
+    return true;
+  } catch (const nlohmann::json::exception&) {
+    return false;
+  }
+}
+
+// nlohmann's SAX events into a Manifest. Depth: the arrays/objects open around an event, checked
+// at each event (as the document gate does); past kMaxJsonDepth, or at the first value of the
+// wrong type, the parse stops with `error` set.
+class ManifestEvents : public nlohmann::json_sax<nlohmann::json> {
+ public:
+  explicit ManifestEvents(Manifest& manifest) : manifest_(manifest) {}
+  std::string error;
+
+  bool null() override { return scalar("null"); }
+  bool boolean(bool) override { return scalar("a boolean"); }
+  bool number_integer(number_integer_t) override { return scalar("a number"); }
+  bool number_unsigned(number_unsigned_t) override { return scalar("a number"); }
+  bool number_float(number_float_t, const string_t&) override { return scalar("a number"); }
+  bool binary(binary_t&) override { return scalar("binary"); }  // (JSON text has none)
+  bool string(string_t& v) override {
+    if (!deep_enough()) return false;
+    if (depth_ == 2 && field_) {
+      *field_ = v;
+      return true;
+    }
+    return scalar("a string");
+  }
+  bool start_object(std::size_t) override { return open(true); }
+  bool start_array(std::size_t) override { return open(false); }
+  bool end_object() override { return --depth_, true; }
+  bool end_array() override { return --depth_, true; }
+  bool key(string_t& k) override {
+    if (!deep_enough()) return false;
+    if (depth_ == 1) {
+      name_ = k;
+      entry_ = &(manifest_[k] = ManifestEntry{});  // a name given twice: the last counts
+    } else if (depth_ == 2) {
+      field_name_ = k;
+      field_ = k == "input" ? &entry_->input : k == "options" ? &entry_->options : k == "builder" ? &entry_->builder : nullptr;
+    }
+    return true;
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) override {
+    if (error.empty()) {
+      error = e.what();
+      if (error.rfind("[json.exception.", 0) == 0 && error.find("] ") != std::string::npos)
+        error = error.substr(error.find("] ") + 2);  // the library's id is no news to the user
+      if (!is_utf8(error)) {  // "last read: '...'" may hold the offending bytes
+        std::string clean;
+        for (char c : error) {
+          char hex[8];
+          std::snprintf(hex, sizeof hex, "\\x%02X", unsigned(static_cast<unsigned char>(c)));
+          clean += static_cast<unsigned char>(c) < 0x80 ? std::string(1, c) : std::string(hex);
+        }
+        error = clean;
+      }
+    }
+    return false;
+  }
+
+ private:
+  bool deep_enough() {
+    if (depth_ > pm::kMaxJsonDepth) return fail(pm::json_too_deep_message());
+    return true;
+  }
+  bool fail(const std::string& message) {
+    if (error.empty()) error = message;
+    return false;
+  }
+  // A value that is not a string (or an unknown field's string): wrong where a string or an
+  // object must be, ignored inside an unknown field.
+  bool scalar(const char* what) {
+    if (!deep_enough()) return false;
+    return wrong(what);
+  }
+  bool wrong(const char* what) {
+    if (depth_ == 0) return fail(std::string("the manifest is ") + what + ", not a JSON object");
+    if (depth_ == 1) return fail("entry " + quoted(name_) + " is " + what + ", not an object");
+    if (depth_ == 2 && field_) return fail("entry " + quoted(name_) + ": " + quoted(field_name_) + " is " + what + ", not a string");
+    return true;  // an unknown field's value
+  }
+  bool open(bool object) {
+    if (!deep_enough()) return false;
+    if (depth_ == 0 && !object) return wrong("an array");
+    if ((depth_ == 1 && !object) || (depth_ == 2 && field_)) {
+      if (!wrong(object ? "an object" : "an array")) return false;
+    }
+    ++depth_;
+    return true;
+  }
+
+  Manifest& manifest_;
+  std::size_t depth_ = 0;
+  std::string name_, field_name_;      // the entry being read, its field
+  ManifestEntry* entry_ = nullptr;
+  std::string* field_ = nullptr;       // the known field being read (depth 2), else nullptr
+};
+
+// What is wrong with `dir`'s manifest ("" = nothing; it is read into *manifest). A missing
+// manifest is no damage: the first run has none.
+std::string read_manifest(const fs::path& dir, Manifest* manifest) {
+  const fs::path path = dir / kManifest;
+  struct stat st {};
+  if (lstat(path.c_str(), &st) != 0) return errno == ENOENT ? "" : std::string("cannot stat (") + std::strerror(errno) + ")";
+  std::string real;
+  try {
+    real = pm::InputFolder(dir.string()).regular_file_inside(path.string());
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  auto bytes = pm::read_input_file(real, kMaxManifestBytes);  // regular files only, never blocking
+  if (!bytes) {
+    const std::string& m = bytes.error().message;
+    return m.rfind(real + ": ", 0) == 0 ? m.substr(real.size() + 2) : m;
+  }
+  std::string error;
+  if (!parse_manifest(bytes->data(), bytes->size(), manifest, &error)) {
+    manifest->clear();
+    return error;
+  }
+  return "";
+}
+
+// Writes `text` to a new temporary file in `dir` (O_CREAT | O_EXCL | O_NOFOLLOW, a fresh random
+// name: never an existing file, symlink or FIFO) and renames it to the manifest. Nothing is left
+// behind on failure; "" on success, else why.
+std::string write_manifest(const fs::path& dir, const std::string& text) {
+  std::uint64_t seed = std::uint64_t(std::chrono::steady_clock::now().time_since_epoch().count()) ^
+                       (std::uint64_t(getpid()) << 32);
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
+    seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+    char suffix[17];
+    std::snprintf(suffix, sizeof suffix, "%016llx", static_cast<unsigned long long>(seed));
+    tmp = (dir / (std::string(kManifest) + ".tmp-" + std::string(suffix, 8))).string();
+    fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC | O_NOCTTY, 0666);
+    if (fd < 0 && errno != EEXIST) return std::strerror(errno);
+  }
+  if (fd < 0) return "no fresh temporary name";
+  std::string why;
+  for (std::size_t done = 0; why.empty() && done < text.size();) {
+    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) why = n < 0 ? std::strerror(errno) : "short write";
+    else done += std::size_t(n);
+  }
+  if (close(fd) != 0 && why.empty()) why = std::strerror(errno);
+  if (why.empty() && std::rename(tmp.c_str(), (dir / kManifest).c_str()) != 0) why = std::strerror(errno);
+  if (!why.empty()) unlink(tmp.c_str());
+  return why;
+}
+
+bool up_to_date(const BatchJob& job, const Manifest& manifest, const std::string& signature,
                 const std::string& builder) {
   const std::string name = fs::path(job.output).filename().string();
   auto it = manifest.find(name);
-  if (it == manifest.end() || !it->is_object() || it->value("options", "") != signature ||
-      it->value("builder", "") != builder ||
-      it->value("input", "") != job.input)
+  if (it == manifest.end() || it->second.options != signature || it->second.builder != builder ||
+      it->second.input != job.input)
     return false;
   std::error_code e1, e2;
   const auto out_time = fs::last_write_time(job.output, e1), in_time = fs::last_write_time(job.input, e2);
@@ -138,8 +297,28 @@ std::string executable_digest() {
   return hex;
 }
 
+bool parse_manifest(const unsigned char* data, std::size_t size, Manifest* manifest, std::string* error) {
+  manifest->clear();
+  if (size == 0) {
+    *error = "empty file";
+    return false;
+  }
+  ManifestEvents events(*manifest);
+  if (nlohmann::json::sax_parse(data, data + size, &events) && events.error.empty()) return true;
+  *error = events.error.empty() ? "cannot be parsed" : events.error;
+  manifest->clear();
+  return false;
+}
+
+std::string manifest_text(const Manifest& manifest) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [name, e] : manifest) j[name] = {{"input", e.input}, {"options", e.options}, {"builder", e.builder}};
+  return j.dump(1) + "\n";
+}
+
 bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::string>& lists,
-                const std::string& out_dir, std::vector<BatchJob>* jobs, std::string* error) {
+                const std::string& out_dir, std::vector<BatchJob>* jobs, std::string* error,
+                std::vector<std::string>* warnings) {
   std::vector<std::string> all = inputs;
   for (const std::string& list : lists) {
     std::ifstream f(list);
@@ -156,9 +335,28 @@ bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::s
   for (const std::string& in : all) {
     std::error_code ec;
     if (fs::is_directory(in, ec)) {
+      // The folder's entries are untrusted: only regular files, and a symlink only when its real
+      // path stays inside the folder (the builds then read the files by the paths listed here).
+      std::optional<pm::InputFolder> folder;
+      try {
+        folder.emplace(in);
+      } catch (const std::exception& e) {
+        *error = e.what();
+        return false;
+      }
       std::vector<std::string> found;
-      for (const fs::directory_entry& e : fs::directory_iterator(in, ec))
-        if (e.is_regular_file(ec) && is_model(e.path())) found.push_back(e.path().string());
+      fs::directory_iterator it(in, ec), end;
+      for (; !ec && it != end; it.increment(ec)) {
+        const fs::path& p = it->path();
+        if (!is_model(p)) continue;
+        try {
+          folder->regular_file_inside(p.string());
+        } catch (const std::exception& e) {
+          warnings->push_back("pmbuild: warning: " + p.string() + ": " + e.what() + "; skipped");
+          continue;
+        }
+        found.push_back(p.string());
+      }
       if (ec) {
         *error = "cannot list the folder " + in + ": " + ec.message();
         return false;
@@ -192,7 +390,12 @@ int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const Batc
     std::cerr << "pmbuild: cannot create the output folder " << out_dir << (ec ? ": " + ec.message() : "") << "\n";
     return 1;
   }
-  nlohmann::json manifest = read_manifest(out_dir);
+  const std::string manifest_path = (fs::path(out_dir) / kManifest).string();
+  Manifest manifest;
+  if (const std::string damage = read_manifest(out_dir, &manifest); !damage.empty()) {
+    manifest.clear();  // anything it held is doubtful: every file is built
+    if (!options.quiet) std::cerr << "pmbuild: warning: " << manifest_path << ": " << damage << "; rebuilding everything\n";
+  }
   std::vector<std::string> messages(jobs.size());
   std::vector<Outcome> outcome(jobs.size(), Outcome::kNotRun);
   std::vector<std::size_t> todo;
@@ -284,7 +487,14 @@ int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const Batc
     const std::string name = fs::path(jobs[i].output).filename().string();
     if (outcome[i] == Outcome::kBuilt) {
       ++built;
-      manifest[name] = {{"input", jobs[i].input}, {"options", options.signature}, {"builder", options.builder}};
+      if (is_utf8(name) && is_utf8(jobs[i].input)) {
+        manifest[name] = {jobs[i].input, options.signature, options.builder};
+      } else {
+        manifest.erase(name);  // JSON holds UTF-8 only: rebuilt on every run
+        if (!options.quiet)
+          std::cerr << "pmbuild: warning: " << jobs[i].input
+                    << ": its path is not UTF-8, so the manifest cannot record it (it is rebuilt on every run)\n";
+      }
     } else if (outcome[i] == Outcome::kSkipped) {
       ++skipped;
     } else if (outcome[i] == Outcome::kFailed) {
@@ -293,9 +503,13 @@ int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const Batc
       ++not_built;  // its output, if any, is untouched: its entry stays
     }
   }
-  if (!write_manifest(out_dir, manifest))
-    std::cerr << "pmbuild: cannot write " << (fs::path(out_dir) / kManifest).string()
-              << " (the next run rebuilds every file)\n";
+  std::string why;
+  try {
+    why = write_manifest(out_dir, manifest_text(manifest));
+  } catch (const std::exception& e) {  // (every string in it is UTF-8: not expected)
+    why = e.what();
+  }
+  if (!why.empty()) std::cerr << "pmbuild: cannot write " << manifest_path << " (" << why << "; the next run rebuilds every file)\n";
   if (!options.quiet) {
     std::printf("pmbuild: %zu file(s): %zu built, %zu up to date, %zu failed", jobs.size(), built, skipped, failed);
     if (warned) std::printf(", %zu with warnings", warned);

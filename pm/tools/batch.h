@@ -1,7 +1,9 @@
 // pmbuild's batch mode: many inputs into one output folder, files in parallel, incremental.
 #pragma once
+#include <cstddef>
 #include <functional>
 #include <iosfwd>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -15,9 +17,31 @@ struct BatchJob {
 
 // One job per input file, and one per .glb/.gltf file (sorted by name) directly inside an input
 // folder. Lines of each `lists` file name more inputs (blank lines and lines starting # skipped).
-// False with `error` set when an input or list cannot be read.
+// A folder's contents are untrusted (an uploaded folder): an entry that is not a regular file (a
+// FIFO, a folder, a device), or a symlink whose real path leaves the folder or leads nowhere, is
+// skipped with a line in `warnings` naming it ("pmbuild: warning: PATH: why; skipped"). False with
+// `error` set when an input or list cannot be read.
 bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::string>& lists,
-                const std::string& out_dir, std::vector<BatchJob>* jobs, std::string* error);
+                const std::string& out_dir, std::vector<BatchJob>* jobs, std::string* error,
+                std::vector<std::string>* warnings);
+
+// out_dir/pmbuild-manifest.json: output file name -> what built it last.
+struct ManifestEntry {
+  std::string input, options, builder;
+  bool operator==(const ManifestEntry&) const = default;
+};
+using Manifest = std::map<std::string, ManifestEntry>;
+
+// The manifest in `size` bytes of JSON: an object of objects whose "input", "options" and
+// "builder" are strings (a missing one reads as "", so that entry is rebuilt; other fields are
+// ignored). Parsed by nlohmann's SAX parser with the document gate's nesting limit
+// (pm::kMaxJsonDepth), building no DOM. False with *error saying what is wrong (one line, no
+// exception text): not JSON, too deep, not an object, an entry or field of the wrong type.
+bool parse_manifest(const unsigned char* data, std::size_t size, Manifest* manifest, std::string* error);
+
+// The manifest as JSON text, as parse_manifest() reads it. Every name and field must be valid
+// UTF-8 (run_batch leaves out the files whose path is not); throws otherwise.
+std::string manifest_text(const Manifest& manifest);
 
 struct BatchOptions {
   int parallel = 1;       // files built at once
@@ -39,7 +63,13 @@ using BuildJob = std::function<int(const BatchJob& job, std::ostream& messages, 
 
 // Builds every job with `build`, `parallel` at once. Skips a job whose output is newer than its
 // input and was built with the same signature and builder (as recorded in
-// out_dir/pmbuild-manifest.json). One failure does not stop the others. Each file's warnings are
+// out_dir/pmbuild-manifest.json). The manifest is untrusted: it is read through pm's file access
+// (a regular file only, capped in size, not a FIFO, folder or device, not a symlink leading out of
+// out_dir) and parse_manifest(); a damaged one is a warning ("pmbuild: warning: MANIFEST: why;
+// rebuilding everything") and every job is built. It is written to a fresh temporary file
+// (O_EXCL: never through a planted file or symlink) renamed into place, and removed on failure.
+// A file whose path is not UTF-8 is built but not recorded (a warning says so). One failure does
+// not stop the others. Each file's warnings are
 // printed together when it finishes. Shows a progress bar on a terminal and ends with a summary
 // naming each failure and why. Returns 1 when any job failed, else 0.
 //

@@ -424,7 +424,11 @@ int run(int argc, char** argv) {
   }
   std::vector<pmbuild::BatchJob> jobs;
   std::string error;
-  if (!pmbuild::batch_jobs(inputs, lists, output, &jobs, &error)) {
+  std::vector<std::string> skipped;  // folder entries not built (not regular files, symlinks leading out)
+  const bool listed = pmbuild::batch_jobs(inputs, lists, output, &jobs, &error, &skipped);
+  if (!quiet)
+    for (const std::string& line : skipped) std::cerr << line << "\n";
+  if (!listed) {
     std::cerr << "pmbuild: " << error << "\n";
     return 1;
   }

@@ -156,7 +156,7 @@ class Facts {
 
   void check_depth() {
     if (frames_.size() > std::size_t(kMaxJsonDepth) && too_deep.empty())
-      too_deep = "JSON nests arrays/objects deeper than " + std::to_string(kMaxJsonDepth) + " levels";
+      too_deep = json_too_deep_message();
   }
 
   static int key_code(Role role, std::string_view k) {

@@ -16,8 +16,6 @@
 
 namespace pm {
 
-constexpr int kMaxJsonDepth = 128;
-
 class DocumentGate {
  public:
   // `json`: the JSON text (a .gltf or a GLB's JSON chunk). `base_dir`: the folder passed to

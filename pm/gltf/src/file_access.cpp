@@ -137,6 +137,20 @@ std::string InputFolder::resolve(const std::string& uri, bool missing_ok) const 
   return real.string();
 }
 
+std::string InputFolder::regular_file_inside(const std::string& path) const {
+  if (folder_.empty()) fail("no folder to resolve a path in");
+  struct stat st {};
+  if (lstat(path.c_str(), &st) != 0) fail(std::string("cannot stat (") + std::strerror(errno) + ")");
+  const std::string what = S_ISLNK(st.st_mode) ? "is a symlink " : "";
+  std::error_code ec;
+  const fs::path real = fs::canonical(path, ec);
+  if (ec) fail((what.empty() ? "cannot be resolved (" : what + "that cannot be resolved (") + ec.message() + ")");
+  if (!inside(real, folder_)) fail((what.empty() ? "leads" : what + "leading") + " outside the folder " + folder_);
+  if (stat(real.c_str(), &st) != 0) fail(std::string("cannot stat (") + std::strerror(errno) + ")");
+  if (!S_ISREG(st.st_mode)) fail(std::string("is ") + kind_of(st.st_mode) + ", not a regular file");
+  return real.string();
+}
+
 std::vector<unsigned char> InputFolder::read_prefix(const std::string& path, std::uint64_t bytes) {
   Fd f;
   const uint64_t size = open_regular(path, f);

@@ -1,5 +1,6 @@
 // Every file the tools read because a user or a document named it goes through here: the input
-// itself and the external buffers and images a .gltf names (docs/hardening.md).
+// itself, the external buffers and images a .gltf names, and pmbuild's batch manifest
+// (docs/hardening.md).
 #pragma once
 #include <cstdint>
 #include <string>
@@ -8,6 +9,13 @@
 #include "pm/error.h"
 
 namespace pm {
+
+// The deepest nesting of arrays/objects that any JSON the tools read may have (a glTF document,
+// pmbuild's batch manifest); deeper is refused with json_too_deep_message().
+constexpr int kMaxJsonDepth = 128;
+inline std::string json_too_deep_message() {
+  return "JSON nests arrays/objects deeper than " + std::to_string(kMaxJsonDepth) + " levels";
+}
 
 // Reads the regular file at `path` whole when it holds at most `max_bytes`. Directories, FIFOs,
 // sockets and devices are refused without blocking on them; the size is checked before reading.
@@ -27,6 +35,13 @@ class InputFolder {
   // Reads `bytes` bytes (the count the document declares; the file may be longer) of the regular
   // file `path` (from resolve()); Failure when it is not a regular file or is shorter.
   static std::vector<unsigned char> read_prefix(const std::string& path, std::uint64_t bytes);
+
+  // The real path of `path` (a path on disk, not a uri, e.g. an entry of the folder) when, with
+  // symlinks and '..' resolved, it lies inside the folder and is a regular file; nothing is opened
+  // (a FIFO cannot block). Else a Failure saying why: "is a symlink leading outside the folder
+  // F", "is a symlink that cannot be resolved (...)", "is a FIFO (named pipe), not a regular file".
+  // read_input_file() still checks what it opens.
+  std::string regular_file_inside(const std::string& path) const;
 
  private:
   std::string folder_;  // real path, "" = none
