@@ -13,7 +13,12 @@ target_link_libraries(fuzz_gltf_files PRIVATE TinyGLTF::TinyGLTF)
 # pmview's load path: the viewer's model (no GL) compiled in.
 add_executable(fuzz_view fuzz_view.cpp ${PROJECT_SOURCE_DIR}/viewer/view_model.cpp)
 target_include_directories(fuzz_view PRIVATE ${PROJECT_SOURCE_DIR}/viewer)
-foreach(target fuzz_import fuzz_container fuzz_gltf_files fuzz_view)
+# pmbuild's batch manifest reader: batch.cpp compiled in (the tools are not built here).
+find_package(nlohmann_json REQUIRED)
+add_executable(fuzz_manifest fuzz_manifest.cpp ${PROJECT_SOURCE_DIR}/pm/tools/batch.cpp)
+target_include_directories(fuzz_manifest PRIVATE ${PROJECT_SOURCE_DIR}/pm/tools)
+target_link_libraries(fuzz_manifest PRIVATE nlohmann_json::nlohmann_json)
+foreach(target fuzz_import fuzz_container fuzz_gltf_files fuzz_view fuzz_manifest)
   target_link_libraries(${target} PRIVATE gltf)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
   target_compile_options(${target} PRIVATE -Wall -Wextra)
