@@ -160,7 +160,13 @@ ModelReport measure_model(const std::string& path, const CompareOptions& o, cons
         continue;
       }
       auto result = load_scene(out.string());
-      if (!result) throw Failure("gltfpack output for " + path + ": " + result.error().message);
+      if (!result) {  // gltfpack wrote something this importer refuses: scored like a failed run
+        e.note = "gltfpack output unreadable (" + result.error().message + ")";
+        e.triangles = 0;
+        e.frames.mean_rms = e.random.mean_rms = std::numeric_limits<double>::infinity();
+        r.entries.push_back(std::move(e));
+        continue;
+      }
       if (r.multi_part) {
         // gltfpack re-parents rigid meshes under new unnamed nodes: its whole model is posed by
         // its own hierarchy with every named node where ORIGINAL's is in the pose.
