@@ -8,8 +8,10 @@ in vec3 v_tangent, v_bitangent;
 // 0 shaded (vertex normals), 1 facets (normals from screen derivatives: needs no normals),
 // 2 silhouette (u_color), 3 per-face value (colour by vanishing level, highlights), 4 heat map,
 // 5 flat u_color (wireframe overlay, lines), 6 the glTF material (material.glsl), 7 the
-// collapse highlight overlay (faces valued 2 red, 3 orange, others discarded)
+// collapse highlight overlay (faces valued 2 magenta, 3 cyan, others discarded; pulsing, alpha
+// scaled by u_color.a), 8 its outline (the same colours, opaque)
 uniform int u_mode;
+uniform float u_pulse;  // 0..1, the highlight's pulse
 uniform vec4 u_color;
 uniform samplerBuffer u_face_value;  // per face slot: -1 base face, [0, 1] split / count, 2 and 3 highlights
 uniform int u_face_begin;            // slot of the draw's first face
@@ -21,6 +23,9 @@ vec3 ramp(float t) {  // blue - cyan - green - yellow - red
   return clamp(vec3(1.5 - abs(4.0 * t - 3.0), 1.5 - abs(4.0 * t - 2.0), 1.5 - abs(4.0 * t - 1.0)), 0.0, 1.0);
 }
 
+// The next collapse's faces: removed (2) magenta, moved (3) cyan: neither hue is a material's usual one.
+vec3 highlight_colour(float v) { return v > 2.5 ? vec3(0.0, 1.0, 1.0) : vec3(1.0, 0.0, 1.0); }
+
 float light(vec3 n) {
   n = normalize(n);
   if (!gl_FrontFacing) n = -n;
@@ -29,10 +34,11 @@ float light(vec3 n) {
 }
 
 void main() {
-  if (u_mode == 7) {  // collapse highlight overlay: only the marked faces
+  if (u_mode == 7 || u_mode == 8) {  // collapse highlight overlay: only the marked faces
     float v = texelFetch(u_face_value, u_face_begin + gl_PrimitiveID).r;
     if (v < 1.5) discard;
-    o_color = v > 2.5 ? vec4(1.0, 0.6, 0.0, 0.75) : vec4(1.0, 0.0, 0.0, 0.85);
+    vec3 c = highlight_colour(v);
+    o_color = u_mode == 8 ? vec4(c, 1.0) : vec4(c, mix(0.45, 0.9, u_pulse) * u_color.a);
     return;
   }
   if (u_mode == 2 || u_mode == 5) {
@@ -54,7 +60,7 @@ void main() {
   float s = light(dot(v_normal, v_normal) > 0.0 ? v_normal : facet);
   if (u_mode == 3) {
     float v = texelFetch(u_face_value, u_face_begin + gl_PrimitiveID).r;
-    vec3 c = v < 0.0 ? vec3(0.55) : v > 2.5 ? vec3(1.0, 0.6, 0.0) : v > 1.5 ? vec3(1.0, 0.0, 0.0) : ramp(v);
+    vec3 c = v < 0.0 ? vec3(0.55) : v > 1.5 ? highlight_colour(v) : ramp(v);
     o_color = vec4(c * s, 1.0);
   } else if (u_mode == 4) {
     o_color = vec4(ramp(v_heat) * s, 1.0);

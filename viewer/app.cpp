@@ -19,32 +19,47 @@ std::string usage() {
 Usage: pmview [options] FILE.glb
   --headless            render off-screen through OSMesa (no window system)
   --frames N            frames to render headless (default 120, 30 per second of animation)
-  --distance A[:B]      camera distance in bounding radii from the centre, swept A to B (default 3)
+  --distance A[:B]      camera distance in radii of the bounding sphere over the clip's frames
+                        (sampled; the rest pose without a clip), from its centre, swept A to B
+                        (default 3)
   --orbit               headless: the camera circles the model once over the frames
   --lod MODE            auto | full | level:K | tris:N | chain:F1,F2,.. (default auto; chain: what a
                         discrete chain of those triangle fractions, pmbuild --lods, draws at tau)
   --tau PX              auto LOD pixel budget for the omitted error (default 1)
   --geomorph S          blend time in seconds, 0 = off (default 0.3)
-  --size WxH            framebuffer / window size (default 1280x720)
-  --instances N         a crowd: N animated copies on a grid 2.5 radii apart, each its own LOD;
-                        --distance is then in radii of the whole crowd
+  --size WxH            framebuffer / window size, and the size of every shot (default 1280x720)
+  --instances N         a crowd: N animated copies on a grid 2.5 radii apart, each its own LOD,
+                        seen from above at 33 degrees; --distance is then in radii of the crowd
   --clip NAME           animation clip, any case (default the first; "none" = rest pose)
   --list-clips          print the file's clips and quit
   --capture FILE.csv    headless: per frame time, distance_radii (as --distance), distance_world,
-                        level (the target level; with geomorphs on, triangles reaches it within
-                        --geomorph seconds), triangles (drawn), vsplits, lod_ms, draw_ms (GL timer
-                        query), draw_wall_ms (submit to glFinish)
+                        level (the target level), triangles (drawn), vsplits, lod_ms, draw_ms (GL
+                        timer query), draw_wall_ms (submit to glFinish), morphing (1 while a
+                        geomorph is in flight: triangles then lags level, reaching it within
+                        --geomorph seconds; with --instances, the instances morphing)
   --screenshot FILE.png headless: the last frame (with --every N: FILE may hold %d, every Nth frame
                         and the last)
   --every N
   --wireframe           wireframe overlay
   --shading MODE        material | shaded | facets | silhouette | levels | heat (default material)
-  --window-shot FILE    window: after --frames frames write the 3D view to FILE.png and quit
+  --exposure EV         material shading: exposure in stops (default 0)
+  --tonemap MODE        neutral (Khronos PBR Neutral) | aces | none (default neutral)
+  --grid                a ground grid under the model
+  --window-shot FILE    window: after --frames frames write the 3D view (--size, the panel hidden)
+                        to FILE.png and quit
+  --fullscreen          window: full screen on the primary monitor (F11 toggles)
+  --mouse SCHEME        window: skelpm (left orbit, middle pan, right dolly) | three (three.js,
+                        Khronos Sample Viewer, Babylon: left orbit, right pan, middle dolly);
+                        default skelpm, the panel switches it
   -h, --help            this text
-Window controls: left drag orbit, middle drag pan, right drag / wheel dolly, F frame the model,
-  space pause, [ ] clip, - + speed, L cycle LOD mode (auto/level/full), G geomorph, W wireframe,
+Material shading lights the model with a built-in environment (a sky and ground gradient, its
+  diffuse light as spherical harmonics, its specular prefiltered for 6 roughnesses) and a sun.
+Window controls: left drag orbit, middle drag pan, right drag / wheel dolly (--mouse three: right
+  drag pan), F frame the model (twice, or Home: the home view's angles too), space pause,
+  [ ] clip, - + speed, L cycle LOD mode (auto/level/full), G geomorph, W wireframe,
   C colour by vanishing level, M cycle colouring, K skeleton, B A/B split with the original,
   D difference overlay, , . one collapse / split (fixed level), N highlight the next collapse,
+  Z frame the next collapse, R ground grid, E exposure up (shift E down), F11 full screen,
   P screenshot (pmview-NNN.png in the working folder), H hide the panel,
   Esc quit. Drop a .glb/.gltf on the window to open it.
 )";
@@ -100,6 +115,23 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
       o->instances = int(n);
     } else if (a == "--window-shot") {
       if (!value(&o->window_shot)) return fail("--window-shot needs a file");
+    } else if (a == "--grid") {
+      o->grid = true;
+    } else if (a == "--fullscreen") {
+      o->fullscreen = true;
+    } else if (a == "--exposure") {
+      if (!value(&v) || !parse_float(v, &o->exposure) || std::abs(o->exposure) > 20) return fail("--exposure needs stops in -20..20");
+    } else if (a == "--tonemap") {
+      if (!value(&v)) return fail("--tonemap needs neutral|aces|none");
+      if (v == "neutral") o->tone_map = ToneMap::kNeutral;
+      else if (v == "aces") o->tone_map = ToneMap::kAces;
+      else if (v == "none") o->tone_map = ToneMap::kNone;
+      else return fail("--tonemap needs neutral|aces|none, got '" + v + "'");
+    } else if (a == "--mouse") {
+      if (!value(&v)) return fail("--mouse needs skelpm|three");
+      if (v == "skelpm") o->mouse = MouseScheme::kSkelpm;
+      else if (v == "three") o->mouse = MouseScheme::kThree;
+      else return fail("--mouse needs skelpm|three, got '" + v + "'");
     } else if (a == "--wireframe") {
       o->wireframe = true;
     } else if (a == "--frames") {
@@ -248,6 +280,35 @@ std::size_t Crowd::triangles() const {
   return n;
 }
 
+std::size_t Crowd::morphing() const {
+  std::size_t n = 0;
+  for (const auto& m : models) n += m->morphing();
+  return n;
+}
+
+void Crowd::frame_clip(int clip) {
+  const Sphere s = models[0]->clip_sphere(clip);
+  // The grid is centred on the model's rest centre; the corner cells reach sqrt(2) half-widths out.
+  const float half = models.size() > 1 ? 0.5f * (std::ceil(std::sqrt(float(models.size()))) - 1) * spacing : 0.0f;
+  center = s.center;
+  radius = std::sqrt(2.0f) * half + s.radius;
+  floor = s.floor;
+}
+
+glm::vec4 ground_grid(const Crowd& crowd) {
+  const float want = 0.2f * crowd.radius, decade = std::pow(10.0f, std::floor(std::log10(want)));
+  const float step = want >= 5 * decade ? 5 * decade : want >= 2 * decade ? 2 * decade : decade;
+  return glm::vec4(crowd.center.x, crowd.floor, crowd.center.z, step);
+}
+
+Camera home_camera(const Crowd& crowd, float radii) {
+  Camera c;
+  c.target = crowd.center;
+  c.distance = radii * crowd.radius;
+  c.pitch = crowd.models.size() > 1 ? 0.576f : 0.15f;  // 33 degrees down over a crowd
+  return c;
+}
+
 std::size_t Crowd::level() const {
   std::size_t n = 0;
   for (const auto& m : models) n += m->level();
@@ -257,15 +318,15 @@ std::size_t Crowd::level() const {
 Crowd make_crowd(std::unique_ptr<ViewModel> model, int instances) {
   Crowd c;
   const float r = model->radius();
-  c.center = model->center();
-  c.radius = r;
   if (instances <= 1) {
     c.models.push_back(std::move(model));
     c.time_offsets.push_back(0.0f);
+    c.frame_clip(-1);
     return c;
   }
   const int side = int(std::ceil(std::sqrt(double(instances))));
   const float spacing = 2.5f * r, half = 0.5f * float(side - 1) * spacing;
+  c.spacing = spacing;
   std::shared_ptr<const pm::Container> shared = model->shared_container();
   model.reset();
   for (int i = 0; i < instances; ++i) {
@@ -274,7 +335,7 @@ Crowd make_crowd(std::unique_ptr<ViewModel> model, int instances) {
     c.models.push_back(std::move(m));
     c.time_offsets.push_back(std::fmod(0.6180340f * float(i), 1.0f));
   }
-  c.radius = std::sqrt(2.0f) * half + r;
+  c.frame_clip(-1);
   return c;
 }
 
@@ -317,6 +378,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
     std::fprintf(stderr, "pmview: note: --lod level:%zu is past the finest level, %zu: showing that\n", o.lod.value,
                  first->max_level());
   Crowd crowd = make_crowd(std::move(first), o.instances);
+  crowd.frame_clip(clip);
   Renderer r;
   if (!r.init(*ctx, error)) return false;
   r.upload(crowd.list());
@@ -332,14 +394,16 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
       *error = "cannot write " + o.capture;
       return false;
     }
-    csv << "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms\n";
+    csv << "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms,morphing\n";
   }
   DrawOptions draw;
   draw.shading = o.shading;
   draw.wireframe = o.wireframe;
   draw.heat_joint = heaviest_joint(*crowd.models[0]);
-  Camera cam;
-  cam.target = crowd.center;
+  draw.exposure = o.exposure;
+  draw.tone_map = o.tone_map;
+  if (o.grid) draw.grid = ground_grid(crowd);
+  Camera cam = home_camera(crowd, o.distance_a);
   const float dt = 1.0f / o.fps;
   for (int f = 0; f < o.frames; ++f) {
     float s = o.frames > 1 ? float(f) / float(o.frames - 1) : 0.0f;
@@ -355,15 +419,18 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
     st.lod_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
     r.finish();
     auto t2 = std::chrono::steady_clock::now();
+    draw.time = st.time;
     st.draw_ms = r.draw(cam, draw, o.width, o.height);
     r.finish();
     st.draw_wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t2).count();
     st.distance = cam.distance;
     st.level = crowd.level();
     st.triangles = crowd.triangles();
+    st.morphing = crowd.morphing();
     if (csv.is_open())
       csv << f << ',' << st.time << ',' << st.distance / crowd.radius << ',' << st.distance << ',' << st.level << ','
-          << st.triangles << ',' << st.vsplits << ',' << st.lod_ms << ',' << st.draw_ms << ',' << st.draw_wall_ms << '\n';
+          << st.triangles << ',' << st.vsplits << ',' << st.lod_ms << ',' << st.draw_ms << ',' << st.draw_wall_ms << ','
+          << st.morphing << '\n';
     const bool last = f == o.frames - 1;
     const bool shot = !o.screenshot.empty() && (last || (o.screenshot_every > 0 && f % o.screenshot_every == 0));
     if (shot) {

@@ -9,6 +9,11 @@
 
 namespace pmview {
 
+// Which mouse button does what in the window. kSkelpm: left orbit, middle pan, right dolly;
+// kThree (three.js OrbitControls, the Khronos Sample Viewer, Babylon): left orbit, right pan,
+// middle dolly. The wheel dollies in both.
+enum class MouseScheme { kSkelpm, kThree };
+
 struct Options {
   std::string file;
   bool headless = false;
@@ -30,6 +35,11 @@ struct Options {
   float fps = 30.0f;                 // headless time step
   std::string window_shot;           // window: write the 3D view here after --frames frames, then quit
   bool frames_given = false;
+  float exposure = 0.0f;             // stops (the linear colour is scaled by 2^exposure)
+  ToneMap tone_map = ToneMap::kNeutral;
+  bool grid = false;                 // the ground grid
+  bool fullscreen = false;           // window: start full screen on the primary monitor
+  MouseScheme mouse = MouseScheme::kSkelpm;
 };
 
 // Parses argv; on a bad option returns false with *error; `-h` sets *help.
@@ -56,16 +66,30 @@ float lod_distance(const ViewModel& model, const Camera& camera);
 struct Crowd {
   std::vector<std::unique_ptr<ViewModel>> models;
   std::vector<float> time_offsets;  // fractions of the clip, [0, 1)
+  // The sphere the camera frames (--distance is in its radii): the whole crowd over the clip's
+  // frames once frame_clip() has run, the rest pose before.
   glm::vec3 center{0};
-  float radius = 1;  // bounding radius of the whole crowd
+  float radius = 1;
+  float floor = -1;   // the lowest y over those frames
+  float spacing = 0;  // grid step (0 for one model)
   std::vector<ViewModel*> list() const;
+  // Frames the crowd over clip's frames (sampled; clip < 0: the rest pose).
+  void frame_clip(int clip);
   // Poses every instance at time t of clip (clip < 0: rest pose).
   void set_pose(int clip, float t);
   // Updates every instance's level for its own distance; returns the splits + collapses.
   std::size_t update_lod(const LodSettings& lod, const Camera& camera, float dt);
   std::size_t triangles() const;
   std::size_t level() const;  // sum over instances and domains
+  std::size_t morphing() const;  // instances with a geomorph in flight
 };
+
+// The default view of a crowd at `radii` of its framing sphere: the front, slightly above for one
+// model; a crowd from above at 33 degrees, so the figures behind show.
+Camera home_camera(const Crowd& crowd, float radii);
+// DrawOptions::grid for the crowd: under its lowest point, lines 1, 2 or 5 x 10^k apart, about a
+// fifth of its radius.
+glm::vec4 ground_grid(const Crowd& crowd);
 Crowd make_crowd(std::unique_ptr<ViewModel> model, int instances);
 
 // CPU bytes one instance holds for itself (index buffers, face values, pose, geomorph arrays).
@@ -74,6 +98,7 @@ std::size_t instance_cpu_bytes(const ViewModel& model);
 struct FrameStats {
   float time = 0, distance = 0;  // distance: world units (the capture also gives it in radii)
   std::size_t level = 0, triangles = 0, vsplits = 0;  // sums over the crowd
+  std::size_t morphing = 0;  // instances with a geomorph in flight
   double lod_ms = 0, draw_ms = 0, draw_wall_ms = 0;  // draw_ms: GL timer query; wall: submit to glFinish
 };
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 
 namespace pmview {
@@ -67,6 +68,172 @@ void error_plot(const std::vector<float>& errors, std::size_t level, float dista
   ImGui::PopStyleColor();
 }
 
+
+std::string node_name(const pm::Scene& scene, int n) {
+  const std::string& name = scene.nodes[std::size_t(n)].name;
+  return name.empty() ? "node " + std::to_string(n) : name;
+}
+
+void stats(const InspectorFrame& f, const InspectorState& s) {
+  const ViewModel& model = *f.crowd.models[0];
+  const float fps = s.frame_ms > 0 ? float(1000.0 / s.frame_ms) : 0.0f;
+  ImGui::Text("%.0f fps (%.2f ms), draw %.3f ms GPU", fps, s.frame_ms, s.draw_ms);
+  std::size_t vertices = 0;
+  for (const auto& m : f.crowd.models) vertices += m->vertices();
+  ImGui::Text("triangles %zu / %zu%s", f.crowd.triangles(), f.crowd.models.size() * model.full_triangles(),
+              f.crowd.models.size() > 1 ? " (crowd)" : "");
+  ImGui::Text("vertices %zu, draw calls %zu", vertices, f.renderer.last_draw().draw_calls);
+  ImGui::Text("GPU memory %.1f MB (+ %.1f MB the A/B original)", double(f.renderer.gpu_bytes()) / 1e6,
+              double(f.reference_gpu_bytes) / 1e6);
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("buffers and textures this viewer made: vertex and index buffers, face values, the materials' textures "
+                      "(with mips) and the environment; the driver's own use is not counted");
+}
+
+// The next collapse: where (domain, split), what (wedges), how much it costs.
+void collapse_info(const InspectorFrame& f, InspectorState* s) {
+  const NextCollapse& c = f.collapse;
+  if (!c.any) {
+    ImGui::TextDisabled("level 0: no collapse left");
+    return;
+  }
+  auto list = [](const std::vector<uint32_t>& w) {
+    std::string out;
+    for (std::size_t i = 0; i < w.size() && i < 6; ++i) out += (i ? " " : "") + std::to_string(w[i]);
+    return w.size() > 6 ? out + " .. (" + std::to_string(w.size()) + ")" : out;
+  };
+  ImGui::Text("next collapse: domain %zu, split %zu", c.domain, c.split);
+  ImGui::TextWrapped("wedges %s merge into %s; %zu faces go, %zu corners move", list(c.fine).c_str(), list(c.coarse).c_str(),
+                     c.faces_removed, c.corners_moved);
+  if (c.cost >= 0)
+    ImGui::Text("error %.3g (%.2f px now), cost %.3g", c.error, pm::projected_error(c.error, f.lod_distance, f.lod.select), c.cost);
+  else
+    ImGui::Text("error %.3g (%.2f px now), no cost in the file", c.error, pm::projected_error(c.error, f.lod_distance, f.lod.select));
+  if (ImGui::Button("frame it (Z)")) s->frame_collapse = true;
+}
+
+void lighting(InspectorState* s) {
+  ImGui::SliderFloat("exposure", &s->draw.exposure, -4.0f, 4.0f, "%+.1f EV");
+  int tone = int(s->draw.tone_map);
+  if (ImGui::Combo("tone map", &tone, "Khronos PBR Neutral\0ACES\0none (clamp)\0")) s->draw.tone_map = ToneMap(tone);
+  float degrees = s->draw.environment_yaw * 57.29578f;
+  if (ImGui::SliderFloat("sun", &degrees, -180.0f, 180.0f, "%.0f deg")) s->draw.environment_yaw = degrees / 57.29578f;
+  ImGui::Checkbox("ground grid", &s->grid);
+}
+
+void view(const InspectorFrame& f, InspectorState* s) {
+  if (!f.cameras.empty()) {
+    const char* now = s->camera >= 0 ? f.cameras[std::size_t(s->camera)].name.c_str() : "orbit";
+    if (ImGui::BeginCombo("camera", now)) {
+      if (ImGui::Selectable("orbit", s->camera < 0)) s->camera = -1, s->home = true;
+      for (int i = 0; i < int(f.cameras.size()); ++i)
+        if (ImGui::Selectable((f.cameras[std::size_t(i)].name + "##" + std::to_string(i)).c_str(), s->camera == i)) s->camera = i;
+      ImGui::EndCombo();
+    }
+  }
+  int mouse = int(s->mouse);
+  if (ImGui::Combo("mouse", &mouse, "skelpm (right drag dolly)\0three.js (right drag pan)\0")) s->mouse = MouseScheme(mouse);
+  if (ImGui::Button("home view")) s->home = true;
+  ImGui::SameLine();
+  if (ImGui::Button(f.fullscreen ? "leave full screen" : "full screen")) s->toggle_fullscreen = true;
+}
+
+// Clips: a drop-down, play / pause, loop, speed and the time.
+void animation(const InspectorFrame& f, InspectorState* s) {
+  const ViewModel& model = *f.crowd.models[0];
+  const pm::Scene& scene = model.scene();
+  if (!scene.clips.empty()) {
+    auto clip_name = [&](int i) {
+      if (i < 0) return std::string("rest pose");
+      const pm::Clip& c = scene.clips[std::size_t(i)];
+      char len[32];
+      std::snprintf(len, sizeof len, " (%.2f s)", double(c.end - c.start));
+      return (c.name.empty() ? "clip " + std::to_string(i) : c.name) + len;
+    };
+    if (ImGui::BeginCombo("clip", clip_name(s->clip).c_str())) {
+      for (int i = -1; i < int(scene.clips.size()); ++i)
+        if (ImGui::Selectable((clip_name(i) + "##" + std::to_string(i)).c_str(), s->clip == i)) {
+          s->clip = i, s->time = 0, s->clip_changed = true;
+        }
+      ImGui::EndCombo();
+    }
+    if (ImGui::Button(s->paused ? "play" : "pause")) {
+      s->paused = !s->paused;
+      if (!s->paused && s->clip >= 0 && !s->loop) {  // play at the end starts over
+        const pm::Clip& c = scene.clips[std::size_t(s->clip)];
+        if (s->time >= c.end - c.start - 1e-3f) s->time = 0;
+      }
+    }
+    ImGui::SameLine();
+    ImGui::Checkbox("loop", &s->loop);
+    ImGui::SameLine();
+    ImGui::SliderFloat("speed", &s->speed, 0.0f, 4.0f);
+    if (s->clip >= 0) {
+      const pm::Clip& c = scene.clips[std::size_t(s->clip)];
+      float len = std::max(1e-3f, c.end - c.start), ph = std::fmod(s->time, len);
+      if (!s->loop) ph = std::min(s->time, len);
+      if (ImGui::SliderFloat("time", &ph, 0.0f, len, "%.2f s")) s->time = ph, s->paused = true;
+    }
+  }
+  const int poses = int(model.container().training_poses.size());
+  if (poses > 0) ImGui::SliderInt("training pose", &s->pose_index, -1, poses - 1, s->pose_index >= 0 ? "pose %d" : "animation");
+}
+
+// A slider per morph target of every node with weights; moving one overrides the animation's
+// weights of that node until its "animation" box is ticked again.
+void morph_targets(const InspectorFrame& f, InspectorState* s) {
+  const ViewModel& model = *f.crowd.models[0];
+  const pm::Scene& scene = model.scene();
+  for (int n = 0; n < int(scene.nodes.size()); ++n) {
+    auto found = s->morph_override.find(n);
+    const std::vector<float>& now = found != s->morph_override.end() ? found->second : model.morph_weights(n);
+    if (now.empty()) continue;
+    ImGui::PushID(n);
+    ImGui::TextUnformatted(node_name(scene, n).c_str());
+    bool animated = found == s->morph_override.end();
+    ImGui::SameLine();
+    if (ImGui::Checkbox("animation", &animated)) {
+      if (animated) s->morph_override.erase(n);
+      else s->morph_override[n] = model.morph_weights(n);
+    }
+    std::vector<float> w = now;
+    bool moved = false;
+    for (std::size_t k = 0; k < w.size(); ++k) moved |= ImGui::SliderFloat(("target " + std::to_string(k)).c_str(), &w[k], 0.0f, 1.0f);
+    if (moved) s->morph_override[n] = w;
+    ImGui::PopID();
+  }
+}
+
+// The node hierarchy; a node that draws a progressive mesh shows its domains' levels.
+void node_tree(const ViewModel& model, int n, const std::vector<std::vector<std::size_t>>& domains_of) {
+  const pm::Scene& scene = model.scene();
+  const pm::Node& node = scene.nodes[std::size_t(n)];
+  std::string label = node_name(scene, n);
+  if (node.mesh >= 0) label += "  [mesh " + std::to_string(node.mesh) + (node.skin >= 0 ? ", skinned" : "") + "]";
+  const bool leaf = node.children.empty() && domains_of[std::size_t(n)].empty();
+  ImGuiTreeNodeFlags flags = leaf ? ImGuiTreeNodeFlags_Leaf | ImGuiTreeNodeFlags_NoTreePushOnOpen : 0;
+  const bool open = ImGui::TreeNodeEx((void*)(std::intptr_t)n, flags, "%s", label.c_str());
+  if (leaf || !open) return;
+  for (std::size_t k : domains_of[std::size_t(n)]) {
+    const DomainView& d = model.domains()[k];
+    ImGui::BulletText("domain %zu: level %zu / %zu, %zu triangles", k, d.lod->level(), d.pm->vsplit_count(), d.lod->triangle_count());
+  }
+  for (int c : node.children) node_tree(model, c, domains_of);
+  ImGui::TreePop();
+}
+
+void nodes(const ViewModel& model) {
+  const pm::Scene& scene = model.scene();
+  std::vector<std::vector<std::size_t>> domains_of(scene.nodes.size());
+  for (std::size_t k = 0; k < model.domains().size(); ++k)
+    for (int sp : model.domains()[k].scene_primitive) {
+      const int node = sp >= 0 ? scene.primitives[std::size_t(sp)].node : -1;
+      auto& list = node >= 0 ? domains_of[std::size_t(node)] : domains_of[0];
+      if (node >= 0 && std::find(list.begin(), list.end(), k) == list.end()) list.push_back(k);
+    }
+  for (int r : scene.roots) node_tree(model, r, domains_of);
+}
+
 }  // namespace
 
 Shading next_shading(Shading s) {
@@ -100,11 +267,7 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
   if (s->build_progress >= 0) {
     ImGui::ProgressBar(s->build_progress, ImVec2(-1, 0), "building the progressive mesh");
   }
-  // Stats.
-  const float fps = s->frame_ms > 0 ? float(1000.0 / s->frame_ms) : 0.0f;
-  ImGui::Text("%.0f fps (%.2f ms), draw %.3f ms GPU", fps, s->frame_ms, s->draw_ms);
-  ImGui::Text("triangles %zu / %zu%s", f.crowd.triangles(), f.crowd.models.size() * model.full_triangles(),
-              f.crowd.models.size() > 1 ? " (crowd)" : "");
+  stats(f, *s);
   if (f.crowd.models.size() > 1) ImGui::TextWrapped("%zu instances; below, the first (a corner of the grid)", f.crowd.models.size());
   // Per domain: level, triangles and the projected error now (a list that scrolls past 4).
   const std::size_t nd = model.domains().size();
@@ -135,12 +298,13 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
     ImGui::SameLine();
     ImGui::Checkbox("highlight next", &s->highlight);
     if (s->highlight) {
-      ImGui::TextColored(ImVec4(1, 0.1f, 0.1f, 1), "red");
+      ImGui::TextColored(ImVec4(1, 0, 1, 1), "magenta");
       ImGui::SameLine();
       ImGui::TextWrapped("faces the next collapse removes;");
-      ImGui::TextColored(ImVec4(1, 0.6f, 0, 1), "orange");
+      ImGui::TextColored(ImVec4(0, 1, 1, 1), "cyan");
       ImGui::SameLine();
       ImGui::TextWrapped("faces whose corners it moves");
+      collapse_info(f, s);
     }
     ImGui::SliderFloat("tau (px)", &f.lod.select.tau_px, 0.1f, 20.0f, "%.2f", ImGuiSliderFlags_Logarithmic);
     ImGui::Checkbox("geomorph", &f.lod.geomorph);
@@ -178,21 +342,13 @@ void inspector(const InspectorFrame& f, InspectorState* s) {
   } else {
     s->split = s->difference = false;
   }
-  ImGui::Separator();
-  const pm::Scene& scene = model.scene();
-  if (!scene.clips.empty()) {
-    ImGui::SliderInt("clip", &s->clip, -1, int(scene.clips.size()) - 1, s->clip >= 0 ? scene.clips[std::size_t(s->clip)].name.c_str() : "rest pose");
-    ImGui::Checkbox("pause", &s->paused);
-    ImGui::SameLine();
-    ImGui::SliderFloat("speed", &s->speed, 0.0f, 4.0f);
-    if (s->clip >= 0) {
-      const pm::Clip& c = scene.clips[std::size_t(s->clip)];
-      float len = std::max(1e-3f, c.end - c.start), ph = std::fmod(s->time, len);
-      if (ImGui::SliderFloat("time", &ph, 0.0f, len, "%.2f s")) s->time = ph, s->paused = true;
-    }
-  }
-  const int poses = int(model.container().training_poses.size());
-  if (poses > 0) ImGui::SliderInt("training pose", &s->pose_index, -1, poses - 1, s->pose_index >= 0 ? "pose %d" : "animation");
+  if (ImGui::CollapsingHeader("lighting", ImGuiTreeNodeFlags_DefaultOpen)) lighting(s);
+  if (ImGui::CollapsingHeader("view", ImGuiTreeNodeFlags_DefaultOpen)) view(f, s);
+  if (ImGui::CollapsingHeader("animation", ImGuiTreeNodeFlags_DefaultOpen)) animation(f, s);
+  bool any_morph = false;
+  for (int n = 0; n < int(model.scene().nodes.size()) && !any_morph; ++n) any_morph = !model.morph_weights(n).empty();
+  if (any_morph && ImGui::CollapsingHeader("morph targets")) morph_targets(f, s);
+  if (ImGui::CollapsingHeader("nodes")) nodes(model);
   ImGui::PopItemWidth();
   if (ImGui::CollapsingHeader("keys")) ImGui::TextWrapped("%s", usage().substr(usage().find("Window controls")).c_str());
   ImGui::PopAllowKeyboardFocus();

@@ -2,9 +2,13 @@
 // error plot, stats, colourings, A/B, clips and poses. It edits InspectorState; the window applies
 // what changed.
 #pragma once
+#include <map>
 #include <string>
+#include <vector>
 
 #include "app.h"
+#include "overlays.h"
+#include "pm/cameras.h"
 
 namespace pmview {
 
@@ -12,7 +16,12 @@ struct InspectorState {
   DrawOptions draw;
   bool highlight = false;   // mark the next collapse
   bool skeleton = false, split = false, difference = false, panel = true, panel_collapsed = false;
-  bool paused = false;
+  bool paused = false, loop = true;  // loop off: the clip stops on its last frame
+  bool grid = false;
+  MouseScheme mouse = MouseScheme::kSkelpm;
+  int camera = -1;  // the glTF camera looked through (pm::scene_cameras index), -1: the orbit camera
+  // Morph weights set in the panel, per node: they replace the animation's.
+  std::map<int, std::vector<float>> morph_override;
   int clip = -1, pose_index = -1, fixed_level = 0;
   float time = 0, speed = 1;
   double frame_ms = 0, draw_ms = 0, difference_fraction = 0;
@@ -22,6 +31,8 @@ struct InspectorState {
   // 1 fixed level, 2 full).
   bool fixed_changed = false;
   int lod_mode_changed = -1;
+  // Out: buttons the window acts on (as Z, Home and F11 do).
+  bool frame_collapse = false, home = false, toggle_fullscreen = false, clip_changed = false;
 };
 
 struct InspectorFrame {
@@ -30,6 +41,11 @@ struct InspectorFrame {
   const Camera& camera;
   float lod_distance;  // of the first model
   int width, height, panel_width;
+  const Renderer& renderer;
+  std::size_t reference_gpu_bytes;  // the A/B original's renderer
+  const NextCollapse& collapse;
+  const std::vector<pm::SceneCamera>& cameras;
+  bool fullscreen;
 };
 
 void inspector(const InspectorFrame& f, InspectorState* s);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdlib>
 
+#include "pm/skeleton.h"
+
 namespace pmview {
 
 std::vector<float> collapse_highlight(const DomainView& d) {
@@ -19,6 +21,56 @@ std::vector<float> collapse_highlight(const DomainView& d) {
     v[pm.primitives[std::size_t(p)].face_begin + --live[std::size_t(p)]] = 2.0f;
   }
   return v;
+}
+
+namespace {
+
+// Wedge w of domain d where the renderer draws it now (skinned, or by its primitive's node).
+glm::vec3 posed_wedge(const ViewModel& model, const DomainView& d, uint32_t w) {
+  const pm::ProgressiveMesh& pm = *d.pm;
+  const glm::vec3 p = d.morph ? d.morph->positions()[w] : pm.positions[w];
+  if (pm.skin >= 0)
+    return model.offset() + pm::skin_point(model.palette(pm.skin), pm.joints[w], pm.weights[w], pm::kMaxInfluences, p);
+  const int prim = pm.primitive_of_wedge(w), sp = prim >= 0 ? d.scene_primitive[std::size_t(prim)] : -1;
+  const int node = sp >= 0 ? model.scene().primitives[std::size_t(sp)].node : -1;
+  return model.offset() + (node >= 0 ? glm::vec3(model.node_globals()[std::size_t(node)] * glm::vec4(p, 1)) : p);
+}
+
+void add_distinct(std::vector<uint32_t>* v, uint32_t w) {
+  if (std::find(v->begin(), v->end(), w) == v->end()) v->push_back(w);
+}
+
+}  // namespace
+
+NextCollapse next_collapse(const ViewModel& model) {
+  NextCollapse n;
+  if (model.level() == 0 || model.domains().empty()) return n;
+  n.domain = model.order().domain_of(model.level() - 1);
+  const DomainView& d = model.domains()[n.domain];
+  const pm::ProgressiveMesh& pm = *d.pm;
+  if (d.lod->level() == 0) return n;
+  n.any = true;
+  n.split = d.lod->level() - 1;
+  n.error = n.split < pm.errors.size() ? pm.errors[n.split] : 0.0f;
+  n.cost = n.split < pm.costs.size() ? pm.costs[n.split] : -1.0f;
+  std::vector<uint32_t> all;
+  for (uint32_t c = pm.corner_offsets[n.split]; c < pm.corner_offsets[n.split + 1]; ++c) {
+    add_distinct(&n.coarse, pm.corners[c].coarse);
+    add_distinct(&n.fine, pm.corners[c].fine);
+    ++n.corners_moved;
+  }
+  n.faces_removed = pm.face_offsets[n.split + 1] - pm.face_offsets[n.split];
+  all = n.coarse;
+  for (uint32_t w : n.fine) add_distinct(&all, w);
+  for (uint32_t f = 3 * pm.face_offsets[n.split]; f < 3 * pm.face_offsets[n.split + 1]; ++f) add_distinct(&all, pm.face_wedges[f]);
+  glm::vec3 lo(INFINITY), hi(-INFINITY);
+  for (uint32_t w : all) {
+    const glm::vec3 p = posed_wedge(model, d, w);
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  if (lo.x <= hi.x) n.where = Sphere{0.5f * (lo + hi), 0.5f * glm::length(hi - lo), lo.y};
+  return n;
 }
 
 std::vector<glm::vec3> skeleton_lines(const ViewModel& model) {

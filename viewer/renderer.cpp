@@ -11,6 +11,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "environment.h"
 #include "pmview_shaders.h"
 
 namespace pmview {
@@ -35,7 +36,7 @@ glm::mat4 Camera::proj(float aspect, float radius) const {
 
 namespace {
 
-enum TextureUnit { kPalette = 0, kFaceValues = 1, kMaterialTextures = 2 /* .. 6 */, kMorph = 7 };
+enum TextureUnit { kPalette = 0, kFaceValues = 1, kMaterialTextures = 2 /* .. 6 */, kMorph = 7, kEnvironment = 8 };
 const char* const kTextureUniforms[5] = {"u_base_color_tex", "u_metal_rough_tex", "u_normal_tex", "u_occlusion_tex", "u_emissive_tex"};
 
 unsigned compile(GLenum type, const std::vector<const char*>& src, std::string* error) {
@@ -107,6 +108,30 @@ Renderer::~Renderer() {
   glDeleteQueries(1, &query_);
   glDeleteBuffers(1, &line_buffer_);
   glDeleteVertexArrays(1, &line_vao_);
+  glDeleteTextures(1, &env_texture_);
+}
+
+// The built-in environment's maps (made once per process: a few ms of CPU) as one mipmapped
+// RGB16F texture on unit kEnvironment.
+bool Renderer::init_environment() {
+  static const EnvironmentMaps maps = make_environment();
+  glGenTextures(1, &env_texture_);
+  glBindTexture(GL_TEXTURE_2D, env_texture_);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  for (std::size_t k = 0; k < maps.levels.size(); ++k)
+    glTexImage2D(GL_TEXTURE_2D, GLint(k), GL_RGB16F, std::max(maps.width >> k, 1), std::max(maps.height >> k, 1), 0, GL_RGB, GL_FLOAT,
+                 maps.levels[k].data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_BASE_LEVEL, 0);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, GLint(maps.levels.size()) - 1);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glBindTexture(GL_TEXTURE_2D, 0);
+  env_sh_ = maps.sh;
+  env_lod_ = float(maps.levels.size() - 1);
+  env_bytes_ = maps.bytes();
+  return glGetError() == GL_NO_ERROR;
 }
 
 bool Renderer::init(const GlContext& context, std::string* error) {
@@ -144,7 +169,14 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   u_face_value_ = glGetUniformLocation(program_, "u_face_value");
   u_face_begin_ = glGetUniformLocation(program_, "u_face_begin");
   u_light_dir_ = glGetUniformLocation(program_, "u_light_dir");
-  u_up_ = glGetUniformLocation(program_, "u_up");
+  u_sun_ = glGetUniformLocation(program_, "u_sun");
+  u_env_ = glGetUniformLocation(program_, "u_env");
+  u_env_lod_ = glGetUniformLocation(program_, "u_env_lod");
+  u_env_rot_ = glGetUniformLocation(program_, "u_env_rot");
+  u_sh_ = glGetUniformLocation(program_, "u_sh");
+  u_exposure_ = glGetUniformLocation(program_, "u_exposure");
+  u_tone_map_ = glGetUniformLocation(program_, "u_tone_map");
+  u_pulse_ = glGetUniformLocation(program_, "u_pulse");
   u_morph_ = glGetUniformLocation(program_, "u_morph");
   u_morph_count_ = glGetUniformLocation(program_, "u_morph_count");
   u_morph_stride_ = glGetUniformLocation(program_, "u_morph_stride");
@@ -163,6 +195,10 @@ bool Renderer::init(const GlContext& context, std::string* error) {
   glGenQueries(1, &query_);
   glGenVertexArrays(1, &line_vao_);
   glGenBuffers(1, &line_buffer_);
+  if (!init_environment()) {
+    if (error) *error = "the environment's RGB16F texture was refused";
+    return false;
+  }
   ready_ = true;
   return true;
 }
@@ -274,6 +310,7 @@ void Renderer::free_all() {
   vertices_.clear();
   materials_.clear();
   textures_.clear();
+  texture_bytes_ = 0;
 }
 
 unsigned Renderer::texture(const pm::EncodedImage& image, const pm::TextureRef& ref, bool srgb) {
@@ -291,6 +328,7 @@ unsigned Renderer::texture(const pm::EncodedImage& image, const pm::TextureRef& 
   glTexImage2D(GL_TEXTURE_2D, 0, srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, px);
   stbi_image_free(px);
   glGenerateMipmap(GL_TEXTURE_2D);
+  texture_bytes_ += std::size_t(w) * std::size_t(h) * 4 * 4 / 3;  // with its mip chain
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, ref.mag_filter ? ref.mag_filter : GL_LINEAR);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, ref.min_filter ? ref.min_filter : GL_LINEAR_MIPMAP_LINEAR);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, ref.wrap_s);
@@ -366,6 +404,15 @@ std::size_t Renderer::shared_bytes() const {
       if (in.model->domains()[k].morph) owned[std::size_t(in.domains[k].vertices)] = 1;
   for (std::size_t v = 0; v < vertices_.size(); ++v)
     if (!owned[v]) n += vertices_[v].bytes;
+  return n;
+}
+
+std::size_t Renderer::gpu_bytes() const {
+  std::size_t n = env_bytes_ + texture_bytes_;
+  for (const Vertices& v : vertices_) n += v.bytes;
+  for (const Instance& in : instances_)
+    for (const auto* list : {&in.domains, &in.plain})
+      for (const Mesh& m : *list) n += m.bytes;
   return n;
 }
 
@@ -495,15 +542,59 @@ void Renderer::set_camera(const Camera& camera, glm::ivec4 vp, float radius) {
   glm::mat4 view = camera.view(), proj = camera.proj(float(vp.z) / float(std::max(1, vp.w)), radius);
   glUniformMatrix4fv(u_view_, 1, GL_FALSE, glm::value_ptr(view));
   glUniformMatrix4fv(u_proj_, 1, GL_FALSE, glm::value_ptr(proj));
-  // The key light comes from the upper left of the viewer (it follows the camera, so every side
-  // of the model can be lit); the hemisphere's sky is world up. Both in view space.
-  glm::vec3 light = glm::normalize(glm::vec3(-0.5f, 0.75f, 0.45f));
-  glUniform3fv(u_light_dir_, 1, glm::value_ptr(light));
-  glm::vec3 up = glm::normalize(glm::mat3(view) * glm::vec3(0, 1, 0));
-  glUniform3fv(u_up_, 1, glm::value_ptr(up));
+}
+
+// The environment turned by its yaw about world up: the sun in view space, the sky's rotation
+// from view space, its irradiance and maps; the exposure and tone map.
+void Renderer::set_environment(const glm::mat4& view, const DrawOptions& o) {
+  const glm::mat3 turn = glm::mat3(glm::rotate(glm::mat4(1), o.environment_yaw, glm::vec3(0, 1, 0)));
+  const glm::vec3 sun = glm::normalize(glm::mat3(view) * (turn * sun_direction()));
+  glUniform3fv(u_light_dir_, 1, glm::value_ptr(sun));
+  glUniform3fv(u_sun_, 1, glm::value_ptr(sun_irradiance()));
+  const glm::mat3 env_from_view = glm::transpose(turn) * glm::transpose(glm::mat3(view));
+  glUniformMatrix3fv(u_env_rot_, 1, GL_FALSE, glm::value_ptr(env_from_view));
+  glUniform3fv(u_sh_, 9, glm::value_ptr(env_sh_[0]));
+  glUniform1f(u_env_lod_, env_lod_);
+  glUniform1f(u_exposure_, std::exp2(o.exposure));
+  glUniform1i(u_tone_map_, int(o.tone_map));
+  glUniform1i(u_env_, kEnvironment);
+  glActiveTexture(GL_TEXTURE0 + kEnvironment);
+  glBindTexture(GL_TEXTURE_2D, env_texture_);
+  glActiveTexture(GL_TEXTURE0);
+}
+
+// 21 x 21 lines, depth-tested, not writing depth, blended.
+void Renderer::draw_grid(const DrawOptions& o) {
+  const float step = o.grid.w;
+  std::vector<glm::vec3> lines;
+  for (int i = -10; i <= 10; ++i) {
+    const float a = float(i) * step, e = 10.0f * step;
+    lines.push_back(glm::vec3(o.grid.x + a, o.grid.y, o.grid.z - e));
+    lines.push_back(glm::vec3(o.grid.x + a, o.grid.y, o.grid.z + e));
+    lines.push_back(glm::vec3(o.grid.x - e, o.grid.y, o.grid.z + a));
+    lines.push_back(glm::vec3(o.grid.x + e, o.grid.y, o.grid.z + a));
+  }
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  glDepthMask(GL_FALSE);
+  glUniformMatrix4fv(u_model_, 1, GL_FALSE, glm::value_ptr(glm::mat4(1)));
+  glUniform1i(u_skinned_, 0);
+  glUniform1i(u_morph_count_, 0);
+  glUniform1i(u_mode_, 5);
+  glUniform4f(u_color_, 0.62f, 0.64f, 0.7f, 0.45f);
+  glBindVertexArray(line_vao_);
+  glBindBuffer(GL_ARRAY_BUFFER, line_buffer_);
+  glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(lines.size() * sizeof(glm::vec3)), lines.data(), GL_STREAM_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
+  glDrawArrays(GL_LINES, 0, GLsizei(lines.size()));
+  ++stats_.draw_calls;
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
 }
 
 double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int height) {
+  stats_ = DrawStats{};
   glm::ivec4 vp = viewport(o, width, height);
   if (o.clear) {
     glEnable(GL_SCISSOR_TEST);
@@ -519,6 +610,8 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
   glUseProgram(program_);
   set_camera(camera, vp, view_radius(camera));
   const glm::mat4 view = camera.view();
+  set_environment(view, o);
+  glUniform1f(u_pulse_, 0.5f + 0.5f * std::sin(2.0f * 3.14159265f * 1.5f * o.time));
   glUniform1i(u_palette_, kPalette);
   glUniform1i(u_face_value_, kFaceValues);
   glUniform1i(u_morph_, kMorph);
@@ -571,7 +664,7 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
     std::pair<const ViewModel*, int> palette{nullptr, -1};
     for (const Item& it : items) {
       if (blend_pass >= 0 && int(it.blended) != blend_pass) continue;
-      if (mode == 7 && it.instance > 0) continue;  // the highlight is the first model's
+      if (mode >= 7 && it.instance > 0) continue;  // the highlight is the first model's
       if (it.skin >= 0 && palette != std::make_pair(it.model, it.skin)) {
         set_palette(it.model->palette(it.skin));
         palette = {it.model, it.skin};
@@ -589,8 +682,10 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
       glBindTexture(GL_TEXTURE_BUFFER, palette_texture_);
       glBindVertexArray(it.mesh->vao);
       glDrawElements(GL_TRIANGLES, GLsizei(3 * it.faces), GL_UNSIGNED_INT, reinterpret_cast<void*>(3 * 4 * it.first_face));
+      ++stats_.draw_calls;
     }
   };
+  for (const Item& it : items) stats_.triangles += it.faces;
   if (o.wireframe) {
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 1.0f);
@@ -604,12 +699,23 @@ double Renderer::draw(const Camera& camera, const DrawOptions& o, int width, int
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
   }
-  if (o.highlight) {  // over the surface just drawn
+  if (o.grid.w > 0) draw_grid(o);
+  if (o.highlight) {  // over the surface just drawn: faintly through anything, fully where seen, outlined
     glEnable(GL_BLEND);
     glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+    glDepthMask(GL_FALSE);
+    glDisable(GL_DEPTH_TEST);
+    pass(7, glm::vec4(1, 1, 1, 0.3f), -1);
+    glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LEQUAL);
     pass(7, glm::vec4(1), -1);
+    glDisable(GL_DEPTH_TEST);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+    pass(8, glm::vec4(1), -1);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
   }
   if (o.wireframe) {

@@ -4,6 +4,7 @@
 // timer queries. A crowd is a list of ViewModels over one container: the instances without a
 // Geomorph share one vertex buffer per domain and own only their index buffers.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -34,6 +35,11 @@ struct Camera {
 // kHeat: one joint's weight.
 enum class Shading { kShaded = 0, kFacets = 1, kSilhouette = 2, kFaceLevel = 3, kHeat = 4, kMaterial = 6 };
 
+// The HDR colour's mapping to the display (after the exposure): Khronos PBR Neutral (the
+// default: base colours stay as authored up to 0.8), ACES (Hill's fit of the filmic curve), or
+// clamp only.
+enum class ToneMap { kNeutral = 0, kAces = 1, kNone = 2 };
+
 struct DrawOptions {
   Shading shading = Shading::kMaterial;
   bool wireframe = false;  // overlay
@@ -43,8 +49,22 @@ struct DrawOptions {
   bool clear = true;
   glm::ivec4 viewport{0};  // x, y, w, h (GL, from the bottom left); w == 0: the whole framebuffer
   // Overlay the face values >= 2 of the first model (ViewModel's collapse highlight: 2 the faces
-  // the next collapse removes, red; 3 the faces whose corners it moves, orange) on any shading.
+  // the next collapse removes, magenta; 3 the faces whose corners it moves, cyan) on any shading:
+  // pulsing fills with solid outlines (a sliver shows as its edges), faintly through whatever
+  // hides them.
   bool highlight = false;
+  float time = 0;  // seconds, for the highlight's pulse
+  float exposure = 0;  // stops
+  ToneMap tone_map = ToneMap::kNeutral;
+  float environment_yaw = 0;  // radians: turns the built-in environment (and its sun) about world up
+  // The ground grid: w > 0 draws lines of spacing w over a square of half size 10 w centred on
+  // (x, z) at height y (world units), depth-tested against the model.
+  glm::vec4 grid{0};
+};
+
+// What the last draw() drew.
+struct DrawStats {
+  std::size_t draw_calls = 0, triangles = 0;
 };
 
 class Renderer {
@@ -81,6 +101,9 @@ class Renderer {
   // Bytes of GL buffers owned by model i alone (index buffers, and vertex buffers unless shared).
   std::size_t instance_bytes(std::size_t i) const;
   std::size_t shared_bytes() const;  // vertex buffers shared by instances without a Geomorph
+  // Every GL buffer and texture this holds (models, materials' textures, the environment).
+  std::size_t gpu_bytes() const;
+  const DrawStats& last_draw() const { return stats_; }
 
  private:
   struct Vertices {  // one domain's (or plain primitive's) vertex attributes
@@ -117,10 +140,19 @@ class Renderer {
   glm::ivec4 viewport(const DrawOptions& o, int width, int height) const;
   float view_radius(const Camera& camera) const;
   void set_camera(const Camera& camera, glm::ivec4 viewport, float radius);
+  void set_environment(const glm::mat4& view, const DrawOptions& o);
+  void draw_grid(const DrawOptions& o);
+  bool init_environment();
+  unsigned env_texture_ = 0;
+  std::size_t env_bytes_ = 0, texture_bytes_ = 0;
+  std::array<glm::vec3, 9> env_sh_{};
+  float env_lod_ = 0;
+  DrawStats stats_;
   unsigned program_ = 0, palette_buffer_ = 0, palette_texture_ = 0, query_ = 0, line_vao_ = 0, line_buffer_ = 0;
   std::vector<glm::vec4> morph_staging_;  // sync()'s dirty morph deltas, kept between frames
   int u_palette_ = -1, u_skinned_ = -1, u_model_ = -1, u_view_ = -1, u_proj_ = -1, u_heat_ = -1, u_mode_ = -1, u_color_ = -1,
-      u_face_value_ = -1, u_face_begin_ = -1, u_light_dir_ = -1, u_up_ = -1, u_morph_ = -1, u_morph_count_ = -1,
+      u_face_value_ = -1, u_face_begin_ = -1, u_light_dir_ = -1, u_sun_ = -1, u_env_ = -1, u_env_lod_ = -1,
+      u_env_rot_ = -1, u_sh_ = -1, u_exposure_ = -1, u_tone_map_ = -1, u_pulse_ = -1, u_morph_ = -1, u_morph_count_ = -1,
       u_morph_stride_ = -1, u_morph_slots_ = -1, u_morph_target_ = -1, u_morph_weight_ = -1;
   std::vector<Vertices> vertices_;
   std::vector<Instance> instances_;

@@ -8,6 +8,29 @@
 #include "pm/skeleton.h"
 
 namespace pmview {
+namespace {
+
+// Per level of pm, the wedges its mesh uses: the base wedges, then each split's new ones.
+std::vector<uint32_t> live_wedges(const pm::ProgressiveMesh& pm) {
+  uint32_t n = 0;
+  for (const pm::PmPrimitive& p : pm.primitives) n += p.base_wedges;
+  std::vector<uint8_t> seen(pm.wedge_count(), 0);
+  auto add = [&](uint32_t w) {
+    const int p = pm.primitive_of_wedge(w);
+    if (p < 0 || seen[w]) return;
+    seen[w] = 1;
+    n += w - pm.primitives[std::size_t(p)].wedge_begin >= pm.primitives[std::size_t(p)].base_wedges;
+  };
+  std::vector<uint32_t> out{n};
+  for (std::size_t i = 0; i < pm.vsplit_count(); ++i) {
+    for (uint32_t c = pm.corner_offsets[i]; c < pm.corner_offsets[i + 1]; ++c) add(pm.corners[c].fine);
+    for (uint32_t f = 3 * pm.face_offsets[i]; f < 3 * pm.face_offsets[i + 1]; ++f) add(pm.face_wedges[f]);
+    out.push_back(n);
+  }
+  return out;
+}
+
+}  // namespace
 
 ViewModel::ViewModel(pm::Container container, float geomorph_seconds)
     : c_(std::make_shared<pm::Container>(std::move(container))), geomorph_seconds_(geomorph_seconds) {
@@ -45,6 +68,7 @@ void ViewModel::init() {
       if (found >= 0) in_pm[std::size_t(found)] = 1;
     }
     d.face_level.assign(pm.face_count(), -1.0f);
+    d.live_wedges = live_wedges(pm);
     std::vector<uint32_t> next(pm.primitives.size());
     for (std::size_t p = 0; p < pm.primitives.size(); ++p) next[p] = pm.primitives[p].face_begin + pm.primitives[p].base_faces;
     for (std::size_t i = 0; i < pm.vsplit_count(); ++i)
@@ -70,20 +94,48 @@ void ViewModel::init() {
     if (!in_pm[i] && (s.primitives[i].node < 0 || in_scene[std::size_t(s.primitives[i].node)])) plain_.push_back(int(i));
   set_pose(-1, 0.0f);
   // Bounding sphere of the bind (or rest) pose, as drawn: skinned positions at rest.
-  glm::vec3 lo(INFINITY), hi(-INFINITY);
-  for (const pm::Primitive& p : s.primitives) {
-    glm::mat4 m = p.skin >= 0 || p.node < 0 ? glm::mat4(1) : globals_[std::size_t(p.node)];
-    for (std::size_t v = 0; v < p.positions.size(); ++v) {
-      glm::vec3 x = p.skin >= 0 ? pm::skin_point(palettes_[std::size_t(p.skin)], p.joints[v], p.weights[v], pm::kMaxInfluences, p.positions[v])
-                                : glm::vec3(m * glm::vec4(p.positions[v], 1));
-      lo = glm::min(lo, x);
-      hi = glm::max(hi, x);
-    }
-  }
+  glm::vec3 lo, hi;
+  pose_bounds(globals_, palettes_, &lo, &hi);
   if (lo.x <= hi.x) {
     center_ = 0.5f * (lo + hi);
     radius_ = std::max(1e-6f, 0.5f * glm::length(hi - lo));
+    floor_ = lo.y;
   }
+}
+
+void ViewModel::pose_bounds(const std::vector<glm::mat4>& globals, const std::vector<std::vector<glm::mat4>>& palettes, glm::vec3* lo,
+                            glm::vec3* hi) const {
+  *lo = glm::vec3(INFINITY);
+  *hi = glm::vec3(-INFINITY);
+  for (const pm::Primitive& p : c_->scene.primitives) {
+    glm::mat4 m = p.skin >= 0 || p.node < 0 ? glm::mat4(1) : globals[std::size_t(p.node)];
+    for (std::size_t v = 0; v < p.positions.size(); ++v) {
+      glm::vec3 x = p.skin >= 0 ? pm::skin_point(palettes[std::size_t(p.skin)], p.joints[v], p.weights[v], pm::kMaxInfluences, p.positions[v])
+                                : glm::vec3(m * glm::vec4(p.positions[v], 1));
+      *lo = glm::min(*lo, x);
+      *hi = glm::max(*hi, x);
+    }
+  }
+}
+
+Sphere ViewModel::clip_sphere(int clip, int samples) const {
+  const pm::Scene& s = c_->scene;
+  if (clip < 0 || clip >= int(s.clips.size())) return Sphere{center_, radius_, floor_};
+  const pm::Clip& c = s.clips[std::size_t(clip)];
+  const int n = std::max(samples, 2);
+  glm::vec3 lo(INFINITY), hi(-INFINITY);
+  std::vector<std::vector<glm::mat4>> palettes(s.skins.size());
+  for (int i = 0; i < n; ++i) {
+    const float t = c.start + (c.end - c.start) * float(i) / float(n - 1);
+    const std::vector<glm::mat4> globals = pm::global_transforms(s, pm::sample_clip(s, clip, t));
+    for (std::size_t k = 0; k < palettes.size(); ++k) palettes[k] = pm::joint_matrices(s, int(k), globals);
+    glm::vec3 a, b;
+    pose_bounds(globals, palettes, &a, &b);
+    lo = glm::min(lo, a);
+    hi = glm::max(hi, b);
+  }
+  if (!(lo.x <= hi.x)) return Sphere{center_, radius_, floor_};
+  return Sphere{0.5f * (lo + hi), std::max(1e-6f, 0.5f * glm::length(hi - lo)), lo.y};
 }
 
 void ViewModel::set_pose(int clip, float t) {
@@ -159,6 +211,19 @@ std::size_t ViewModel::triangles() const {
   for (const DomainView& d : domains_) n += d.lod->triangle_count();
   for (int p : plain_) n += c_->scene.primitives[std::size_t(p)].indices.size() / 3;
   return n;
+}
+
+std::size_t ViewModel::vertices() const {
+  std::size_t n = 0;
+  for (const DomainView& d : domains_) n += d.live_wedges[d.lod->level()];
+  for (int p : plain_) n += c_->scene.primitives[std::size_t(p)].positions.size();
+  return n;
+}
+
+bool ViewModel::morphing() const {
+  for (const DomainView& d : domains_)
+    if (d.morph && d.morph->blending()) return true;
+  return false;
 }
 
 std::size_t ViewModel::full_triangles() const {

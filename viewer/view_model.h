@@ -15,12 +15,19 @@
 
 namespace pmview {
 
+struct Sphere {
+  glm::vec3 center{0};
+  float radius = 1;
+  float floor = -1;  // the lowest y of what it bounds (the ground under the model)
+};
+
 struct DomainView {
   const pm::ProgressiveMesh* pm = nullptr;
   std::unique_ptr<pm::LodState> lod;
   std::unique_ptr<pm::Geomorph> morph;  // null for a crowd instance: levels pop, vertices are shared
   std::vector<int> scene_primitive;  // per PmPrimitive: index into scene.primitives
   std::vector<float> face_level;     // per face slot: -1 base, else (split + 1) / vsplit_count
+  std::vector<uint32_t> live_wedges;  // per domain level 0 .. vsplit_count: wedges in use
 };
 
 // kChain: what a discrete LOD chain (pmbuild --lods, MSFT_lod) draws at the same pixel error:
@@ -55,6 +62,9 @@ class ViewModel {
   // Bind-pose bounding sphere of every primitive (model units).
   glm::vec3 center() const { return center_; }
   float radius() const { return radius_; }
+  // The bounding sphere over `samples` frames of clip (evenly spaced, both ends included; the rest
+  // pose for clip < 0), model units: what the camera frames so an animation stays in view.
+  Sphere clip_sphere(int clip, int samples = 24) const;
   // Where the renderer places the model in the world (a crowd's grid cell).
   glm::vec3 offset() const { return offset_; }
   void set_offset(glm::vec3 o) { offset_ = o; }
@@ -88,17 +98,24 @@ class ViewModel {
   // the splits + collapses applied.
   std::size_t update_lod(const LodSettings& lod, float distance, float dt);
   std::size_t triangles() const;  // live triangles, PM domains and plain primitives
+  // True while a geomorph is in flight: triangles() then lags level() (a collapse applies when
+  // its wedges arrive) for up to the geomorph time.
+  bool morphing() const;
+  std::size_t vertices() const;  // wedges (glTF vertices) the live triangles use
   std::size_t full_triangles() const;
 
  private:
   void init();
+  // Bounds (lo, hi) of every primitive as drawn with these node globals and skin palettes.
+  void pose_bounds(const std::vector<glm::mat4>& globals, const std::vector<std::vector<glm::mat4>>& palettes, glm::vec3* lo,
+                   glm::vec3* hi) const;
   std::shared_ptr<const pm::Container> c_;
   std::vector<DomainView> domains_;
   std::vector<int> plain_;
   pm::SplitOrder order_;
   std::size_t level_ = 0;
   glm::vec3 center_{0};
-  float radius_ = 1;
+  float radius_ = 1, floor_ = -1;
   std::vector<glm::mat4> globals_;
   std::vector<std::vector<glm::mat4>> palettes_;
   std::vector<std::vector<float>> morph_;  // per node

@@ -19,6 +19,7 @@
 #include "inspector.h"
 #include "overlays.h"
 #include "pm/build.h"
+#include "pm/cameras.h"
 #include "pm/container.h"
 #include "pm/poses.h"
 
@@ -45,11 +46,15 @@ class GlfwContext final : public GlContext {
   GLFWwindow* w_;
 };
 
+struct KeyPress {
+  int key, mods;
+};
+
 struct Input {
   double mx = 0, my = 0;
   float wheel = 0;
   std::vector<std::string> dropped;  // files dropped on the window since the last frame
-  std::vector<int> keys;             // keys pressed (and repeated) since the last frame
+  std::vector<KeyPress> keys;        // keys pressed (and repeated) since the last frame
 };
 
 // Builds a plain glTF's progressive meshes on a worker thread through the library; the window
@@ -141,10 +146,86 @@ bool open_file(const std::string& path, const Options& o, Session* s, pm::Scene*
   return true;
 }
 
-void frame_camera(Camera* cam, const Crowd& crowd, float radii) {
-  cam->target = crowd.center;
+bool same_view(const Camera& a, const Camera& b) {
+  return a.target == b.target && a.pan == b.pan && a.distance == b.distance && a.yaw == b.yaw && a.pitch == b.pitch && a.fovy == b.fovy;
+}
+
+// F: the framing sphere in view at `radii`, the angles kept; pressed again with nothing moved
+// since (`last`: the view the last F gave), the home view's angles too. Returns the new view.
+Camera frame_camera(const Camera& cam, const Crowd& crowd, float radii, const Camera* last) {
+  const Camera home = home_camera(crowd, radii);
+  if (last && same_view(cam, *last)) return home;
+  Camera c = cam;
+  c.target = home.target;
+  c.pan = home.pan;
+  c.distance = home.distance;
+  c.fovy = home.fovy;
+  return c;
+}
+
+// The view through glTF camera `c` (on its node as posed now) as the orbit camera's parameters:
+// the eye at the node, looking down its -Z, the target where that line passes the model.
+void look_through(Camera* cam, const pm::SceneCamera& c, const ViewModel& model) {
+  const glm::mat4& m = model.node_globals().at(std::size_t(c.node));
+  const glm::vec3 eye(m[3]), forward = -glm::normalize(glm::vec3(m[2]));
+  const float d = std::max(glm::dot(model.center() - eye, forward), 0.1f * model.radius());
+  cam->target = eye + d * forward;
   cam->pan = glm::vec2(0);
-  cam->distance = radii * crowd.radius;
+  cam->distance = d;
+  cam->pitch = std::asin(std::clamp(-forward.y, -1.0f, 1.0f));
+  cam->yaw = std::atan2(-forward.x, -forward.z);
+  cam->fovy = c.perspective ? c.yfov : 2.0f * std::atan(c.ymag / d);
+}
+
+// Z: the next collapse at the middle of the view, near enough to see its faces.
+void frame_collapse(Camera* cam, const NextCollapse& c, float model_radius) {
+  if (!c.any) return;
+  cam->target = c.where.center;
+  cam->pan = glm::vec2(0);
+  cam->distance = std::max(8.0f * c.where.radius, 0.08f * model_radius);
+}
+
+// Mouse drags by the scheme (shift + left drag pans in both); true when one moved the camera.
+bool drag_camera(GLFWwindow* win, const Input& in, double x, double y, MouseScheme scheme, int view_height, Camera* cam) {
+  enum class Drag { kNone, kOrbit, kPan, kDolly } drag = Drag::kNone;
+  const bool shift = glfwGetKey(win, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS || glfwGetKey(win, GLFW_KEY_RIGHT_SHIFT) == GLFW_PRESS;
+  if (glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) drag = shift ? Drag::kPan : Drag::kOrbit;
+  else if (glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS) drag = scheme == MouseScheme::kThree ? Drag::kDolly : Drag::kPan;
+  else if (glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS) drag = scheme == MouseScheme::kThree ? Drag::kPan : Drag::kDolly;
+  const float dx = float(x - in.mx), dy = float(y - in.my);
+  if (drag == Drag::kNone || (dx == 0 && dy == 0)) return false;
+  if (drag == Drag::kOrbit) {
+    cam->yaw -= dx * 0.01f;
+    cam->pitch = std::clamp(cam->pitch + dy * 0.01f, -1.5f, 1.5f);
+  } else if (drag == Drag::kPan) {  // the point under the cursor follows it (at the target's depth)
+    const float per_px = 2.0f * cam->distance * std::tan(0.5f * cam->fovy) / float(std::max(1, view_height));
+    cam->pan += glm::vec2(-dx, dy) * per_px;
+  } else {
+    cam->distance *= std::exp(dy * 0.01f);
+  }
+  return true;
+}
+
+// F11: full screen on the primary monitor, or back to the window it was (saved: x, y, w, h).
+void toggle_fullscreen(GLFWwindow* win, int saved[4]) {
+  if (glfwGetWindowMonitor(win)) {
+    glfwSetWindowMonitor(win, nullptr, saved[0], saved[1], saved[2], saved[3], 0);
+    return;
+  }
+  GLFWmonitor* monitor = glfwGetPrimaryMonitor();
+  const GLFWvidmode* mode = monitor ? glfwGetVideoMode(monitor) : nullptr;
+  if (!mode) return;
+  glfwGetWindowPos(win, &saved[0], &saved[1]);
+  glfwGetWindowSize(win, &saved[2], &saved[3]);
+  glfwSetWindowMonitor(win, monitor, 0, 0, mode->width, mode->height, mode->refreshRate);
+}
+
+// The panel's morph weights over the animation's, on every instance and the A/B original.
+void override_morphs(const InspectorState& ui, Session* session) {
+  for (const auto& [node, weights] : ui.morph_override) {
+    for (ViewModel* m : session->crowd.list()) m->set_morph_weights(node, weights);
+    session->reference->set_morph_weights(node, weights);
+  }
 }
 
 std::string next_screenshot_name() {
@@ -167,7 +248,11 @@ int run_window(const Options& opt) {
   glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
   glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-  GLFWwindow* win = glfwCreateWindow(o.width, o.height, ("pmview " + o.file).c_str(), nullptr, nullptr);
+  GLFWmonitor* monitor = o.fullscreen ? glfwGetPrimaryMonitor() : nullptr;
+  const GLFWvidmode* mode = monitor ? glfwGetVideoMode(monitor) : nullptr;
+  GLFWwindow* win = glfwCreateWindow(mode ? mode->width : o.width, mode ? mode->height : o.height, ("pmview " + o.file).c_str(),
+                                     mode ? monitor : nullptr, nullptr);
+  int windowed[4] = {0, 0, o.width, o.height};  // where F11 goes back to
   if (!win) {
     std::fprintf(stderr, "pmview: cannot open a GL 3.3 core window; try --headless\n");
     glfwTerminate();
@@ -241,24 +326,32 @@ int run_window(const Options& opt) {
   // Keys arrive by callback (a press and release within one frame still counts), then go to ImGui.
   glfwSetKeyCallback(win, [](GLFWwindow* w, int key, int scancode, int action, int mods) {
     ImGui_ImplGlfw_KeyCallback(w, key, scancode, action, mods);
-    if (action != GLFW_RELEASE && !ImGui::GetIO().WantTextInput) static_cast<Input*>(glfwGetWindowUserPointer(w))->keys.push_back(key);
+    if (action != GLFW_RELEASE && !ImGui::GetIO().WantTextInput) static_cast<Input*>(glfwGetWindowUserPointer(w))->keys.push_back({key, mods});
   });
   glfwSetDropCallback(win, [](GLFWwindow* w, int count, const char** paths) {
     auto* input = static_cast<Input*>(glfwGetWindowUserPointer(w));
     for (int i = 0; i < count; ++i) input->dropped.push_back(paths[i]);
   });
 
-  Camera cam;
-  frame_camera(&cam, session.crowd, o.distance_a);
   InspectorState ui;
   ui.draw.shading = o.shading;
   ui.draw.wireframe = o.wireframe;
+  ui.draw.exposure = o.exposure;
+  ui.draw.tone_map = o.tone_map;
   ui.draw.heat_joint = heaviest_joint(*session.crowd.models[0]);
+  ui.grid = o.grid;
+  ui.mouse = o.mouse;
+  ui.panel = o.window_shot.empty();  // the shot is the 3D view at --size, as headless draws it
   ui.clip = find_clip(session.crowd.models[0]->scene(), o.clip);
   if (ui.clip == -2) {
     std::fprintf(stderr, "pmview: %s: showing the rest pose\n", unknown_clip(session.crowd.models[0]->scene(), o.clip).c_str());
     ui.clip = -1;
   }
+  session.crowd.frame_clip(ui.clip);
+  Camera cam = home_camera(session.crowd, o.distance_a);
+  Camera last_f;  // the view the last F gave (F again with nothing moved since: the home view)
+  bool have_last_f = false;
+  std::vector<pm::SceneCamera> cameras = pm::scene_cameras(session.crowd.models[0]->scene());
   double last = glfwGetTime();
   int frame = 0;
   unsigned diff_texture = 0;
@@ -291,9 +384,13 @@ int run_window(const Options& opt) {
         notice.clear();
         after_open();
         ui.draw.heat_joint = heaviest_joint(*session.crowd.models[0]);
-        frame_camera(&cam, session.crowd, o.distance_a);
         ui.clip = session.crowd.models[0]->scene().clips.empty() ? -1 : 0;
         ui.pose_index = -1;
+        ui.camera = -1;
+        ui.morph_override.clear();
+        session.crowd.frame_clip(ui.clip);
+        cam = home_camera(session.crowd, o.distance_a);
+        cameras = pm::scene_cameras(session.crowd.models[0]->scene());
         glfwSetWindowTitle(win, ("pmview " + path).c_str());
       } else {
         notice = error;
@@ -302,22 +399,12 @@ int run_window(const Options& opt) {
     }
 
     ViewModel& model = *session.crowd.models[0];
-    // Camera: left drag orbits, middle drag pans, right drag and the wheel dolly.
+    // Camera: the mouse by ui.mouse (a drag leaves a glTF camera's view), the wheel dollies.
     double x, y;
     glfwGetCursorPos(win, &x, &y);
-    const bool mouse_ui = ImGui::GetIO().WantCaptureMouse;
-    if (!mouse_ui && glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
-      cam.yaw -= float(x - in.mx) * 0.01f;
-      cam.pitch = std::clamp(cam.pitch + float(y - in.my) * 0.01f, -1.5f, 1.5f);
-    }
-    if (!mouse_ui && glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS) {
-      // The point under the cursor follows it (at the target's depth).
-      float per_px = 2.0f * cam.distance * std::tan(0.5f * cam.fovy) / float(std::max(1, ctx.height()));
-      cam.pan += glm::vec2(-float(x - in.mx), float(y - in.my)) * per_px;
-    }
-    if (!mouse_ui && glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS) cam.distance *= std::exp(float(y - in.my) * 0.01f);
+    if (!ImGui::GetIO().WantCaptureMouse && drag_camera(win, in, x, y, ui.mouse, ctx.height(), &cam)) ui.camera = -1;
     cam.distance *= std::exp(-0.1f * in.wheel);
-    cam.distance = std::clamp(cam.distance, 0.05f * model.radius(), 1000.0f * session.crowd.radius);
+    cam.distance = std::clamp(cam.distance, 0.01f * model.radius(), 1000.0f * session.crowd.radius);
     in.wheel = 0;
     in.mx = x;
     in.my = y;
@@ -328,10 +415,11 @@ int run_window(const Options& opt) {
       o.lod.mode = LodMode::kLevel;
     };
     bool screenshot = false;
-    std::vector<int> keys;
+    std::vector<KeyPress> keys;
     keys.swap(in.keys);
-    const int clips = int(model.scene().clips.size());
-    for (int key : keys) {
+    const int clips = int(model.scene().clips.size()), clip_before = ui.clip;
+    for (const KeyPress& press : keys) {
+      const int key = press.key;
       switch (key) {
         case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(win, 1); break;
         case GLFW_KEY_SPACE: ui.paused = !ui.paused; break;
@@ -352,7 +440,15 @@ int run_window(const Options& opt) {
         case GLFW_KEY_B: ui.split = !ui.split; break;
         case GLFW_KEY_D: ui.difference = !ui.difference; break;
         case GLFW_KEY_H: ui.panel = !ui.panel; break;
-        case GLFW_KEY_F: frame_camera(&cam, session.crowd, 3.0f); break;
+        case GLFW_KEY_F:
+          cam = frame_camera(cam, session.crowd, 3.0f, have_last_f ? &last_f : nullptr);
+          last_f = cam, have_last_f = true, ui.camera = -1;
+          break;
+        case GLFW_KEY_HOME: cam = home_camera(session.crowd, o.distance_a), ui.camera = -1; break;
+        case GLFW_KEY_Z: ui.frame_collapse = true; break;
+        case GLFW_KEY_R: ui.grid = !ui.grid; break;
+        case GLFW_KEY_E: ui.draw.exposure = std::clamp(ui.draw.exposure + (press.mods & GLFW_MOD_SHIFT ? -0.5f : 0.5f), -8.0f, 8.0f); break;
+        case GLFW_KEY_F11: ui.toggle_fullscreen = true; break;
         case GLFW_KEY_P: screenshot = true; break;
         case GLFW_KEY_COMMA: enter_fixed(), ui.fixed_level = std::max(0, ui.fixed_level - 1), ui.highlight = true; break;
         case GLFW_KEY_PERIOD: enter_fixed(), ui.fixed_level = std::min(int(levels), ui.fixed_level + 1), ui.highlight = true; break;
@@ -360,8 +456,18 @@ int run_window(const Options& opt) {
       }
     }
 
+    if (ui.clip != clip_before) ui.clip_changed = true;
+    if (ui.clip_changed) session.crowd.frame_clip(ui.clip), ui.clip_changed = false;  // F frames the new clip
+    if (ui.toggle_fullscreen) toggle_fullscreen(win, windowed), ui.toggle_fullscreen = false;
+    if (ui.home) cam = home_camera(session.crowd, o.distance_a), ui.home = false;
+
     // Pose and LOD.
     if (!ui.paused) ui.time += dt * ui.speed;
+    if (!ui.loop && ui.clip >= 0) {  // the clip's end holds
+      const pm::Clip& c = model.scene().clips[std::size_t(ui.clip)];
+      const float len = c.end - c.start;
+      if (ui.time >= len) ui.time = std::max(0.0f, len - 1e-4f), ui.paused = true;
+    }
     const auto& poses = model.container().training_poses;
     if (ui.pose_index >= 0 && ui.pose_index < int(poses.size()) && !model.domains().empty() && model.domains()[0].pm->skin >= 0) {
       const int skin = model.domains()[0].pm->skin;
@@ -381,6 +487,8 @@ int run_window(const Options& opt) {
         session.reference->set_pose(-1, 0);
       }
     }
+    override_morphs(ui, &session);
+    if (ui.camera >= 0 && ui.camera < int(cameras.size())) look_through(&cam, cameras[std::size_t(ui.camera)], model);
     const int w = ctx.width(), h = ctx.height();
     ImGuiIO& io = ImGui::GetIO();
     io.FontGlobalScale = std::clamp(float(h) / 720.0f, 1.0f, 2.5f);
@@ -397,6 +505,8 @@ int run_window(const Options& opt) {
     r.sync();
     ref_renderer.sync();
     // The model's next collapse undoes its last applied split, in that split's domain.
+    const NextCollapse collapse = ui.highlight || ui.frame_collapse ? next_collapse(model) : NextCollapse{};
+    if (ui.frame_collapse) frame_collapse(&cam, collapse, model.radius()), ui.frame_collapse = false, ui.camera = -1;
     for (std::size_t k = 0; k < model.domains().size(); ++k) {
       const bool next = ui.highlight && model.level() > 0 && model.order().domain_of(model.level() - 1) == k;
       r.set_face_values(k, next ? collapse_highlight(model.domains()[k]) : model.domains()[k].face_level);
@@ -406,6 +516,8 @@ int run_window(const Options& opt) {
     if (session.crowd.models.size() > 1) ui.split = ui.difference = false;
     DrawOptions draw = ui.draw;
     draw.highlight = ui.highlight;
+    draw.time = float(now);
+    if (ui.grid) draw.grid = ground_grid(session.crowd);
     draw.viewport = glm::ivec4(0, 0, vw, vh);
     if (ui.split) {
       DrawOptions left = draw;
@@ -466,7 +578,8 @@ int run_window(const Options& opt) {
     else ui.build_progress = -1;
     if (ui.panel) {
       ui.notice = notice;
-      InspectorFrame f{session.crowd, o.lod, cam, lod_distance(model, cam), w, h, panel_w};
+      InspectorFrame f{session.crowd, o.lod, cam, lod_distance(model, cam), w, h, panel_w, r, ref_renderer.gpu_bytes(),
+                       collapse, cameras, glfwGetWindowMonitor(win) != nullptr};
       inspector(f, &ui);
       if (ui.fixed_changed) enter_fixed(), ui.fixed_changed = false;
       if (ui.lod_mode_changed >= 0) {

@@ -1,5 +1,5 @@
 # glTF input/output: the document gate and file access, the importer (with the Draco and meshopt
-# decoders), materials, and the container's writer and reader (TinyGLTF, draco, meshoptimizer: private).
+# decoders), materials and cameras, and the container's writer and reader (TinyGLTF, draco, meshoptimizer: private).
 add_library(gltf
   src/document_gate.cpp
   src/file_access.cpp
@@ -8,6 +8,7 @@ add_library(gltf
   src/container_write.cpp
   src/container_read.cpp
   src/materials.cpp
+  src/cameras.cpp
 )
 add_library(skelpm::gltf ALIAS gltf)
 set_target_properties(gltf PROPERTIES EXPORT_NAME gltf OUTPUT_NAME skelpm_gltf POSITION_INDEPENDENT_CODE ON)
