@@ -69,11 +69,11 @@ std::vector<glm::vec3> prefilter(const Sampled& src, int width, int height, floa
 
 }  // namespace
 
-glm::vec3 sun_direction() { return glm::normalize(glm::vec3(-0.45f, 0.72f, 0.52f)); }
-glm::vec3 sun_irradiance() { return glm::vec3(2.3f, 2.2f, 2.05f); }
+glm::vec3 sun_direction() { return glm::normalize(glm::vec3(-0.4f, 0.7f, 0.6f)); }
+glm::vec3 sun_irradiance() { return glm::vec3(2.6f, 2.5f, 2.35f); }
 
 glm::vec3 sky_radiance(glm::vec3 d) {
-  const glm::vec3 zenith(0.16f, 0.30f, 0.62f), horizon(0.78f, 0.84f, 0.92f), ground(0.34f, 0.31f, 0.28f), nadir(0.20f, 0.18f, 0.16f);
+  const glm::vec3 zenith(0.42f, 0.52f, 0.72f), horizon(0.86f, 0.88f, 0.9f), ground(0.36f, 0.33f, 0.3f), nadir(0.22f, 0.2f, 0.18f);
   const float y = std::clamp(d.y, -1.0f, 1.0f);
   const glm::vec3 sky = glm::mix(horizon, zenith, std::sqrt(std::max(y, 0.0f)));
   const glm::vec3 below = glm::mix(ground, nadir, std::sqrt(std::max(-y, 0.0f)));

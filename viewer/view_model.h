@@ -27,7 +27,7 @@ struct DomainView {
   std::unique_ptr<pm::Geomorph> morph;  // null for a crowd instance: levels pop, vertices are shared
   std::vector<int> scene_primitive;  // per PmPrimitive: index into scene.primitives
   std::vector<float> face_level;     // per face slot: -1 base, else (split + 1) / vsplit_count
-  std::vector<uint32_t> live_wedges;  // per domain level 0 .. vsplit_count: wedges in use
+  std::vector<uint32_t> live_wedges;  // per domain level 0 .. vsplit_count: wedges brought in so far
 };
 
 // kChain: what a discrete LOD chain (pmbuild --lods, MSFT_lod) draws at the same pixel error:
@@ -101,7 +101,9 @@ class ViewModel {
   // True while a geomorph is in flight: triangles() then lags level() (a collapse applies when
   // its wedges arrive) for up to the geomorph time.
   bool morphing() const;
-  std::size_t vertices() const;  // wedges (glTF vertices) the live triangles use
+  // Wedges (glTF vertices) the splits up to the level have brought in, the base mesh's included:
+  // the vertex count a buffer for this level alone would hold (at most; a split may retire one).
+  std::size_t vertices() const;
   std::size_t full_triangles() const;
 
  private:

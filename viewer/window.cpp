@@ -506,7 +506,8 @@ int run_window(const Options& opt) {
     ref_renderer.sync();
     // The model's next collapse undoes its last applied split, in that split's domain.
     const NextCollapse collapse = ui.highlight || ui.frame_collapse ? next_collapse(model) : NextCollapse{};
-    if (ui.frame_collapse) frame_collapse(&cam, collapse, model.radius()), ui.frame_collapse = false, ui.camera = -1;
+    if (ui.frame_collapse)  // paused, so the animation does not carry it away
+      frame_collapse(&cam, collapse, model.radius()), ui.frame_collapse = false, ui.camera = -1, ui.paused = true;
     for (std::size_t k = 0; k < model.domains().size(); ++k) {
       const bool next = ui.highlight && model.level() > 0 && model.order().domain_of(model.level() - 1) == k;
       r.set_face_values(k, next ? collapse_highlight(model.domains()[k]) : model.domains()[k].face_level);

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -15,7 +16,9 @@
 
 #include "app.h"
 #include "gltf_text.h"
+#include "environment.h"
 #include "overlays.h"
+#include "pm/cameras.h"
 #include "pm/materials.h"
 #include "eval/posing.h"
 #include "pm/gltf_import.h"
@@ -442,8 +445,6 @@ TEST(Viewer, OptionsAsUsersExpect) {
   EXPECT_FALSE(std::filesystem::exists(tmp("every_1.png")));
 }
 
-float radius_of(const std::string& path) { return load(path)->radius(); }
-
 TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   std::string csv = tmp("sweep.csv"), png = tmp("sweep.png");
   std::string cmd = std::string(PMVIEW) + " --headless " + hand_container() + " --frames 40 --distance 1.5:60 --size 320x240 --capture " +
@@ -452,17 +453,18 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   std::ifstream in(csv);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms");
+  EXPECT_EQ(line, "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms,morphing");
   std::vector<double> tris, dist;
+  const float radius = load(hand_container())->clip_sphere(0).radius;  // --distance is in radii of the clip's sphere
   while (std::getline(in, line)) {
     std::stringstream ss(line);
     std::string f;
     std::vector<double> v;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
-    ASSERT_EQ(v.size(), 10u);
+    ASSERT_EQ(v.size(), 11u);
     dist.push_back(v[3]);
     tris.push_back(v[5]);
-    EXPECT_NEAR(v[3], v[2] * radius_of(hand_container()), 1e-3 * v[3]);  // world = radii x the radius
+    EXPECT_NEAR(v[3], v[2] * radius, 1e-3 * v[3]);  // world = radii x the radius
     EXPECT_GE(v[8], 0.0);
     EXPECT_GT(v[9], 0.0);
   }
@@ -480,6 +482,10 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
 // glTF materials and compares the frame with a committed reference (tests/data/golden); set
 // PMVIEW_UPDATE_GOLDEN=1 to rewrite the references after a deliberate change (and look at them).
 // Tolerance: at most 1% of the pixels may differ by more than 16 levels in a channel.
+// The references were rewritten when the built-in environment (image-based light from a sky, a
+// sun) and Khronos PBR Neutral with the sRGB curve replaced the camera key light, the hemisphere
+// light and Reinhard with gamma 2.2; EnvironmentLightingGolden checks that a stop of exposure,
+// another tone map or the sun turned away would fail the comparison.
 
 const std::string kAssimp = "/usr/share/assimp/models/glTF2/";
 
@@ -489,12 +495,24 @@ std::string slurp(const std::string& path) {
 }
 
 
-std::vector<uint8_t> render_material(ViewModel& m, const Camera& c) {
+std::vector<uint8_t> render_material(ViewModel& m, const Camera& c, const DrawOptions& o = {}) {  // kMaterial, the default
   Renderer& r = gl().r;
   r.upload(m);
-  DrawOptions o;  // kMaterial, the default
   r.draw(c, o, kW, kH);
   return r.read_pixels(kW, kH);
+}
+
+// The fraction of pixels of `px` that differ from golden image `name` by more than 16 levels in
+// a channel; -1 without the reference.
+double golden_difference(const std::string& name, const std::vector<uint8_t>& px) {
+  const std::string ref = std::string(PM_SOURCE_DIR) + "/tests/data/golden/" + name + ".png";
+  int w = 0, h = 0, n = 0;
+  stbi_uc* data = stbi_load(ref.c_str(), &w, &h, &n, 4);
+  if (!data) return -1;
+  std::vector<uint8_t> want(data, data + std::size_t(w) * std::size_t(h) * 4);
+  stbi_image_free(data);
+  if (w != kW || h != kH) return 1;
+  return differing(px, want, 16);
 }
 
 void expect_golden(const std::string& name, const std::vector<uint8_t>& px) {
@@ -505,14 +523,8 @@ void expect_golden(const std::string& name, const std::vector<uint8_t>& px) {
     std::filesystem::create_directories(std::filesystem::path(ref).parent_path());
     ASSERT_TRUE(write_png(ref, kW, kH, px));
   }
-  int w = 0, h = 0, n = 0;
-  stbi_uc* data = stbi_load(ref.c_str(), &w, &h, &n, 4);
-  ASSERT_NE(data, nullptr) << "no reference " << ref << " (PMVIEW_UPDATE_GOLDEN=1 writes it)";
-  std::vector<uint8_t> want(data, data + std::size_t(w) * std::size_t(h) * 4);
-  stbi_image_free(data);
-  ASSERT_EQ(w, kW);
-  ASSERT_EQ(h, kH);
-  double d = differing(px, want, 16);
+  const double d = golden_difference(name, px);
+  ASSERT_GE(d, 0.0) << "no reference " << ref << " (PMVIEW_UPDATE_GOLDEN=1 writes it)";
   std::printf("%s: %.3f%% pixels differ from %s (this frame: %s)\n", name.c_str(), 100 * d, ref.c_str(), out.c_str());
   EXPECT_LE(d, 0.01);
 }
@@ -570,7 +582,8 @@ TEST(Materials, FoxTextureGolden) {
   auto px = render_material(*m, camera_for(*m, 2.8f));
   // The texture's orange fur and white chest, not the flat grey of no material.
   int orange = 0;
-  for (std::size_t i = 0; i < px.size(); i += 4) orange += px[i] > 150 && px[i] > px[i + 1] + 40 && px[i + 1] > px[i + 2] + 20;
+  // (PBR Neutral keeps the texture's own dark orange: red above 120, not the old curve's 150.)
+  for (std::size_t i = 0; i < px.size(); i += 4) orange += px[i] > 120 && px[i] > px[i + 1] + 40 && px[i + 1] > px[i + 2] + 20;
   EXPECT_GT(orange, kW * kH / 100);
   expect_golden("fox_material", px);
 }
@@ -848,7 +861,7 @@ TEST(Crowd, HeadlessCrowdCapture) {
     std::stringstream ss(line);
     std::string f;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
-    ASSERT_EQ(v.size(), 10u);
+    ASSERT_EQ(v.size(), 11u);
     const pm::ProgressiveMesh& pm = *full->domains()[0].pm;
     EXPECT_GE(v[5], 16.0 * double(pm.base_face_count()));  // the total over the crowd
     EXPECT_LT(v[5], 16.0 * 0.5 * double(pm.face_count()));  // seen from 1.5 crowd radii, all are coarse
@@ -1179,6 +1192,298 @@ TEST(Viewer, RobotLevelIsTheModelLevel) {
       EXPECT_LT(kept, 0.3);
     }
   }
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Issue 17: the capture's morphing column, framing over the clip, options, the environment and
+// its golden images, the stats.
+
+std::vector<std::vector<double>> read_capture(const std::string& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string f;
+    rows.emplace_back();
+    while (std::getline(ss, f, ',')) rows.back().push_back(std::stod(f));
+  }
+  return rows;
+}
+
+// With geomorphs on, a frame whose triangles lag its level says so (morphing 1); a frame that
+// says 0 draws its level's triangles; with --geomorph 0 no frame morphs.
+TEST(Capture, MorphingSaysWhenTrianglesLagTheLevel) {
+  auto m = load(hand_container());
+  for (const char* g : {"0.3", "0"}) {
+    const std::string csv = tmp(std::string("morphing_") + g + ".csv");
+    const std::string cmd = std::string(PMVIEW) + " --headless " + hand_container() + " --frames 40 --distance 1.5:40 --size 320x240 --geomorph " +
+                            g + " --capture " + csv + " > /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    int morphing = 0, lagging_unflagged = 0;
+    for (const auto& v : read_capture(csv)) {
+      ASSERT_EQ(v.size(), 11u);
+      const bool lags = std::size_t(v[5]) != m->order().triangles(std::size_t(v[4]));
+      morphing += v[10] > 0;
+      lagging_unflagged += lags && v[10] == 0;
+    }
+    std::printf("--geomorph %s: %d of 40 frames morphing\n", g, morphing);
+    EXPECT_EQ(lagging_unflagged, 0) << g;
+    if (std::string(g) == "0") EXPECT_EQ(morphing, 0);
+    else EXPECT_GT(morphing, 3);
+  }
+}
+
+// The framing sphere holds every vertex of every sampled frame (the clip's, not the rest pose's);
+// the headless camera frames it: distance_world = distance_radii x its radius.
+TEST(Framing, SphereOverTheClipHoldsEveryFrame) {
+  auto m = load(std::string(PM_SOURCE_DIR) + "/assets/hand.glb");
+  for (int clip = 0; clip < int(m->scene().clips.size()); ++clip) {
+    const Sphere s = m->clip_sphere(clip);
+    const pm::Clip& c = m->scene().clips[std::size_t(clip)];
+    float reach = 0;  // farthest vertex from the sphere's centre over 37 frames (not the sampled 24)
+    for (int i = 0; i <= 36; ++i) {
+      m->set_pose(clip, c.start + (c.end - c.start) * float(i) / 36.0f);
+      const pm::Primitive& p = m->scene().primitives[0];
+      for (std::size_t v = 0; v < p.positions.size(); ++v)
+        reach = std::max(reach, glm::length(pm::skin_point(m->palette(p.skin), p.joints[v], p.weights[v], pm::kMaxInfluences, p.positions[v]) -
+                                            s.center));
+    }
+    std::printf("clip %s: sphere radius %.4f (rest %.4f), farthest vertex %.4f\n", c.name.c_str(), s.radius, m->radius(), reach);
+    EXPECT_LE(reach, 1.02f * s.radius) << c.name;
+    EXPECT_GE(s.radius, 0.98f * m->radius() * 0.5f);
+  }
+  EXPECT_EQ(m->clip_sphere(-1).radius, m->radius());
+  const std::string csv = tmp("framing.csv");
+  ASSERT_EQ(std::system((std::string(PMVIEW) + " --headless " + hand_container() + " --clip clench --frames 1 --size 64x64 --capture " + csv +
+                         " > /dev/null").c_str()), 0);
+  auto rows = read_capture(csv);
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_NEAR(rows[0][3], rows[0][2] * load(hand_container())->clip_sphere(find_clip(m->scene(), "clench")).radius, 1e-3 * rows[0][3]);
+}
+
+TEST(Framing, CrowdIsSeenFromAbove) {
+  Crowd one = make_crowd(load(hand_container()), 1), nine = make_crowd(load(hand_container()), 9);
+  EXPECT_NEAR(home_camera(one, 3).pitch, 0.15f, 1e-6f);
+  EXPECT_GT(home_camera(nine, 3).pitch, 0.5f);  // 30 - 35 degrees down
+  EXPECT_LT(home_camera(nine, 3).pitch, 0.62f);
+  EXPECT_EQ(home_camera(nine, 3).target, nine.center);
+  EXPECT_NEAR(home_camera(nine, 2).distance, 2 * nine.radius, 1e-5f);
+  // The crowd's sphere holds every instance's.
+  for (const auto& m : nine.models) EXPECT_LE(glm::length(m->center() + m->offset() - nine.center) + m->radius(), 1.0001f * nine.radius);
+  const glm::vec4 grid = ground_grid(nine);
+  EXPECT_GT(grid.w, 0.0f);
+  EXPECT_NEAR(grid.y, nine.floor, 1e-6f);
+}
+
+TEST(Viewer, NewOptionsParseAndBadValuesFail) {
+  std::string out;
+  EXPECT_EQ(pmview_output("--headless --frames 1 --size 64x64 --exposure -1.5 --tonemap aces --grid " + hand_container(), &out), 0) << out;
+  for (const char* bad : {"--exposure x", "--exposure 40", "--tonemap filmic", "--mouse maya"}) {
+    EXPECT_EQ(pmview_output(std::string(bad) + " " + hand_container(), &out), 1) << bad;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  }
+  EXPECT_EQ(pmview_output("--help", &out), 0);
+  for (const char* word : {"--exposure", "--tonemap", "--grid", "--fullscreen", "--mouse", "morphing", "F11", "Home"})
+    EXPECT_NE(out.find(word), std::string::npos) << word;
+}
+
+// The environment: the sky's irradiance from its 9 harmonics against a brute-force cosine
+// integral; brighter from above than from below; level 0 is the sky itself, the last level blurred.
+TEST(Environment, IrradianceMatchesTheSkyIntegral) {
+  const EnvironmentMaps env = make_environment();
+  ASSERT_EQ(env.levels.size(), 6u);
+  for (glm::vec3 n : {glm::vec3(0, 1, 0), glm::vec3(0, -1, 0), glm::vec3(1, 0, 0), glm::normalize(glm::vec3(0.3f, 0.5f, -0.8f))}) {
+    glm::vec3 e(0.0f);
+    const int N = 200;
+    for (int j = 0; j < N; ++j)
+      for (int i = 0; i < 2 * N; ++i) {
+        const glm::vec2 uv((float(i) + 0.5f) / float(2 * N), (float(j) + 0.5f) / float(N));
+        const glm::vec3 d = equirect_direction(uv);
+        const float dw = (3.14159265f / float(N)) * (3.14159265f / float(N)) * std::sin(uv.y * 3.14159265f);
+        e += sky_radiance(d) * std::max(glm::dot(d, n), 0.0f) * dw;
+      }
+    const glm::vec3 sh = sh_irradiance(env.sh, n);
+    std::printf("n (%.2f %.2f %.2f): irradiance %.3f %.3f %.3f, harmonics %.3f %.3f %.3f\n", n.x, n.y, n.z, e.r, e.g, e.b, sh.r, sh.g, sh.b);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(sh[k], e[k], 0.08f * e[k]);
+  }
+  EXPECT_GT(sh_irradiance(env.sh, glm::vec3(0, 1, 0)).b, 1.5f * sh_irradiance(env.sh, glm::vec3(0, -1, 0)).b);
+  for (glm::vec3 d : {glm::vec3(0, 1, 0), glm::normalize(glm::vec3(1, 0.2f, 0.3f))}) {
+    EXPECT_LT(glm::length(equirect_direction(equirect_uv(d)) - d), 1e-5f);
+  }
+  // Level 0 at the zenith row is the zenith's colour; the roughest level is near the mean.
+  const glm::vec3 top = env.levels[0][std::size_t(env.width / 2)];
+  EXPECT_LT(glm::length(top - sky_radiance(glm::vec3(0, 1, 0))), 0.05f);
+  float spread0 = 0, spread5 = 0;
+  for (const glm::vec3& c : env.levels[0]) spread0 = std::max(spread0, glm::length(c - env.levels[0][0]));
+  for (const glm::vec3& c : env.levels[5]) spread5 = std::max(spread5, glm::length(c - env.levels[5][0]));
+  EXPECT_LT(spread5, 0.8f * spread0);
+}
+
+// Spheres of roughness 0 to 1 (columns), dielectric above, metal below, under the built-in
+// environment: a golden image of the lighting itself.
+std::string material_spheres() {
+  const std::string path = tmp("spheres." + std::to_string(getpid()) + ".gltf");
+  constexpr int U = 32, V = 16;
+  std::vector<float> pos, nrm;
+  std::vector<uint32_t> idx;
+  for (int j = 0; j <= V; ++j)
+    for (int i = 0; i <= U; ++i) {
+      const float th = 3.14159265f * float(j) / V, ph = 2 * 3.14159265f * float(i) / U;
+      const glm::vec3 n(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph));
+      pos.insert(pos.end(), {0.45f * n.x, 0.45f * n.y, 0.45f * n.z});
+      nrm.insert(nrm.end(), {n.x, n.y, n.z});
+    }
+  for (uint32_t j = 0; j < V; ++j)
+    for (uint32_t i = 0; i < U; ++i) {
+      const uint32_t a = j * (U + 1) + i, b = a + 1, c = a + U + 1, d = c + 1;
+      idx.insert(idx.end(), {a, b, c, b, d, c});
+    }
+  pm::test::GltfText g;
+  const int P = g.floats(pos, "VEC3"), N = g.floats(nrm, "VEC3"), I = g.data(idx, pm::test::GltfText::kUInt, "SCALAR");
+  std::string materials, meshes, nodes, roots;
+  for (int row = 0; row < 2; ++row)
+    for (int col = 0; col < 5; ++col) {
+      const int k = row * 5 + col;
+      const std::string base = row ? "[0.95,0.64,0.54,1]" : "[0.8,0.1,0.1,1]";
+      materials += std::string(k ? "," : "") + "{\"pbrMetallicRoughness\":{\"baseColorFactor\":" + base + ",\"metallicFactor\":" +
+                   (row ? "1" : "0") + ",\"roughnessFactor\":" + std::to_string(0.05 + 0.2375 * col) + "}}";
+      meshes += std::string(k ? "," : "") + "{\"primitives\":[{\"attributes\":{\"POSITION\":" + std::to_string(P) + ",\"NORMAL\":" +
+                std::to_string(N) + "},\"indices\":" + std::to_string(I) + ",\"material\":" + std::to_string(k) + "}]}";
+      nodes += std::string(k ? "," : "") + "{\"mesh\":" + std::to_string(k) + ",\"translation\":[" + std::to_string(col - 2.0) + "," +
+               std::to_string(0.5 - row) + ",0]}";
+      roots += std::string(k ? "," : "") + std::to_string(k);
+    }
+  std::ofstream(path) << g.json("\"materials\":[" + materials + "],\"meshes\":[" + meshes + "],\"nodes\":[" + nodes +
+                                "],\"scenes\":[{\"nodes\":[" + roots + "]}],\"scene\":0");
+  return path;
+}
+
+Camera spheres_camera(const ViewModel& m) {
+  Camera c;
+  c.target = m.center();
+  c.distance = 2.6f * m.radius();
+  c.pitch = 0.1f;
+  return c;
+}
+
+TEST(Materials, EnvironmentLightingGolden) {
+  auto m = load(material_spheres());
+  auto px = render_material(*m, spheres_camera(*m));
+  expect_golden("environment_spheres", px);
+  // The comparison can fail: one stop more, another tone map, the sun turned away, each differ
+  // from the reference by more than its tolerance.
+  DrawOptions brighter, aces, turned;
+  brighter.exposure = 1.0f;
+  aces.tone_map = ToneMap::kAces;
+  turned.environment_yaw = 3.14159265f;
+  for (const auto& [name, o] : {std::pair{"+1 EV", brighter}, std::pair{"ACES", aces}, std::pair{"sun behind", turned}}) {
+    const double d = golden_difference("environment_spheres", render_material(*m, spheres_camera(*m), o));
+    std::printf("environment_spheres, %s: %.2f%% pixels differ\n", name, 100 * d);
+    EXPECT_GT(d, 0.01) << name;
+  }
+  // Rough spheres show no sharp sun: the sun's highlight on the smoothest metal is brighter than
+  // on the roughest.
+  auto peak = [&](int col) {
+    int best = 0;
+    const int cx = kW / 2 + int(float(col - 2) * float(kW) / 5.4f);
+    for (int y = kH / 2; y < kH; ++y)
+      for (int x = std::max(0, cx - 25); x < std::min(kW, cx + 25); ++x) {
+        const uint8_t* p = &px[4 * (std::size_t(y) * kW + std::size_t(x))];
+        best = std::max(best, p[0] + p[1] + p[2]);
+      }
+    return best;
+  };
+  EXPECT_GT(peak(0), peak(4) + 60);
+}
+
+TEST(Materials, ExposureScalesTheImage) {
+  auto m = load(fox_container());
+  show_finest(*m);
+  Camera c = camera_for(*m, 2.8f);
+  DrawOptions dark, bright;
+  dark.exposure = -1.0f;
+  bright.exposure = 1.0f;
+  auto mean = [](const std::vector<uint8_t>& px) {
+    double s = 0;
+    for (std::size_t i = 0; i < px.size(); i += 4) s += px[i] + px[i + 1] + px[i + 2];
+    return s / double(px.size());
+  };
+  const double a = mean(render_material(*m, c, dark)), b = mean(render_material(*m, c)), d = mean(render_material(*m, c, bright));
+  EXPECT_LT(a, b);
+  EXPECT_LT(b, d);
+}
+
+TEST(Viewer, StatsCountDrawCallsVerticesAndMemory) {
+  auto m = load(hand_container());
+  LodSettings lod;
+  lod.mode = LodMode::kLevel;
+  lod.geomorph = false;
+  const pm::ProgressiveMesh& pm = *m->domains()[0].pm;
+  std::size_t base = 0;
+  for (const pm::PmPrimitive& p : pm.primitives) base += p.base_wedges;
+  lod.value = 0;
+  m->update_lod(lod, 1, 0);
+  EXPECT_EQ(m->vertices(), base);
+  std::size_t prev = base;
+  for (std::size_t k : {m->max_level() / 4, m->max_level() / 2, m->max_level()}) {
+    lod.value = k;
+    m->update_lod(lod, 1, 0);
+    EXPECT_GE(m->vertices(), prev);
+    prev = m->vertices();
+  }
+  EXPECT_LE(prev, pm.wedge_count());
+  EXPECT_GT(prev, pm.wedge_count() / 2);
+  auto plain = load(std::string(PM_SOURCE_DIR) + "/assets/hand.glb");
+  EXPECT_EQ(plain->vertices(), plain->scene().primitives[0].positions.size());
+  Renderer& r = gl().r;
+  render(*m, camera_for(*m), Shading::kShaded);
+  EXPECT_EQ(r.last_draw().draw_calls, 1u);
+  EXPECT_EQ(r.last_draw().triangles, m->triangles());
+  EXPECT_GT(r.gpu_bytes(), r.instance_bytes(0));
+  DrawOptions grid;
+  grid.grid = glm::vec4(0, 0, 0, 0.1f);
+  r.draw(camera_for(*m), grid, kW, kH);
+  EXPECT_EQ(r.last_draw().draw_calls, 2u);  // the model and the grid
+}
+
+// The next collapse as the panel shows it: its split is the domain's last applied, its wedges
+// those the split's corners change, and its sphere on the posed model.
+TEST(Overlays, NextCollapseIsTheLastSplit) {
+  auto m = load(hand_container());
+  LodSettings lod;
+  lod.mode = LodMode::kLevel;
+  lod.geomorph = false;
+  lod.value = m->max_level() / 2;
+  m->update_lod(lod, 1, 0);
+  pose_mid_clip(*m);
+  const NextCollapse c = next_collapse(*m);
+  ASSERT_TRUE(c.any);
+  EXPECT_EQ(c.split, m->domains()[0].lod->level() - 1);
+  EXPECT_EQ(c.error, m->domains()[0].pm->errors[c.split]);
+  EXPECT_FALSE(c.fine.empty());
+  EXPECT_FALSE(c.coarse.empty());
+  EXPECT_LE(glm::length(c.where.center - m->center()), 1.5f * m->radius());
+  EXPECT_LT(c.where.radius, 0.5f * m->radius());
+  lod.value = 0;
+  m->update_lod(lod, 1, 0);
+  EXPECT_FALSE(next_collapse(*m).any);
+}
+
+// glTF cameras, read beside the materials: the assimp test scene's perspective and orthographic.
+TEST(Cameras, SceneCamerasAreRead) {
+  auto s = pm::load_scene(kAssimp + "cameras/Cameras.gltf");
+  ASSERT_TRUE(s) << s.error().message;
+  const std::vector<pm::SceneCamera> cams = pm::scene_cameras(*s);
+  ASSERT_EQ(cams.size(), 2u);
+  EXPECT_EQ(cams[0].node, 1);
+  EXPECT_TRUE(cams[0].perspective);
+  EXPECT_NEAR(cams[0].yfov, 0.7f, 1e-6f);
+  EXPECT_FALSE(cams[1].perspective);
+  EXPECT_NEAR(cams[1].ymag, 1.0f, 1e-6f);
+  EXPECT_TRUE(pm::scene_cameras(pm::Scene{}).empty());
 }
 
 }  // namespace
