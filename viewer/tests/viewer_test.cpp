@@ -1486,5 +1486,118 @@ TEST(Cameras, SceneCamerasAreRead) {
   EXPECT_TRUE(pm::scene_cameras(pm::Scene{}).empty());
 }
 
+
+// The mouse and the home view as a person uses them: an orbit drag moves the view; Home, and F
+// pressed twice, bring the home view back (the same picture); with --mouse three a right drag
+// pans (the model moves sideways) where skelpm's right drag dollies.
+class Shots {
+ public:
+  Shots(const XWindow& x, const std::string& dir) : x_(x), dir_(dir) {}
+  // Presses P, waits for its line; the shot's pixels.
+  std::vector<uint8_t> take() {
+    if (!x_.keys("p")) return {};
+    ++n_;
+    char name[32];
+    std::snprintf(name, sizeof name, "pmview-%03d.png", n_);
+    for (int i = 0; i < 100 && x_.output().find(std::string("wrote ") + name) == std::string::npos; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    int w = 0, h = 0;
+    return read_png(dir_ + "/" + name, &w, &h);
+  }
+
+ private:
+  const XWindow& x_;
+  std::string dir_;
+  int n_ = 0;
+};
+
+bool drag(const XWindow& x, int button, int x0, int y0, int x1, int y1) {
+  std::string cmd = "env " + x.env() + "xdotool mousemove --window " + x.window() + " " + std::to_string(x0) + " " + std::to_string(y0) +
+                    " sleep 0.4 mousedown " + std::to_string(button) + " sleep 0.4";
+  for (int k = 1; k <= 4; ++k)
+    cmd += " mousemove --window " + x.window() + " " + std::to_string(x0 + (x1 - x0) * k / 4) + " " + std::to_string(y0 + (y1 - y0) * k / 4) +
+           " sleep 0.3";
+  cmd += " mouseup " + std::to_string(button);
+  const bool ok = std::system(cmd.c_str()) == 0;
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));
+  return ok;
+}
+
+// Mean x of the pixels that are not background.
+double centroid_x(const std::vector<uint8_t>& px, int w) {
+  double sx = 0, n = 0;
+  for (std::size_t i = 0; i < px.size() / 4; ++i)
+    if (std::abs(px[4 * i] - 0x1e) > 6 || std::abs(px[4 * i + 2] - 0x24) > 6) sx += double(i % std::size_t(w)), n += 1;
+  return n ? sx / n : -1;
+}
+
+TEST(Window, HomeViewAndMouseSchemes) {
+  const std::string dir = tmp("window_home");
+  {
+    XWindow x(dir, "--size 480x360 --clip none --geomorph 0 --lod full " + hand_container());
+    ASSERT_TRUE(x.ok()) << x.error();
+    ASSERT_TRUE(x.keys("h"));
+    Shots shots(x, dir);
+    const auto home = shots.take();
+    ASSERT_FALSE(home.empty()) << x.output();
+    ASSERT_TRUE(drag(x, 1, 200, 180, 300, 220));
+    const auto orbited = shots.take();
+    ASSERT_TRUE(x.keys("Home"));
+    const auto back = shots.take();
+    ASSERT_TRUE(drag(x, 1, 200, 180, 120, 150));
+    ASSERT_TRUE(x.keys("f f"));
+    const auto f_twice = shots.take();
+    ASSERT_TRUE(drag(x, 1, 200, 180, 280, 180));
+    ASSERT_TRUE(x.keys("f"));
+    const auto f_once = shots.take();
+    x.quit();
+    ASSERT_FALSE(f_once.empty()) << x.output();
+    const double d_orbit = differing(home, orbited), d_home = differing(home, back), d_f2 = differing(home, f_twice),
+                 d_f1 = differing(home, f_once);
+    std::printf("orbit drag %.2f%%, Home %.3f%%, F twice %.3f%%, F once (angles kept) %.2f%% of pixels differ from the home view\n",
+                100 * d_orbit, 100 * d_home, 100 * d_f2, 100 * d_f1);
+    EXPECT_GT(d_orbit, 0.01);
+    EXPECT_LT(d_home, 0.002);
+    EXPECT_LT(d_f2, 0.002);
+    EXPECT_GT(d_f1, 0.01);
+  }
+  for (const char* scheme : {"three", "skelpm"}) {
+    XWindow x(dir, std::string("--mouse ") + scheme + " --size 480x360 --clip none --geomorph 0 --lod full " + hand_container());
+    ASSERT_TRUE(x.ok()) << x.error();
+    ASSERT_TRUE(x.keys("h"));
+    Shots shots(x, dir);
+    const auto home = shots.take();
+    ASSERT_TRUE(drag(x, 3, 200, 180, 320, 220));
+    const auto dragged = shots.take();
+    x.quit();
+    ASSERT_FALSE(dragged.empty()) << x.output();
+    const double shift = centroid_x(dragged, 480) - centroid_x(home, 480);
+    std::printf("--mouse %s: a right drag of 120 px moves the model %.1f px\n", scheme, shift);
+    if (std::string(scheme) == "three") EXPECT_GT(shift, 60.0);
+    else EXPECT_LT(std::abs(shift), 10.0);  // a dolly: the model grows or shrinks in place
+  }
+}
+
+// --window-shot writes the 3D view at --size (the panel hidden), as headless draws it.
+TEST(Window, WindowShotIsTheRequestedSize) {
+  const std::string dir = tmp("window_shot");
+  XWindow x(dir, "--size 400x300 --clip none --geomorph 0 --lod full --frames 20 --window-shot " + dir + "/shot.png " + hand_container());
+  ASSERT_TRUE(x.ok()) << x.error();
+  for (int i = 0; i < 100 && !std::filesystem::exists(dir + "/shot.png"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  int w = 0, h = 0, hw = 0, hh = 0;
+  const auto shot = read_png(dir + "/shot.png", &w, &h);
+  EXPECT_EQ(w, 400);
+  EXPECT_EQ(h, 300);
+  const std::string ref = dir + "/headless.png";
+  ASSERT_EQ(std::system((std::string(PMVIEW) + " --headless --size 400x300 --clip none --lod full --frames 1 --screenshot " + ref + " " +
+                         hand_container() + " > /dev/null").c_str()), 0);
+  const auto headless = read_png(ref, &hw, &hh);
+  ASSERT_EQ(shot.size(), headless.size());
+  const double d = differing(shot, headless);
+  std::printf("window shot vs headless, 400x300: %.4f%% pixels differ\n", 100 * d);
+  EXPECT_LT(d, 0.002);
+}
+
 }  // namespace
 }  // namespace pmview
