@@ -367,7 +367,7 @@ TEST(Cli, BatchInterruptedLeavesNoPartialFile) {
   EXPECT_NE(rest.find(expected), std::string::npos) << rest;
 }
 
-// ---- The asset zoo (README "Asset zoo") ------------------------------------------------------
+// ---- The asset zoo (docs/quality.md, "Asset zoo") -----------------------------------------------
 // Every skinned model of Debian's assimp-testmodels that `assimp export` turns into a glb (all 447
 // files tried with assimp 5.2: 328 convert, these 18 have a skinned triangle mesh), plus the
 // repository's own. Each: the container has no validator error its input lacks, its finest level
