@@ -23,7 +23,8 @@ cmake -S . -B build-test -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_
 cmake --build build-test
 ctest --test-dir build-test --output-on-failure -j2
 if [ $sanitize = 1 ]; then
-  # Every test under ASan + UBSan (leaks included) except the quality bar (Quality.*: minutes of
+  # Every test under ASan + UBSan (leaks included) except the quality bar (Quality.* and the corpus
+  # gate QualityCorpus.*: minutes of
   # multi-model builds and metric sampling that the normal pass already covers, several times
   # slower here), the asset zoo (AssetZoo.*: every skinned assimp test model through pmbuild and the
   # validator, likewise covered by the normal pass) and the package test (a consumer cannot link sanitized static libraries).
@@ -33,7 +34,7 @@ if [ $sanitize = 1 ]; then
   cmake --build build-asan
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$here/scripts/lsan.supp \
-    ctest --test-dir build-asan --output-on-failure -j2 -E '/(Quality|AssetZoo)\.' -LE package
+    ctest --test-dir build-asan --output-on-failure -j2 -E '/(Quality|AssetZoo)\.|^QualityCorpus\.' -LE package
   echo "test.sh: sanitizer pass took $(( $(date +%s) - start )) s"
 fi
 if [ $fuzz = 1 ]; then
