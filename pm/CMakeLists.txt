@@ -5,6 +5,19 @@
 #   builder  skelpm::builder  the multi-pose simplifier and the vsplit stream it records
 #   gltf     skelpm::gltf     glTF input and the container's writer and reader (TinyGLTF, private)
 #   tools    pmbuild
+
+# A skelpm library `name` from its sources: skelpm::name, libskelpm_name, its include/ public,
+# position independent (the Python module links it), warnings on.
+function(skelpm_library name)
+  add_library(${name} ${ARGN})
+  add_library(skelpm::${name} ALIAS ${name})
+  set_target_properties(${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME skelpm_${name} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:include>)
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+endfunction()
+
 add_subdirectory(runtime)
 add_subdirectory(builder)
 add_subdirectory(gltf)

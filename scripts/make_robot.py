@@ -34,6 +34,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from make_hand import Bin, add, cross, dot, quat_axis_angle, smoothstep, sub, write_glb  # noqa: E402
 
 ROOT_SCALE = 100.0
+FLOAT, USHORT, UBYTE = 5126, 5123, 5121  # glTF component types
 
 # name, parent, world position (metres) at rest
 JOINTS = [
@@ -176,6 +177,18 @@ def normals(pos, tris):
     return out
 
 
+def primitive(b, pos, tris, material, skin=None):
+    """A triangle primitive over new accessors (POSITION, NORMAL, JOINTS_0/WEIGHTS_0 when `skin` is
+    (joints, weights), then the indices, in that order)."""
+    attributes = {'POSITION': b.accessor('f', FLOAT, 'VEC3', pos, 34962, minmax=True),
+                  'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962)}
+    if skin:
+        attributes['JOINTS_0'] = b.accessor('B', UBYTE, 'VEC4', skin[0], 34962)
+        attributes['WEIGHTS_0'] = b.accessor('f', FLOAT, 'VEC4', skin[1], 34962)
+    return {'attributes': attributes, 'indices': b.accessor('H', USHORT, 'SCALAR', [i for t in tris for i in t], 34963),
+            'material': material, 'mode': 4}
+
+
 def walk_keys(times):
     """Per joint name: rotation keys (x, y, z, w) over `times` (a 2 s walk cycle)."""
     def rot(axis, deg):
@@ -226,7 +239,6 @@ SMALL_PARTS = [
 
 def main(out_path, extras=False):
     b = Bin()
-    FLOAT, USHORT, UBYTE = 5126, 5123, 5121
     S = ROOT_SCALE
     nodes = [{'name': 'Robot', 'scale': [S, S, S], 'children': [1]}]
     for name, parent, p in JOINTS:
@@ -240,10 +252,7 @@ def main(out_path, extras=False):
     # Rigid parts: mesh in the joint's units (1/100 of the world), centred on the part node.
     for name, joint, material, centre, half, axis, exps, na, nr in PARTS:
         pos, tris = superellipsoid((0.0, 0.0, 0.0), tuple(h / S for h in half), axis, exps, na, nr)
-        prim = {'attributes': {'POSITION': b.accessor('f', FLOAT, 'VEC3', pos, 34962, minmax=True),
-                               'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962)},
-                'indices': b.accessor('H', USHORT, 'SCALAR', [i for t in tris for i in t], 34963),
-                'material': material, 'mode': 4}
+        prim = primitive(b, pos, tris, material)
         mesh = {'name': name, 'primitives': [prim]}
         if extras and name == 'helmet':
             # "open": the front half of the helmet pushed forward (a jaw or visor opening).
@@ -263,11 +272,7 @@ def main(out_path, extras=False):
             jp = JOINTS[JOINT_INDEX[joint]][2]
             pos, tris = patch(tuple((centre[k] - jp[k]) / S for k in range(3)), half[0] / S, half[1] / S,
                               quads[0], quads[1], 2)
-            prim = {'attributes': {'POSITION': b.accessor('f', FLOAT, 'VEC3', pos, 34962, minmax=True),
-                                   'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962)},
-                    'indices': b.accessor('H', USHORT, 'SCALAR', [i for t in tris for i in t], 34963),
-                    'material': material, 'mode': 4}
-            meshes.append({'name': name, 'primitives': [prim]})
+            meshes.append({'name': name, 'primitives': [primitive(b, pos, tris, material)]})
             triangles += len(tris)
             nodes.append({'name': name, 'mesh': len(meshes) - 1})
             nodes[1 + JOINT_INDEX[joint]].setdefault('children', []).append(len(nodes) - 1)
@@ -297,13 +302,7 @@ def main(out_path, extras=False):
             else:
                 joints.append((ju, jl, 0, 0))
                 weights.append((1.0 - w, w, 0.0, 0.0))
-        prim = {'attributes': {'POSITION': b.accessor('f', FLOAT, 'VEC3', pos, 34962, minmax=True),
-                               'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962),
-                               'JOINTS_0': b.accessor('B', UBYTE, 'VEC4', joints, 34962),
-                               'WEIGHTS_0': b.accessor('f', FLOAT, 'VEC4', weights, 34962)},
-                'indices': b.accessor('H', USHORT, 'SCALAR', [i for t in tris for i in t], 34963),
-                'material': BLACK, 'mode': 4}
-        meshes.append({'name': name, 'primitives': [prim]})
+        meshes.append({'name': name, 'primitives': [primitive(b, pos, tris, BLACK, (joints, weights))]})
         triangles += len(tris)
         skins.append({'name': name, 'inverseBindMatrices': a_ibm, 'skeleton': 1,
                       'joints': [1 + j for j in range(len(JOINTS))]})
@@ -338,13 +337,7 @@ def main(out_path, extras=False):
                 else:
                     joints.append((wrist, elbow, 0, 0))
                     weights.append((w, 1.0 - w, 0.0, 0.0))
-            prim = {'attributes': {'POSITION': b.accessor('f', FLOAT, 'VEC3', pos, 34962, minmax=True),
-                                   'NORMAL': b.accessor('f', FLOAT, 'VEC3', normals(pos, tris), 34962),
-                                   'JOINTS_0': b.accessor('B', UBYTE, 'VEC4', joints, 34962),
-                                   'WEIGHTS_0': b.accessor('f', FLOAT, 'VEC4', weights, 34962)},
-                    'indices': b.accessor('H', USHORT, 'SCALAR', [i for t in tris for i in t], 34963),
-                    'material': GREY, 'mode': 4}
-            meshes.append({'name': name, 'primitives': [prim]})
+            meshes.append({'name': name, 'primitives': [primitive(b, pos, tris, GREY, (joints, weights))]})
             triangles += len(tris)
             skins.append({'name': name, 'inverseBindMatrices': a_ibm_glove, 'skeleton': 1,
                           'joints': [1 + j for j in range(len(JOINTS))]})

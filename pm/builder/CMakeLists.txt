@@ -1,6 +1,6 @@
 # The builder: training poses, welding into domains, the multi-pose quadric simplifier (src/collapse)
 # and the vsplit stream it records. Standard library + GLM; no file formats.
-add_library(builder
+skelpm_library(builder
   src/poses.cpp
   src/build.cpp
   src/world_scale.cpp
@@ -17,10 +17,4 @@ add_library(builder
   src/edge_form.cpp
   src/stream.cpp
 )
-add_library(skelpm::builder ALIAS builder)
-set_target_properties(builder PROPERTIES EXPORT_NAME builder OUTPUT_NAME skelpm_builder POSITION_INDEPENDENT_CODE ON)
-target_include_directories(builder PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
 target_link_libraries(builder PUBLIC runtime glm::glm)
-target_compile_options(builder PRIVATE -Wall -Wextra)

@@ -1,6 +1,6 @@
 # glTF input/output: the document gate and file access, the importer (with the Draco and meshopt
 # decoders), materials and cameras, and the container's writer and reader (TinyGLTF, draco, meshoptimizer: private).
-add_library(gltf
+skelpm_library(gltf
   src/document_gate.cpp
   src/file_access.cpp
   src/gltf_import.cpp
@@ -23,10 +23,4 @@ add_library(gltf
   src/materials.cpp
   src/cameras.cpp
 )
-add_library(skelpm::gltf ALIAS gltf)
-set_target_properties(gltf PROPERTIES EXPORT_NAME gltf OUTPUT_NAME skelpm_gltf POSITION_INDEPENDENT_CODE ON)
-target_include_directories(gltf PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
 target_link_libraries(gltf PUBLIC builder runtime glm::glm PRIVATE TinyGLTF::TinyGLTF draco::draco meshoptimizer::meshoptimizer)
-target_compile_options(gltf PRIVATE -Wall -Wextra)
