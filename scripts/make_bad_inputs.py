@@ -23,6 +23,7 @@ import math
 import os
 import struct
 import sys
+import zlib
 
 FLOAT, UBYTE, USHORT, UINT = 5126, 5121, 5123, 5125
 
@@ -81,6 +82,114 @@ class Doc:
         v = self.j["bufferViews"][accessor]
         off = v["byteOffset"] + index * struct.calcsize("<" + fmt)
         struct.pack_into("<" + fmt, self.bin, off, value)
+
+
+# --------------------------------------------------------------------------------------- compressed payloads
+
+def varint(v):
+    out = bytearray()
+    while True:
+        b = v & 0x7F
+        v >>= 7
+        out.append(b | (0x80 if v else 0))
+        if not v:
+            return bytes(out)
+
+
+DRACO_POSITION, DRACO_NORMAL, DRACO_COLOR, DRACO_TEXCOORD, DRACO_GENERIC = range(5)
+DRACO_UINT8, DRACO_FLOAT32 = 2, 9
+
+
+def draco_sequential(faces, attributes):
+    """A Draco 2.2 mesh stream, sequential encoding, raw indices, each attribute raw (the generic
+    sequential attribute decoder): `attributes` lists (draco type, data type, components, unique
+    id, struct format, values)."""
+    points = len(attributes[0][5]) // attributes[0][2]
+    out = b"DRACO" + bytes([2, 2, 1, 0]) + struct.pack("<H", 0)
+    out += varint(len(faces) // 3) + varint(points) + bytes([1])
+    out += bytes(faces) if points < 256 else struct.pack("<%dH" % len(faces), *faces)
+    out += bytes([1]) + varint(len(attributes))  # one attributes decoder holding them all
+    for kind, dtype, comps, uid, _, _ in attributes:
+        out += bytes([kind, dtype, comps, 0]) + varint(uid)
+    out += bytes([0]) * len(attributes)  # SEQUENTIAL_ATTRIBUTE_ENCODER_GENERIC
+    for _, _, _, _, fmt, values in attributes:
+        out += struct.pack("<%d%s" % (len(values), fmt), *values)
+    return out
+
+
+def meshopt_vertices(data, stride):
+    """meshoptimizer's vertex codec, version 0 (EXT_meshopt_compression mode ATTRIBUTES), every
+    byte group stored raw: header 0xa0, per block of up to 256 vertices and per byte of the
+    stride the zigzagged byte deltas in groups of 16, then a tail of max(stride, 32) bytes ending
+    with the base vertex (zeros here)."""
+    count = len(data) // stride
+    block = min(256, (8192 // stride) & ~15)
+    out = bytearray([0xA0])
+    base = [0] * stride
+    for start in range(0, count, block):
+        n = min(block, count - start)
+        aligned = (n + 15) & ~15
+        for k in range(stride):
+            deltas = bytearray(aligned)
+            p = base[k]
+            for i in range(n):
+                v = data[(start + i) * stride + k]
+                d = (v - p) & 0xFF
+                sd = d - 256 if d >= 128 else d
+                deltas[i] = ((sd << 1) ^ (sd >> 7)) & 0xFF
+                p = v
+            out += bytes([0xFF]) * ((aligned // 16 + 3) // 4) + deltas
+        base = list(data[(start + n - 1) * stride:(start + n) * stride])
+    out += bytes(max(stride, 32))
+    return bytes(out)
+
+
+def meshopt_view(d, view, raw_stride):
+    """Bufferview `view` of d compressed with meshopt_vertices: its bytes move into a stream
+    appended to buffer 0, the view becomes a fallback view over buffer 1 (no data)."""
+    v = d.j["bufferViews"][view]
+    data = bytes(d.bin[v["byteOffset"]:v["byteOffset"] + v["byteLength"]])
+    stream = meshopt_vertices(data, raw_stride)
+    while len(d.bin) % 4:
+        d.bin.append(0)
+    at = len(d.bin)
+    d.bin += stream
+    if len(d.j["buffers"]) == 1:
+        d.j["buffers"].append({"byteLength": 4096, "extensions": {"EXT_meshopt_compression": {"fallback": True}}})
+    v.update(buffer=1, byteOffset=0, byteStride=raw_stride)
+    v["extensions"] = {"EXT_meshopt_compression": {"buffer": 0, "byteOffset": at, "byteLength": len(stream),
+                                                   "byteStride": raw_stride, "count": len(data) // raw_stride,
+                                                   "mode": "ATTRIBUTES"}}
+    d.j["extensionsUsed"] = ["EXT_meshopt_compression"]
+    d.j["extensionsRequired"] = ["EXT_meshopt_compression"]
+    return at, stream
+
+
+def draco_grid(d, ids, attributes=None, with_indices=True):
+    """The grid's primitive as a Draco stream (POSITION 0, NORMAL 1, JOINTS_0 2, WEIGHTS_0 3), its
+    accessors left without bufferViews."""
+    def values(key, fmt):
+        a = d.j["accessors"][ids[key]]
+        v = d.j["bufferViews"][a["bufferView"]]
+        n = v["byteLength"] // struct.calcsize("<" + fmt)
+        return list(struct.unpack_from("<%d%s" % (n, fmt), d.bin, v["byteOffset"]))
+    faces = values("idx", "H")
+    streams = [(DRACO_POSITION, DRACO_FLOAT32, 3, 0, "f", values("pos", "f")),
+               (DRACO_NORMAL, DRACO_FLOAT32, 3, 1, "f", values("nrm", "f")),
+               (DRACO_GENERIC, DRACO_UINT8, 4, 2, "B", values("jnt", "B")),
+               (DRACO_GENERIC, DRACO_FLOAT32, 4, 3, "f", values("wgt", "f"))]
+    stream = draco_sequential(faces, streams)
+    view = d.view(stream)
+    p = prim(d)
+    p["extensions"] = {"KHR_draco_mesh_compression": {
+        "bufferView": view, "attributes": attributes or {"POSITION": 0, "NORMAL": 1, "JOINTS_0": 2, "WEIGHTS_0": 3}}}
+    for key in ("pos", "nrm", "jnt", "wgt", "idx"):
+        d.j["accessors"][ids[key]].pop("bufferView")
+    if not with_indices:
+        p.pop("indices")
+    d.j["extensionsUsed"] = ["KHR_draco_mesh_compression"]
+    d.j["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+    return view
 
 
 # --------------------------------------------------------------------------------------- tiny skinned model
@@ -306,6 +415,152 @@ def gltf_cases():
         d.j["nodes"][1]["extensions"] = {"KHR_lights_punctual": {"light": 2}}
     case("gltf_light_missing.glb", light)
 
+
+    # Third round (issue 20): decoders, full-width integers, dangling references.
+    # Class 8: integers past 2^31 that tinygltf would read modulo 2^32.
+    def light_wide(d):
+        light(d)
+        d.j["nodes"][1]["extensions"]["KHR_lights_punctual"]["light"] = 1 << 32
+    case("gltf_light_index_2pow32.glb", light_wide)
+    case("gltf_node_mesh_2pow32.glb", lambda d: d.j["nodes"][0].update(mesh=(1 << 32)))
+
+    def draco_view_wide(d):
+        view = draco_grid(d, ids)
+        prim(d)["extensions"]["KHR_draco_mesh_compression"]["bufferView"] = view + (1 << 32)
+    case("gltf_draco_bufferview_2pow32.glb", draco_view_wide)
+
+    def meshopt_count_wide(d):
+        meshopt_view(d, ids["pos"], 12)
+        d.j["bufferViews"][ids["pos"]]["extensions"]["EXT_meshopt_compression"]["count"] += 1 << 32
+    case("gltf_meshopt_count_2pow32.glb", meshopt_count_wide)
+
+    # Class 1: a few bytes declaring gigabytes of decoder memory.
+    def draco_120m_faces(d):
+        draco_grid(d, ids)
+        # An edgebreaker header: traversal type 0, 360M vertices, 120M faces, no attribute data,
+        # 120M symbols, no split symbols, and nothing after it.
+        header = (b"DRACO" + bytes([2, 2, 1, 1]) + struct.pack("<H", 0) + bytes([0]) + varint(360000000) +
+                  varint(120000000) + bytes([0]) + varint(120000000) + varint(0))
+        view = d.view(header)
+        prim(d)["extensions"]["KHR_draco_mesh_compression"]["bufferView"] = view
+        d.j["accessors"][ids["idx"]]["count"] = 360000000
+    case("gltf_draco_120m_faces.glb", draco_120m_faces)
+
+    def meshopt_3g6(d):
+        at, stream = meshopt_view(d, ids["nrm"], 12)
+        d.bin += bytes(3072)  # 3 KB of stream that claims 3.6 GB of output
+        ext = d.j["bufferViews"][ids["nrm"]]["extensions"]["EXT_meshopt_compression"]
+        ext.update(byteLength=len(stream) + 3072, byteStride=16, count=225000000)
+    case("gltf_meshopt_3g6_output.glb", meshopt_3g6)
+
+    # Class 4: decoded data that does not match its accessor.
+    case("gltf_draco_position_from_texcoord_id.glb",
+         lambda d: draco_grid(d, ids, {"POSITION": 3, "NORMAL": 1, "JOINTS_0": 2, "WEIGHTS_0": 0}))
+    case("gltf_draco_joints_from_weights.glb",
+         lambda d: draco_grid(d, ids, {"POSITION": 0, "NORMAL": 1, "JOINTS_0": 3, "WEIGHTS_0": 3}))
+
+    def meshopt_ibm_not_affine(d):
+        d.patch_view(ids["ibm"], "f", 16 + 15, 2.0)  # what a flipped bit in the stream decodes to
+        meshopt_view(d, ids["ibm"], 64)
+    case("gltf_meshopt_ibm_not_affine.glb", meshopt_ibm_not_affine)
+    case("gltf_ibm_not_affine.glb", lambda d: d.patch_view(ids["ibm"], "f", 3, 0.5))
+
+    # Class 5: the right problem named.
+    case("gltf_draco_without_indices.glb", lambda d: draco_grid(d, ids, with_indices=False))
+
+    def meshopt_undeclared(d):
+        meshopt_view(d, ids["nrm"], 12)
+        d.j.pop("extensionsUsed")
+        d.j.pop("extensionsRequired")
+    case("gltf_meshopt_undeclared.glb", meshopt_undeclared)
+
+    # Class 7: a view naming a buffer past the document's (the decoder appends one).
+    def view_past_buffers(d):
+        meshopt_view(d, ids["nrm"], 12)
+        d.j["bufferViews"][ids["ibm"]]["buffer"] = 2
+    case("gltf_view_buffer_past_decoded.glb", view_past_buffers)
+
+    # Class 9: dangling references the writer would copy.
+    def scene_missing(d):
+        d.j.pop("scenes")
+    case("gltf_scene_missing.glb", scene_missing)
+
+    def instancing(d):
+        d.j["extensionsUsed"] = ["EXT_mesh_gpu_instancing"]
+        tr = d.floats([0.0, 0.0, 0.0], "VEC3", 3)
+        d.j["accessors"][tr]["count"] = 4000000000
+        d.j["nodes"][0]["extensions"] = {"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": tr}}}
+    case("gltf_instancing_accessor_past_view.glb", instancing)
+
+
+    # Class 5: a huge inverse bind scale, refused up front by the build (not by the writer's
+    # read-back of its own output), and class 7: an empty morph target (it would be written null).
+    def ibm_scale(d):
+        for k in (0, 5, 10):
+            d.patch_view(ids["ibm"], "f", 16 + k, 1e30)
+    case("gltf_ibm_scale_1e30.glb", ibm_scale)
+
+    def empty_target(d):
+        prim(d)["targets"] = [{}]
+        d.j["meshes"][0]["weights"] = [0.0]
+    case("gltf_morph_target_empty.glb", empty_target)
+    # Valid: a compressed grid that loads and builds (the payload writers above are sound).
+    case("odd_draco_grid.glb", lambda d: draco_grid(d, ids))
+    case("odd_meshopt_normals.glb", lambda d: meshopt_view(d, ids["nrm"], 12))
+
+    # Class 6: all of a vertex's weight in a fifth JOINTS/WEIGHTS set (valid): folded in.
+    def fifth_set(d):
+        p = prim(d)
+        nv = 25
+        for k in range(1, 5):
+            p["attributes"]["JOINTS_%d" % k] = d.accessor("B", UBYTE, [0, 1, 0, 0] * nv, "VEC4", 4)
+            p["attributes"]["WEIGHTS_%d" % k] = d.floats([0.0] * (4 * nv), "VEC4", 4)
+        real = p["attributes"]["WEIGHTS_0"]
+        p["attributes"]["WEIGHTS_0"], p["attributes"]["WEIGHTS_4"] = p["attributes"]["WEIGHTS_4"], real
+    case("odd_weights_in_fifth_set.glb", fifth_set)
+
+    # Class 7: a morph target holding only TEXCOORD_0 deltas (valid): kept as it is.
+    def morph_texcoord(d):
+        p = prim(d)
+        uv = []
+        for y in range(5):
+            for x in range(5):
+                uv += [x / 4, y / 4]
+        p["attributes"]["TEXCOORD_0"] = d.floats(uv, "VEC2", 2)
+        p["targets"] = [{"TEXCOORD_0": d.floats([0.01, 0.0] * 25, "VEC2", 2)}]
+        d.j["meshes"][0]["weights"] = [0.0]
+    case("odd_morph_texcoord_only.glb", morph_texcoord)
+
+    # Class 2 (pmview's images): formats glTF does not allow, headers declaring huge images, and
+    # one 2048x2048 PNG used by 125 texture slots. pmbuild passes images through; pmview must
+    # refuse the first three (with a message) and decode the last once.
+    def hostile_images(d):
+        def png_chunk(kind, data):
+            return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        def png(w, h, idat=True):
+            ihdr = png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0))
+            body = png_chunk(b"IDAT", zlib.compress(bytes(w * 4 + 1) * h, 9)) if idat else b""
+            return b"\x89PNG\r\n\x1a\n" + ihdr + body + png_chunk(b"IEND", b"")
+        jpeg_header = bytes([0xFF, 0xD8, 0xFF, 0xC0, 0x00, 0x11, 0x08]) + struct.pack(">HH", 20000, 20000) + \
+            bytes([3, 1, 0x22, 0, 2, 0x11, 1, 3, 0x11, 1])
+        tga_header = bytes([0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0]) + struct.pack("<HH", 16384, 16384) + bytes([32, 8])
+        images = [("image/png", png(2048, 2048)), ("image/jpeg", jpeg_header), ("image/png", png(16384, 16384, False)),
+                  ("image/png", tga_header)]
+        d.j["images"] = []
+        for mime, data in images:
+            d.j["images"].append({"bufferView": d.view(data), "mimeType": mime})
+        d.j["textures"] = [{"source": i} for i in range(len(images))]
+        slots = ["baseColorTexture", "metallicRoughnessTexture"]
+        d.j["materials"] = []
+        for m in range(25):  # 25 materials x 5 slots of image 0; material 0 also uses the others
+            mat = {"pbrMetallicRoughness": {s: {"index": 0} for s in slots},
+                   "normalTexture": {"index": 0}, "occlusionTexture": {"index": 0}, "emissiveTexture": {"index": 0}}
+            d.j["materials"].append(mat)
+        d.j["materials"].append({"pbrMetallicRoughness": {"baseColorTexture": {"index": 1}},
+                                 "normalTexture": {"index": 2}, "emissiveTexture": {"index": 3}})
+        prim(d)["material"] = 25
+        prim(d)["attributes"]["TEXCOORD_0"] = d.floats([0.5, 0.5] * 25, "VEC2", 2)
+    case("odd_images_hostile.glb", hostile_images)
     # Nothing to simplify.
     def points_only(d):
         prim(d)["mode"] = 0

@@ -723,7 +723,9 @@ TEST(ImportErrors, MutatedDocumentsNeverCrash) {
     }
   }
   EXPECT_GT(failed, 50);
-  EXPECT_GT(loaded, 10);
+  // 9 load since issue 20: 4294967295 (and digits spliced into longer integers) in an index is
+  // refused at full width now, where tinygltf read it as -1 (an accessor without data) before.
+  EXPECT_GT(loaded, 5);
 }
 
 TEST(ImportErrors, MemoryInputDoesNotReadExternalFiles) {

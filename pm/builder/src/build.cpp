@@ -112,7 +112,12 @@ std::string describe_pose(const Scene& scene, std::size_t index, const PoseSpec&
 
 // A pose evaluated from finite inputs can still overflow (huge translations, scale chains, cubic
 // tangents): refused here, naming what overflowed, rather than simplified as NaN.
-void check_pose(const Scene& scene, int skin, std::size_t index, const PoseSpec& spec, const std::vector<glm::mat4>& joints) {
+// Bind-space positions are within +-1e18 (the importer); a finite skinning matrix can still
+// place them far past it (a 1e30 inverse bind scale), where squared lengths overflow a float and
+// the output would carry infinite errors: `extent` is the domain's largest |coordinate|, and
+// |M x| <= 3 max|M_linear| |x| + max|t| bounds where a vertex can go.
+void check_pose(const Scene& scene, int skin, std::size_t index, const PoseSpec& spec, const std::vector<glm::mat4>& joints,
+                double extent) {
   for (std::size_t j = 0; j < joints.size(); ++j)
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r)
@@ -122,6 +127,21 @@ void check_pose(const Scene& scene, int skin, std::size_t index, const PoseSpec&
           throw Failure(describe_pose(scene, index, spec) + ": the skinning matrix of joint node " + std::to_string(node) +
                         (name.empty() ? "" : " '" + name + "'") + " is not finite (the pose overflows a float)");
         }
+  for (std::size_t j = 0; j < joints.size(); ++j) {
+    double linear = 0.0, shift = 0.0;
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) linear = std::max(linear, double(std::abs(joints[j][c][r])));
+    for (int r = 0; r < 3; ++r) shift = std::max(shift, double(std::abs(joints[j][3][r])));
+    if (3.0 * linear * extent + shift > 1e18) {
+      const int node = scene.skins[std::size_t(skin)].joints[j];
+      const std::string& name = scene.nodes[std::size_t(node)].name;
+      std::ostringstream s;
+      s << describe_pose(scene, index, spec) << ": the skinning matrix of joint node " << node
+        << (name.empty() ? "" : " '" + name + "'") << " places vertices beyond +-1e18 (scale " << linear
+        << ", translation " << shift << ")";
+      throw Failure(s.str());
+    }
+  }
 }
 
 }  // namespace
@@ -194,12 +214,14 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
         if (specs.size() > 1) static_shapes[i] = specs;
       } else {
         const float bind_scale = float(detail::bind_pose_scale(scene, d));
+        double extent = 0.0;
+        for (const glm::dvec3& p : d.positions) extent = std::max({extent, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
         for (std::size_t k = 0; k < result.poses.size(); ++k) {
           std::vector<glm::mat4> matrices = pose_joint_matrices(scene, d.skin, result.poses[k]);
           const PoseSpec::Kind kind = result.poses[k].kind;
           if (bind_scale != 1.0f && (kind == PoseSpec::Kind::kBind || kind == PoseSpec::Kind::kMorph))
             for (glm::mat4& m : matrices) m = glm::mat4(glm::mat3(bind_scale)) * m;
-          check_pose(scene, d.skin, k, result.poses[k], matrices);
+          check_pose(scene, d.skin, k, result.poses[k], matrices, extent);
           std::vector<detail::Affine> joints;
           for (const glm::mat4& m : matrices) joints.push_back(to_affine(m));
           poses.push_back(std::move(joints));

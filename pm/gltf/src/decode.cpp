@@ -49,6 +49,138 @@ std::string text_member(const tinygltf::Value& object, const char* name, const c
   return v.IsString() ? v.Get<std::string>() : std::string("(not a string)");
 }
 
+// What a Draco mesh stream declares ahead of its data: read here so that the memory libdraco will
+// size from it (its corner table, faces and attribute values) is bounded before it is called.
+// The layout is that of draco's decoder (PointCloudDecoder::Decode: header, optional metadata,
+// then MeshSequentialDecoder / MeshEdgebreakerDecoderImpl::DecodeConnectivity).
+struct DracoCounts {
+  bool known = false;  // false: not a mesh stream this reader can size (libdraco then says why)
+  uint64_t faces = 0;
+  uint64_t points = 0;  // sequential: the stream's points; edgebreaker: encoded + split vertices
+};
+
+class DracoHeaderReader {
+ public:
+  DracoHeaderReader(const unsigned char* data, std::size_t size) : p_(data), end_(data + size) {}
+
+  DracoCounts read() {
+    DracoCounts out;
+    if (left() < 11 || std::memcmp(p_, "DRACO", 5) != 0) return out;
+    const unsigned major = p_[5], minor = p_[6], type = p_[7], method = p_[8];
+    const unsigned flags = unsigned(p_[9]) | unsigned(p_[10]) << 8;
+    p_ += 11;
+    version_ = major * 256 + minor;
+    if (type != 1 || (method != 0 && method != 1)) return out;  // not a mesh (or unknown): draco says
+    if (version_ >= 0x0103 && (flags & 0x8000) && !skip_metadata()) return out;
+    uint64_t faces = 0, points = 0;
+    if (method == 0) {  // sequential
+      if (!number(0x0202, faces) || !number(0x0202, points)) return out;
+    } else {            // edgebreaker: traversal decoder type first
+      uint64_t skip = 0, vertices = 0, symbols = 0, split = 0;
+      if (!byte(skip)) return out;
+      if (version_ < 0x0202 && !number(0x0200, skip)) return out;  // num_new_vertices
+      uint64_t attribute_data = 0;
+      if (!number(0x0200, vertices) || !number(0x0200, faces) || !byte(attribute_data) || !number(0x0200, symbols) ||
+          !number(0x0200, split))
+        return out;
+      points = vertices + split;
+    }
+    out.known = true;
+    out.faces = faces;
+    out.points = points;
+    return out;
+  }
+
+ private:
+  std::size_t left() const { return std::size_t(end_ - p_); }
+  bool byte(uint64_t& v) {
+    if (!left()) return false;
+    v = *p_++;
+    return true;
+  }
+  // A uint32: little-endian before version `varint_from`, LEB128 (at most 5 bytes) from it.
+  bool number(unsigned varint_from, uint64_t& v) {
+    if (version_ < varint_from) {
+      if (left() < 4) return false;
+      v = uint64_t(p_[0]) | uint64_t(p_[1]) << 8 | uint64_t(p_[2]) << 16 | uint64_t(p_[3]) << 24;
+      p_ += 4;
+      return true;
+    }
+    return varint(v);
+  }
+  bool varint(uint64_t& v) {
+    v = 0;
+    for (int i = 0; i < 5; ++i) {
+      if (!left()) return false;
+      const unsigned char b = *p_++;
+      v |= uint64_t(b & 0x7f) << (7 * i);
+      if (!(b & 0x80)) return v <= 0xffffffffu;
+    }
+    return false;
+  }
+  bool skip(uint64_t n) {
+    if (n > left()) return false;
+    p_ += n;
+    return true;
+  }
+  // MetadataDecoder::DecodeGeometryMetadata: attribute metadata, then the geometry's; each a tree
+  // of (name,) entries and sub-metadata, walked with a count of those still to read.
+  bool skip_metadata() {
+    uint64_t attributes = 0;
+    if (!varint(attributes)) return false;
+    for (uint64_t i = 0; i <= attributes; ++i) {
+      uint64_t id = 0;
+      if (i < attributes && !varint(id)) return false;
+      uint64_t pending = 1;
+      bool root = true;
+      while (pending) {
+        --pending;
+        uint64_t n = 0;
+        if (!root && (!byte(n) || !skip(n))) return false;  // the sub-metadata's name
+        root = false;
+        uint64_t entries = 0;
+        if (!varint(entries)) return false;
+        for (uint64_t e = 0; e < entries; ++e) {
+          uint64_t length = 0;
+          if (!byte(length) || !skip(length) || !varint(length) || length == 0 || !skip(length)) return false;
+        }
+        uint64_t subs = 0;
+        if (!varint(subs) || subs > left()) return false;
+        pending += subs;
+      }
+    }
+    return true;
+  }
+
+  const unsigned char* p_;
+  const unsigned char* end_;
+  unsigned version_ = 0;
+};
+
+// What libdraco may be asked to hold for a stream of `length` bytes: a stream holds at most this
+// many faces and points per byte (the best real encoders reach about 8 faces per byte; a
+// 23-byte header declaring 120M faces made libdraco size a 2.7 GB corner table), and decoding
+// takes about this much per face and per point (corner table, faces, attribute values).
+constexpr uint64_t kDracoItemsPerByte = 256;
+constexpr uint64_t kDracoBytesPerFace = 128, kDracoBytesPerPoint = 128;
+
+// The fewest bytes meshoptimizer's decoders (codec version 0, the one EXT_meshopt_compression
+// defines) accept for `count` elements of `stride` bytes: they refuse shorter streams, but only
+// after the output exists. ATTRIBUTES: a header byte, per block of up to 256 vertices (8 KB) two
+// bits per 16 vertices of each byte of the stride, and a tail of max(stride, 32) bytes;
+// TRIANGLES: a header byte, a code byte per triangle and a 16-byte tail; INDICES: a header byte,
+// at least a byte per index and a 4-byte tail.
+uint64_t meshopt_min_length(const std::string& mode, uint64_t count, uint64_t stride) {
+  if (mode == "ATTRIBUTES") {
+    const uint64_t block = std::min<uint64_t>(256, (8192 / stride) & ~uint64_t(15));
+    auto header = [](uint64_t vertices) { return ((vertices + 15) / 16 + 3) / 4; };
+    const uint64_t full = count / block, rest = count % block;
+    return 1 + stride * (full * header(block) + (rest ? header(rest) : 0)) + std::max<uint64_t>(stride, 32);
+  }
+  if (mode == "TRIANGLES") return 1 + count / 3 + 16;
+  return 1 + count + 4;
+}
+
 class Decoder {
  public:
   Decoder(tinygltf::Model& model, uint64_t& budget) : m_(model), budget_(budget) {}
@@ -57,7 +189,25 @@ class Decoder {
 
   void run() {
     const bool meshopt = uses(kMeshopt), draco = uses(kDraco);
+    // Compressed data the document does not declare: said as such (tinygltf leaves such an
+    // object's accessors without data, and the importer would name those instead).
+    if (!meshopt)
+      for (std::size_t v = 0; v < m_.bufferViews.size(); ++v)
+        if (m_.bufferViews[v].extensions.count(kMeshopt))
+          fail(std::string("extensionsUsed lacks ") + kMeshopt + ", which bufferView " + std::to_string(v) + " uses");
+    if (!draco)
+      for (std::size_t mi = 0; mi < m_.meshes.size(); ++mi)
+        for (std::size_t pi = 0; pi < m_.meshes[mi].primitives.size(); ++pi)
+          if (m_.meshes[mi].primitives[pi].extensions.count(kDraco))
+            fail(std::string("extensionsUsed lacks ") + kDraco + ", which mesh " + std::to_string(mi) + " primitive " +
+                 std::to_string(pi) + " uses");
     if (!meshopt && !draco) return;
+    // The decoded bytes go to a buffer appended here: a view naming a buffer past the document's
+    // own would otherwise read them (inverse bind matrices taken from decoded positions).
+    for (std::size_t v = 0; v < m_.bufferViews.size(); ++v)
+      if (m_.bufferViews[v].buffer < 0 || std::size_t(m_.bufferViews[v].buffer) >= m_.buffers.size())
+        fail("bufferView " + std::to_string(v) + ": buffer " + std::to_string(m_.bufferViews[v].buffer) +
+             " does not exist");
     out_buffer_ = int(m_.buffers.size());
     m_.buffers.emplace_back();
     // Meshopt first: a Draco stream could in principle sit in a meshopt-compressed view.
@@ -122,6 +272,13 @@ class Decoder {
     const unsigned char* src = source(buffer, offset, length, label);
     if (count > (uint64_t(1) << 32) || stride == 0 || stride > 256)
       fail(label + ": count " + std::to_string(count) + " / byteStride " + std::to_string(stride) + " out of range");
+    if (mode == "ATTRIBUTES" || mode == "TRIANGLES" || mode == "INDICES") {
+      const uint64_t least = meshopt_min_length(mode, count, stride);
+      if (length < least)
+        fail(label + ": byteLength " + std::to_string(length) + " cannot hold " + std::to_string(count) +
+             " elements of " + std::to_string(stride) + " bytes (" + mode + " needs at least " + std::to_string(least) +
+             " bytes)");
+    }
     const std::size_t at = reserve(count * stride, label);
     int rc = -1;
     if (mode == "ATTRIBUTES") {
@@ -166,6 +323,48 @@ class Decoder {
     }
   }
 
+  // A stream attribute must be what the accessor of `semantic` declares: the same number of
+  // components, floats for a float accessor and integers for an integer one, and, for the
+  // semantics Draco names, the attribute of that kind (an id pointing at another attribute of the
+  // stream, POSITION decoded from the texture coordinates, is refused here).
+  static void check_draco_attribute(const draco::PointAttribute& att, const std::string& semantic,
+                                    const tinygltf::Accessor& a, const std::string& label) {
+    using draco::GeometryAttribute;
+    const auto kind = att.attribute_type();
+    auto kind_name = [](GeometryAttribute::Type t) -> std::string {
+      switch (t) {
+        case GeometryAttribute::POSITION: return "POSITION";
+        case GeometryAttribute::NORMAL: return "NORMAL";
+        case GeometryAttribute::COLOR: return "COLOR";
+        case GeometryAttribute::TEX_COORD: return "TEX_COORD";
+        case GeometryAttribute::GENERIC: return "GENERIC";
+        default: return "type " + std::to_string(int(t));
+      }
+    };
+    GeometryAttribute::Type expected = GeometryAttribute::GENERIC;
+    if (semantic == "POSITION") expected = GeometryAttribute::POSITION;
+    else if (semantic == "NORMAL") expected = GeometryAttribute::NORMAL;
+    else if (semantic.rfind("TEXCOORD_", 0) == 0) expected = GeometryAttribute::TEX_COORD;
+    else if (semantic.rfind("COLOR_", 0) == 0) expected = GeometryAttribute::COLOR;
+    const bool named = expected != GeometryAttribute::GENERIC;
+    // Other semantics: GENERIC, or the transcoder's own kinds (TANGENT, JOINTS, WEIGHTS).
+    const bool kind_ok = named ? kind == expected
+                               : kind != GeometryAttribute::POSITION && kind != GeometryAttribute::NORMAL &&
+                                     kind != GeometryAttribute::COLOR && kind != GeometryAttribute::TEX_COORD;
+    const int components = tinygltf::GetNumComponentsInType(uint32_t(a.type));
+    const bool stream_float = att.data_type() == draco::DT_FLOAT32 || att.data_type() == draco::DT_FLOAT64;
+    const bool accessor_float = a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
+    const std::string what = "stream attribute " + std::to_string(att.unique_id()) + " (" + kind_name(kind) + ", " +
+                             std::to_string(int(att.num_components())) + " " +
+                             (stream_float ? "float" : "integer") + " components)";
+    if (!kind_ok) fail(label + ": " + what + " is not a " + semantic + " attribute");
+    if (int(att.num_components()) != components)
+      fail(label + ": " + what + " does not match the accessor's " + std::to_string(components) + " components");
+    if (stream_float != accessor_float)
+      fail(label + ": " + what + " does not match the accessor's " + (accessor_float ? "float" : "integer") +
+           " components");
+  }
+
   int add_view(std::size_t at, uint64_t length, int target) {
     tinygltf::BufferView view;
     view.buffer = out_buffer_;
@@ -192,6 +391,20 @@ class Decoder {
         source(uint64_t(std::max(view.buffer, 0)), view.byteOffset, view.byteLength, label + " bufferView");
     if (view.buffer < 0) fail(label + ": bufferView " + std::to_string(view_index) + " has no buffer");
 
+    // Bounded before libdraco sizes anything from the stream's own counts.
+    const DracoCounts declared = DracoHeaderReader(src, view.byteLength).read();
+    uint64_t draco_bytes = 0;
+    if (declared.known) {
+      if (declared.faces + declared.points > kDracoItemsPerByte * view.byteLength)
+        fail(label + ": the stream declares " + std::to_string(declared.faces) + " faces and " +
+             std::to_string(declared.points) + " points, more than its " + std::to_string(view.byteLength) +
+             " bytes can hold");
+      draco_bytes = declared.faces * kDracoBytesPerFace + declared.points * kDracoBytesPerPoint;
+      if (draco_bytes > budget_)
+        fail(label + ": decoding " + std::to_string(declared.faces) + " faces and " + std::to_string(declared.points) +
+             " points takes about " + std::to_string(draco_bytes >> 20) + " MB, over the memory budget");
+      budget_ -= draco_bytes;
+    }
     draco::DecoderBuffer stream;
     stream.Init(reinterpret_cast<const char*>(src), view.byteLength);
     draco::Decoder decoder;
@@ -208,6 +421,7 @@ class Decoder {
     };
 
     const tinygltf::Value::Object& attributes = ext.Get("attributes").Get<tinygltf::Value::Object>();
+    std::set<int> ids;
     for (const auto& [name, id_value] : attributes) {
       const std::string alabel = label + " " + name;
       const auto attr = prim.attributes.find(name);
@@ -216,6 +430,10 @@ class Decoder {
       const draco::PointAttribute* att = mesh->GetAttributeByUniqueId(uint32_t(id_value.Get<int>()));
       if (!att) fail(alabel + ": the stream has no attribute " + std::to_string(id_value.Get<int>()));
       tinygltf::Accessor& a = accessor_of(attr->second, name);
+      if (!ids.insert(id_value.Get<int>()).second)
+        fail(alabel + ": stream attribute " + std::to_string(id_value.Get<int>()) +
+             " is already decoded into another attribute of the primitive");
+      check_draco_attribute(*att, name, a, alabel);
       if (a.count != points)
         fail(alabel + ": accessor " + std::to_string(attr->second) + " count " + std::to_string(a.count) +
              " differs from the stream's " + std::to_string(points) + " points");
@@ -257,11 +475,20 @@ class Decoder {
       a.bufferView = add_view(at, corners * uint64_t(csize), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
       a.byteOffset = 0;
       a.sparse = {};
-    } else if (corners != points) {
-      fail(label + ": the primitive has no indices but the stream's faces are indexed");
+    } else {
+      // Without an indices accessor the primitive's triangles are its points in order: the
+      // stream's faces must be exactly those, or the geometry would be scrambled.
+      bool in_order = corners == points;
+      for (uint32_t f = 0; in_order && f < mesh->num_faces(); ++f)
+        for (int k = 0; k < 3; ++k)
+          if (mesh->face(draco::FaceIndex(f))[k].value() != 3 * f + uint32_t(k)) in_order = false;
+      if (!in_order)
+        fail(label + ": the primitive has no indices accessor, but the stream's faces index its points (they cannot be "
+                     "kept without one)");
     }
     prim.extensions.erase(it);
     stream_views_.insert(int(view_index));
+    budget_ += draco_bytes;  // libdraco's mesh is freed on return
   }
 
   tinygltf::Model& m_;

@@ -1,6 +1,8 @@
 #include "document_gate.h"
 
+#include <limits>
 #include <optional>
+#include <set>
 #include <string_view>
 
 #include <nlohmann/json.hpp>
@@ -47,6 +49,7 @@ class Facts {
   std::vector<std::string> required;         // its strings
   std::vector<Element> lists[kListCount];    // only the objects that hold a field read here
   std::string too_deep, syntax_error;        // the first of each ("": none)
+  std::string wide_integer;                  // the first integer tinygltf would truncate ("": none)
 
   bool gltf1() const {
     if (!object) return false;
@@ -66,6 +69,7 @@ class Facts {
       return;
     }
     Frame& f = frames_.back();
+    child.values = f.values || (f.is_object && (f.key_text == "extensions" || f.key_text == "extras"));
     if (!f.is_object) {
       const std::size_t index = f.items++;
       if (f.role == Role::kList && is_object) {
@@ -104,6 +108,7 @@ class Facts {
     check_depth();
     Frame& f = frames_.back();
     f.key = key_code(f.role, k);
+    f.key_text = k;
     forget(f);
   }
   void string(std::string_view v) {
@@ -119,6 +124,32 @@ class Facts {
       element().uri = std::string(v);
     }
   }
+  // An integer literal (before scalar() counts it). tinygltf reads every integer into a C int
+  // (static_cast from int64: 4294967296 becomes 0) except the sizes it reads as size_t and the
+  // numbers it reads as double; an integer outside int's range anywhere else is refused here,
+  // where its full width is still visible, naming where it is.
+  void integer(const json& v) {
+    if (!wide_integer.empty() || frames_.empty()) return;
+    const bool fits = v.is_number_unsigned() ? v.get<uint64_t>() <= uint64_t(std::numeric_limits<int>::max())
+                                             : v.get<int64_t>() >= std::numeric_limits<int>::min() &&
+                                                   v.get<int64_t>() <= std::numeric_limits<int>::max();
+    if (fits) return;
+    const Frame& f = frames_.back();
+    if (!f.values) {
+      // Read at full width (size_t) or as double by tinygltf: the importer range-checks these.
+      static const std::set<std::string_view> kWideKeys = {
+          "byteOffset", "byteLength", "byteStride", "count", "metallicFactor", "roughnessFactor", "alphaCutoff",
+          "scale", "strength", "yfov", "znear", "zfar", "aspectRatio", "xmag", "ymag"};
+      static const std::set<std::string_view> kNumberArrays = {"min", "max", "matrix", "translation", "rotation",
+                                                               "scale", "weights", "baseColorFactor", "emissiveFactor"};
+      if (f.is_object && kWideKeys.count(f.key_text)) return;
+      if (!f.is_object && frames_.size() >= 2 && frames_[frames_.size() - 2].is_object &&
+          kNumberArrays.count(frames_[frames_.size() - 2].key_text))
+        return;
+    }
+    wide_integer = path() + ": " + v.dump() + " does not fit a 32-bit integer";
+  }
+
   // A number, true, false or null: where a number is kept, the place for it (else nullptr).
   json* scalar() {
     check_depth();
@@ -149,10 +180,25 @@ class Facts {
   struct Frame {
     Role role;
     bool is_object;
+    bool values = false;    // inside an extensions or extras object (tinygltf: a Value)
+    std::string key_text;   // objects: the current key
     int slot = kNone;       // kList: the list; kSparsePart: the part
     int key = kNone;        // objects: the current key's code
     std::size_t items = 0;  // arrays: elements so far
   };
+
+  // Where the current value is, as in "nodes[1].extensions.KHR_lights_punctual.light".
+  std::string path() const {
+    std::string out;
+    for (std::size_t i = 0; i < frames_.size(); ++i) {
+      const Frame& f = frames_[i];
+      if (f.is_object)
+        out += (i ? "." : "") + f.key_text;
+      else
+        out += "[" + std::to_string(i + 1 == frames_.size() ? f.items : f.items - 1) + "]";
+    }
+    return out;
+  }
 
   void check_depth() {
     if (frames_.size() > std::size_t(kMaxJsonDepth) && too_deep.empty())
@@ -230,8 +276,8 @@ class NlohmannEvents : public nlohmann::json_sax<json> {
   explicit NlohmannEvents(Facts& facts) : facts_(facts) {}
   bool null() override { return value(json()); }
   bool boolean(bool v) override { return value(json(v)); }
-  bool number_integer(number_integer_t v) override { return value(json(v)); }
-  bool number_unsigned(number_unsigned_t v) override { return value(json(v)); }
+  bool number_integer(number_integer_t v) override { return integer(json(v)); }
+  bool number_unsigned(number_unsigned_t v) override { return integer(json(v)); }
   bool number_float(number_float_t v, const string_t&) override { return value(json(v)); }
   bool string(string_t& v) override { return facts_.string(v), true; }
   bool binary(binary_t&) override { return value(json()); }  // (JSON text has none)
@@ -246,6 +292,10 @@ class NlohmannEvents : public nlohmann::json_sax<json> {
   }
 
  private:
+  bool integer(json v) {
+    facts_.integer(v);
+    return value(std::move(v));
+  }
   bool value(json v) {
     if (json* slot = facts_.scalar(); slot && v.is_number()) *slot = std::move(v);
     return true;
@@ -310,6 +360,7 @@ DocumentGate::DocumentGate(const unsigned char* text, std::size_t size, const st
   if (!facts.object) fail("the glTF JSON is not an object");
   check_required_extensions(facts.required);
   check_non_negative(facts);
+  if (!facts.wide_integer.empty()) fail(facts.wide_integer);
 
   const InputFolder folder(base_dir);
   for (int list : {kBuffers, kImages}) {

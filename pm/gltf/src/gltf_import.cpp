@@ -74,6 +74,7 @@ Scene import_model(const tinygltf::Model& model, uint64_t budget) {
   importer::import_skins(ctx, scene);
   importer::import_primitives(ctx, scene);
   importer::import_clips(ctx, scene);
+  importer::check_unread_accessors(model);
   return scene;
 }
 

@@ -78,8 +78,10 @@ void import_attributes(ImportContext& ctx, Primitive& prim, const tinygltf::Prim
     add_attribute(ctx, prim, name, -1, accessor, kind, label);
     carried.insert(name);
   }
-  for (size_t t = 0; t < src.targets.size(); ++t)
+  for (size_t t = 0; t < src.targets.size(); ++t) {
+    if (src.targets[t].empty()) fail(label + " target " + std::to_string(t) + " has no attributes (a morph target needs one)");
     for (const auto& [name, accessor] : src.targets[t]) add_attribute(ctx, prim, name, int(t), accessor, AttributeKind::kMorph, label);
+  }
 }
 
 }  // namespace pm::importer

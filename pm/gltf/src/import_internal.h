@@ -81,6 +81,9 @@ std::vector<float> read_vertex(ImportContext& ctx, const tinygltf::Primitive& sr
 
 // import_references.cpp
 void check_references(const tinygltf::Model& m);
+// Every accessor fits its bufferView, the ones no stage read too (the writer copies them): run
+// after the stages, so that those read are named by what reads them.
+void check_unread_accessors(const tinygltf::Model& m);
 
 // import_nodes.cpp
 void import_nodes(const tinygltf::Model& m, Scene& scene);
@@ -90,9 +93,10 @@ void import_roots(const tinygltf::Model& m, Scene& scene);
 // import_skins.cpp
 void import_skins(ImportContext& ctx, Scene& scene);
 // JOINTS_0/WEIGHTS_0 .. of `src` into `prim` (its positions read), skinned by `skin` of `node`;
-// the attributes read join `carried`.
-void import_influences(ImportContext& ctx, const Scene& scene, const tinygltf::Primitive& src, int node, int skin,
-                       const std::string& label, Primitive& prim, std::set<std::string>& carried);
+// the attributes read join `carried`. Sets past kMaxInfluenceSets are folded in (each vertex keeps
+// its kMaxInfluences largest influences): returns a warning saying so, or "".
+std::string import_influences(ImportContext& ctx, const Scene& scene, const tinygltf::Primitive& src, int node,
+                              int skin, const std::string& label, Primitive& prim, std::set<std::string>& carried);
 // Vertices of primitives first.. (all of `mesh`) whose weights sum to 0 take those of the nearest
 // weighted vertex.
 void fill_zero_weights(Scene& scene, std::size_t first, int mesh);

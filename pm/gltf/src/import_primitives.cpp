@@ -140,7 +140,10 @@ void import_primitive(ImportContext& ctx, Scene& scene, int mesh, int index, int
   prim.node = node;
   read_base_vertices(ctx, src, label, prim);
   std::set<std::string> carried = {"POSITION", "NORMAL", "TEXCOORD_0"};
-  if (skin >= 0) import_influences(ctx, scene, src, node, skin, label, prim, carried);
+  if (skin >= 0) {
+    std::string note = import_influences(ctx, scene, src, node, skin, label, prim, carried);
+    if (!note.empty()) scene.warnings.push_back(std::move(note));
+  }
   import_attributes(ctx, prim, src, label, carried);
   for (const auto& [name, accessor] : src.attributes)
     if (!carried.count(name)) prim.dropped.push_back(name);

@@ -101,13 +101,13 @@ size_t nearest(const PointGrid& g, const std::vector<glm::dvec3>& points, const 
   return best_i;
 }
 
-// How many JOINTS_n/WEIGHTS_n sets `src` has in a row from set 0 (which it must have); one past
-// kMaxInfluenceSets is left out (listed as dropped).
+// How many JOINTS_n/WEIGHTS_n sets `src` has in a row from set 0 (which it must have), all of
+// them: sets past kMaxInfluenceSets are folded into the first ones by import_influences.
 int influence_sets(const tinygltf::Primitive& src, int node, const std::string& label) {
   if (attribute_accessor(src, "JOINTS_0") < 0 || attribute_accessor(src, "WEIGHTS_0") < 0)
     fail(label + " is skinned by node " + std::to_string(node) + " but has no JOINTS_0/WEIGHTS_0");
   int sets = 1;
-  for (int set = 1; set < kMaxInfluenceSets; ++set) {
+  for (int set = 1; size_t(set) < src.attributes.size(); ++set) {
     const std::string jname = "JOINTS_" + std::to_string(set), wname = "WEIGHTS_" + std::to_string(set);
     const bool j = attribute_accessor(src, jname) >= 0, w = attribute_accessor(src, wname) >= 0;
     if (!j && !w) break;
@@ -115,6 +115,30 @@ int influence_sets(const tinygltf::Primitive& src, int node, const std::string& 
     sets = set + 1;
   }
   return sets;
+}
+
+// The kMaxInfluences largest of a vertex's influences (the same joint's weights summed first),
+// scaled to keep the vertex's total weight; ties keep the lower joint.
+void fold_influences(std::vector<std::pair<uint32_t, float>>& all, JointSet& joints, WeightSet& weights) {
+  std::sort(all.begin(), all.end());
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (n && all[n - 1].first == all[i].first) all[n - 1].second += all[i].second;
+    else all[n++] = all[i];
+  }
+  all.resize(n);
+  double total = 0.0, kept = 0.0;
+  for (const auto& [j, w] : all) total += w;
+  std::stable_sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  const std::size_t keep = std::min<std::size_t>(all.size(), kMaxInfluences);
+  for (std::size_t i = 0; i < keep; ++i) kept += all[i].second;
+  const double scale = kept > 0.0 ? total / kept : 1.0;
+  joints = JointSet{};
+  weights = WeightSet{};
+  for (std::size_t i = 0; i < keep; ++i) {
+    joints[i] = uint16_t(all[i].first);
+    weights[i] = float(all[i].second * scale);
+  }
 }
 
 }  // namespace
@@ -138,7 +162,15 @@ void import_skins(ImportContext& ctx, Scene& scene) {
       if (mats.size() != 16 * skin.joints.size())
         fail(label + ": inverseBindMatrices has " + std::to_string(mats.size() / 16) + " matrices for " +
              std::to_string(skin.joints.size()) + " joints");
-      for (size_t j = 0; j < skin.joints.size(); ++j) skin.inverse_bind.push_back(glm::make_mat4(&mats[16 * j]));
+      // glTF's inverse bind matrices are affine (the validator: ACCESSOR_INVALID_IBM); a damaged
+      // one (a bit-flipped compressed stream) is refused here, not written on.
+      for (size_t j = 0; j < skin.joints.size(); ++j) {
+        const float* e = &mats[16 * j];
+        if (std::abs(e[3]) > 1e-5f || std::abs(e[7]) > 1e-5f || std::abs(e[11]) > 1e-5f || std::abs(e[15] - 1.0f) > 1e-5f)
+          fail(label + " inverseBindMatrices: matrix " + std::to_string(j) + " is not affine (its last row is " +
+               num(e[3]) + " " + num(e[7]) + " " + num(e[11]) + " " + num(e[15]) + ", not 0 0 0 1)");
+        skin.inverse_bind.push_back(glm::make_mat4(e));
+      }
     } else {
       skin.inverse_bind.assign(skin.joints.size(), glm::mat4(1.0f));
     }
@@ -146,15 +178,22 @@ void import_skins(ImportContext& ctx, Scene& scene) {
   }
 }
 
-void import_influences(ImportContext& ctx, const Scene& scene, const tinygltf::Primitive& src, int node, int skin,
-                       const std::string& label, Primitive& prim, std::set<std::string>& carried) {
+std::string import_influences(ImportContext& ctx, const Scene& scene, const tinygltf::Primitive& src, int node,
+                              int skin, const std::string& label, Primitive& prim, std::set<std::string>& carried) {
   const size_t n = prim.positions.size();
   const size_t joint_count = scene.skins[size_t(skin)].joints.size();
-  prim.influence_sets = influence_sets(src, node, label);
+  const int sets = influence_sets(src, node, label);
+  prim.influence_sets = std::min(sets, kMaxInfluenceSets);
   charge(ctx, n * (sizeof(JointSet) + sizeof(WeightSet)), label + " skin data");
   prim.joints.assign(n, JointSet{});
   prim.weights.assign(n, WeightSet{});
-  for (int set = 0; set < prim.influence_sets; ++set) {
+  // Past kMaxInfluenceSets sets, every influence is gathered, then each vertex keeps its largest.
+  std::vector<std::vector<std::pair<uint32_t, float>>> extra;
+  if (sets > kMaxInfluenceSets) {
+    charge(ctx, n * size_t(sets) * 4 * sizeof(std::pair<uint32_t, float>), label + " skin data");
+    extra.resize(n);
+  }
+  for (int set = 0; set < sets; ++set) {
     const std::string jname = "JOINTS_" + std::to_string(set), wname = "WEIGHTS_" + std::to_string(set);
     carried.insert(jname);
     carried.insert(wname);
@@ -165,14 +204,27 @@ void import_influences(ImportContext& ctx, const Scene& scene, const tinygltf::P
         if (j[4 * v + k] >= float(joint_count))
           fail(label + " " + jname + " vertex " + std::to_string(v) + ": joint " + std::to_string(int(j[4 * v + k])) +
                " is past skin " + std::to_string(skin) + "'s " + std::to_string(joint_count) + " joints");
+        if (w[4 * v + k] < 0.0f)
+          fail(label + " vertex " + std::to_string(v) + ": negative weight " + std::to_string(w[4 * v + k]));
+        if (!extra.empty()) {
+          if (w[4 * v + k] > 0.0f) extra[v].emplace_back(uint32_t(j[4 * v + k]), w[4 * v + k]);
+          continue;
+        }
         prim.joints[v][size_t(4 * set + k)] = uint16_t(j[4 * v + k]);
         prim.weights[v][size_t(4 * set + k)] = w[4 * v + k];
       }
+  }
+  if (!extra.empty()) {
+    for (size_t v = 0; v < n; ++v) fold_influences(extra[v], prim.joints[v], prim.weights[v]);
   }
   // (A zero sum is filled in by fill_zero_weights once the whole mesh is read.)
   for (size_t v = 0; v < n; ++v)
     for (float w : prim.weights[v])
       if (w < 0.0f) fail(label + " vertex " + std::to_string(v) + ": negative weight " + std::to_string(w));
+  if (extra.empty()) return {};
+  return label + ": " + std::to_string(sets) + " JOINTS_n/WEIGHTS_n sets, more than " +
+         std::to_string(kMaxInfluenceSets) + ": each vertex keeps its " + std::to_string(kMaxInfluences) +
+         " largest influences";
 }
 
 void fill_zero_weights(Scene& scene, size_t first, int mesh) {

@@ -188,6 +188,15 @@ void write_primitive(OutputDocument& doc, tinygltf::Primitive& prim, const Primi
       prim.targets[std::size_t(a.target)][a.name] = accessor;
     }
   }
+  // A target none of whose deltas was carried would be written as null (an empty object is not a
+  // target either): it keeps its place, the mesh's weights index targets, as zero POSITION deltas.
+  for (auto& target : prim.targets)
+    if (target.empty()) {
+      const std::vector<float> zeros(out.positions.size() * 3, 0.0f);
+      target["POSITION"] =
+          add_accessor(doc, zeros, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, TINYGLTF_TARGET_ARRAY_BUFFER);
+      set_bounds(doc, target["POSITION"], zeros);
+    }
   prim.indices = write_indices(doc, out);
   prim.mode = TINYGLTF_MODE_TRIANGLES;
 }
