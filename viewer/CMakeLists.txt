@@ -24,7 +24,7 @@ add_library(pmview_glad STATIC glad/src/gl.c)
 target_include_directories(pmview_glad PUBLIC glad/include)
 
 # Everything but the window: the model, the renderer, the OSMesa context, the headless run.
-add_library(pmview_core STATIC view_model.cpp renderer.cpp context_osmesa.cpp app.cpp overlays.cpp)
+add_library(pmview_core STATIC view_model.cpp renderer.cpp textures.cpp context_osmesa.cpp app.cpp overlays.cpp)
 target_include_directories(pmview_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
 target_link_libraries(pmview_core PUBLIC gltf pmview_glad PkgConfig::OSMESA PRIVATE PkgConfig::STB)
 # libstb.so holds stb_image_write (pkg-config stb: -lstb), so no STB_IMAGE_WRITE_IMPLEMENTATION here.
@@ -50,7 +50,7 @@ if(PM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   set(_models "${PROJECT_SOURCE_DIR}/tests/data/models")
-  add_executable(pmview_tests tests/viewer_test.cpp)
+  add_executable(pmview_tests tests/viewer_test.cpp tests/textures_test.cpp)
   target_link_libraries(pmview_tests PRIVATE pmview_core pm_eval GTest::gtest_main PkgConfig::STB)
   target_compile_options(pmview_tests PRIVATE -Wall -Wextra)
   target_include_directories(pmview_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # gltf_text.h

@@ -12,6 +12,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include "pmview_shaders.h"
+#include "textures.h"
 
 namespace pmview {
 
@@ -276,37 +277,15 @@ void Renderer::free_all() {
   textures_.clear();
 }
 
-unsigned Renderer::texture(const pm::EncodedImage& image, const pm::TextureRef& ref, bool srgb) {
-  int w = 0, h = 0, n = 0;
-  stbi_uc* px = image.bytes.empty() ? nullptr : stbi_load_from_memory(image.bytes.data(), int(image.bytes.size()), &w, &h, &n, 4);
-  if (!px) {
-    std::fprintf(stderr, "pmview: image '%s' not decoded (%s); drawn without it\n", image.name.c_str(),
-                 image.bytes.empty() ? "no bytes" : stbi_failure_reason());
-    return 0;
-  }
-  unsigned t = 0;
-  glGenTextures(1, &t);
-  glBindTexture(GL_TEXTURE_2D, t);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glTexImage2D(GL_TEXTURE_2D, 0, srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8, w, h, 0, GL_RGBA, GL_UNSIGNED_BYTE, px);
-  stbi_image_free(px);
-  glGenerateMipmap(GL_TEXTURE_2D);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, ref.mag_filter ? ref.mag_filter : GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, ref.min_filter ? ref.min_filter : GL_LINEAR_MIPMAP_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, ref.wrap_s);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, ref.wrap_t);
-  textures_.push_back(t);
-  return t;
-}
-
 void Renderer::upload_materials(const pm::Scene& scene) {
   pm::SceneMaterials sm = pm::scene_materials(scene);
+  TextureSet images(sm.images);  // each image decoded once, within the texture budget (textures.h)
   for (pm::Material& m : sm.materials) {
     GpuMaterial g;
     const pm::TextureRef* refs[5] = {&m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture, &m.occlusion_texture,
                                      &m.emissive_texture};
     for (int k = 0; k < 5; ++k)
-      if (refs[k]->present()) g.textures[k] = texture(sm.images[std::size_t(refs[k]->image)], *refs[k], k == 0 || k == 4);
+      if (refs[k]->present()) g.textures[k] = images.get(refs[k]->image, *refs[k], k == 0 || k == 4, textures_);
     g.m = std::move(m);
     materials_.push_back(std::move(g));
   }

@@ -111,7 +111,6 @@ class Renderer {
   Mesh make_mesh(int vertices, const std::vector<uint32_t>& indices, const std::vector<float>& face_values);
   void free_all();
   void upload_materials(const pm::Scene& scene);
-  unsigned texture(const pm::EncodedImage& image, const pm::TextureRef& ref, bool srgb);
   void bind_material(int material, bool material_mode);
   void set_palette(const std::vector<glm::mat4>& joints);
   glm::ivec4 viewport(const DrawOptions& o, int width, int height) const;
