@@ -62,7 +62,7 @@ class Facts {
   // The events, in document order (the depth is checked at each but a close).
   void open(bool is_object) {
     check_depth();
-    Frame child{Role::kOther, is_object};
+    Frame child{Role::kOther, is_object, false, {}};
     if (frames_.empty()) {
       if (is_object) child.role = Role::kRoot, object = true;
       frames_.push_back(child);
