@@ -20,6 +20,7 @@ option(PM_BUILD_BENCH "Build the benchmarks" ${_pm_top})
 option(PM_BUILD_VIEWER "Build pmview (GLFW, OSMesa, Dear ImGui)" ${_pm_top})
 option(PM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(PM_FUZZ "Build the libFuzzer targets (tests/fuzz; needs clang)" OFF)
+option(PM_BUILD_PYTHON "Build the Python module skelpm._skelpm (python/; pip install . builds it alone)" OFF)
 option(PM_INSTALL "Install rules for the library, headers, tools and the skelpm CMake package" ${_pm_top})
 
 if(PM_SANITIZE)
@@ -41,9 +42,12 @@ find_package(draco REQUIRED)
 find_package(meshoptimizer REQUIRED)
 
 add_subdirectory(pm)
-# The evaluation library serves the tools, tests and benchmarks only.
-if(PM_BUILD_TOOLS OR PM_BUILD_TESTS OR PM_BUILD_BENCH)
+# The evaluation library serves the tools, tests, benchmarks and the Python module only.
+if(PM_BUILD_TOOLS OR PM_BUILD_TESTS OR PM_BUILD_BENCH OR PM_BUILD_PYTHON)
   add_subdirectory(eval)
+endif()
+if(PM_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(PM_BUILD_TESTS)
   enable_testing()

@@ -2,7 +2,9 @@
 find_package(meshoptimizer REQUIRED)
 # Only the baselines use OpenMesh; the library does not.
 find_package(OpenMesh REQUIRED)
+find_package(nlohmann_json REQUIRED)
 add_library(pm_eval
+  evaluate.cpp
   metric.cpp
   posing.cpp
   baselines.cpp
@@ -13,8 +15,10 @@ add_library(pm_eval
 # Debian's libstb-dev puts the single-header libraries under include/stb/.
 find_path(PM_STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)
 target_include_directories(pm_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${PM_STB_INCLUDE_DIR})
-target_link_libraries(pm_eval PUBLIC gltf PRIVATE meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools)
+target_link_libraries(pm_eval PUBLIC gltf nlohmann_json::nlohmann_json PRIVATE meshoptimizer::meshoptimizer OpenMeshCore OpenMeshTools)
 target_compile_options(pm_eval PRIVATE -Wall -Wextra)
+# The Python module links it into a shared object.
+set_target_properties(pm_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_definitions(pm_eval PRIVATE _USE_MATH_DEFINES)
 
 if(PM_BUILD_TOOLS)
