@@ -154,7 +154,8 @@ class OBJECT_OT_skelpm_build_lods(bpy.types.Operator):
             for o in made:
                 if o.type != "MESH":
                     continue
-                o.name = f"{o.name}_LOD{i}"
+                stem = o.name.rsplit(".", 1)[0] if o.name.rsplit(".", 1)[-1].isdigit() else o.name
+                o.name = f"{stem}_LOD{i}"
                 for m in o.modifiers:
                     if m.type == "ARMATURE":
                         m.object = armature
@@ -208,6 +209,7 @@ def _headless(argv):
     bpy.context.view_layer.objects.active = armature
     originals = {o.name for o in bpy.data.objects}
     status = bpy.ops.object.skelpm_build_lods(ratios=args.ratios, output_dir=os.path.abspath(args.out))
+    bpy.ops.wm.save_as_mainfile(filepath=os.path.join(os.path.abspath(args.out), "lods.blend"))
     summary = {
         "status": sorted(status),
         "armature": armature.name,
@@ -220,7 +222,6 @@ def _headless(argv):
         "objects": sorted(o.name for o in bpy.data.objects),
         "files": sorted(os.listdir(args.out)),
     }
-    bpy.ops.wm.save_as_mainfile(filepath=os.path.join(os.path.abspath(args.out), "lods.blend"))
     with open(args.summary, "w") as f:
         json.dump(summary, f, indent=1)
     print("skelpm_lod: wrote", args.summary)

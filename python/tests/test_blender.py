@@ -27,6 +27,7 @@ def test_blender_builds_and_imports_lods(tmp_path):
     (original,) = s["originals"].values()
     assert original == 5520
     lods = sorted(s["lods"], key=lambda o: -o["triangles"])
+    assert [o["name"] for o in lods] == ["Hand_LOD1", "Hand_LOD2"]
     assert [o["ratio"] for o in lods] == [0.5, 0.25]
     for o, r in zip(lods, (0.5, 0.25)):
         assert r * original <= o["triangles"] < (r + 0.05) * original, o
@@ -34,7 +35,6 @@ def test_blender_builds_and_imports_lods(tmp_path):
         assert o["vertex_groups"] > 0 and o["collection"] == [f"{s['armature']} LODs"]
     # The imported armature copies are gone: one armature in the scene.
     assert sum(1 for n in s["objects"] if n.startswith(s["armature"])) == 1, s["objects"]
-    assert {"HandRoot.glb", "HandRoot.pm.glb", "HandRoot_LOD1.glb", "HandRoot_LOD2.glb", "lods.blend"} <= set(s["files"]) \
-        or len(s["files"]) >= 4, s["files"]
+    assert s["files"] == ["HandRoot.glb", "HandRoot.pm.glb", "HandRoot_LOD1.glb", "HandRoot_LOD2.glb", "lods.blend"]
     pm = skelpm.open(out / f"{s['armature']}.pm.glb")
     assert pm.triangle_counts[-1] == original

@@ -55,7 +55,12 @@ def test_select_level(hand_pm):
     near = pm.select_level(0.5, tau_px=1.0, viewport=(1280, 720))
     far = pm.select_level(50.0, tau_px=1.0, viewport=720)
     assert 0 <= far < near <= pm.levels
-    assert pm.select_level(1e-6) == pm.levels and pm.select_level(1e9) == 0
+    # The chosen level's omitted error projects under the budget, the one before it over.
+    px = lambda level, d: (pm.errors[level] if level < pm.levels else 0.0) * 720 / (2 * d * np.tan(np.pi / 8))
+    for d in (1e-3, 0.5, 5.0):
+        level = pm.select_level(d)
+        assert px(level, d) <= 1.0 and (level == 0 or px(level - 1, d) > 1.0)
+    assert pm.select_level(1e9) == 0
     # Hysteresis: the level shown now is kept inside its band.
     assert pm.select_level(5.0, current=pm.select_level(5.0)) == pm.select_level(5.0)
     with pytest.raises(ValueError):
