@@ -225,8 +225,6 @@ bool up_to_date(const BatchJob& job, const Manifest& manifest, const std::string
   return !e1 && !e2 && out_time > in_time;
 }
 
-enum class Outcome : uint8_t { kNotRun, kBuilt, kSkipped, kFailed };
-
 // Blocks SIGINT, SIGTERM and SIGHUP in this thread and (by inheritance) every thread it starts,
 // so that none lands while a file is being written: only wait_ms() takes them. Signals ignored
 // at the start (nohup, a background job) stay ignored.
@@ -273,18 +271,25 @@ const char* signal_name(int sig) {
 }
 
 void draw_bar(std::size_t done, std::size_t total, std::size_t failed) {
-  constexpr int kWidth = 30;
-  const int filled = total ? int(kWidth * done / total) : kWidth;
-  std::fprintf(stderr, "\rpmbuild: [%s%s] %zu/%zu files", std::string(std::size_t(filled), '#').c_str(),
-               std::string(std::size_t(kWidth - filled), '.').c_str(), done, total);
-  if (failed) std::fprintf(stderr, ", %zu failed", failed);
+  std::fprintf(stderr, "\r%s", progress_text(done, total, failed).c_str());
   std::fflush(stderr);
 }
 
 }  // namespace
 
-std::string executable_digest() {
-  std::ifstream f("/proc/self/exe", std::ios::binary);
+std::string progress_text(std::size_t done, std::size_t total, std::size_t failed) {
+  constexpr int kWidth = 30;
+  const int filled = total ? int(kWidth * done / total) : kWidth;
+  std::string text = "pmbuild: [" + std::string(std::size_t(filled), '#') + std::string(std::size_t(kWidth - filled), '.') +
+                     "] " + std::to_string(done) + "/" + std::to_string(total) + " files";
+  if (failed) text += ", " + std::to_string(failed) + " failed";
+  return text;
+}
+
+std::string executable_digest() { return file_digest("/proc/self/exe"); }
+
+std::string file_digest(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
   if (!f) return "";
   uint64_t h = 14695981039346656037ull;
   std::vector<char> buf(1 << 16);
@@ -383,32 +388,45 @@ bool batch_jobs(const std::vector<std::string>& inputs, const std::vector<std::s
   return true;
 }
 
-int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const BatchOptions& options, const BuildJob& build) {
+bool plan_batch(const std::vector<BatchJob>& jobs, const std::string& out_dir, const BatchOptions& options,
+                BatchPlan* plan, std::ostream& err) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (!fs::is_directory(out_dir)) {
-    std::cerr << "pmbuild: cannot create the output folder " << out_dir << (ec ? ": " + ec.message() : "") << "\n";
-    return 1;
+    err << "pmbuild: cannot create the output folder " << out_dir << (ec ? ": " + ec.message() : "") << "\n";
+    return false;
   }
   const std::string manifest_path = (fs::path(out_dir) / kManifest).string();
-  Manifest manifest;
+  Manifest& manifest = plan->manifest;
+  manifest.clear();
   if (const std::string damage = read_manifest(out_dir, &manifest); !damage.empty()) {
     manifest.clear();  // anything it held is doubtful: every file is built
-    if (!options.quiet) std::cerr << "pmbuild: warning: " << manifest_path << ": " << damage << "; rebuilding everything\n";
+    if (!options.quiet) err << "pmbuild: warning: " << manifest_path << ": " << damage << "; rebuilding everything\n";
   }
-  std::vector<std::string> messages(jobs.size());
-  std::vector<Outcome> outcome(jobs.size(), Outcome::kNotRun);
-  std::vector<std::size_t> todo;
+  plan->messages.assign(jobs.size(), "");
+  plan->outcome.assign(jobs.size(), Outcome::kNotRun);
+  plan->built_by.assign(jobs.size(), "");
+  plan->todo.clear();
+  plan->warned = 0;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     if (!jobs[i].error.empty()) {
-      outcome[i] = Outcome::kFailed;
-      messages[i] = jobs[i].error;
+      plan->outcome[i] = Outcome::kFailed;
+      plan->messages[i] = jobs[i].error;
     } else if (!options.force && up_to_date(jobs[i], manifest, options.signature, options.builder)) {
-      outcome[i] = Outcome::kSkipped;
+      plan->outcome[i] = Outcome::kSkipped;
     } else {
-      todo.push_back(i);
+      plan->todo.push_back(i);
     }
   }
+  return true;
+}
+
+int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const BatchOptions& options, const BuildJob& build) {
+  BatchPlan plan;
+  if (!plan_batch(jobs, out_dir, options, &plan, std::cerr)) return 1;
+  std::vector<std::string>& messages = plan.messages;
+  std::vector<Outcome>& outcome = plan.outcome;
+  const std::vector<std::size_t>& todo = plan.todo;
 
   StopSignals stop;  // before any worker starts: they inherit the mask
   const bool bar = !options.quiet && isatty(fileno(stderr));
@@ -482,17 +500,38 @@ int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const Batc
   }
   if (bar) std::fprintf(stderr, "\r\033[K");
 
+  plan.warned = warned;
+  const int status = finish_batch(jobs, out_dir, options, plan, std::cout, std::cerr);
+  std::size_t not_built = 0;
+  for (Outcome o : outcome) not_built += o == Outcome::kNotRun;
+  if (stopped_by) {
+    std::cerr << "pmbuild: interrupted by " << signal_name(stopped_by) << ": " << not_built << " of " << jobs.size()
+              << " file(s) not built (the finished ones are recorded; run again to build the rest)\n";
+    StopSignals::exit_by(stopped_by);
+  }
+  return status;
+}
+
+int finish_batch(const std::vector<BatchJob>& jobs, const std::string& out_dir, const BatchOptions& options,
+                 BatchPlan& plan, std::ostream& out, std::ostream& err) {
+  Manifest& manifest = plan.manifest;
+  const std::vector<Outcome>& outcome = plan.outcome;
+  const std::vector<std::string>& messages = plan.messages;
+  const std::string manifest_path = (fs::path(out_dir) / kManifest).string();
+  const std::size_t warned = plan.warned;
+  std::size_t failed = 0;
+  for (Outcome o : outcome) failed += o == Outcome::kFailed;
   std::size_t built = 0, skipped = 0, not_built = 0;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const std::string name = fs::path(jobs[i].output).filename().string();
     if (outcome[i] == Outcome::kBuilt) {
       ++built;
       if (is_utf8(name) && is_utf8(jobs[i].input)) {
-        manifest[name] = {jobs[i].input, options.signature, options.builder};
+        manifest[name] = {jobs[i].input, options.signature, plan.built_by[i].empty() ? options.builder : plan.built_by[i]};
       } else {
         manifest.erase(name);  // JSON holds UTF-8 only: rebuilt on every run
         if (!options.quiet)
-          std::cerr << "pmbuild: warning: " << jobs[i].input
+          err << "pmbuild: warning: " << jobs[i].input
                     << ": its path is not UTF-8, so the manifest cannot record it (it is rebuilt on every run)\n";
       }
     } else if (outcome[i] == Outcome::kSkipped) {
@@ -509,28 +548,25 @@ int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const Batc
   } catch (const std::exception& e) {  // (every string in it is UTF-8: not expected)
     why = e.what();
   }
-  if (!why.empty()) std::cerr << "pmbuild: cannot write " << manifest_path << " (" << why << "; the next run rebuilds every file)\n";
+  if (!why.empty()) err << "pmbuild: cannot write " << manifest_path << " (" << why << "; the next run rebuilds every file)\n";
   if (!options.quiet) {
-    std::printf("pmbuild: %zu file(s): %zu built, %zu up to date, %zu failed", jobs.size(), built, skipped, failed);
-    if (warned) std::printf(", %zu with warnings", warned);
-    if (not_built) std::printf(", %zu not built", not_built);
-    std::printf("\n");
+    out << "pmbuild: " << jobs.size() << " file(s): " << built << " built, " << skipped << " up to date, " << failed
+        << " failed";
+    if (warned) out << ", " << warned << " with warnings";
+    if (not_built) out << ", " << not_built << " not built";
+    out << "\n";
+    out.flush();
   }
   if (failed) {
-    std::cerr << "pmbuild: failed:\n";
+    err << "pmbuild: failed:\n";
     for (std::size_t i = 0; i < jobs.size(); ++i) {
       if (outcome[i] != Outcome::kFailed) continue;
       std::string m = messages[i];
       while (!m.empty() && m.back() == '\n') m.pop_back();
       if (m.rfind("pmbuild: ", 0) == 0) m = m.substr(9);
       if (m.rfind(jobs[i].input + ": ", 0) == 0) m = m.substr(jobs[i].input.size() + 2);
-      std::cerr << "  " << jobs[i].input << ": " << m << "\n";
+      err << "  " << jobs[i].input << ": " << m << "\n";
     }
-  }
-  if (stopped_by) {
-    std::cerr << "pmbuild: interrupted by " << signal_name(stopped_by) << ": " << not_built << " of " << jobs.size()
-              << " file(s) not built (the finished ones are recorded; run again to build the rest)\n";
-    StopSignals::exit_by(stopped_by);
   }
   return failed ? 1 : 0;
 }

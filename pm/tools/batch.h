@@ -55,6 +55,8 @@ struct BatchOptions {
 // cannot be read: part of the builder a manifest records, so that a pmbuild built from other code
 // or by another compiler rebuilds every file even where the version string is the same.
 std::string executable_digest();
+// The same of any file (the Python module digests its own shared object).
+std::string file_digest(const std::string& path);
 
 // Builds one job: writes its errors (on failure) or its warnings (on success) to `messages`, one
 // line each naming the input, and returns an exit status. It calls `may_write` once, before it
@@ -77,5 +79,33 @@ using BuildJob = std::function<int(const BatchJob& job, std::ostream& messages, 
 // being written are finished (renamed into place), the manifest records the files built so far,
 // and pmbuild says so and exits by the signal. No temporary or partial file is left.
 int run_batch(std::vector<BatchJob> jobs, const std::string& out_dir, const BatchOptions& options, const BuildJob& build);
+
+// run_batch's phases, for a driver that builds the jobs elsewhere (python -m skelpm.batch, on a
+// Dask cluster): plan_batch() reads the manifest and decides, the driver builds plan.todo and sets
+// each outcome (kBuilt with its messages and built_by, or kFailed with its messages; kNotRun for
+// the ones an interrupt kept from building), finish_batch() records and reports.
+enum class Outcome : unsigned char { kNotRun, kBuilt, kSkipped, kFailed };
+struct BatchPlan {
+  Manifest manifest;                  // as read (empty when damaged or missing)
+  std::vector<Outcome> outcome;       // per job: kSkipped (up to date), kFailed (job.error), kNotRun (to build)
+  std::vector<std::string> messages;  // per job: its errors (failed) or warnings (built), "pmbuild: " lines
+  std::vector<std::string> built_by;  // per job: the builder that built it ("": options.builder)
+  std::vector<std::size_t> todo;      // the jobs to build, in order
+  std::size_t warned = 0;             // files built with warnings
+};
+
+// Creates out_dir and plans every job (the manifest's damage is a warning on `err`). False, with
+// the error on `err`, when out_dir cannot be created.
+bool plan_batch(const std::vector<BatchJob>& jobs, const std::string& out_dir, const BatchOptions& options,
+                BatchPlan* plan, std::ostream& err);
+
+// Records every built file in the manifest (a failed one's entry goes; one not built keeps its
+// own) and writes it, prints the summary line on `out` and the failures on `err`. Returns 1 when
+// any job failed, else 0.
+int finish_batch(const std::vector<BatchJob>& jobs, const std::string& out_dir, const BatchOptions& options,
+                 BatchPlan& plan, std::ostream& out, std::ostream& err);
+
+// The progress bar's text: "pmbuild: [#####.....] 12/40 files, 1 failed".
+std::string progress_text(std::size_t done, std::size_t total, std::size_t failed);
 
 }  // namespace pmbuild

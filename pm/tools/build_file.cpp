@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -102,7 +103,71 @@ bool names_folder(const std::string& path) {
   return path.empty() || path.back() == '/' || std::filesystem::is_directory(path, ec);
 }
 
+std::vector<float> parse_fractions(const std::string& text) {
+  std::vector<float> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    std::size_t used = 0;
+    float f = std::stof(item, &used);
+    if (used != item.size() || !(f > 0.0f && f < 1.0f)) throw std::invalid_argument(item);
+    out.push_back(f);
+  }
+  return out;
+}
+
 }  // namespace
+
+bool settings_of(const Options& o, Settings* settings, std::string* error) {
+  Settings& s = *settings;
+  try {
+    s.lod_fractions = o.lods.empty() ? std::vector<float>{} : parse_fractions(o.lods);
+  } catch (const std::exception&) {
+    *error = "--lods wants fractions in (0, 1) separated by commas, got '" + o.lods + "'";
+    return false;
+  }
+  pm::BuildOptions& opt = s.build;
+  opt.poses.frames_per_clip = o.frames;
+  opt.poses.extreme_degrees = o.extreme_deg;
+  opt.poses.max_poses = o.max_poses;
+  opt.poses.bind = !o.no_bind;
+  opt.poses.extremes = o.extremes == "all" ? 6 : o.extremes == "per-joint" ? -1 : 0;
+  if (o.bind_only) {
+    opt.poses.bind = true;
+    opt.poses.frames_per_clip = 0;
+    opt.poses.extremes = 0;
+    opt.poses.morphs = false;
+  }
+  opt.placement = o.placement == "joint" ? pm::Placement::kJoint : pm::Placement::kPerPose;
+  opt.combine = o.combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;
+  opt.weights = o.weights == "optimal" ? pm::WeightRule::kOptimal
+                : o.weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
+  opt.threads = o.threads;
+  s.budget_mb = o.budget_mb;
+  s.ratio = o.ratio;
+  s.target_tris = o.target_tris;
+  return true;
+}
+
+std::string batch_signature(const Options& o) {
+  Settings s;
+  std::string ignored;
+  settings_of(o, &s, &ignored);
+  const pm::PoseOptions& poses = s.build.poses;
+  std::ostringstream sig;
+  sig << "frames=" << poses.frames_per_clip << " extremes=" << o.extremes << " deg=" << poses.extreme_degrees
+      << " max-poses=" << poses.max_poses << " bind=" << poses.bind << " bind-only=" << o.bind_only
+      << " placement=" << o.placement << " combine=" << o.combine << " weights=" << o.weights << " lods=" << o.lods
+      << " ratio=" << o.ratio << " target-tris=" << o.target_tris << " budget=" << o.budget_mb;
+  return sig.str();
+}
+
+std::string builder_text(const std::string& digest) {
+  std::string b = std::string("pmbuild ") + PM_VERSION + ", container format " + std::to_string(pm::kFormatMajor) + "." +
+                  std::to_string(pm::kFormatMinor);
+  if (!digest.empty()) b += ", build " + digest;
+  return b;
+}
 
 int build_file(const Settings& settings, const std::string& input, const std::string& output,
                const std::string& report, std::ostream& err, const std::function<bool()>& may_write,

@@ -23,6 +23,35 @@ struct Settings {
   bool keep_report = false;  // FileSummary::report holds the --report JSON even without a report file
 };
 
+// pmbuild's options as its command line gives them (the Python module passes the same), before
+// they are mapped to Settings.
+struct Options {
+  int frames = 8;
+  std::string extremes = "all";  // all, per-joint, none
+  float extreme_deg = 15.0f;
+  int max_poses = 256;
+  bool no_bind = false, bind_only = false;
+  std::string placement = "joint";  // joint, paper
+  std::string combine = "sum";      // sum, max
+  std::string weights = "optimal";  // optimal, barycentric, printed
+  std::string lods;                 // fractions in (0, 1) separated by commas, or ""
+  double ratio = 0.0;
+  long target_tris = -1;
+  std::size_t budget_mb = 4096;
+  int threads = 0;
+};
+
+// The Settings `options` ask for (quiet, tty and file_line left as they are). False with *error
+// (pmbuild's message without its prefix) for a --lods that is not a list of fractions.
+bool settings_of(const Options& options, Settings* settings, std::string* error);
+
+// Batch mode: every option that shapes an output, as given (an output built otherwise is rebuilt).
+std::string batch_signature(const Options& options);
+
+// Batch mode: "pmbuild VERSION, container format MAJOR.MINOR" and ", build DIGEST" when `digest`
+// is not empty (batch.h's executable_digest() for pmbuild, file_digest() of the module for Python).
+std::string builder_text(const std::string& digest);
+
 // What one build made: the figures of pmbuild's line and report, as data.
 struct FileSummary {
   std::string input, output;

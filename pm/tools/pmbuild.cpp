@@ -32,19 +32,6 @@ namespace {
 using pmbuild::Settings;
 using pmbuild::build_file;
 
-std::vector<float> parse_fractions(const std::string& text) {
-  std::vector<float> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    float f = std::stof(item, &used);
-    if (used != item.size() || !(f > 0.0f && f < 1.0f)) throw std::invalid_argument(item);
-    out.push_back(f);
-  }
-  return out;
-}
-
 // Ctrl-C (SIGINT), SIGTERM and SIGHUP keep their default action (exit by the signal) while
 // loading and building: nothing has been written then. Around the final writes they are held, so
 // an interrupt there either comes before any file is created (nothing is written) or after the
@@ -75,35 +62,30 @@ class HoldSignals {
 int run(int argc, char** argv) {
   CLI::App app{"pmbuild: multi-pose progressive meshes for skinned glTF 2.0 models"};
   app.set_help_flag("-h,--help", "Print this help and exit");
-  std::string input, output, report, lods, extremes = "all", placement = "joint", combine = "sum",
-                                            weights = "optimal";
-  pm::BuildOptions opt;
-  double ratio = 0.0;
-  long target_tris = -1;
-  bool bind_only = false, no_bind = false, quiet = false;
-  std::size_t budget_mb = 4096;
+  std::string input, output, report;
+  pmbuild::Options o;  // what shapes an output, as given
+  bool quiet = false;
   std::vector<std::string> inputs, lists;
   bool force = false;
-  opt.poses.max_poses = 256;
   app.add_option("-i,--input", inputs, "Input .glb/.gltf (skinned or static); several, or a folder, build each into the output folder");
   app.add_option("--list", lists, "A file naming one input per line (batch mode)");
   app.add_option("-o,--output", output, "Output .glb (progressive mesh container) or .gltf; in batch mode a folder")->required();
   app.add_flag("--force", force, "Batch mode: rebuild outputs that are up to date");
-  app.add_option("--frames", opt.poses.frames_per_clip, "Training frames per animation clip")->capture_default_str()->check(CLI::Range(0, 10000));
-  app.add_option("--extremes", extremes, "Extreme joint poses: all (6 poses, every joint at once), per-joint (6 per joint), none")->capture_default_str()->check(CLI::IsMember({"all", "per-joint", "none"}));
-  app.add_option("--extreme-deg", opt.poses.extreme_degrees, "Rotation of the extreme poses, degrees")->capture_default_str()->check(CLI::Range(0.0f, 180.0f));
-  app.add_option("--max-poses", opt.poses.max_poses, "Cap on the number of training poses (frames thinned, spread over the clips; then extremes), 0 = none")->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_flag("--no-bind", no_bind, "Leave the bind pose out of the training poses");
-  app.add_flag("--bind-only", bind_only, "Train on the bind pose alone (the single-pose setting of Houle and Poulin)");
-  app.add_option("--placement", placement, "New vertex position: joint (one optimum over all poses) or paper (best single pose, Eq. 1)")->capture_default_str()->check(CLI::IsMember({"joint", "paper"}));
-  app.add_option("--combine", combine, "Cost across poses: sum or max")->capture_default_str()->check(CLI::IsMember({"sum", "max"}));
-  app.add_option("--weights", weights, "Weight interpolation t: optimal (chosen with the position), barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"optimal", "barycentric", "printed"}));
-  app.add_option("--lods", lods, "Also write discrete MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1");
-  auto* ratio_opt = app.add_option("--ratio", ratio, "Write a plain skinned glTF at this fraction of the triangles instead (one budget over every domain)")->check(CLI::Range(0.0, 1.0));
-  app.add_option("--target-tris", target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
+  app.add_option("--frames", o.frames, "Training frames per animation clip")->capture_default_str()->check(CLI::Range(0, 10000));
+  app.add_option("--extremes", o.extremes, "Extreme joint poses: all (6 poses, every joint at once), per-joint (6 per joint), none")->capture_default_str()->check(CLI::IsMember({"all", "per-joint", "none"}));
+  app.add_option("--extreme-deg", o.extreme_deg, "Rotation of the extreme poses, degrees")->capture_default_str()->check(CLI::Range(0.0f, 180.0f));
+  app.add_option("--max-poses", o.max_poses, "Cap on the number of training poses (frames thinned, spread over the clips; then extremes), 0 = none")->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_flag("--no-bind", o.no_bind, "Leave the bind pose out of the training poses");
+  app.add_flag("--bind-only", o.bind_only, "Train on the bind pose alone (the single-pose setting of Houle and Poulin)");
+  app.add_option("--placement", o.placement, "New vertex position: joint (one optimum over all poses) or paper (best single pose, Eq. 1)")->capture_default_str()->check(CLI::IsMember({"joint", "paper"}));
+  app.add_option("--combine", o.combine, "Cost across poses: sum or max")->capture_default_str()->check(CLI::IsMember({"sum", "max"}));
+  app.add_option("--weights", o.weights, "Weight interpolation t: optimal (chosen with the position), barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"optimal", "barycentric", "printed"}));
+  app.add_option("--lods", o.lods, "Also write discrete MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1");
+  auto* ratio_opt = app.add_option("--ratio", o.ratio, "Write a plain skinned glTF at this fraction of the triangles instead (one budget over every domain)")->check(CLI::Range(0.0, 1.0));
+  app.add_option("--target-tris", o.target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
   app.add_option("--report", report, "Write triangles and error per level as JSON");
-  app.add_option("--memory-budget", budget_mb, "Memory budget, MB: the input file, its external files, every array the file's counts size and the build's estimated peak (112 B per vertex and training pose, 600 B per vertex and face) must fit, or pmbuild refuses before allocating")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
-  app.add_option("--threads", opt.threads, "Threads for the build, 0 = every core (the output is the same for any count)")->capture_default_str()->check(CLI::Range(0, 1024));
+  app.add_option("--memory-budget", o.budget_mb, "Memory budget, MB: the input file, its external files, every array the file's counts size and the build's estimated peak (112 B per vertex and training pose, 600 B per vertex and face) must fit, or pmbuild refuses before allocating")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
+  app.add_option("--threads", o.threads, "Threads for the build, 0 = every core (the output is the same for any count)")->capture_default_str()->check(CLI::Range(0, 1024));
   app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
   try {
     app.parse(argc, argv);
@@ -115,25 +97,11 @@ int run(int argc, char** argv) {
     return 1;
   }
 
-  std::vector<float> lod_fractions;
-  try {
-    if (!lods.empty()) lod_fractions = parse_fractions(lods);
-  } catch (const std::exception&) {
-    std::cerr << "pmbuild: --lods wants fractions in (0, 1) separated by commas, got '" << lods << "'\n";
+  Settings settings;
+  if (std::string error; !pmbuild::settings_of(o, &settings, &error)) {
+    std::cerr << "pmbuild: " << error << "\n";
     return 1;
   }
-  opt.poses.bind = !no_bind;
-  opt.poses.extremes = extremes == "all" ? 6 : extremes == "per-joint" ? -1 : 0;
-  if (bind_only) {
-    opt.poses.bind = true;
-    opt.poses.frames_per_clip = 0;
-    opt.poses.extremes = 0;
-    opt.poses.morphs = false;
-  }
-  opt.placement = placement == "joint" ? pm::Placement::kJoint : pm::Placement::kPerPose;
-  opt.combine = combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;
-  opt.weights = weights == "optimal" ? pm::WeightRule::kOptimal
-                : weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
   if (inputs.empty() && lists.empty()) {
     std::cerr << "pmbuild: --input is required (pmbuild -h lists the options)\n";
     return 1;
@@ -143,16 +111,9 @@ int run(int argc, char** argv) {
   if (!batch) input = inputs[0];
   const bool tty = !batch && !quiet && isatty(fileno(stderr));
   if (tty)
-    opt.progress = [](std::size_t done, std::size_t most) {
+    settings.build.progress = [](std::size_t done, std::size_t most) {
       std::fprintf(stderr, "\rpmbuild: %zu collapses (of at most %zu)", done, most);
     };
-
-  Settings settings;
-  settings.build = opt;
-  settings.budget_mb = budget_mb;
-  settings.ratio = ratio;
-  settings.target_tris = target_tris;
-  settings.lod_fractions = lod_fractions;
   settings.quiet = quiet;
   settings.tty = tty;
   if (!batch) {
@@ -180,19 +141,11 @@ int run(int argc, char** argv) {
   }
   // Files side by side, one thread each (a build's threads would only contend with the others').
   pmbuild::BatchOptions bo;
-  bo.parallel = opt.threads > 0 ? opt.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  bo.parallel = o.threads > 0 ? o.threads : int(std::max(1u, std::thread::hardware_concurrency()));
   bo.quiet = quiet;
   bo.force = force;
-  // Every option that shapes an output, as given (an output built otherwise is rebuilt).
-  std::ostringstream sig;
-  sig << "frames=" << opt.poses.frames_per_clip << " extremes=" << extremes << " deg=" << opt.poses.extreme_degrees
-      << " max-poses=" << opt.poses.max_poses << " bind=" << opt.poses.bind << " bind-only=" << bind_only
-      << " placement=" << placement << " combine=" << combine << " weights=" << weights << " lods=" << lods
-      << " ratio=" << ratio << " target-tris=" << target_tris << " budget=" << budget_mb;
-  bo.signature = sig.str();
-  bo.builder = std::string("pmbuild ") + PM_VERSION + ", container format " + std::to_string(pm::kFormatMajor) + "." +
-               std::to_string(pm::kFormatMinor);
-  if (const std::string digest = pmbuild::executable_digest(); !digest.empty()) bo.builder += ", build " + digest;
+  bo.signature = pmbuild::batch_signature(o);
+  bo.builder = pmbuild::builder_text(pmbuild::executable_digest());
   settings.file_line = false;
   settings.build.threads = 1;
   return pmbuild::run_batch(jobs, output, bo, [&](const pmbuild::BatchJob& job, std::ostream& err,

@@ -144,11 +144,13 @@ def _build_args(ratio: Optional[float], lods: Optional[Sequence[float]], poses: 
         raise ValueError(f"threads: {threads} (want 0 .. 1024, 0 = every core)")
     if not (1 <= int(memory_budget_mb) <= (1 << 24)):
         raise ValueError(f"memory_budget_mb: {memory_budget_mb} (want 1 .. 16777216)")
+    # pmbuild::Options' fields, as pmbuild's command line would give them.
     return dict(ratio=float(ratio or 0.0), target_tris=-1 if target_tris is None else int(target_tris),
-                lods=fractions, frames=int(p.frames), extremes=p.extremes, extreme_deg=float(p.extreme_deg),
-                max_poses=int(p.max_poses), bind=bool(p.bind), bind_only=bool(p.bind_only),
-                placement=_choice("placement", placement), combine=_choice("combine", combine),
-                weights=_choice("weights", weights), threads=int(threads), memory_budget_mb=int(memory_budget_mb))
+                lods=",".join(repr(f) for f in fractions), frames=int(p.frames), extremes=p.extremes,
+                extreme_deg=float(p.extreme_deg), max_poses=int(p.max_poses), no_bind=not p.bind,
+                bind_only=bool(p.bind_only), placement=_choice("placement", placement),
+                combine=_choice("combine", combine), weights=_choice("weights", weights), threads=int(threads),
+                budget_mb=int(memory_budget_mb))
 
 
 def build(input: PathLike, output: PathLike, ratio: Optional[float] = None, lods: Optional[Sequence[float]] = None,
@@ -171,8 +173,8 @@ def build(input: PathLike, output: PathLike, ratio: Optional[float] = None, lods
     """
     args = _build_args(ratio, lods, poses, threads, target_tris, placement, combine, weights, memory_budget_mb)
     report_path = "" if isinstance(report, bool) else os.fspath(report)
-    d = _skelpm.build(os.fspath(input), os.fspath(output), report_path=report_path, keep_report=report is not False,
-                      **args)
+    d = _skelpm.build(os.fspath(input), os.fspath(output), args, report_path=report_path,
+                      keep_report=report is not False)
     return BuildResult(**d)
 
 

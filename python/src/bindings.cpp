@@ -11,8 +11,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "batch.h"
 #include "build_file.h"
 #include "eval/evaluate.h"
 #include "pm/container.h"
@@ -45,33 +47,40 @@ py::object json_loads(const std::string& text) {
   return py::module_::import("json").attr("loads")(text);
 }
 
-py::dict build(const std::string& input, const std::string& output, const std::string& report_path, bool keep_report,
-               double ratio, long target_tris, const std::vector<float>& lods, int frames, const std::string& extremes,
-               float extreme_deg, int max_poses, bool bind, bool bind_only, const std::string& placement,
-               const std::string& combine, const std::string& weights, int threads, std::size_t memory_budget_mb) {
-  pmbuild::Settings s;
-  pm::BuildOptions& opt = s.build;
-  // As pmbuild's run() maps its options.
-  opt.poses.frames_per_clip = frames;
-  opt.poses.extremes = extremes == "all" ? 6 : extremes == "per-joint" ? -1 : 0;
-  opt.poses.extreme_degrees = extreme_deg;
-  opt.poses.max_poses = max_poses;
-  opt.poses.bind = bind;
-  if (bind_only) {
-    opt.poses.bind = true;
-    opt.poses.frames_per_clip = 0;
-    opt.poses.extremes = 0;
-    opt.poses.morphs = false;
+// pmbuild's options from the dict the package passes (keys as pmbuild::Options' fields).
+pmbuild::Options options_of(const py::dict& d) {
+  pmbuild::Options o;
+  for (auto [key, value] : d) {
+    const std::string k = key.cast<std::string>();
+    if (k == "frames") o.frames = value.cast<int>();
+    else if (k == "extremes") o.extremes = value.cast<std::string>();
+    else if (k == "extreme_deg") o.extreme_deg = value.cast<float>();
+    else if (k == "max_poses") o.max_poses = value.cast<int>();
+    else if (k == "no_bind") o.no_bind = value.cast<bool>();
+    else if (k == "bind_only") o.bind_only = value.cast<bool>();
+    else if (k == "placement") o.placement = value.cast<std::string>();
+    else if (k == "combine") o.combine = value.cast<std::string>();
+    else if (k == "weights") o.weights = value.cast<std::string>();
+    else if (k == "lods") o.lods = value.cast<std::string>();
+    else if (k == "ratio") o.ratio = value.cast<double>();
+    else if (k == "target_tris") o.target_tris = value.cast<long>();
+    else if (k == "budget_mb") o.budget_mb = value.cast<std::size_t>();
+    else if (k == "threads") o.threads = value.cast<int>();
+    else throw py::key_error("unknown pmbuild option " + k);
   }
-  opt.placement = placement == "joint" ? pm::Placement::kJoint : pm::Placement::kPerPose;
-  opt.combine = combine == "sum" ? pm::PoseCombine::kSum : pm::PoseCombine::kMax;
-  opt.weights = weights == "optimal" ? pm::WeightRule::kOptimal
-                : weights == "barycentric" ? pm::WeightRule::kBarycentric : pm::WeightRule::kPrinted;
-  opt.threads = threads;
-  s.budget_mb = memory_budget_mb;
-  s.ratio = ratio;
-  s.target_tris = target_tris;
-  s.lod_fractions = lods;
+  return o;
+}
+
+pmbuild::Settings settings_for(const py::dict& options) {
+  pmbuild::Settings s;
+  std::string error;
+  if (!pmbuild::settings_of(options_of(options), &s, &error)) throw Error(error);
+  return s;
+}
+
+py::dict build(const std::string& input, const std::string& output, const py::dict& options,
+               const std::string& report_path, bool keep_report) {
+  pmbuild::Settings s = settings_for(options);
   s.quiet = true;  // warnings come back in the summary, not on stderr
   s.file_line = false;
   s.keep_report = keep_report;
@@ -139,6 +148,64 @@ py::object evaluate(const std::string& original, const std::string& result, cons
   if (!error.empty()) throw Error(error);
   return json_loads(text);
 }
+
+// Batch mode, one file, as pmbuild's batch builds it: its warnings (built) or errors (failed)
+// come back as pmbuild prints them.
+py::tuple batch_build(const std::string& input, const std::string& output, const py::dict& options) {
+  pmbuild::Settings s = settings_for(options);
+  s.file_line = false;
+  std::ostringstream text;
+  int status = 1;
+  {
+    py::gil_scoped_release release;
+    try {
+      status = pmbuild::build_file(s, input, output, "", text, [] { return true; });
+    } catch (const std::exception& e) {  // as run_batch reports it
+      text << "pmbuild: " << e.what() << "\n";
+    }
+  }
+  std::string messages = text.str();
+  if (status != 0 && messages.empty()) messages = "failed with no message";
+  return py::make_tuple(status, messages);
+}
+
+// run_batch's phases (batch.h) for the Dask driver.
+struct BatchRun {
+  std::vector<pmbuild::BatchJob> jobs;
+  std::string out_dir;
+  pmbuild::BatchOptions options;
+  pmbuild::BatchPlan plan;
+  std::string planned;  // what plan_batch printed (the manifest's damage)
+
+  BatchRun(const std::vector<std::tuple<std::string, std::string, std::string>>& list, const std::string& dir,
+           const std::string& signature, const std::string& builder, bool force, bool quiet)
+      : out_dir(dir) {
+    for (const auto& [in, out, error] : list) jobs.push_back({in, out, error});
+    options.signature = signature;
+    options.builder = builder;
+    options.force = force;
+    options.quiet = quiet;
+    std::ostringstream err;
+    if (!pmbuild::plan_batch(jobs, out_dir, options, &plan, err)) throw Error(tool_message(err.str(), "pmbuild: "));
+    planned = err.str();
+  }
+  std::string outcome(std::size_t i) const {
+    static const char* names[] = {"not run", "built", "skipped", "failed"};
+    return names[int(plan.outcome.at(i))];
+  }
+  void record(std::size_t i, bool built, const std::string& messages, const std::string& builder) {
+    if (i >= jobs.size()) throw py::index_error("job " + std::to_string(i));
+    plan.outcome[i] = built ? pmbuild::Outcome::kBuilt : pmbuild::Outcome::kFailed;
+    plan.messages[i] = messages;
+    plan.built_by[i] = builder;
+    if (built && !messages.empty()) ++plan.warned;
+  }
+  py::tuple finish() {
+    std::ostringstream out, err;
+    const int status = pmbuild::finish_batch(jobs, out_dir, options, plan, out, err);
+    return py::make_tuple(status, out.str(), err.str());
+  }
+};
 
 // An opened container: its domains, one cursor each, and the model's split order. Never moves
 // once made (the cursors point into the domains), so it lives behind a shared_ptr that every
@@ -318,11 +385,36 @@ PYBIND11_MODULE(_skelpm, mod) {
   mod.doc() = "skelpm's C++ core (pmbuild's build, the container reader, pmeval's metric); use the skelpm package";
   py::register_exception<Error>(mod, "Error", PyExc_Exception);
   mod.attr("FORMAT_VERSION") = std::to_string(pm::kFormatMajor) + "." + std::to_string(pm::kFormatMinor);
-  mod.def("build", &build, py::arg("input"), py::arg("output"), py::arg("report_path"), py::arg("keep_report"),
-          py::arg("ratio"), py::arg("target_tris"), py::arg("lods"), py::arg("frames"), py::arg("extremes"),
-          py::arg("extreme_deg"), py::arg("max_poses"), py::arg("bind"), py::arg("bind_only"), py::arg("placement"),
-          py::arg("combine"), py::arg("weights"), py::arg("threads"), py::arg("memory_budget_mb"),
-          "pmbuild's build of one file (skelpm.build wraps it).");
+  mod.def("build", &build, py::arg("input"), py::arg("output"), py::arg("options"), py::arg("report_path"),
+          py::arg("keep_report"), "pmbuild's build of one file (skelpm.build wraps it).");
+  mod.def("batch_build", &batch_build, py::arg("input"), py::arg("output"), py::arg("options"),
+          "Batch mode's build of one file: (status, messages as pmbuild prints them).");
+  mod.def("batch_jobs", [](const std::vector<std::string>& inputs, const std::vector<std::string>& lists, const std::string& out_dir) {
+    std::vector<pmbuild::BatchJob> jobs;
+    std::vector<std::string> warnings;
+    std::string error;
+    if (!pmbuild::batch_jobs(inputs, lists, out_dir, &jobs, &error, &warnings)) throw Error(error);
+    std::vector<std::tuple<std::string, std::string, std::string>> out;
+    for (const pmbuild::BatchJob& j : jobs) out.emplace_back(j.input, j.output, j.error);
+    return py::make_tuple(out, warnings);
+  }, py::arg("inputs"), py::arg("lists"), py::arg("out_dir"),
+     "pmbuild's batch jobs: ([(input, output, error)], skip warnings); Error when an input cannot be read.");
+  mod.def("batch_signature", [](const py::dict& options) { return pmbuild::batch_signature(options_of(options)); },
+          py::arg("options"));
+  mod.def("builder_text", &pmbuild::builder_text, py::arg("digest"));
+  mod.def("file_digest", &pmbuild::file_digest, py::arg("path"));
+  mod.def("progress_text", &pmbuild::progress_text, py::arg("done"), py::arg("total"), py::arg("failed"));
+  py::class_<BatchRun>(mod, "BatchRun", "pmbuild's batch plan and record (batch.h's plan_batch and finish_batch)")
+      .def(py::init<const std::vector<std::tuple<std::string, std::string, std::string>>&, const std::string&,
+                    const std::string&, const std::string&, bool, bool>(),
+           py::arg("jobs"), py::arg("out_dir"), py::arg("signature"), py::arg("builder"), py::arg("force"), py::arg("quiet"))
+      .def_property_readonly("todo", [](const BatchRun& r) { return r.plan.todo; })
+      .def_property_readonly("planned", [](const BatchRun& r) { return r.planned; })
+      .def_property_readonly("size", [](const BatchRun& r) { return r.jobs.size(); })
+      .def("job", [](const BatchRun& r, std::size_t i) { return py::make_tuple(r.jobs.at(i).input, r.jobs.at(i).output); })
+      .def("outcome", &BatchRun::outcome)
+      .def("record", &BatchRun::record, py::arg("index"), py::arg("built"), py::arg("messages"), py::arg("builder"))
+      .def("finish", &BatchRun::finish);
   mod.def("evaluate", &evaluate, py::arg("original"), py::arg("result"), py::arg("levels"), py::arg("tris"),
           py::arg("ratios"), py::arg("frames"), py::arg("random"), py::arg("samples"), py::arg("bind_only"),
           py::arg("threads"), "pmeval's figures as a dict (skelpm.evaluate wraps it).");
