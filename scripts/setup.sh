@@ -13,6 +13,11 @@ packages=(
   libx11-dev  # and its drag-and-drop helper (viewer/tests/xdnd_drop.c)
   libgl1-mesa-dri  # GLX through llvmpipe under Xvfb
   clang libclang-rt-14-dev
+  # The Python package (python/, pyproject.toml) and its tests: the module's headers, pybind11,
+  # numpy, Dask's distributed scheduler, pytest, the venv module, and Blender 3.4 for the add-on
+  # test (examples/blender; about 140 MB to download, 540 MB installed).
+  python3-dev python3-venv pybind11-dev python3-pybind11 python3-numpy python3-distributed python3-dask
+  python3-pytest python3-pytest-timeout blender
 )
 # Node.js and npm for the validator: use the machine's own if it has one (a nodesource build
 # conflicts with Debian's npm package).
@@ -32,4 +37,14 @@ fi
 if [ ! -x "$here/.tools/gltf-transform/node_modules/.bin/gltf-transform" ]; then
   mkdir -p "$here/.tools/gltf-transform"
   npm install --silent --no-audit --no-fund --prefix "$here/.tools/gltf-transform" @gltf-transform/cli >/dev/null
+fi
+# The Python side: a venv in the checkout over Debian's python3 (its numpy, dask, distributed,
+# pybind11 and pytest through --system-site-packages), with scikit-build-core from PyPI (Debian 12
+# has none) for `pip install .`. Made once; pip runs only when the pinned version is missing.
+venv="$here/.tools/venv"
+if [ ! -x "$venv/bin/python" ]; then
+  /usr/bin/python3 -m venv --system-site-packages "$venv"
+fi
+if ! "$venv/bin/python" -c "import importlib.metadata as m, sys; sys.exit(m.version('scikit-build-core') != '1.2.0')" 2>/dev/null; then
+  "$venv/bin/pip" install --quiet --disable-pip-version-check "scikit-build-core==1.2.0"
 fi

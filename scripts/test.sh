@@ -22,6 +22,13 @@ bash scripts/setup.sh
 cmake -S . -B build-test -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" >/dev/null
 cmake --build build-test
 ctest --test-dir build-test --output-on-failure -j2
+# The Python package: the wheel built as `pip install .` builds it (the libraries and the module
+# only, Release; build-python/ keeps its objects between runs), installed into .tools/venv, then
+# its tests (the Dask batch on a 2-process LocalCluster, Blender headless) against build-test's tools.
+CMAKE_BUILD_PARALLEL_LEVEL=${CMAKE_BUILD_PARALLEL_LEVEL:-2} \
+  .tools/venv/bin/pip wheel . --no-build-isolation --no-deps --quiet --disable-pip-version-check -w build-python/
+.tools/venv/bin/pip install --no-deps --force-reinstall --quiet --disable-pip-version-check "$(ls -t build-python/skelpm-*.whl | head -1)"
+SKELPM_BUILD_DIR="$here/build-test" .tools/venv/bin/python -m pytest python/tests -q
 if [ $sanitize = 1 ]; then
   # Every test under ASan + UBSan (leaks included) except the quality bar (Quality.*: minutes of
   # multi-model builds and metric sampling that the normal pass already covers, several times
