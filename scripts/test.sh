@@ -30,7 +30,8 @@ CMAKE_BUILD_PARALLEL_LEVEL=${CMAKE_BUILD_PARALLEL_LEVEL:-2} \
 .tools/venv/bin/pip install --no-deps --force-reinstall --quiet --disable-pip-version-check "$(ls -t build-python/skelpm-*.whl | head -1)"
 SKELPM_BUILD_DIR="$here/build-test" .tools/venv/bin/python -m pytest python/tests -q
 if [ $sanitize = 1 ]; then
-  # Every test under ASan + UBSan (leaks included) except the quality bar (Quality.*: minutes of
+  # Every test under ASan + UBSan (leaks included) except the quality bar (Quality.* and the corpus
+  # gate QualityCorpus.*: minutes of
   # multi-model builds and metric sampling that the normal pass already covers, several times
   # slower here), the asset zoo (AssetZoo.*: every skinned assimp test model through pmbuild and the
   # validator, likewise covered by the normal pass) and the package test (a consumer cannot link sanitized static libraries).
@@ -40,7 +41,7 @@ if [ $sanitize = 1 ]; then
   cmake --build build-asan
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     LSAN_OPTIONS=suppressions=$here/scripts/lsan.supp \
-    ctest --test-dir build-asan --output-on-failure -j2 -E '/(Quality|AssetZoo)\.' -LE package
+    ctest --test-dir build-asan --output-on-failure -j2 -E '/(Quality|AssetZoo)\.|^QualityCorpus\.' -LE package
   echo "test.sh: sanitizer pass took $(( $(date +%s) - start )) s"
 fi
 if [ $fuzz = 1 ]; then
