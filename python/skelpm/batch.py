@@ -25,8 +25,9 @@ the summary line and the failure list. This module only moves the builds onto th
   the container format and a digest of the worker's skelpm module), so a cluster upgraded to
   another build rebuilds everything, as a new pmbuild does.
 
-Exit status: 0, or 1 when any file failed (as pmbuild); 130 after Ctrl-C (the finished files are
-recorded, the rest are not built).
+Exit status: 0, or 1 when any file failed (as pmbuild); 128 + the signal after SIGINT (Ctrl-C),
+SIGTERM or SIGHUP: no file starts after it, the finished ones are recorded, a file a worker is
+still writing lands whole (atomic rename) and is rebuilt by the next run.
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ import argparse
 import glob
 import os
 import re
+import signal
 import socket
 import sys
 import time
@@ -57,6 +59,26 @@ def build_task(input: str, output: str, options: Dict[str, Any]) -> Dict[str, An
     status, messages = _skelpm.batch_build(input, output, options)
     return {"status": status, "messages": messages, "builder": builder(), "host": socket.gethostname(),
             "pid": os.getpid(), "seconds": time.perf_counter() - start}
+
+
+class Interrupted(Exception):
+    """Raised in the client by SIGINT, SIGTERM or SIGHUP while a batch runs (see :func:`main`)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+# main()'s signal handlers raise Interrupted only while run() waits for the builds; at any other
+# moment (planning, recording the manifest) the signal is kept and acted on at the next wait.
+_signals = {"armed": False, "pending": 0}
+
+
+def _on_signal(signum, frame):
+    if _signals["armed"]:
+        _signals["armed"] = False
+        raise Interrupted(signum)
+    _signals["pending"] = _signals["pending"] or signum
 
 
 _TEMPORARY = re.compile(r"\.tmp-[A-Za-z0-9]{6}$")  # mkstemp's suffix, as the container writer makes it
@@ -136,8 +158,11 @@ def run(inputs: Sequence[str], out_dir: str, client: Any, options: Optional[Dict
         # One key per output and run: a resubmitted batch never reuses another run's result.
         key = f"pmbuild-{os.path.basename(out)}-{os.getpid()}-{time.time_ns()}-{i}"
         futures[client.submit(build_task, inp, out, options, key=key, pure=False)] = i
-    interrupted = False
+    interrupted = 0
     try:
+        _signals["armed"] = True
+        if _signals["pending"]:
+            raise Interrupted(_signals["pending"])
         for future in as_completed(list(futures)):
             i = futures[future]
             inp, _ = plan.job(i)
@@ -156,11 +181,15 @@ def run(inputs: Sequence[str], out_dir: str, client: Any, options: Optional[Dict
                 stderr.write(messages if messages.endswith("\n") else messages + "\n")
             bar.draw(done, total, failed)
             del future
-    except KeyboardInterrupt:
-        interrupted = True
+        _signals["armed"] = False
+    except (KeyboardInterrupt, Interrupted) as e:
+        _signals["armed"] = False
+        interrupted = e.signum if isinstance(e, Interrupted) else signal.SIGINT
         client.cancel(list(futures))
+    _signals["pending"] = 0
     bar.clear()
-    removed = _remove_temporaries([plan.job(i)[1] for i in todo])
+    _signals["outputs"] = [plan.job(i)[1] for i in todo]
+    removed = _remove_temporaries(_signals["outputs"])
     if removed and not quiet:
         stderr.write(f"pmbuild: removed {removed} temporary file(s) left by workers that died\n")
     status, out, err = plan.finish()
@@ -169,9 +198,9 @@ def run(inputs: Sequence[str], out_dir: str, client: Any, options: Optional[Dict
     stderr.write(err)
     if interrupted:
         not_built = sum(plan.outcome(i) == "not run" for i in range(total))
-        stderr.write(f"pmbuild: interrupted by SIGINT: {not_built} of {total} file(s) not built (the finished ones "
-                     "are recorded; run again to build the rest)\n")
-        return 130
+        stderr.write(f"pmbuild: interrupted by {signal.Signals(interrupted).name}: {not_built} of {total} file(s) not "
+                     "built (the finished ones are recorded; run again to build the rest)\n")
+        return 128 + int(interrupted)
     return status
 
 
@@ -234,6 +263,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         return 1
     from distributed import Client, LocalCluster
 
+    # As pmbuild: SIGINT, SIGTERM and SIGHUP (those not ignored) stop the batch; what finished is recorded.
+    for s in (signal.SIGTERM, signal.SIGHUP, signal.SIGINT):
+        if signal.getsignal(s) is not signal.SIG_IGN:
+            signal.signal(s, _on_signal)
     if args.local is not None:
         if args.local < 1:
             _parser().error("--local wants N >= 1")
@@ -249,6 +282,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         client.close()
         if cluster is not None:
             cluster.close()
+            # A worker stopped with the cluster (after an interrupt) may have left a temporary.
+            _remove_temporaries(_signals.get("outputs", []))
 
 
 if __name__ == "__main__":

@@ -169,3 +169,32 @@ def test_temporaries_of_dead_workers_removed(tmp_path):
     (tmp_path / "b.glb.tmp-Ab12Cd").write_bytes(b"not a job's")
     assert skelpm.batch._remove_temporaries([str(out)]) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.glb", "a.glb.tmp-keep-me", "b.glb.tmp-Ab12Cd"]
+
+
+def test_sigterm_stops_and_records(tmp_path):
+    """As pmbuild: SIGTERM starts no new file, records the finished ones, leaves no temporary."""
+    import subprocess
+    d = tmp_path / "in"
+    d.mkdir()
+    for i in range(30):
+        shutil.copy(HAND, d / f"h{i:02d}.glb")
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "skelpm.batch", str(d), str(out), "--local", "2"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (not out.is_dir() or len(list(out.glob("h*.glb"))) < 4):
+        time.sleep(0.02)
+    p.send_signal(signal.SIGTERM)
+    o, e = p.communicate(timeout=120)
+    assert p.returncode == 128 + signal.SIGTERM, e
+    m = re.search(r"interrupted by SIGTERM: (\d+) of 30 file\(s\) not built", e)
+    assert m and 0 < int(m.group(1)) < 30, e
+    recorded = json.loads((out / "pmbuild-manifest.json").read_text())
+    built = int(re.match(r"pmbuild: 30 file\(s\): (\d+) built", o).group(1))
+    assert len(recorded) == built == 30 - int(m.group(1))
+    for name in recorded:
+        assert skelpm.open(out / name).triangle_counts[-1] == 5520
+    assert leftovers(out) == []
+    # The next run builds the rest and skips the recorded ones.
+    p = run([sys.executable, "-m", "skelpm.batch", d, out, "--local", "2"], timeout=240)
+    assert p.returncode == 0 and p.stdout == f"pmbuild: 30 file(s): {30 - built} built, {built} up to date, 0 failed\n"
