@@ -61,7 +61,7 @@ def build_task(input: str, output: str, options: Dict[str, Any]) -> Dict[str, An
             "pid": os.getpid(), "seconds": time.perf_counter() - start}
 
 
-class Interrupted(Exception):
+class Interrupted(BaseException):  # as KeyboardInterrupt: no "except Exception" takes it
     """Raised in the client by SIGINT, SIGTERM or SIGHUP while a batch runs (see :func:`main`)."""
 
     def __init__(self, signum: int):

@@ -286,7 +286,7 @@ struct Domain {
       std::memcpy(dst, state().indices().data() + 3 * std::size_t(pm().primitives[p].face_begin), n * sizeof(uint32_t));
       dst += n;
     }
-    return std::move(out);
+    return out;
   }
   py::list primitives() const {
     py::list out;
