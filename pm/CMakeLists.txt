@@ -4,7 +4,7 @@
 #                             level selection, the split order, geomorphs, pose evaluation (STL + GLM)
 #   builder  skelpm::builder  the multi-pose simplifier and the vsplit stream it records
 #   gltf     skelpm::gltf     glTF input and the container's writer and reader (TinyGLTF, private)
-#   tools    pmbuild
+#   tools    pmbuild, and pmbuild_core (its per-file build and batch rules, which the Python module shares)
 
 # A skelpm library `name` from its sources: skelpm::name, libskelpm_name, its include/ public,
 # position independent (the Python module links it), warnings on.
@@ -21,6 +21,6 @@ endfunction()
 add_subdirectory(runtime)
 add_subdirectory(builder)
 add_subdirectory(gltf)
-if(PM_BUILD_TOOLS)
+if(PM_BUILD_TOOLS OR PM_BUILD_PYTHON)
   add_subdirectory(tools)
 endif()
