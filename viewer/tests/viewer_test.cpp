@@ -975,7 +975,12 @@ class XWindow {
     env_ = "DISPLAY=:" + display + " ";
     if (std::system(("cd " + dir + " && " + env_ + PMVIEW + " " + args + " > out.txt 2>&1 & echo $! > " + dir + "/pmview.pid").c_str()) != 0)
       return;
-    if (std::system(("timeout 60 env " + env_ + "xdotool search --sync --onlyvisible --name pmview > " + dir + "/wid").c_str()) != 0) {
+    // Polled while pmview runs (up to 60 s): a run that shoots and quits early leaves no window to
+    // wait for (xdotool --sync would wait out its timeout).
+    const std::string find = "cd " + dir + " && for i in $(seq 600); do env " + env_ +
+                             "xdotool search --onlyvisible --name pmview > wid 2>/dev/null && break; "
+                             "kill -0 $(cat pmview.pid) 2>/dev/null || break; sleep 0.1; done; test -s wid";
+    if (std::system(find.c_str()) != 0) {
       error_ = "no pmview window: " + output();
       return;
     }
@@ -1582,8 +1587,10 @@ TEST(Window, HomeViewAndMouseSchemes) {
 TEST(Window, WindowShotIsTheRequestedSize) {
   const std::string dir = tmp("window_shot");
   XWindow x(dir, "--size 400x300 --clip none --geomorph 0 --lod full --frames 20 --window-shot " + dir + "/shot.png " + hand_container());
-  ASSERT_TRUE(x.ok()) << x.error();
-  for (int i = 0; i < 100 && !std::filesystem::exists(dir + "/shot.png"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // The window may be gone before it is found (20 frames, then the shot and quit): the shot is
+  // what this test is about.
+  for (int i = 0; i < 300 && !std::filesystem::exists(dir + "/shot.png"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(std::filesystem::exists(dir + "/shot.png")) << x.error() << " " << x.output();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   int w = 0, h = 0, hw = 0, hh = 0;
   const auto shot = read_png(dir + "/shot.png", &w, &h);
