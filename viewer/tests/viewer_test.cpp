@@ -987,8 +987,12 @@ class XWindow {
     window_ = slurp(dir + "/wid");
     window_ = window_.substr(0, window_.find('\n'));
   }
+  // Waits for both to be gone: an X server still shutting down removes its socket after a new one
+  // has taken the same display number (the next XWindow's pmview then found no display).
   ~XWindow() {
-    for (const char* f : {"/pmview.pid", "/xvfb.pid"}) std::system(("kill $(cat " + dir_ + f + ") 2>/dev/null").c_str());
+    for (const char* f : {"/pmview.pid", "/xvfb.pid"})
+      std::system(("p=$(cat " + dir_ + f + " 2>/dev/null) && kill $p 2>/dev/null; for i in $(seq 50); do kill -0 $p 2>/dev/null || "
+                   "break; sleep 0.1; done").c_str());
   }
   bool ok() const { return !window_.empty(); }
   const std::string& error() const { return error_; }
