@@ -7,8 +7,6 @@
 #include <limits>
 #include <sstream>
 
-#include <algorithm>
-
 #include "build_internal.h"
 #include "parallel.h"
 #include "pm/build.h"
@@ -110,6 +108,13 @@ std::string describe_pose(const Scene& scene, std::size_t index, const PoseSpec&
   return s.str();
 }
 
+// "joint node N 'name'": joint j of `skin`, as messages name it.
+std::string joint_node(const Scene& scene, int skin, std::size_t j) {
+  const int node = scene.skins[std::size_t(skin)].joints[j];
+  const std::string& name = scene.nodes[std::size_t(node)].name;
+  return "joint node " + std::to_string(node) + (name.empty() ? "" : " '" + name + "'");
+}
+
 // A pose evaluated from finite inputs can still overflow (huge translations, scale chains, cubic
 // tangents): refused here, naming what overflowed, rather than simplified as NaN.
 // Bind-space positions are within +-1e18 (the importer); a finite skinning matrix can still
@@ -122,10 +127,8 @@ void check_pose(const Scene& scene, int skin, std::size_t index, const PoseSpec&
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r)
         if (!std::isfinite(joints[j][c][r])) {
-          const int node = scene.skins[std::size_t(skin)].joints[j];
-          const std::string& name = scene.nodes[std::size_t(node)].name;
-          throw Failure(describe_pose(scene, index, spec) + ": the skinning matrix of joint node " + std::to_string(node) +
-                        (name.empty() ? "" : " '" + name + "'") + " is not finite (the pose overflows a float)");
+          throw Failure(describe_pose(scene, index, spec) + ": the skinning matrix of " + joint_node(scene, skin, j) +
+                        " is not finite (the pose overflows a float)");
         }
   for (std::size_t j = 0; j < joints.size(); ++j) {
     double linear = 0.0, shift = 0.0;
@@ -133,11 +136,9 @@ void check_pose(const Scene& scene, int skin, std::size_t index, const PoseSpec&
       for (int r = 0; r < 3; ++r) linear = std::max(linear, double(std::abs(joints[j][c][r])));
     for (int r = 0; r < 3; ++r) shift = std::max(shift, double(std::abs(joints[j][3][r])));
     if (3.0 * linear * extent + shift > 1e18) {
-      const int node = scene.skins[std::size_t(skin)].joints[j];
-      const std::string& name = scene.nodes[std::size_t(node)].name;
       std::ostringstream s;
-      s << describe_pose(scene, index, spec) << ": the skinning matrix of joint node " << node
-        << (name.empty() ? "" : " '" + name + "'") << " places vertices beyond +-1e18 (scale " << linear
+      s << describe_pose(scene, index, spec) << ": the skinning matrix of " << joint_node(scene, skin, j)
+        << " places vertices beyond +-1e18 (scale " << linear
         << ", translation " << shift << ")";
       throw Failure(s.str());
     }
