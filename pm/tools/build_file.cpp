@@ -126,6 +126,7 @@ bool settings_of(const Options& o, Settings* settings, std::string* error) {
     *error = "--lods wants fractions in (0, 1) separated by commas, got '" + o.lods + "'";
     return false;
   }
+  s.streamable = o.streamable;
   pm::BuildOptions& opt = s.build;
   opt.poses.frames_per_clip = o.frames;
   opt.poses.extreme_degrees = o.extreme_deg;
@@ -158,7 +159,7 @@ std::string batch_signature(const Options& o) {
   sig << "frames=" << poses.frames_per_clip << " extremes=" << o.extremes << " deg=" << poses.extreme_degrees
       << " max-poses=" << poses.max_poses << " bind=" << poses.bind << " bind-only=" << o.bind_only
       << " placement=" << o.placement << " combine=" << o.combine << " weights=" << o.weights << " lods=" << o.lods
-      << " ratio=" << o.ratio << " target-tris=" << o.target_tris << " budget=" << o.budget_mb;
+      << " streamable=" << o.streamable      << " ratio=" << o.ratio << " target-tris=" << o.target_tris << " budget=" << o.budget_mb;
   return sig.str();
 }
 
@@ -313,6 +314,7 @@ int build_file(const Settings& settings, const std::string& input, const std::st
   } else {
     pm::WriteOptions wo;
     wo.lods = settings.lod_fractions;
+    wo.streamable = settings.streamable;
     written = pm::write_container(*scene, *result, output, wo);
     tris_out = tris_in;
   }

@@ -18,6 +18,7 @@ struct Settings {
   double ratio = 0.0;
   long target_tris = -1;
   std::vector<float> lod_fractions;
+  bool streamable = false;
   bool quiet = false, tty = false;
   bool file_line = true;  // the line "input -> output: triangles, levels, poses" (batch mode has its summary)
   bool keep_report = false;  // FileSummary::report holds the --report JSON even without a report file
@@ -35,6 +36,7 @@ struct Options {
   std::string combine = "sum";      // sum, max
   std::string weights = "optimal";  // optimal, barycentric, printed
   std::string lods;                 // fractions in (0, 1) separated by commas, or ""
+  bool streamable = false;          // format 3.0 (WriteOptions::streamable)
   double ratio = 0.0;
   long target_tris = -1;
   std::size_t budget_mb = 4096;

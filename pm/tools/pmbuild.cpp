@@ -81,6 +81,7 @@ int run(int argc, char** argv) {
   app.add_option("--combine", o.combine, "Cost across poses: sum or max")->capture_default_str()->check(CLI::IsMember({"sum", "max"}));
   app.add_option("--weights", o.weights, "Weight interpolation t: optimal (chosen with the position), barycentric (corrected Eq. 2) or printed (Eq. 2 as printed)")->capture_default_str()->check(CLI::IsMember({"optimal", "barycentric", "printed"}));
   app.add_option("--lods", o.lods, "Also write discrete MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1");
+  app.add_flag("--streamable", o.streamable, "Write the streamable layout (format 3.0): a viewer draws from the first bytes (the base meshes) and refines as the rest arrives");
   auto* ratio_opt = app.add_option("--ratio", o.ratio, "Write a plain skinned glTF at this fraction of the triangles instead (one budget over every domain)")->check(CLI::Range(0.0, 1.0));
   app.add_option("--target-tris", o.target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
   app.add_option("--report", report, "Write triangles and error per level as JSON");

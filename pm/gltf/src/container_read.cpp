@@ -12,6 +12,7 @@
 #include "pm/container.h"
 #include "pm/gltf_import.h"
 #include "source_document.h"
+#include "pm/stream_reader.h"
 #include "pm/wedge_attributes.h"
 
 namespace pm {
@@ -243,6 +244,128 @@ ProgressiveMesh parse_domain(const Value& v, const std::string& where, const Sce
   return pm;
 }
 
+// The bytes of bufferView `index` (a stream section: any length, tightly packed).
+std::pair<const unsigned char*, std::size_t> view_bytes(const tinygltf::Model& m, int index, const std::string& field) {
+  if (index < 0 || std::size_t(index) >= m.bufferViews.size())
+    fail(field, ": bufferView ", index, " out of range (", m.bufferViews.size(), " bufferViews)");
+  const tinygltf::BufferView& view = m.bufferViews[index];
+  if (view.buffer != 0 || m.buffers.empty()) fail(field, ": bufferView ", index, " is not in buffer 0");
+  if (view.byteStride != 0) fail(field, ": bufferView ", index, " has a byteStride");
+  const auto& data = m.buffers[0].data;
+  if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
+    fail(field, ": bufferView ", index, " runs past the end of buffer 0");
+  return {data.data() + view.byteOffset, view.byteLength};
+}
+
+// The PM primitive's scene entry as a container's reader hands it out (every wedge of the PM, in
+// PM order; indices the finest level, local ids), from the domain.
+void fill_primitive(Primitive& out, const ProgressiveMesh& pm, std::size_t p, const LevelMesh& finest) {
+  const PmPrimitive& prim = pm.primitives[p];
+  const std::size_t b = prim.wedge_begin, n = prim.wedge_count;
+  auto slice = [&](const auto& from, auto& to) {
+    to.clear();
+    if (!from.empty()) to.assign(from.begin() + std::ptrdiff_t(b), from.begin() + std::ptrdiff_t(b + n));
+  };
+  slice(pm.positions, out.positions);
+  slice(pm.normals, out.normals);
+  slice(pm.uvs, out.uvs);
+  slice(pm.joints, out.joints);
+  slice(pm.weights, out.weights);
+  out.influence_sets = pm.influence_sets;
+  out.skin = pm.skin;
+  out.attributes.clear();
+  for (std::size_t a = 0; a < pm.attributes.size(); ++a) {
+    if (a < prim.has_attribute.size() && !prim.has_attribute[a]) continue;
+    VertexAttribute attr = pm.attributes[a];
+    const std::size_t k = std::size_t(attr.components);
+    attr.values.assign(pm.attributes[a].values.begin() + std::ptrdiff_t(b * k),
+                       pm.attributes[a].values.begin() + std::ptrdiff_t((b + n) * k));
+    out.attributes.push_back(std::move(attr));
+  }
+  out.indices.resize(3 * std::size_t(finest.active_faces[p]));
+  const uint32_t* level = finest.indices.data() + 3 * std::size_t(prim.face_begin);
+  for (std::size_t c = 0; c < out.indices.size(); ++c) out.indices[c] = level[c] - prim.wedge_begin;
+}
+
+// The scene entry of every PM primitive, found and checked against its domain.
+std::vector<Primitive*> domain_sources(Scene& scene, const ProgressiveMesh& pm, const std::string& where,
+                                       std::set<std::pair<int, int>>& claimed) {
+  std::vector<Primitive*> out;
+  for (std::size_t i = 0; i < pm.primitives.size(); ++i) {
+    const PmPrimitive& p = pm.primitives[i];
+    const std::string pw = where + ".primitives[" + std::to_string(i) + "]";
+    if (!claimed.insert({p.mesh, p.primitive}).second)
+      fail(pw, ": mesh ", p.mesh, " primitive ", p.primitive, " is listed twice");
+    Primitive* src = nullptr;
+    for (Primitive& sp : scene.primitives)
+      if (sp.mesh == p.mesh && sp.index == p.primitive) src = &sp;
+    if (!src) fail(pw, ": mesh ", p.mesh, " primitive ", p.primitive, " was not imported (not a triangle primitive instanced by a node?)");
+    if (src->skin != pm.skin) fail(pw, ": the primitive is skinned with skin ", src->skin, ", the domain says ", pm.skin);
+    if (pm.skin >= 0) {
+      const std::size_t joints = scene.skins[std::size_t(pm.skin)].joints.size();
+      for (uint32_t w = p.wedge_begin; w < p.wedge_begin + p.wedge_count; ++w)
+        for (int k = 0; k < 4 * pm.influence_sets; ++k)
+          if (pm.weights[w][k] > 0.0f && pm.joints[w][k] >= joints)
+            fail(pw, ": wedge ", w, " uses joint ", pm.joints[w][k], " of a skin with ", joints);
+    }
+    out.push_back(src);
+  }
+  return out;
+}
+
+// Format 3.x: the domains come from the stream section; the primitives hold the finest level's
+// wedges only (in PM order), which must be what the stream's finest level draws.
+std::vector<ProgressiveMesh> parse_streamable(const Value& ext, Scene& scene) {
+  const std::string root = kExtensionName;
+  const tinygltf::Model& model = scene.source->model;
+  const Value& views = required(ext, "stream", root);
+  if (!views.IsArray() || views.ArrayLen() != 2) fail(root, ".stream: not an array of two bufferViews");
+  StreamReader reader(StreamReader::Input::kSection);
+  for (int k = 0; k < 2; ++k) {
+    const std::string field = root + ".stream[" + std::to_string(k) + "]";
+    const auto [bytes, size] = view_bytes(model, as_int(views.Get(k), field), field);
+    reader.feed(bytes, size);
+  }
+  reader.finish();
+  auto domains = reader.domains_complete();
+  if (!domains) fail(root, ".stream: ", domains.error().message);
+  std::set<std::pair<int, int>> claimed;
+  for (std::size_t d = 0; d < domains->size(); ++d) {
+    const ProgressiveMesh& pm = (*domains)[d];
+    const std::string where = root + ".stream.domains[" + std::to_string(d) + "]";
+    if (pm.skin >= int(scene.skins.size())) fail(where, ": skin ", pm.skin, " out of range");
+    const std::vector<Primitive*> sources = domain_sources(scene, pm, where, claimed);
+    const LevelMesh finest = level_mesh(pm, pm.vsplit_count());
+    for (std::size_t i = 0; i < sources.size(); ++i) {
+      const PmPrimitive& p = pm.primitives[i];
+      const Primitive& src = *sources[i];
+      // The live wedges at the finest level, in PM order, are the primitive's vertices.
+      std::vector<uint32_t> local(p.wedge_count, kNoParent);
+      const uint32_t* level = finest.indices.data() + 3 * std::size_t(p.face_begin);
+      const std::size_t corners = 3 * std::size_t(finest.active_faces[i]);
+      for (std::size_t c = 0; c < corners; ++c) local[level[c] - p.wedge_begin] = 0;
+      uint32_t live = 0;
+      for (uint32_t& l : local)
+        if (l == 0) l = live++;
+      const std::string pw = where + ".primitives[" + std::to_string(i) + "]";
+      if (src.positions.size() != live)
+        fail(pw, ": the primitive has ", src.positions.size(), " vertices, the stream's finest level ", live);
+      if (src.indices.size() != corners)
+        fail(pw, ": the primitive has ", src.indices.size(), " indices, the stream's finest level ", corners);
+      for (std::size_t c = 0; c < corners; ++c) {
+        const uint32_t w = level[c] - p.wedge_begin;
+        if (src.indices[c] != local[w] || src.positions[local[w]] != pm.positions[level[c]])
+          fail(pw, ": corner ", c, " differs between the primitive and the stream's finest level");
+      }
+      if (src.normals.empty() != pm.normals.empty() || src.uvs.empty() != pm.uvs.empty() ||
+          src.influence_sets != pm.influence_sets)
+        fail(pw, ": normals, TEXCOORD_0 or joint sets differ between the primitive and the stream");
+    }
+    for (std::size_t i = 0; i < sources.size(); ++i) fill_primitive(*sources[i], pm, i, finest);
+  }
+  return std::move(*domains);
+}
+
 Expected<Container> parse_container(Scene scene, const std::string& name) {
   const std::string root = kExtensionName;
   try {
@@ -269,6 +392,14 @@ Expected<Container> parse_container(Scene scene, const std::string& name) {
            kFormatMajor, ".x)");
 
     Container out;
+    if (major == 3) {
+      out.domains = parse_streamable(ext, scene);
+      const Value::Array& poses = optional_array(ext, "poses", root);
+      for (std::size_t i = 0; i < poses.size(); ++i)
+        out.training_poses.push_back(parse_pose(poses[i], root + ".poses[" + std::to_string(i) + "]", scene));
+      out.scene = std::move(scene);
+      return out;
+    }
     const Value::Array& poses = optional_array(ext, "poses", root);
     for (std::size_t i = 0; i < poses.size(); ++i)
       out.training_poses.push_back(parse_pose(poses[i], root + ".poses[" + std::to_string(i) + "]", scene));
@@ -311,6 +442,37 @@ Expected<Container> load_container_from_memory(const void* data, std::size_t siz
   auto scene = load_scene_from_memory(data, size, name, options);
   if (!scene) return scene.error();
   return parse_container(std::move(*scene), name);
+}
+
+Expected<Container> stream_container(const Scene& head, const StreamReader& reader) {
+  try {
+    if (!reader.drawable()) fail("no complete level has arrived yet");
+    Container out;
+    out.scene = head;
+    std::set<std::pair<int, int>> claimed;
+    for (std::size_t d = 0; d < reader.domains().size(); ++d) {
+      ProgressiveMesh pm = reader.snapshot(d);
+      const std::string where = std::string(kExtensionName) + ".stream.domains[" + std::to_string(d) + "]";
+      if (pm.skin >= int(out.scene.skins.size())) fail(where, ": skin ", pm.skin, " out of range");
+      const std::vector<Primitive*> sources = domain_sources(out.scene, pm, where, claimed);
+      const LevelMesh finest = level_mesh(pm, pm.vsplit_count());
+      for (std::size_t i = 0; i < sources.size(); ++i) fill_primitive(*sources[i], pm, i, finest);
+      out.domains.push_back(std::move(pm));
+    }
+    if (head.source) {
+      auto it = head.source->model.extensions.find(kExtensionName);
+      if (it != head.source->model.extensions.end()) {
+        const Value::Array& poses = optional_array(it->second, "poses", kExtensionName);
+        for (std::size_t i = 0; i < poses.size(); ++i)
+          out.training_poses.push_back(parse_pose(poses[i], std::string(kExtensionName) + ".poses[" + std::to_string(i) + "]", out.scene));
+      }
+    }
+    return out;
+  } catch (const Failure& f) {
+    return Error{f.what()};
+  } catch (const std::exception& e) {
+    return Error{e.what()};
+  }
 }
 
 bool has_container_extension(const Scene& scene) {

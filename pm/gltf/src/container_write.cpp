@@ -41,10 +41,25 @@ tinygltf::Model build_document(const writer::WriteInputs& in) {
   const Stripped stripped = strip_rewritten(doc.model, plan);
   const LodMeshes lod_mesh = add_lod_meshes(doc.model, plan);
   retire_replaced_accessors(doc.model, stripped.replaced);
-  rebuild_buffer(doc, *in.scene.source);
-  place_images(doc, *in.scene.source, in.output_path);
-  write_primitives(doc, plan, lod_mesh, in.mode);
-  if (in.mode == Mode::kContainer) write_extension(doc, in.result, stripped.removed_animations);
+  const bool stream = in.mode == Mode::kContainer && in.options.streamable;
+  if (stream) {
+    // The head, the base meshes, the animations, the splits, the finest level, the images
+    // (docs/format.md, 3.0): a first frame needs only what precedes the animations.
+    const Deferred later = rebuild_buffer(doc, *in.scene.source, true);
+    const EncodedStream stream = encode_stream(in.result.domains);
+    const int bases = add_view(doc, stream.bases.data(), stream.bases.size(), 0);
+    append_views(doc, later.animations);
+    const int splits = add_view(doc, stream.splits.data(), stream.splits.size(), 0);
+    write_primitives(doc, plan, lod_mesh, in.mode);
+    append_views(doc, later.images);
+    place_images(doc, *in.scene.source, in.output_path);
+    write_stream_extension(doc, in.result, stripped.removed_animations, bases, splits);
+  } else {
+    rebuild_buffer(doc, *in.scene.source);
+    place_images(doc, *in.scene.source, in.output_path);
+    write_primitives(doc, plan, lod_mesh, in.mode);
+    if (in.mode == Mode::kContainer) write_extension(doc, in.result, stripped.removed_animations);
+  }
   add_lod_nodes(doc.model, plan, lod_mesh);
   drop_unused_primitive_extensions(doc.model);
   drop_unused_quantization(doc.model);

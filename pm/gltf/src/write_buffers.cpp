@@ -72,12 +72,41 @@ bool ends_with_glb(const std::string& path) {
   return ext == ".glb";
 }
 
-void rebuild_buffer(OutputDocument& doc, const SourceDocument& source) {
+Deferred rebuild_buffer(OutputDocument& doc, const SourceDocument& source, bool stream_order) {
   tinygltf::Model& m = doc.model;
   std::vector<unsigned char>& bin = doc.bin;
   const ViewUse use = view_use(m, source);
-  for (std::size_t v = 0; v < m.bufferViews.size(); ++v) {
+  // For the stream's order, the views only images use and those only animations use are left
+  // for append_views: 1 image, 2 animation, 3 anything else too.
+  const std::size_t n = m.bufferViews.size();
+  std::vector<uint8_t> users(n, 0);
+  if (stream_order) {
+    std::vector<char> animated(m.accessors.size(), 0);
+    for (const tinygltf::Animation& a : m.animations)
+      for (const tinygltf::AnimationSampler& s : a.samplers)
+        for (int acc : {s.input, s.output})
+          if (acc >= 0 && std::size_t(acc) < animated.size()) animated[acc] = 1;
+    auto mark = [&](int v, uint8_t who) {
+      if (v >= 0 && std::size_t(v) < n) users[v] |= who;
+    };
+    for (const tinygltf::Image& image : m.images) mark(image.bufferView, 1);
+    for (std::size_t i = 0; i < m.accessors.size(); ++i) {
+      const tinygltf::Accessor& a = m.accessors[i];
+      const uint8_t who = animated[i] ? 2 : 4;
+      mark(a.bufferView, who);
+      if (a.sparse.isSparse) {
+        mark(a.sparse.indices.bufferView, who);
+        mark(a.sparse.values.bufferView, who);
+      }
+    }
+  }
+  Deferred deferred;
+  for (std::size_t v = 0; v < n; ++v) {
     tinygltf::BufferView& view = m.bufferViews[v];
+    if (users[v] == 1 || users[v] == 2) {
+      (users[v] == 1 ? deferred.images : deferred.animations).push_back(int(v));
+      continue;
+    }
     if (!use.live[v] && use.retired[v]) {  // nothing but what this writer replaced used it
       while (bin.size() % 4) bin.push_back(0);
       view.buffer = 0;
@@ -97,6 +126,24 @@ void rebuild_buffer(OutputDocument& doc, const SourceDocument& source) {
     while (bin.size() % 4 != view.byteOffset % 4) bin.push_back(0);
     std::size_t offset = bin.size();
     bin.insert(bin.end(), data.begin() + view.byteOffset, data.begin() + view.byteOffset + view.byteLength);
+    view.buffer = 0;
+    view.byteOffset = offset;
+  }
+  return deferred;
+}
+
+void append_views(OutputDocument& doc, const std::vector<int>& views) {
+  for (int v : views) {
+    tinygltf::BufferView& view = doc.model.bufferViews[std::size_t(v)];
+    if (view.buffer < 0 || std::size_t(view.buffer) >= doc.model.buffers.size())
+      fail("bufferViews[", v, "]: buffer ", view.buffer, " out of range");
+    const auto& data = doc.model.buffers[view.buffer].data;
+    if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
+      fail("bufferViews[", v, "]: bytes past the end of buffer ", view.buffer);
+    while (doc.bin.size() % 4 != view.byteOffset % 4) doc.bin.push_back(0);
+    const std::size_t offset = doc.bin.size();
+    doc.bin.insert(doc.bin.end(), data.begin() + std::ptrdiff_t(view.byteOffset),
+                   data.begin() + std::ptrdiff_t(view.byteOffset + view.byteLength));
     view.buffer = 0;
     view.byteOffset = offset;
   }

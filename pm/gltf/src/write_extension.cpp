@@ -39,7 +39,7 @@ std::string format_version(const BuildResult& result) {
   }
   for (const PoseSpec& pose : result.poses)
     if (pose.kind == PoseSpec::Kind::kMorph) minor = std::max(minor, 1);
-  return std::to_string(kFormatMajor) + "." + std::to_string(minor);
+  return std::to_string(kArraysFormatMajor) + "." + std::to_string(minor);
 }
 
 // A training pose; a frame's clip index counts the clips left in the output.
@@ -111,6 +111,33 @@ void write_extension(OutputDocument& doc, const BuildResult& result, const std::
   Value::Array domains;
   for (const ProgressiveMesh& pm : result.domains) domains.push_back(domain_json(doc, pm));
   ext["domains"] = Value(std::move(domains));
+  doc.model.extensions[kExtensionName] = Value(std::move(ext));
+  use_extension(doc.model, kExtensionName);
+}
+
+void write_stream_extension(OutputDocument& doc, const BuildResult& result, const std::vector<int>& removed_animations,
+                            int bases_view, int splits_view) {
+  Value::Object ext;
+  ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(kFormatMinor));
+  Value::Array poses;
+  for (const PoseSpec& pose : result.poses) poses.push_back(pose_json(pose, removed_animations));
+  ext["poses"] = Value(std::move(poses));
+  Value::Array domains;
+  for (const ProgressiveMesh& pm : result.domains) {
+    Value::Object o;
+    o["skin"] = Value(pm.skin);
+    Value::Array prims;
+    for (const PmPrimitive& p : pm.primitives) {
+      Value::Object po;
+      po["mesh"] = Value(p.mesh);
+      po["primitive"] = Value(p.primitive);
+      prims.push_back(Value(std::move(po)));
+    }
+    o["primitives"] = Value(std::move(prims));
+    domains.push_back(Value(std::move(o)));
+  }
+  ext["domains"] = Value(std::move(domains));
+  ext["stream"] = Value(Value::Array{Value(bases_view), Value(splits_view)});
   doc.model.extensions[kExtensionName] = Value(std::move(ext));
   use_extension(doc.model, kExtensionName);
 }

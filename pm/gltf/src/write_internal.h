@@ -99,7 +99,13 @@ void drop_unused_primitive_extensions(tinygltf::Model& m);
 void drop_unused_quantization(tinygltf::Model& m);
 
 // write_buffers.cpp
-void rebuild_buffer(OutputDocument& doc, const SourceDocument& source);
+// With stream_order, the views only images use and those only animations use are left out (and
+// returned) for append_views.
+struct Deferred {
+  std::vector<int> images, animations;
+};
+Deferred rebuild_buffer(OutputDocument& doc, const SourceDocument& source, bool stream_order = false);
+void append_views(OutputDocument& doc, const std::vector<int>& views);
 void place_images(OutputDocument& doc, const SourceDocument& source, const std::string& output_path);
 // Appends `size` bytes as a new view (4-byte aligned); returns its index.
 int add_view(OutputDocument& doc, const void* bytes, std::size_t size, int target);
@@ -123,6 +129,10 @@ void write_primitives(OutputDocument& doc, const WritePlan& plan, const LodMeshe
 
 // write_extension.cpp
 void write_extension(OutputDocument& doc, const BuildResult& result, const std::vector<int>& removed_animations);
+// Format 3.0: the poses, each domain's primitives (informative: what a head loader leaves out) and
+// the stream section's view.
+void write_stream_extension(OutputDocument& doc, const BuildResult& result, const std::vector<int>& removed_animations,
+                            int bases_view, int splits_view);
 
 // write_lods.cpp
 LodMeshes add_lod_meshes(tinygltf::Model& m, const WritePlan& plan);

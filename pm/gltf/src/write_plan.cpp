@@ -119,10 +119,12 @@ WritePlan plan_primitives(const WriteInputs& in) {
   const SplitOrder order(in.result.domains);
   std::vector<std::size_t> lod_levels;
   for (float f : plan.fractions) lod_levels.push_back(order.level_with_fraction(f));
-  const bool container = in.mode == Mode::kContainer;
+  // The container's primitives hold every wedge, a level's (and a streamable container's) only
+  // the wedges it draws.
+  const bool container = in.mode == Mode::kContainer && !in.options.streamable;
   for (std::size_t d = 0; d < in.result.domains.size(); ++d) {
     const ProgressiveMesh& pm = in.result.domains[d];
-    LevelMesh lm = level_mesh(pm, container ? pm.vsplit_count() : in.levels[d]);
+    LevelMesh lm = level_mesh(pm, in.mode == Mode::kContainer ? pm.vsplit_count() : in.levels[d]);
     for (std::size_t p = 0; p < pm.primitives.size(); ++p) {
       Key key{pm.primitives[p].mesh, pm.primitives[p].primitive};
       plan.out[key] = primitive_out(pm, p, lm, !container);

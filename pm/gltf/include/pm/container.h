@@ -8,6 +8,7 @@
 #include "pm/error.h"
 #include "pm/gltf_import.h"
 #include "pm/scene.h"
+#include "pm/stream_reader.h"
 
 namespace pm {
 
@@ -17,13 +18,20 @@ constexpr const char* kExtensionName = "SKELPM_progressive_mesh";
 // order, `morph` poses. 2.2: `influenceSets` up to 4 (2.1: up to 2). 2.3: per-split `costs`
 // (squared error per triangle, the order of one triangle budget over several domains). Each
 // written only where used, else 2.0.
-constexpr int kFormatMajor = 2;
-constexpr int kFormatMinor = 3;
+// 3.0: the streamable layout (WriteOptions::streamable): one stream section instead of the
+// per-domain arrays, the primitives at their finest level only.
+constexpr int kFormatMajor = 3;
+constexpr int kFormatMinor = 0;
+constexpr int kArraysFormatMajor = 2;  // what write_container writes unless streamable
 constexpr int kOldestFormatMajor = 1;
 
 struct WriteOptions {
   // Extra discrete levels as fractions of the finest triangle count, written as MSFT_lod chains.
   std::vector<float> lods;
+  // Format 3.0, streamable (docs/format.md): the PM primitives hold their finest level only, the
+  // progressive mesh is one stream section in the model's split order after the head (skins,
+  // animations, the meshes not simplified), images last. Every prefix holds a complete level.
+  bool streamable = false;
 };
 
 // Writes the container atomically (temporary file in the same folder, then rename): on error no
@@ -47,6 +55,11 @@ struct Container {
 Expected<Container> load_container(const std::string& path, const LoadOptions& options = {});
 Expected<Container> load_container_from_memory(const void* data, std::size_t size, const std::string& name,
                                                const LoadOptions& options = {});
+
+// What a streaming viewer draws: `head` (load_scene_head(): the scene before the PM data arrived)
+// with its PM primitives filled from the reader's snapshots, and the domains at the level reached.
+// Errors name a stream primitive the head lacks or a skin it does not have.
+Expected<Container> stream_container(const Scene& head, const StreamReader& reader);
 
 // True when `scene` (from load_scene()) carries the SKELPM_progressive_mesh extension, sound or not.
 bool has_container_extension(const Scene& scene);

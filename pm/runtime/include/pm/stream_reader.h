@@ -23,7 +23,7 @@ namespace pm {
 struct StreamLimits {
   uint64_t max_json_bytes = 64ull << 20;     // a larger JSON chunk is refused
   uint64_t max_record_bytes = 256ull << 20;  // one header, base or split record
-  uint32_t max_domains = 4096, max_primitives = 65536, max_attributes = 64;
+  uint32_t max_domains = 4096, max_primitives = 65536;
 };
 
 // One domain as far as it arrived.
@@ -59,7 +59,8 @@ struct StreamDomain {
     uint32_t primitive, corner;  // corner = 3 * slot within the primitive + k
     uint32_t coarse, fine;       // arrival ids
   };
-  std::vector<uint32_t> base_faces;  // per primitive: how many of faces[p] are base faces
+  std::vector<uint32_t> base_faces;                  // per primitive: its base face count
+  std::vector<std::vector<uint32_t>> base_indices;   // per primitive: its base faces as they arrived
   std::vector<Split> splits;         // applied
   std::vector<Corner> corners;
   std::vector<uint32_t> split_faces;  // 3 arrival ids per face a split added
@@ -92,12 +93,15 @@ class StreamReader {
 
   // The GLB's JSON chunk once it arrived (empty before; kSection: always empty).
   std::string_view json() const { return json_done_ ? std::string_view(json_) : std::string_view(); }
-  // File offsets (kGlb): where the BIN chunk's data starts, and the stream section [begin, end).
-  // Everything of BIN before stream_begin() is the head: skins, animations, the meshes that are
-  // not simplified. 0 until the JSON arrived.
+  // File offsets (kGlb), 0 until the JSON arrived: where the BIN chunk's data starts, and the
+  // stream's two parts: [stream_begin, bases_end) the header and the base meshes, [splits_begin,
+  // stream_end) the splits. BIN before stream_begin() is the head (skins, the meshes that are not
+  // simplified); [bases_end, splits_begin) holds the animations.
   uint64_t bin_begin() const { return bin_begin_; }
-  uint64_t stream_begin() const { return stream_begin_; }
-  uint64_t stream_end() const { return stream_end_; }
+  uint64_t stream_begin() const { return range_[0][0]; }
+  uint64_t bases_end() const { return range_[0][1]; }
+  uint64_t splits_begin() const { return range_[1][0]; }
+  uint64_t stream_end() const { return range_[1][1]; }
 
   // Known once the stream header arrived.
   bool has_header() const { return header_done_; }
@@ -142,14 +146,26 @@ class StreamReader {
   uint64_t json_length_ = 0;
   std::string json_;
   bool json_done_ = false;
-  uint64_t bin_begin_ = 0, stream_begin_ = 0, stream_end_ = 0;
-  bool in_stream_ = false, stream_done_ = false, magic_done_ = false;
+  uint64_t bin_begin_ = 0;
+  uint64_t range_[2][2] = {{0, 0}, {0, 0}};  // the stream's two parts, file offsets
+  int part_ = 0;                             // the part being read (2: past both)
+  bool in_stream_ = false, magic_done_ = false, splits_magic_ = false;
   // The stream.
   bool header_done_ = false;
   std::vector<StreamDomain> domains_;
+  std::vector<uint8_t> flags_;  // per domain: which wedge fields its records hold
   std::size_t bases_done_ = 0;
   std::size_t level_ = 0, max_level_ = 0;
   uint64_t version_ = 0;
 };
+
+// The stream of a format 3.x container for `domains` (validated, errors in one unit), in two
+// parts: the magic, the header and every base mesh; then every split in the model's split order
+// (SplitOrder), each with the wedges it activates. Fed one after the other, a kSection reader
+// gives `domains` back (lossless). Throws Failure on data the format cannot hold.
+struct EncodedStream {
+  std::vector<uint8_t> bases, splits;
+};
+EncodedStream encode_stream(const std::vector<ProgressiveMesh>& domains);
 
 }  // namespace pm
