@@ -179,7 +179,7 @@ const Case kBad[] = {
     {"pm_primitives_empty.glb", "SKELPM_progressive_mesh.domains[0].primitives: not a non-empty array"},
     {"pm_skin_disagrees.glb", "SKELPM_progressive_mesh.domains[0].primitives[0]: the primitive is skinned with skin 0, the domain says -1"},
     {"pm_skin_out_of_range.glb", "SKELPM_progressive_mesh.domains[0].skin: 5 out of range [-1, 0]"},
-    {"pm_version_major_3.glb", "unsupported SKELPM_progressive_mesh version 3.0 (this reader supports 1.x to 2.x)"},
+    {"pm_version_major_3.glb", "SKELPM_progressive_mesh.stream: missing"},  // 2.x arrays under 3.0
     {"pm_version_missing.glb", "SKELPM_progressive_mesh.version: missing"},
     {"pm_version_not_major_minor.glb", "SKELPM_progressive_mesh.version: '1' is not MAJOR.MINOR"},
     {"pm_vsplit_count_absurd.glb", "SKELPM_progressive_mesh.domains[0].cornerOffsets: bufferView 6 has 8 bytes, expected 4 * 2147483647"},

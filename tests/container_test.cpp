@@ -594,10 +594,12 @@ TEST_F(ContainerTest, ExtensionIsUsedNotRequired) {
 
 TEST_F(ContainerTest, RejectsUnknownMajorVersion) {
   std::string path = written("Fox.glb", "fox_version.glb");
-  expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "3.0"; },
-                  "unsupported SKELPM_progressive_mesh version 3.0 (this reader supports 1.x to 2.x)");
+  expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "4.0"; },
+                  "unsupported SKELPM_progressive_mesh version 4.0 (this reader supports 1.x to 3.x)");
   expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "0.9"; },
-                  "unsupported SKELPM_progressive_mesh version 0.9 (this reader supports 1.x to 2.x)");
+                  "unsupported SKELPM_progressive_mesh version 0.9 (this reader supports 1.x to 3.x)");
+  // 2.x arrays under a 3.0 version: the streamable layout's stream is missing.
+  expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "3.0"; }, "SKELPM_progressive_mesh.stream: missing");
   expect_rejected(path, [](Glb& g) { ext_of(g)["version"] = "one"; }, "version");
   // A newer minor version only adds optional fields: accepted.
   Glb g = split_glb(read_file(path));

@@ -384,7 +384,7 @@ Model open(const std::string& path, std::size_t memory_budget_mb) {
 PYBIND11_MODULE(_skelpm, mod) {
   mod.doc() = "skelpm's C++ core (pmbuild's build, the container reader, pmeval's metric); use the skelpm package";
   py::register_exception<Error>(mod, "Error", PyExc_Exception);
-  mod.attr("FORMAT_VERSION") = std::to_string(pm::kFormatMajor) + "." + std::to_string(pm::kFormatMinor);
+  mod.attr("FORMAT_VERSION") = std::to_string(pm::kArraysFormatMajor) + "." + std::to_string(pm::kArraysFormatMinor);
   mod.def("build", &build, py::arg("input"), py::arg("output"), py::arg("options"), py::arg("report_path"),
           py::arg("keep_report"), "pmbuild's build of one file (skelpm.build wraps it).");
   mod.def("batch_build", &batch_build, py::arg("input"), py::arg("output"), py::arg("options"),

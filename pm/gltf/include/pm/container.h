@@ -22,7 +22,8 @@ constexpr const char* kExtensionName = "SKELPM_progressive_mesh";
 // per-domain arrays, the primitives at their finest level only.
 constexpr int kFormatMajor = 3;
 constexpr int kFormatMinor = 0;
-constexpr int kArraysFormatMajor = 2;  // what write_container writes unless streamable
+constexpr int kArraysFormatMajor = 2;  // what write_container writes unless streamable (2.0 .. 2.3)
+constexpr int kArraysFormatMinor = 3;
 constexpr int kOldestFormatMajor = 1;
 
 struct WriteOptions {
