@@ -9,3 +9,5 @@ target_compile_definitions(pm_runtime_bench PRIVATE PM_SOURCE_DIR="${PROJECT_SOU
 add_executable(pm_subdivide subdivide.cpp)
 target_link_libraries(pm_subdivide PRIVATE gltf)
 target_compile_definitions(pm_subdivide PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${PM_TEST_MODELS}")
+add_executable(pm_stream_bench stream_bench.cpp)
+target_link_libraries(pm_stream_bench PRIVATE gltf pm_eval)  # pm_eval brings nlohmann_json

@@ -18,6 +18,8 @@ constexpr char kSplitsMagic[8] = {'S', 'K', 'P', 'M', 'S', 'P', 'L', 'T'};  // t
 constexpr uint64_t kStreamFormat = 1;
 constexpr uint64_t kMaxAttributes = 64;  // per domain (read_wedge's scratch holds 4 values each)
 enum Flags : uint8_t { kNormals = 1, kUvs = 2, kCosts = 4, kJoints16 = 8 };
+// Per wedge: which fields repeat the previous wedge's (a seam's wedges share a position).
+enum Same : uint8_t { kSamePosition = 1, kSameNormal = 2, kSameUv = 4, kSameInfluences = 8, kSameAttributes = 16, kSameAll = 31 };
 
 template <class... Args>
 [[noreturn]] void fail(const Args&... parts) {
@@ -91,31 +93,79 @@ float finite(float x, const char* what) {
   return x;
 }
 
+uint32_t bits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+
+// A float stored as the varint of its bits XOR a reference's (close values share their high bits).
+float xor_float(Cursor& c, float ref, const char* what) {
+  const uint64_t x = c.varint();
+  if (x > 0xffffffffu) fail(what, ": ", x, " does not fit 32 bits");
+  const uint32_t u = uint32_t(x) ^ bits(ref);
+  float f;
+  std::memcpy(&f, &u, 4);
+  return finite(f, what);
+}
+
 // One wedge's fields into d (primitive p), checked as validate() checks a loaded one; read whole
-// before anything is appended, so every per-wedge array keeps one length.
-void read_wedge(Cursor& c, StreamDomain& d, uint32_t p, bool normals, bool uvs, bool joints16) {
-  glm::vec3 x, nrm(0.0f);
+// before anything is appended, so every per-wedge array keeps one length. `ref` (the parent, else
+// the previous wedge) is what floats are stored against, `prev` what a "same" flag repeats
+// (kNoParent: none; arrival ids).
+void read_wedge(Cursor& c, StreamDomain& d, uint32_t p, uint8_t flags, uint32_t ref, uint32_t prev) {
+  const uint8_t same = c.byte();
+  if (same & ~uint8_t(kSameAll)) fail("wedge flags ", int(same));
+  if (same && prev == kNoParent) fail("the first wedge repeats a previous one");
+  const bool normals = flags & kNormals, uvs = flags & kUvs;
+  const int n = 4 * d.influence_sets;
+  glm::vec3 x(0.0f), nrm(0.0f);
   glm::vec2 uv(0.0f);
-  for (int k = 0; k < 3; ++k) x[k] = finite(c.f32(), "position");
-  if (normals)
-    for (int k = 0; k < 3; ++k) nrm[k] = finite(c.f32(), "normal");
-  if (uvs)
-    for (int k = 0; k < 2; ++k) uv[k] = finite(c.f32(), "uv");
   JointSet j{};
   WeightSet w{};
-  const int n = 4 * d.influence_sets;
-  for (int k = 0; k < n; ++k) j[k] = joints16 ? c.u16() : c.byte();
-  double sum = 0;
-  for (int k = 0; k < n; ++k) {
-    w[k] = c.f32();
-    if (!std::isfinite(w[k]) || w[k] < 0.0f) fail("weight ", k, ": ", w[k], " (must be finite and >= 0)");
-    sum += w[k];
+  const glm::vec3 rx = ref == kNoParent ? glm::vec3(0.0f) : d.positions[ref];
+  if (same & kSamePosition) x = d.positions[prev];
+  else
+    for (int k = 0; k < 3; ++k) x[k] = xor_float(c, rx[k], "position");
+  if (normals) {
+    const glm::vec3 rn = ref == kNoParent ? glm::vec3(0.0f) : d.normals[ref];
+    if (same & kSameNormal) nrm = d.normals[prev];
+    else
+      for (int k = 0; k < 3; ++k) nrm[k] = xor_float(c, rn[k], "normal");
   }
-  if (n > 0 && std::abs(sum - 1.0) > 1e-3) fail("weights sum to ", sum, " (expected 1 within 1e-3)");
+  if (uvs) {
+    const glm::vec2 ru = ref == kNoParent ? glm::vec2(0.0f) : d.uvs[ref];
+    if (same & kSameUv) uv = d.uvs[prev];
+    else
+      for (int k = 0; k < 2; ++k) uv[k] = xor_float(c, ru[k], "uv");
+  }
+  if (n > 0) {
+    if (same & kSameInfluences) {
+      j = d.joints[prev];
+      w = d.weights[prev];
+    } else {
+      // The slots that hold a joint or a weight, then each one's joint and weight.
+      const uint64_t mask = c.varint();
+      if (mask >> n) fail("influence mask ", mask, " names slots past the ", n, " of the domain");
+      double sum = 0;
+      for (int k = 0; k < n; ++k) {
+        if (!(mask >> k & 1)) continue;
+        j[k] = (flags & kJoints16) ? c.u16() : c.byte();
+        w[k] = c.f32();
+        if (!std::isfinite(w[k]) || w[k] < 0.0f) fail("weight ", k, ": ", w[k], " (must be finite and >= 0)");
+        sum += w[k];
+      }
+      if (std::abs(sum - 1.0) > 1e-3) fail("weights sum to ", sum, " (expected 1 within 1e-3)");
+    }
+  }
   float values[4 * kMaxAttributes];
   std::size_t nv = 0;
   for (const VertexAttribute& a : d.attributes)
-    for (int k = 0; k < a.components; ++k) values[nv++] = finite(c.f32(), "attribute value");
+    for (int k = 0; k < a.components; ++k, ++nv) {
+      const std::size_t at = std::size_t(k);
+      if (same & kSameAttributes) values[nv] = a.values[std::size_t(prev) * std::size_t(a.components) + at];
+      else values[nv] = xor_float(c, ref == kNoParent ? 0.0f : a.values[std::size_t(ref) * std::size_t(a.components) + at], "attribute value");
+    }
   d.positions.push_back(x);
   if (normals) d.normals.push_back(nrm);
   if (uvs) d.uvs.push_back(uv);
@@ -406,7 +456,8 @@ void StreamReader::read_base(const uint8_t* rec, std::size_t n) {
       // memory is taken for it.
       if (uint64_t(prim.base_wedges) * 12 > c.left()) ::pm::fail("primitive ", p, ": ", prim.base_wedges, " base wedges do not fit the record");
       for (uint32_t w = 0; w < prim.base_wedges; ++w) {
-        read_wedge(c, d, p, flags & kNormals, flags & kUvs, flags & kJoints16);
+        const uint32_t prev = d.positions.empty() ? kNoParent : uint32_t(d.positions.size() - 1);
+        read_wedge(c, d, p, flags, prev, prev);
         d.parent.push_back(kNoParent);
       }
       if (uint64_t(prim.base_faces) * 3 > c.left()) ::pm::fail("primitive ", p, ": ", prim.base_faces, " base faces do not fit the record");
@@ -460,11 +511,14 @@ void StreamReader::read_split(const uint8_t* rec, std::size_t n) {
       const uint32_t p = uint32_t(c.count(prims - 1, "primitive"));
       if (d.wedges_of[p].size() >= d.primitives[p].wedge_count)
         ::pm::fail("primitive ", p, ": more wedges than the ", d.primitives[p].wedge_count, " declared");
-      read_wedge(c, d, p, flags & kNormals, flags & kUvs, flags & kJoints16);
-      // 0: no parent; else 1 + the distance back from this wedge (1: itself).
+      // The parent first: 0 none, 1 itself, else 2 + the distance back from the newest wedge.
       const uint64_t back = c.varint();
-      if (back > d.positions.size()) ::pm::fail("parent reference ", back, " back, but only ", d.positions.size(), " wedges arrived");
-      d.parent.push_back(back == 0 ? kNoParent : uint32_t(d.positions.size() - back));
+      const uint64_t have = d.positions.size();
+      if (back >= 2 && back - 2 >= have) ::pm::fail("parent reference ", back - 2, " back, but only ", have, " wedges arrived");
+      const uint32_t parent = back == 0 ? kNoParent : back == 1 ? uint32_t(have) : uint32_t(have - 1 - (back - 2));
+      const uint32_t prev = have == 0 ? kNoParent : uint32_t(have - 1);
+      read_wedge(c, d, p, flags, back >= 2 ? parent : prev, prev);
+      d.parent.push_back(parent);
     }
     const uint64_t ncorners = c.count(c.left() / 4, "corner count");
     for (uint64_t k = 0; k < ncorners; ++k) {

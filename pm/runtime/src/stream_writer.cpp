@@ -13,6 +13,7 @@ namespace {
 constexpr char kMagic[8] = {'S', 'K', 'P', 'M', 'S', 'T', 'R', 'M'};
 constexpr char kSplitsMagic[8] = {'S', 'K', 'P', 'M', 'S', 'P', 'L', 'T'};
 enum Flags : uint8_t { kNormals = 1, kUvs = 2, kCosts = 4, kJoints16 = 8 };
+enum Same : uint8_t { kSamePosition = 1, kSameNormal = 2, kSameUv = 4, kSameInfluences = 8, kSameAttributes = 16 };
 
 template <class... Args>
 [[noreturn]] void fail(const Args&... parts) {
@@ -65,26 +66,68 @@ struct Arrival {
   std::vector<uint32_t> id;
   std::vector<uint32_t> active;  // per primitive: wedges arrived
   uint32_t count = 0;
+  uint32_t last = kNone;         // the container id of the newest wedge
   uint32_t back(uint32_t w) const {
     if (id[w] == kNone) fail("wedge ", w, " is used before it arrives");
     return count - 1 - id[w];
   }
 };
 
-void wedge(Bytes& out, const ProgressiveMesh& pm, uint8_t flags, uint32_t w) {
-  for (int k = 0; k < 3; ++k) out.f32(pm.positions[w][k]);
-  if (flags & kNormals)
-    for (int k = 0; k < 3; ++k) out.f32(pm.normals[w][k]);
-  if (flags & kUvs)
-    for (int k = 0; k < 2; ++k) out.f32(pm.uvs[w][k]);
+uint32_t bits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+
+// Wedge w's record: a byte of fields that repeat `prev`'s, then the others, floats stored against
+// `ref`'s (kNone: zeros), influences as a slot mask and each slot's joint and weight.
+void wedge(Bytes& out, const ProgressiveMesh& pm, uint8_t flags, uint32_t w, uint32_t ref, uint32_t prev) {
   const int n = 4 * pm.influence_sets;
-  for (int k = 0; k < n; ++k) {
-    if (flags & kJoints16) out.u16(pm.joints[w][k]);
-    else out.byte(uint8_t(pm.joints[w][k]));
+  auto same_attributes = [&] {
+    for (const VertexAttribute& a : pm.attributes)
+      for (int k = 0; k < a.components; ++k)
+        if (bits(a.values[std::size_t(w) * std::size_t(a.components) + std::size_t(k)]) !=
+            bits(a.values[std::size_t(prev) * std::size_t(a.components) + std::size_t(k)]))
+          return false;
+    return true;
+  };
+  auto same3 = [](const glm::vec3& a, const glm::vec3& b) { return bits(a.x) == bits(b.x) && bits(a.y) == bits(b.y) && bits(a.z) == bits(b.z); };
+  uint8_t same = 0;
+  if (prev != Arrival::kNone) {
+    if (same3(pm.positions[w], pm.positions[prev])) same |= kSamePosition;
+    if ((flags & kNormals) && same3(pm.normals[w], pm.normals[prev])) same |= kSameNormal;
+    if ((flags & kUvs) && bits(pm.uvs[w].x) == bits(pm.uvs[prev].x) && bits(pm.uvs[w].y) == bits(pm.uvs[prev].y)) same |= kSameUv;
+    if (n > 0 && pm.joints[w] == pm.joints[prev] && std::equal(pm.weights[w].begin(), pm.weights[w].end(), pm.weights[prev].begin(),
+                                                               [](float a, float b) { return bits(a) == bits(b); }))
+      same |= kSameInfluences;
+    if (!pm.attributes.empty() && same_attributes()) same |= kSameAttributes;
   }
-  for (int k = 0; k < n; ++k) out.f32(pm.weights[w][k]);
-  for (const VertexAttribute& a : pm.attributes)
-    for (int k = 0; k < a.components; ++k) out.f32(a.values[std::size_t(w) * std::size_t(a.components) + std::size_t(k)]);
+  out.byte(same);
+  auto xf = [&](float v, float r) { out.varint(bits(v) ^ bits(r)); };
+  const bool has_ref = ref != Arrival::kNone;
+  if (!(same & kSamePosition))
+    for (int k = 0; k < 3; ++k) xf(pm.positions[w][k], has_ref ? pm.positions[ref][k] : 0.0f);
+  if ((flags & kNormals) && !(same & kSameNormal))
+    for (int k = 0; k < 3; ++k) xf(pm.normals[w][k], has_ref ? pm.normals[ref][k] : 0.0f);
+  if ((flags & kUvs) && !(same & kSameUv))
+    for (int k = 0; k < 2; ++k) xf(pm.uvs[w][k], has_ref ? pm.uvs[ref][k] : 0.0f);
+  if (n > 0 && !(same & kSameInfluences)) {
+    uint64_t mask = 0;
+    for (int k = 0; k < n; ++k)
+      if (pm.weights[w][k] != 0.0f || bits(pm.weights[w][k]) != 0 || pm.joints[w][k] != 0) mask |= uint64_t(1) << k;
+    out.varint(mask);
+    for (int k = 0; k < n; ++k) {
+      if (!(mask >> k & 1)) continue;
+      if (flags & kJoints16) out.u16(pm.joints[w][k]);
+      else out.byte(uint8_t(pm.joints[w][k]));
+      out.f32(pm.weights[w][k]);
+    }
+  }
+  if (!(same & kSameAttributes))
+    for (const VertexAttribute& a : pm.attributes)
+      for (int k = 0; k < a.components; ++k)
+        xf(a.values[std::size_t(w) * std::size_t(a.components) + std::size_t(k)],
+           has_ref ? a.values[std::size_t(ref) * std::size_t(a.components) + std::size_t(k)] : 0.0f);
 }
 
 void header(Bytes& out, const std::vector<ProgressiveMesh>& domains) {
@@ -130,8 +173,10 @@ void base(Bytes& out, const ProgressiveMesh& pm, Arrival& arr) {
   for (std::size_t p = 0; p < pm.primitives.size(); ++p) {
     const PmPrimitive& prim = pm.primitives[p];
     for (uint32_t k = 0; k < prim.base_wedges; ++k) {
-      arr.id[prim.wedge_begin + k] = arr.count++;
-      wedge(r, pm, flags, prim.wedge_begin + k);
+      const uint32_t w = prim.wedge_begin + k;
+      wedge(r, pm, flags, w, arr.last, arr.last);
+      arr.id[w] = arr.count++;
+      arr.last = w;
     }
     arr.active[p] = prim.base_wedges;
     for (std::size_t c = 0; c < 3ull * prim.base_faces; ++c) {
@@ -167,12 +212,16 @@ void split(Bytes& out, const ProgressiveMesh& pm, uint32_t domain, std::size_t i
   for (std::size_t p = 0; p < upto.size(); ++p)
     for (uint32_t k = arr.active[p]; k < upto[p]; ++k) {
       const uint32_t w = pm.primitives[p].wedge_begin + k;
-      arr.id[w] = arr.count++;
       r.varint(p);
-      wedge(r, pm, flags, w);
+      // The parent: 0 none, 1 itself, else 2 + its distance back from the newest wedge.
       const uint32_t parent = pm.parent[w];
+      const bool far = parent != kNoParent && parent != w;
       if (parent == kNoParent) r.varint(0);
-      else r.varint(uint64_t(arr.back(parent)) + 1);
+      else if (parent == w) r.varint(1);
+      else r.varint(uint64_t(arr.back(parent)) + 2);
+      wedge(r, pm, flags, w, far ? parent : arr.last, arr.last);
+      arr.id[w] = arr.count++;
+      arr.last = w;
       arr.active[p] = k + 1;
     }
   r.varint(pm.corner_offsets[i + 1] - pm.corner_offsets[i]);
