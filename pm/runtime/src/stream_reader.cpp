@@ -151,8 +151,8 @@ void read_wedge(Cursor& c, StreamDomain& d, uint32_t p, uint8_t flags, uint32_t 
       for (int k = 0; k < n; ++k) {
         if (!(mask >> k & 1)) continue;
         j[k] = (flags & kJoints16) ? c.u16() : c.byte();
-        w[k] = c.f32();
-        if (!std::isfinite(w[k]) || w[k] < 0.0f) fail("weight ", k, ": ", w[k], " (must be finite and >= 0)");
+        w[k] = xor_float(c, ref == kNoParent ? 0.0f : d.weights[ref][k], "weight");
+        if (w[k] < 0.0f) fail("weight ", k, ": ", w[k], " (must be finite and >= 0)");
         sum += w[k];
       }
       if (std::abs(sum - 1.0) > 1e-3) fail("weights sum to ", sum, " (expected 1 within 1e-3)");
@@ -520,19 +520,25 @@ void StreamReader::read_split(const uint8_t* rec, std::size_t n) {
       read_wedge(c, d, p, flags, back >= 2 ? parent : prev, prev);
       d.parent.push_back(parent);
     }
-    const uint64_t ncorners = c.count(c.left() / 4, "corner count");
+    const uint64_t ncorners = c.count(c.left(), "corner count");
     for (uint64_t k = 0; k < ncorners; ++k) {
+      // 2 x corner + 1 when primitive, coarse and fine repeat the previous corner's.
+      const uint64_t h = c.varint();
       StreamDomain::Corner ch;
-      ch.primitive = uint32_t(c.count(prims - 1, "corner primitive"));
+      if (h & 1) {
+        if (corners.empty()) ::pm::fail("the first corner repeats a previous one");
+        ch = corners.back();
+      } else {
+        ch.primitive = uint32_t(c.count(prims - 1, "corner primitive"));
+        ch.coarse = wedge_ref(c, d, "corner coarse");
+        ch.fine = wedge_ref(c, d, "corner fine");
+        if (d.primitive[ch.coarse] != ch.primitive || d.primitive[ch.fine] != ch.primitive)
+          ::pm::fail("corner ", h >> 1, ": a wedge outside primitive ", ch.primitive);
+      }
       const uint64_t live_corners = d.faces[ch.primitive].size();
-      const uint64_t corner = c.varint();
-      if (corner >= live_corners)
-        ::pm::fail("corner ", corner, " of primitive ", ch.primitive, " is not in one of its ", live_corners / 3, " live faces");
-      ch.corner = uint32_t(corner);
-      ch.coarse = wedge_ref(c, d, "corner coarse");
-      ch.fine = wedge_ref(c, d, "corner fine");
-      if (d.primitive[ch.coarse] != ch.primitive || d.primitive[ch.fine] != ch.primitive)
-        ::pm::fail("corner ", ch.corner, ": a wedge outside primitive ", ch.primitive);
+      if ((h >> 1) >= live_corners)
+        ::pm::fail("corner ", h >> 1, " of primitive ", ch.primitive, " is not in one of its ", live_corners / 3, " live faces");
+      ch.corner = uint32_t(h >> 1);
       corners.push_back(ch);
     }
     const uint64_t nfaces = c.count(c.left() / 3, "face count");
@@ -546,12 +552,12 @@ void StreamReader::read_split(const uint8_t* rec, std::size_t n) {
         ::pm::fail("primitive ", p, ": more faces than the ", d.primitives[p].face_count, " declared");
       faces.insert(faces.end(), w, w + 3);
     }
-    const float error = c.f32();
+    const float error = xor_float(c, d.errors.empty() ? 0.0f : d.errors.back(), "error");
     if (!std::isfinite(error) || error < 0.0f) ::pm::fail("error ", error, " (must be finite and >= 0)");
     if (!d.errors.empty() && error > d.errors.back()) ::pm::fail("error ", error, " > the previous split's ", d.errors.back());
     float cost = 0;
     if (d.has_costs) {
-      cost = c.f32();
+      cost = xor_float(c, d.costs.empty() ? 0.0f : d.costs.back(), "cost");
       if (!std::isfinite(cost) || cost < 0.0f) ::pm::fail("cost ", cost, " (must be finite and >= 0)");
       if (!d.costs.empty() && cost > d.costs.back()) ::pm::fail("cost ", cost, " > the previous split's ", d.costs.back());
     }

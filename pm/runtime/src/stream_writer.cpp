@@ -120,7 +120,7 @@ void wedge(Bytes& out, const ProgressiveMesh& pm, uint8_t flags, uint32_t w, uin
       if (!(mask >> k & 1)) continue;
       if (flags & kJoints16) out.u16(pm.joints[w][k]);
       else out.byte(uint8_t(pm.joints[w][k]));
-      out.f32(pm.weights[w][k]);
+      xf(pm.weights[w][k], has_ref ? pm.weights[ref][k] : 0.0f);
     }
   }
   if (!(same & kSameAttributes))
@@ -224,19 +224,26 @@ void split(Bytes& out, const ProgressiveMesh& pm, uint32_t domain, std::size_t i
       arr.last = w;
       arr.active[p] = k + 1;
     }
+  // Corners: 2 x the corner within its primitive + 1 when it repeats the previous corner's
+  // primitive, coarse and fine wedges (a split moves a fan of corners from one wedge to another);
+  // else the primitive and both wedges follow.
   r.varint(pm.corner_offsets[i + 1] - pm.corner_offsets[i]);
   for (uint32_t c = pm.corner_offsets[i]; c < pm.corner_offsets[i + 1]; ++c) {
     const CornerChange& ch = pm.corners[c];
-    const PmPrimitive& prim = pm.primitives[std::size_t(pm.primitive_of_wedge(ch.coarse))];
-    r.varint(std::size_t(pm.primitive_of_wedge(ch.coarse)));
-    r.varint(ch.corner - 3 * prim.face_begin);
+    const int p = pm.primitive_of_wedge(ch.coarse);
+    const PmPrimitive& prim = pm.primitives[std::size_t(p)];
+    const bool repeat = c > pm.corner_offsets[i] && pm.corners[c - 1].coarse == ch.coarse && pm.corners[c - 1].fine == ch.fine;
+    r.varint(2 * uint64_t(ch.corner - 3 * prim.face_begin) + (repeat ? 1 : 0));
+    if (repeat) continue;
+    r.varint(uint64_t(p));
     r.varint(arr.back(ch.coarse));
     r.varint(arr.back(ch.fine));
   }
   r.varint(pm.face_offsets[i + 1] - pm.face_offsets[i]);
   for (uint32_t f = 3 * pm.face_offsets[i]; f < 3 * pm.face_offsets[i + 1]; ++f) r.varint(arr.back(pm.face_wedges[f]));
-  r.f32(pm.errors[i]);
-  if (flags & kCosts) r.f32(pm.costs[i]);
+  // Against the domain's previous split: errors and costs fall slowly.
+  r.varint(bits(pm.errors[i]) ^ (i > 0 ? bits(pm.errors[i - 1]) : 0u));
+  if (flags & kCosts) r.varint(bits(pm.costs[i]) ^ (i > 0 ? bits(pm.costs[i - 1]) : 0u));
   out.record(r);
 }
 
