@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -100,8 +101,8 @@ int main(int argc, char** argv) {
     fs::create_directories(out);
     json report = json::array();
     std::vector<pm::eval::Panel> panels;
-    std::printf("%-14s %9s %9s %9s %7s %8s %11s %9s %10s %9s\n", "model", "input", "2.3", "stream.", "splits", "B/split",
-                "1st frame", "(% file)", "t 1st [s]", "chain 1st");
+    std::printf("%-14s %9s %9s %9s %9s %7s %8s %8s %11s %9s %10s %9s\n", "model", "input", "gltfpack", "2.3", "stream.",
+                "splits", "B/split", "(2.3)", "1st frame", "(% file)", "t 1st [s]", "chain 1st");
     for (int i = 3; i < argc; ++i) {
       const std::string input = argv[i];
       const std::string name = fs::path(input).stem().string();
@@ -126,6 +127,22 @@ int main(int argc, char** argv) {
       if (!whole.finish()) throw std::runtime_error(whole.error());
       const std::size_t bases = whole.bases_end() - whole.stream_begin(), splits = whole.stream_end() - whole.splits_begin();
       const std::size_t split_count = whole.max_level();
+      // The same splits in the 2.3 layout: corner triples and faces (12 bytes each), error, cost,
+      // two offsets (4 bytes each), and each wedge they activate at full width (+ its parent).
+      std::size_t arrays_split_bytes = 0;
+      for (const pm::ProgressiveMesh& d : built->domains) {
+        std::size_t stride = 12 + (d.normals.empty() ? 0 : 12) + (d.uvs.empty() ? 0 : 8) + 4;
+        stride += std::size_t(d.influence_sets) * (4 * 1 + 16);
+        for (const pm::VertexAttribute& a : d.attributes) stride += 4 * std::size_t(a.components);
+        std::size_t base_wedges = 0;
+        for (const pm::PmPrimitive& p : d.primitives) base_wedges += p.base_wedges;
+        arrays_split_bytes += 12 * d.corners.size() + 4 * d.face_wedges.size() + 16 * d.vsplit_count() +
+                              (d.wedge_count() - base_wedges) * stride;
+      }
+      // gltfpack -cc (meshopt compression, the smallest glTF a user would otherwise ship).
+      const std::string packed = (out / (name + ".gltfpack-cc.glb")).string();
+      const std::string command = "gltfpack -cc -i '" + input + "' -o '" + packed + "' >/dev/null 2>&1";
+      const std::size_t packed_size = std::system(command.c_str()) == 0 ? fs::file_size(packed) : 0;
 
       // The stream: the level every prefix holds, at about 60 byte counts from the first frame on.
       std::vector<std::size_t> cuts;
@@ -213,6 +230,8 @@ int main(int argc, char** argv) {
                 {"finest_bytes", finest},
                 {"vsplits", split_count},
                 {"bytes_per_vsplit", split_count ? double(splits) / double(split_count) : 0.0},
+                {"bytes_per_vsplit_2_3_layout", split_count ? double(arrays_split_bytes) / double(split_count) : 0.0},
+                {"gltfpack_cc_bytes", packed_size},
                 {"first_frame_bytes", whole.bases_end()},
                 {"first_frame_seconds", double(whole.bases_end()) / rate},
                 {"chain_first_frame_bytes", chain_cut[0]},
@@ -222,9 +241,10 @@ int main(int argc, char** argv) {
                 {"chain", {{"bytes", c.bytes}, {"rms_b", c.error}}},
                 {"download_bytes", input_size}};
       report.push_back(m);
-      std::printf("%-14s %9zu %9zu %9zu %7zu %8.1f %11zu %8.1f%% %10.3f %9zu   stream <= chain at %zu of %zu byte counts\n",
-                  name.c_str(), input_size, arrays_size, bytes.size(), split_count,
-                  split_count ? double(splits) / double(split_count) : 0.0, std::size_t(whole.bases_end()),
+      std::printf("%-14s %9zu %9zu %9zu %9zu %7zu %8.1f %8.1f %11zu %8.1f%% %10.3f %9zu   stream <= chain at %zu of %zu byte counts\n",
+                  name.c_str(), input_size, packed_size, arrays_size, bytes.size(), split_count,
+                  split_count ? double(splits) / double(split_count) : 0.0,
+                  split_count ? double(arrays_split_bytes) / double(split_count) : 0.0, std::size_t(whole.bases_end()),
                   100.0 * double(whole.bases_end()) / double(bytes.size()), double(whole.bases_end()) / rate, chain_cut[0],
                   lower, compared);
       std::fflush(stdout);
