@@ -77,6 +77,19 @@ TEST(Cli, EveryRealModelGivesValidatorCleanOutputs) {
     ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + one_out + "' --ratio 0.25 -q", &log), 0) << log;
     expect_no_new_errors(in, one_out);
     EXPECT_LT(fs::file_size(one_out), fs::file_size(pm_out));
+    // The streamable layout: as valid, smaller, and the same progressive meshes.
+    const std::string stream_out = test::temp_path(stem + ".stream.glb");
+    ASSERT_EQ(pmbuild("-i '" + in + "' -o '" + stream_out + "' --streamable -q", &log), 0) << log;
+    expect_no_new_errors(in, stream_out);
+    EXPECT_LT(fs::file_size(stream_out), fs::file_size(pm_out));
+    auto arrays = load_container(pm_out), streamed = load_container(stream_out);
+    ASSERT_TRUE(arrays.ok() && streamed.ok());
+    ASSERT_EQ(arrays->domains.size(), streamed->domains.size());
+    for (std::size_t d = 0; d < arrays->domains.size(); ++d) {
+      EXPECT_EQ(arrays->domains[d].positions, streamed->domains[d].positions);
+      EXPECT_EQ(arrays->domains[d].face_wedges, streamed->domains[d].face_wedges);
+      EXPECT_EQ(arrays->domains[d].errors, streamed->domains[d].errors);
+    }
   }
 }
 
