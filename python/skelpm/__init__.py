@@ -120,7 +120,7 @@ def _choice(name: str, value: str) -> str:
 
 def _build_args(ratio: Optional[float], lods: Optional[Sequence[float]], poses: Any, threads: int,
                 target_tris: Optional[int], placement: str, combine: str, weights: str,
-                memory_budget_mb: int) -> Dict[str, Any]:
+                memory_budget_mb: int, streamable: bool = False) -> Dict[str, Any]:
     """The options in the form the C++ side takes, checked as pmbuild checks its own."""
     if ratio is not None and target_tris is not None:
         raise ValueError("ratio and target_tris exclude each other")
@@ -150,13 +150,14 @@ def _build_args(ratio: Optional[float], lods: Optional[Sequence[float]], poses: 
                 extreme_deg=float(p.extreme_deg), max_poses=int(p.max_poses), no_bind=not p.bind,
                 bind_only=bool(p.bind_only), placement=_choice("placement", placement),
                 combine=_choice("combine", combine), weights=_choice("weights", weights), threads=int(threads),
-                budget_mb=int(memory_budget_mb))
+                budget_mb=int(memory_budget_mb), streamable=bool(streamable))
 
 
 def build(input: PathLike, output: PathLike, ratio: Optional[float] = None, lods: Optional[Sequence[float]] = None,
           poses: Union[None, Poses, Mapping[str, Any], str] = None, threads: int = 0,
           report: Union[bool, PathLike] = True, *, target_tris: Optional[int] = None, placement: str = "joint",
-          combine: str = "sum", weights: str = "optimal", memory_budget_mb: int = 4096) -> BuildResult:
+          combine: str = "sum", weights: str = "optimal", memory_budget_mb: int = 4096,
+          streamable: bool = False) -> BuildResult:
     """Builds ``input`` (.glb/.gltf, skinned or static) into ``output``, as ``pmbuild -i INPUT -o OUTPUT``.
 
     Without ``ratio``/``target_tris`` the output is the progressive-mesh container (``lods`` adds
@@ -165,13 +166,15 @@ def build(input: PathLike, output: PathLike, ratio: Optional[float] = None, lods
     fields, or ``"bind-only"``); ``threads`` the build's threads (0 = every core; the output is
     the same bytes for any count). ``report``: True puts pmbuild's ``--report`` JSON in the
     result, a path also writes it there (committed together with the output), False skips it.
-    placement, combine, weights and memory_budget_mb are pmbuild's ``--placement``, ``--combine``,
-    ``--weights`` and ``--memory-budget``.
+    placement, combine, weights, memory_budget_mb and streamable are pmbuild's ``--placement``,
+    ``--combine``, ``--weights``, ``--memory-budget`` and ``--streamable`` (the container laid out
+    to stream, format 3.0).
 
     The output (and report) are written atomically: on any error nothing is left at either path.
     Raises :class:`Error` with pmbuild's message; the GIL is released while it builds.
     """
-    args = _build_args(ratio, lods, poses, threads, target_tris, placement, combine, weights, memory_budget_mb)
+    args = _build_args(ratio, lods, poses, threads, target_tris, placement, combine, weights, memory_budget_mb,
+                       streamable)
     report_path = "" if isinstance(report, bool) else os.fspath(report)
     d = _skelpm.build(os.fspath(input), os.fspath(output), args, report_path=report_path,
                       keep_report=report is not False)

@@ -230,6 +230,7 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--combine", choices=("sum", "max"), default="sum")
     g.add_argument("--weights", choices=("optimal", "barycentric", "printed"), default="optimal")
     g.add_argument("--lods", help="also write MSFT_lod levels at these fractions, e.g. 0.5,0.25,0.1")
+    g.add_argument("--streamable", action="store_true", help="the container laid out to stream (format 3.0)")
     size = g.add_mutually_exclusive_group()
     size.add_argument("--ratio", type=float)
     size.add_argument("--target-tris", type=int)
@@ -248,7 +249,7 @@ def options_of(args: argparse.Namespace) -> Dict[str, Any]:
     poses = dict(frames=args.frames, extremes=args.extremes, extreme_deg=args.extreme_deg,
                  max_poses=args.max_poses, bind=not args.no_bind, bind_only=args.bind_only)
     return _build_args(args.ratio, lods, poses, args.threads, args.target_tris, args.placement, args.combine,
-                       args.weights, args.memory_budget)
+                       args.weights, args.memory_budget, args.streamable)
 
 
 def main(argv: Optional[List[str]] = None) -> int:

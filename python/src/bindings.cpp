@@ -62,6 +62,7 @@ pmbuild::Options options_of(const py::dict& d) {
     else if (k == "combine") o.combine = value.cast<std::string>();
     else if (k == "weights") o.weights = value.cast<std::string>();
     else if (k == "lods") o.lods = value.cast<std::string>();
+    else if (k == "streamable") o.streamable = value.cast<bool>();
     else if (k == "ratio") o.ratio = value.cast<double>();
     else if (k == "target_tris") o.target_tris = value.cast<long>();
     else if (k == "budget_mb") o.budget_mb = value.cast<std::size_t>();

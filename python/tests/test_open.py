@@ -1,4 +1,6 @@
 """skelpm.open: a container's levels and the level's arrays."""
+import pathlib
+
 import numpy as np
 import pytest
 
@@ -86,3 +88,16 @@ def test_open_errors(tmp_path):
         skelpm.open(HAND)
     with pytest.raises(skelpm.Error):
         skelpm.open(tmp_path / "missing.glb")
+
+
+def test_streamable_opens_as_the_container(tmp_path, hand_pm):
+    """build(streamable=True) writes format 3.0; open() gives the same levels and arrays."""
+    out = tmp_path / "hand.stream.glb"
+    skelpm.build(HAND, out, streamable=True, report=False)
+    assert out.stat().st_size < pathlib.Path(hand_pm).stat().st_size
+    a, b = skelpm.open(hand_pm), skelpm.open(out)
+    assert a.levels == b.levels and np.array_equal(a.errors, b.errors)
+    for level in (0, a.levels // 3, a.levels):
+        a.set_level(level)
+        b.set_level(level)
+        assert np.array_equal(a.indices, b.indices) and np.array_equal(a.positions, b.positions)
