@@ -452,9 +452,9 @@ void StreamReader::read_base(const uint8_t* rec, std::size_t n) {
     for (uint32_t p = 0; p < d.primitives.size(); ++p) {
       const PmPrimitive& prim = d.primitives[p];
       const std::size_t first = d.positions.size();
-      // Each wedge takes at least 12 bytes: a count the record cannot hold is refused before any
+      // Each wedge takes at least a byte: a count the record cannot hold is refused before any
       // memory is taken for it.
-      if (uint64_t(prim.base_wedges) * 12 > c.left()) ::pm::fail("primitive ", p, ": ", prim.base_wedges, " base wedges do not fit the record");
+      if (uint64_t(prim.base_wedges) > c.left()) ::pm::fail("primitive ", p, ": ", prim.base_wedges, " base wedges do not fit the record");
       for (uint32_t w = 0; w < prim.base_wedges; ++w) {
         const uint32_t prev = d.positions.empty() ? kNoParent : uint32_t(d.positions.size() - 1);
         read_wedge(c, d, p, flags, prev, prev);
@@ -506,7 +506,7 @@ void StreamReader::read_split(const uint8_t* rec, std::size_t n) {
   std::vector<StreamDomain::Corner> corners;
   std::vector<uint32_t> faces;
   try {
-    const uint64_t new_wedges = c.count(c.left() / 12, "new wedge count");
+    const uint64_t new_wedges = c.count(c.left() / 3, "new wedge count");  // primitive, parent, flags
     for (uint64_t k = 0; k < new_wedges; ++k) {
       const uint32_t p = uint32_t(c.count(prims - 1, "primitive"));
       if (d.wedges_of[p].size() >= d.primitives[p].wedge_count)

@@ -112,7 +112,10 @@ class StreamReader {
   std::size_t max_level() const { return max_level_; }
   // True once every base mesh arrived: the first drawable level.
   bool drawable() const { return header_done_ && bases_done_ == domains_.size(); }
-  // Bumped whenever anything drawable changed (a base or a split applied).
+  // Bumped whenever anything drawable changed (a base or a split applied). What changed since a
+  // look at version v: each domain's wedges past the count seen then were appended (vertex buffers
+  // only grow), and its primitives' faces lists changed where the new splits' corners point and
+  // grew at their ends (StreamDomain::corners from the split count seen then says where).
   uint64_t version() const { return version_; }
 
   // The arrived part of domain d in container numbering: a valid ProgressiveMesh whose finest
