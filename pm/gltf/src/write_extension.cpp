@@ -71,6 +71,28 @@ Value pose_json(const PoseSpec& pose, const std::vector<int>& removed_animations
   return Value(std::move(o));
 }
 
+Value::Object primitive_ref(const PmPrimitive& p) {
+  Value::Object po;
+  po["mesh"] = Value(p.mesh);
+  po["primitive"] = Value(p.primitive);
+  return po;
+}
+
+// What both layouts' extension objects start with: the version and the training poses.
+Value::Object extension_root(const std::string& version, const BuildResult& result, const std::vector<int>& removed_animations) {
+  Value::Object ext;
+  ext["version"] = Value(version);
+  Value::Array poses;
+  for (const PoseSpec& pose : result.poses) poses.push_back(pose_json(pose, removed_animations));
+  ext["poses"] = Value(std::move(poses));
+  return ext;
+}
+
+void install(OutputDocument& doc, Value::Object ext) {
+  doc.model.extensions[kExtensionName] = Value(std::move(ext));
+  use_extension(doc.model, kExtensionName);
+}
+
 Value domain_json(OutputDocument& doc, const ProgressiveMesh& pm) {
   Value::Object o;
   o["skin"] = Value(pm.skin);
@@ -78,9 +100,7 @@ Value domain_json(OutputDocument& doc, const ProgressiveMesh& pm) {
   o["influenceSets"] = Value(pm.influence_sets);
   Value::Array prims;
   for (const PmPrimitive& p : pm.primitives) {
-    Value::Object po;
-    po["mesh"] = Value(p.mesh);
-    po["primitive"] = Value(p.primitive);
+    Value::Object po = primitive_ref(p);
     po["baseWedges"] = u32(p.base_wedges, "baseWedges");
     po["baseFaces"] = u32(p.base_faces, "baseFaces");
     prims.push_back(Value(std::move(po)));
@@ -103,43 +123,28 @@ Value domain_json(OutputDocument& doc, const ProgressiveMesh& pm) {
 }  // namespace
 
 void write_extension(OutputDocument& doc, const BuildResult& result, const std::vector<int>& removed_animations) {
-  Value::Object ext;
-  ext["version"] = Value(format_version(result));
-  Value::Array poses;
-  for (const PoseSpec& pose : result.poses) poses.push_back(pose_json(pose, removed_animations));
-  ext["poses"] = Value(std::move(poses));
+  Value::Object ext = extension_root(format_version(result), result, removed_animations);
   Value::Array domains;
   for (const ProgressiveMesh& pm : result.domains) domains.push_back(domain_json(doc, pm));
   ext["domains"] = Value(std::move(domains));
-  doc.model.extensions[kExtensionName] = Value(std::move(ext));
-  use_extension(doc.model, kExtensionName);
+  install(doc, std::move(ext));
 }
 
 void write_stream_extension(OutputDocument& doc, const BuildResult& result, const std::vector<int>& removed_animations,
                             int bases_view, int splits_view) {
-  Value::Object ext;
-  ext["version"] = Value(std::to_string(kFormatMajor) + "." + std::to_string(kFormatMinor));
-  Value::Array poses;
-  for (const PoseSpec& pose : result.poses) poses.push_back(pose_json(pose, removed_animations));
-  ext["poses"] = Value(std::move(poses));
+  Value::Object ext = extension_root(std::to_string(kFormatMajor) + "." + std::to_string(kFormatMinor), result, removed_animations);
   Value::Array domains;
   for (const ProgressiveMesh& pm : result.domains) {
     Value::Object o;
     o["skin"] = Value(pm.skin);
     Value::Array prims;
-    for (const PmPrimitive& p : pm.primitives) {
-      Value::Object po;
-      po["mesh"] = Value(p.mesh);
-      po["primitive"] = Value(p.primitive);
-      prims.push_back(Value(std::move(po)));
-    }
+    for (const PmPrimitive& p : pm.primitives) prims.push_back(Value(primitive_ref(p)));
     o["primitives"] = Value(std::move(prims));
     domains.push_back(Value(std::move(o)));
   }
   ext["domains"] = Value(std::move(domains));
   ext["stream"] = Value(Value::Array{Value(bases_view), Value(splits_view)});
-  doc.model.extensions[kExtensionName] = Value(std::move(ext));
-  use_extension(doc.model, kExtensionName);
+  install(doc, std::move(ext));
 }
 
 }  // namespace pm::writer
