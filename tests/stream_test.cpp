@@ -143,7 +143,9 @@ TEST(Stream, RoundTripsEveryField) {
     for (const ProgressiveMesh& pm : s.full.domains)
       for (const PmPrimitive& p : pm.primitives)
         for (const Primitive& sp : s.full.scene.primitives)
-          if (sp.mesh == p.mesh && sp.index == p.primitive) EXPECT_EQ(sp.positions.size(), p.wedge_count);
+          if (sp.mesh == p.mesh && sp.index == p.primitive) {
+            EXPECT_EQ(sp.positions.size(), p.wedge_count);
+          }
   }
 }
 
@@ -246,7 +248,9 @@ void expect_contained(const std::vector<uint8_t>& bytes, const Streamed& s, cons
   EXPECT_EQ(complete, r.error().empty()) << what;
   if (complete) {
     auto done = r.domains_complete();
-    if (done) EXPECT_EQ(done->size(), s.full.domains.size()) << what;
+    if (done) {
+      EXPECT_EQ(done->size(), s.full.domains.size()) << what;
+    }
   } else {
     EXPECT_LE(r.level(), r.max_level()) << what;
     for (std::size_t d = 0; d < r.domains().size() && r.drawable(); ++d)
