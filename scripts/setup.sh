@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libbenchmark-dev libmeshoptimizer-dev gltfpack libdraco-dev
   assimp-utils assimp-testmodels
   libglfw3-dev libosmesa6-dev libimgui-dev
+  libcurl4-openssl-dev  # pmview http:// URLs (streaming over HTTP)
   xvfb xdotool  # the window test: an X server of its own, driven by keys
   libx11-dev  # and its drag-and-drop helper (viewer/tests/xdnd_drop.c)
   libgl1-mesa-dri  # GLX through llvmpipe under Xvfb

@@ -25,6 +25,7 @@ add_executable(pm_tests
   parts_test.cpp
   references_test.cpp
   scenes_test.cpp
+  scene_head_test.cpp
 )
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(pm_tests PRIVATE gltf pm_eval GTest::gtest nlohmann_json::nlohmann_json)

@@ -6,6 +6,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+find_package(CURL REQUIRED)  # http:// URLs (byte_source.cpp)
+find_package(nlohmann_json REQUIRED)
 
 # Shaders are embedded at configure time (re-run when they change).
 set(_shader_dir ${PROJECT_SOURCE_DIR}/shaders)
@@ -24,9 +26,10 @@ add_library(pmview_glad STATIC glad/src/gl.c)
 target_include_directories(pmview_glad PUBLIC glad/include)
 
 # Everything but the window: the model, the renderer, the OSMesa context, the headless run.
-add_library(pmview_core STATIC view_model.cpp renderer.cpp environment.cpp textures.cpp context_osmesa.cpp app.cpp overlays.cpp)
+add_library(pmview_core STATIC view_model.cpp renderer.cpp environment.cpp textures.cpp context_osmesa.cpp app.cpp overlays.cpp
+  byte_source.cpp stream_model.cpp)
 target_include_directories(pmview_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
-target_link_libraries(pmview_core PUBLIC gltf pmview_glad PkgConfig::OSMESA PRIVATE PkgConfig::STB)
+target_link_libraries(pmview_core PUBLIC gltf pmview_glad PkgConfig::OSMESA PRIVATE PkgConfig::STB CURL::libcurl nlohmann_json::nlohmann_json)
 # libstb.so holds stb_image_write (pkg-config stb: -lstb), so no STB_IMAGE_WRITE_IMPLEMENTATION here.
 target_compile_options(pmview_core PRIVATE -Wall -Wextra)
 
@@ -50,7 +53,7 @@ if(PM_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   set(_models "${PROJECT_SOURCE_DIR}/tests/data/models")
-  add_executable(pmview_tests tests/viewer_test.cpp tests/textures_test.cpp)
+  add_executable(pmview_tests tests/viewer_test.cpp tests/textures_test.cpp tests/stream_test.cpp)
   target_link_libraries(pmview_tests PRIVATE pmview_core pm_eval GTest::gtest_main PkgConfig::STB)
   target_compile_options(pmview_tests PRIVATE -Wall -Wextra)
   target_include_directories(pmview_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # gltf_text.h

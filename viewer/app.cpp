@@ -3,20 +3,26 @@
 #include <stb_image_write.h>
 
 #include <chrono>
+#include <filesystem>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include "overlays.h"
+#include "stream_model.h"
 #include "pm/container.h"
 #include "pm/gltf_import.h"
 
 namespace pmview {
 
+bool Options::streaming() const { return stream_rate > 0 || is_url(file); }
+
 std::string usage() {
   return R"(pmview: continuous-LOD viewer for skelpm containers (skinned progressive meshes)
 Usage: pmview [options] FILE.glb
+       pmview [options] http://HOST:PORT/FILE.glb   (streamed as it arrives, HTTP/1.1 GET)
   --headless            render off-screen through OSMesa (no window system)
   --frames N            frames to render headless (default 120, 30 per second of animation)
   --distance A[:B]      camera distance in radii of the bounding sphere over the clip's frames
@@ -36,7 +42,8 @@ Usage: pmview [options] FILE.glb
                         level (the target level), triangles (drawn), vsplits, lod_ms, draw_ms (GL
                         timer query), draw_wall_ms (submit to glFinish), morphing (1 while a
                         geomorph is in flight: triangles then lags level, reaching it within
-                        --geomorph seconds; with --instances, the instances morphing)
+                        --geomorph seconds; with --instances, the instances morphing), bytes
+                        (received by that frame when streaming, else the file's size)
   --screenshot FILE.png headless: the last frame (with --every N: FILE may hold %d, every Nth frame
                         and the last)
   --every N
@@ -47,6 +54,14 @@ Usage: pmview [options] FILE.glb
   --grid                a ground grid under the model
   --window-shot FILE    window: after --frames frames write the 3D view (--size, the panel hidden)
                         to FILE.png and quit
+  --stream BYTES_PER_S  read FILE as if it arrived at that rate and draw from the first complete
+                        level on, refining as the rest arrives (a streamable container, pmbuild
+                        --streamable; any other file shows once it arrived whole); with a URL:
+                        a cap on its rate. Headless: the stream runs by the frame clock (1/fps per
+                        frame) and, without --frames, until the stream ended; the capture's bytes
+                        column is what had arrived by each frame
+  --stream-timeout S    a URL: no byte for S seconds ends the stream, the last level stays
+                        (default 10)
   --fullscreen          window: full screen on the primary monitor (F11 toggles)
   --mouse SCHEME        window: skelpm (left orbit, middle pan, right dolly) | three (three.js,
                         Khronos Sample Viewer, Babylon: left orbit, right pan, middle dolly);
@@ -117,6 +132,14 @@ bool parse_options(int argc, char** argv, Options* o, bool* help, std::string* e
       if (!value(&o->window_shot)) return fail("--window-shot needs a file");
     } else if (a == "--grid") {
       o->grid = true;
+    } else if (a == "--stream") {
+      float rate = 0;
+      if (!value(&v) || !parse_float(v, &rate) || !(rate >= 1)) return fail("--stream needs bytes per second (at least 1)");
+      o->stream_rate = double(rate);
+    } else if (a == "--stream-timeout") {
+      float s = 0;
+      if (!value(&v) || !parse_float(v, &s) || !(s > 0) || s > 86400) return fail("--stream-timeout needs seconds in (0, 86400]");
+      o->stream_timeout = double(s);
     } else if (a == "--fullscreen") {
       o->fullscreen = true;
     } else if (a == "--exposure") {
@@ -364,29 +387,63 @@ bool write_png(const std::string& path, int width, int height, const std::vector
 
 bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error, HeadlessSummary* summary) {
   std::string note;
-  std::unique_ptr<ViewModel> first = load_model(o.file, o.geomorph_seconds, error, &note);
-  if (!first) return false;
-  if (!note.empty()) std::fprintf(stderr, "pmview: note: %s\n", note.c_str());
+  std::unique_ptr<ViewModel> first;
+  std::unique_ptr<StreamModel> stream;
+  uint64_t file_bytes = 0;
+  if (o.streaming()) {
+    std::unique_ptr<ByteSource> source = open_source(o.file, o.stream_rate, o.stream_timeout, error);
+    if (!source) return false;
+    stream = std::make_unique<StreamModel>(std::move(source), o.file, o.geomorph_seconds);
+  } else {
+    first = load_model(o.file, o.geomorph_seconds, error, &note);
+    if (!first) return false;
+    if (!note.empty()) std::fprintf(stderr, "pmview: note: %s\n", note.c_str());
+    std::error_code ec;
+    file_bytes = uint64_t(std::filesystem::file_size(o.file, ec));
+  }
   std::unique_ptr<GlContext> ctx = create_osmesa_context(o.width, o.height, error);
   if (!ctx) return false;
-  int clip = find_clip(first->scene(), o.clip);
-  if (clip == -2) {
-    *error = unknown_clip(first->scene(), o.clip);
-    return false;
-  }
-  if (o.lod.mode == LodMode::kLevel && o.lod.value > first->max_level())
-    std::fprintf(stderr, "pmview: note: --lod level:%zu is past the finest level, %zu: showing that\n", o.lod.value,
-                 first->max_level());
-  Crowd crowd = make_crowd(std::move(first), o.instances);
-  crowd.frame_clip(clip);
   Renderer r;
   if (!r.init(*ctx, error)) return false;
-  r.upload(crowd.list());
-  if (summary) {
-    summary->instance_cpu_bytes = instance_cpu_bytes(*crowd.models[0]);
-    summary->instance_gpu_bytes = r.instance_bytes(0);
-    summary->shared_gpu_bytes = r.shared_bytes();
-  }
+
+  // What is drawn: the crowd of the model now. A stream replaces it as levels arrive; the framing
+  // (and so the camera), the clip and the LOD settings are those of the first model throughout.
+  Crowd crowd;
+  int clip = -1;
+  DrawOptions draw;
+  draw.shading = o.shading;
+  draw.wireframe = o.wireframe;
+  draw.exposure = o.exposure;
+  draw.tone_map = o.tone_map;
+  bool framed = false;
+  glm::vec3 center{0};
+  float radius = 1, floor = -1;
+  auto show = [&](std::unique_ptr<ViewModel> m) {
+    if (!framed) {
+      clip = find_clip(m->scene(), o.clip);
+      if (clip == -2) {
+        *error = unknown_clip(m->scene(), o.clip);
+        return false;
+      }
+      if (o.lod.mode == LodMode::kLevel && o.lod.value > m->max_level() && !stream)
+        std::fprintf(stderr, "pmview: note: --lod level:%zu is past the finest level, %zu: showing that\n", o.lod.value,
+                     m->max_level());
+    }
+    crowd = make_crowd(std::move(m), o.instances);
+    if (!framed) {
+      crowd.frame_clip(clip);
+      center = crowd.center, radius = crowd.radius, floor = crowd.floor;
+      draw.heat_joint = heaviest_joint(*crowd.models[0]);
+      framed = true;
+    } else {
+      crowd.center = center, crowd.radius = radius, crowd.floor = floor;
+    }
+    if (o.grid) draw.grid = ground_grid(crowd);
+    r.upload(crowd.list());
+    return true;
+  };
+  if (first && !show(std::move(first))) return false;
+
   std::ofstream csv;
   if (!o.capture.empty()) {
     csv.open(o.capture);
@@ -394,23 +451,37 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
       *error = "cannot write " + o.capture;
       return false;
     }
-    csv << "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms,morphing\n";
+    csv << "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms,morphing,bytes\n";
   }
-  DrawOptions draw;
-  draw.shading = o.shading;
-  draw.wireframe = o.wireframe;
-  draw.heat_joint = heaviest_joint(*crowd.models[0]);
-  draw.exposure = o.exposure;
-  draw.tone_map = o.tone_map;
-  if (o.grid) draw.grid = ground_grid(crowd);
-  Camera cam = home_camera(crowd, o.distance_a);
+  Camera cam;
+  bool cam_set = false;
   const float dt = 1.0f / o.fps;
-  for (int f = 0; f < o.frames; ++f) {
-    float s = o.frames > 1 ? float(f) / float(o.frames - 1) : 0.0f;
+  // A stream without --frames runs until it ended (a URL ends by its timeout at the latest).
+  const bool until_end = stream && !o.frames_given;
+  const int frames = until_end ? 1000000 : o.frames;
+  const auto wall0 = std::chrono::steady_clock::now();
+  for (int f = 0; f < frames; ++f) {
+    float s = frames > 1 && !until_end ? float(f) / float(frames - 1) : 0.0f;
     FrameStats st;
     st.time = float(f) * dt;
+    bool last = f == frames - 1;
+    if (stream) {
+      // HTTP arrives by the wall clock: the frames keep pace with it (never ahead of it).
+      if (stream->real_time())
+        std::this_thread::sleep_until(wall0 + std::chrono::duration<double>(double(f) * double(dt)));
+      if (stream->update(double(st.time)) && !show(stream->take_model())) return false;
+      if (until_end && stream->ended()) last = true;
+    }
+    const uint64_t bytes = stream ? stream->bytes() : file_bytes;
+    if (crowd.models.empty()) {  // nothing drawable yet
+      if (csv.is_open())
+        csv << f << ',' << st.time << ",0,0,0,0,0,0,0,0,0," << bytes << '\n';
+      if (last) break;
+      continue;
+    }
+    if (!cam_set) cam = home_camera(crowd, o.distance_a), cam_set = true;
     cam.distance = crowd.radius * (o.distance_a + (o.distance_b - o.distance_a) * s);
-    cam.yaw = o.orbit ? 6.2831853f * float(f) / float(o.frames) : 0.0f;
+    cam.yaw = o.orbit ? 6.2831853f * float(f) / float(frames) : 0.0f;
     crowd.set_pose(clip, st.time);
     auto t0 = std::chrono::steady_clock::now();
     st.vsplits = crowd.update_lod(o.lod, cam, dt);
@@ -430,8 +501,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
     if (csv.is_open())
       csv << f << ',' << st.time << ',' << st.distance / crowd.radius << ',' << st.distance << ',' << st.level << ','
           << st.triangles << ',' << st.vsplits << ',' << st.lod_ms << ',' << st.draw_ms << ',' << st.draw_wall_ms << ','
-          << st.morphing << '\n';
-    const bool last = f == o.frames - 1;
+          << st.morphing << ',' << bytes << '\n';
     const bool shot = !o.screenshot.empty() && (last || (o.screenshot_every > 0 && f % o.screenshot_every == 0));
     if (shot) {
       const std::string path = o.screenshot_every > 0 ? numbered_path(o.screenshot, f) : o.screenshot;
@@ -441,6 +511,30 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
       }
     }
     if (stats) stats->push_back(st);
+    if (last) break;
+  }
+  if (stream) {
+    if (summary) {
+      summary->streamed = true;
+      summary->first_time = stream->first_time();
+      summary->first_bytes = stream->first_bytes();
+      summary->bytes = stream->bytes();
+      summary->total = stream->total();
+      summary->level = stream->level();
+      summary->max_level = stream->max_level();
+      summary->message = stream->message();
+      summary->note = stream->note();
+    }
+    if (crowd.models.empty()) {
+      *error = "stream: " + (stream->message().empty() ? o.file + ": nothing drawable arrived" : stream->message()) + " (" +
+               std::to_string(stream->bytes()) + " bytes received, nothing drawable)";
+      return false;
+    }
+  }
+  if (summary) {
+    summary->instance_cpu_bytes = instance_cpu_bytes(*crowd.models[0]);
+    summary->instance_gpu_bytes = r.instance_bytes(0);
+    summary->shared_gpu_bytes = r.shared_bytes();
   }
   return true;
 }

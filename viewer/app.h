@@ -40,6 +40,11 @@ struct Options {
   bool grid = false;                 // the ground grid
   bool fullscreen = false;           // window: start full screen on the primary monitor
   MouseScheme mouse = MouseScheme::kSkelpm;
+  // Streaming (stream_model.h): the file as if it arrived at stream_rate bytes per second (0: read
+  // at once), or FILE an http:// URL (then stream_rate caps the rate, 0: as fast as it comes).
+  double stream_rate = 0;
+  double stream_timeout = 10;        // a URL: no byte for this long ends the stream
+  bool streaming() const;
 };
 
 // Parses argv; on a bad option returns false with *error; `-h` sets *help.
@@ -106,6 +111,13 @@ struct FrameStats {
 // Returns the per-frame stats; false with *error on failure.
 struct HeadlessSummary {
   std::size_t instance_cpu_bytes = 0, instance_gpu_bytes = 0, shared_gpu_bytes = 0;
+  // Streaming: when the first model was drawn (stream time, bytes), what arrived, the level at the
+  // end, and why the stream stopped short (empty when it completed).
+  bool streamed = false;
+  double first_time = -1;
+  uint64_t first_bytes = 0, bytes = 0, total = 0;
+  std::size_t level = 0, max_level = 0;
+  std::string message, note;
 };
 bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error, HeadlessSummary* summary = nullptr);
 

@@ -74,8 +74,36 @@ std::string node_name(const pm::Scene& scene, int n) {
   return name.empty() ? "node " + std::to_string(n) : name;
 }
 
+}  // namespace
+
+void stream_lines(const StreamPanel& s) {
+  const double pct = s.total ? 100.0 * double(s.bytes) / double(s.total) : 0.0;
+  if (s.total)
+    ImGui::Text("stream: %llu / %llu bytes (%.1f%%)", static_cast<unsigned long long>(s.bytes),
+                static_cast<unsigned long long>(s.total), pct);
+  else
+    ImGui::Text("stream: %llu bytes", static_cast<unsigned long long>(s.bytes));
+  if (s.max_level || s.level) ImGui::Text("model level %zu / %zu arrived", s.level, s.max_level);
+  if (s.first_s >= 0)
+    ImGui::Text("first frame after %.2f s, %llu bytes (%.1f%%)", s.first_s, static_cast<unsigned long long>(s.first_bytes),
+                s.total ? 100.0 * double(s.first_bytes) / double(s.total) : 0.0);
+  else
+    ImGui::Text("waiting for the first level (%.1f s)", s.elapsed_s);
+  if (!s.message.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(1.0f, 0.45f, 0.35f, 1.0f));
+    ImGui::TextWrapped("%s%s", s.message.c_str(), s.first_s >= 0 ? " (the last level stays)" : "");
+    ImGui::PopStyleColor();
+  } else if (s.ended) {
+    ImGui::TextUnformatted(s.whole ? "stream complete: the whole file" : "stream complete");
+  }
+  if (!s.note.empty()) ImGui::TextWrapped("%s", s.note.c_str());
+}
+
+namespace {
+
 void stats(const InspectorFrame& f, const InspectorState& s) {
   const ViewModel& model = *f.crowd.models[0];
+  if (s.stream.on) stream_lines(s.stream);
   const float fps = s.frame_ms > 0 ? float(1000.0 / s.frame_ms) : 0.0f;
   ImGui::Text("%.0f fps (%.2f ms), draw %.3f ms GPU", fps, s.frame_ms, s.draw_ms);
   std::size_t vertices = 0;

@@ -12,8 +12,19 @@
 
 namespace pmview {
 
+// A stream's progress (pmview --stream, a URL) for the panel.
+struct StreamPanel {
+  bool on = false, ended = false, whole = false;
+  uint64_t bytes = 0, total = 0, first_bytes = 0;
+  std::size_t level = 0, max_level = 0;
+  double first_s = -1;  // time to the first frame (s since the stream started), -1 before
+  double elapsed_s = 0;
+  std::string message, note;
+};
+
 struct InspectorState {
   DrawOptions draw;
+  StreamPanel stream;
   bool highlight = false;   // mark the next collapse
   bool skeleton = false, split = false, difference = false, panel = true, panel_collapsed = false;
   bool paused = false, loop = true;  // loop off: the clip stops on its last frame
@@ -49,6 +60,10 @@ struct InspectorFrame {
 };
 
 void inspector(const InspectorFrame& f, InspectorState* s);
+
+// The stream's lines (bytes, level, time to first frame, its message); also drawn before anything
+// is drawable, in the window's waiting panel.
+void stream_lines(const StreamPanel& s);
 
 // The colourings in the order M cycles them.
 Shading next_shading(Shading s);

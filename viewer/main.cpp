@@ -41,7 +41,21 @@ int run(int argc, char** argv) {
   if (!o.headless) return pmview::run_window(o);
   std::vector<pmview::FrameStats> stats;
   pmview::HeadlessSummary sum;
-  if (!pmview::run_headless(o, &stats, &error, &sum)) {
+  const bool ok = pmview::run_headless(o, &stats, &error, &sum);
+  if (sum.streamed) {
+    // What the stream gave: the first frame's time and bytes, and where it ended.
+    if (!sum.note.empty()) std::fprintf(stderr, "pmview: note: %s\n", sum.note.c_str());
+    if (sum.first_time >= 0)
+      std::printf("pmview: stream: first frame at %.3f s after %llu bytes (%.2f%% of %llu); level %zu of %zu at the end, "
+                  "%llu bytes received\n",
+                  sum.first_time, static_cast<unsigned long long>(sum.first_bytes),
+                  sum.total ? 100.0 * double(sum.first_bytes) / double(sum.total) : 0.0,
+                  static_cast<unsigned long long>(sum.total), sum.level, sum.max_level,
+                  static_cast<unsigned long long>(sum.bytes));
+    if (ok && !sum.message.empty()) std::fprintf(stderr, "pmview: stream: %s (the last level stays)\n", sum.message.c_str());
+    std::fflush(stdout);
+  }
+  if (!ok) {
     std::fprintf(stderr, "pmview: %s\n", error.c_str());
     return 1;
   }

@@ -22,6 +22,7 @@
 #include "pm/cameras.h"
 #include "pm/container.h"
 #include "pm/poses.h"
+#include "stream_model.h"
 
 namespace pmview {
 namespace {
@@ -266,8 +267,30 @@ int run_window(const Options& opt) {
   pm::Scene plain_scene;
   Builder builder;
   Renderer r, ref_renderer;
-  const bool opened =
-      open_file(o.file, o, &session, &plain_scene, &error) && r.init(ctx, &error) && ref_renderer.init(ctx, &error);
+  // A stream (--stream, a URL) opens its source here and draws from its first level on.
+  std::unique_ptr<StreamModel> stream;
+  bool opened = false;
+  if (o.streaming()) {
+    std::unique_ptr<ByteSource> source = open_source(o.file, o.stream_rate, o.stream_timeout, &error);
+    opened = source && r.init(ctx, &error) && ref_renderer.init(ctx, &error);
+    if (opened) stream = std::make_unique<StreamModel>(std::move(source), o.file, o.geomorph_seconds);
+  } else {
+    opened = open_file(o.file, o, &session, &plain_scene, &error) && r.init(ctx, &error) && ref_renderer.init(ctx, &error);
+  }
+  const double stream_t0 = glfwGetTime();
+  StreamPanel stream_panel;
+  auto stream_status = [&]() {
+    stream_panel.on = true;
+    stream_panel.bytes = stream->bytes();
+    stream_panel.total = stream->total();
+    stream_panel.level = stream->level();
+    stream_panel.max_level = stream->max_level();
+    stream_panel.ended = stream->ended();
+    stream_panel.whole = stream->whole();
+    stream_panel.message = stream->message();
+    stream_panel.note = stream->note();
+    stream_panel.elapsed_s = glfwGetTime() - stream_t0;
+  };
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGui::GetIO().IniFilename = nullptr;  // the panel is docked every frame: nothing to remember
@@ -277,6 +300,50 @@ int run_window(const Options& opt) {
   ImGui::GetStyle().Colors[ImGuiCol_SliderGrab].w = 0.6f;
   ImGui_ImplGlfw_InitForOpenGL(win, true);
   ImGui_ImplOpenGL3_Init("#version 330 core");
+  if (opened && stream) {
+    // Until the first level arrived: the stream's lines alone (by the wall clock).
+    const auto clear = reinterpret_cast<void (*)(unsigned)>(glfwGetProcAddress("glClear"));
+    while (!glfwWindowShouldClose(win) && glfwGetKey(win, GLFW_KEY_ESCAPE) != GLFW_PRESS) {
+      if (stream->update(glfwGetTime() - stream_t0)) break;
+      stream_status();
+      if (stream->ended()) break;
+      glfwWaitEventsTimeout(0.02);
+      ImGui_ImplOpenGL3_NewFrame();
+      ImGui_ImplGlfw_NewFrame();
+      ImGui::NewFrame();
+      ImGui::SetNextWindowPos(ImVec2(10, 10));
+      ImGui::SetNextWindowSize(ImVec2(std::min(float(o.width) - 20, 640.0f), 0));
+      ImGui::Begin("streaming", nullptr, ImGuiWindowFlags_NoCollapse);
+      ImGui::TextWrapped("%s", o.file.c_str());
+      stream_lines(stream_panel);
+      ImGui::End();
+      ImGui::Render();
+      if (clear) clear(0x00004000);
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+      ctx.present();
+    }
+    std::unique_ptr<ViewModel> m = stream->take_model();
+    if (!m) {
+      opened = false;
+      error = stream->message().empty() ? o.file + ": the stream ended before a drawable level arrived" : stream->message();
+      if (glfwWindowShouldClose(win) || glfwGetKey(win, GLFW_KEY_ESCAPE) == GLFW_PRESS) error.clear();  // closed while waiting
+    } else {
+      const bool plain = m->domains().empty();
+      if (plain) plain_scene = m->scene();
+      session = make_session(o.file, std::move(m), plain, o);
+      stream_panel.first_s = glfwGetTime() - stream_t0;
+      stream_panel.first_bytes = stream->first_bytes();
+      stream_status();
+    }
+  }
+  if (!opened && error.empty()) {  // the window closed while the stream had nothing to show
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    glfwDestroyWindow(win);
+    glfwTerminate();
+    return 0;
+  }
   if (!opened) {
     // The reader's message on screen (and on stderr), until the window is closed: a damaged file
     // is never shown as if it were sound.
@@ -362,6 +429,22 @@ int run_window(const Options& opt) {
     last = now;
     ui.frame_ms = ui.frame_ms > 0 ? 0.9 * ui.frame_ms + 0.1 * dt * 1000.0 : dt * 1000.0;
 
+    // A stream: the model rebuilt from what arrived (the camera, clip time, LOD settings and the
+    // framing stay; the renderer uploads it anew).
+    if (stream && !stream->ended() && stream->update(now - stream_t0)) {
+      std::unique_ptr<ViewModel> m = stream->take_model();
+      const glm::vec3 center = session.crowd.center;
+      const float radius = session.crowd.radius, floor = session.crowd.floor;
+      const bool plain = m->domains().empty();
+      if (plain) plain_scene = m->scene();
+      if (!builder.running()) {
+        session = make_session(session.path, std::move(m), plain, o);
+        session.crowd.center = center, session.crowd.radius = radius, session.crowd.floor = floor;
+        after_open();
+      }
+    }
+    if (stream) stream_status(), ui.stream = stream_panel;
+
     // Files: a drop opens one; a finished build replaces the plain model with its PM.
     std::unique_ptr<pm::Container> built;
     std::string message, warnings;
@@ -380,6 +463,8 @@ int run_window(const Options& opt) {
       if (builder.running()) {
         notice = "a build is running; drop again when it has finished";
       } else if (open_file(path, o, &s, &plain_scene, &error)) {
+        stream.reset();  // a dropped file replaces the stream
+        ui.stream = StreamPanel{};
         session = std::move(s);
         notice.clear();
         after_open();

@@ -4,6 +4,7 @@ skelpm_library(gltf
   src/document_gate.cpp
   src/file_access.cpp
   src/gltf_import.cpp
+  src/scene_head.cpp
   src/import_accessors.cpp
   src/import_references.cpp
   src/import_nodes.cpp

@@ -453,7 +453,7 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
   std::ifstream in(csv);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms,morphing");
+  EXPECT_EQ(line, "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms,morphing,bytes");
   std::vector<double> tris, dist;
   const float radius = load(hand_container())->clip_sphere(0).radius;  // --distance is in radii of the clip's sphere
   while (std::getline(in, line)) {
@@ -461,7 +461,8 @@ TEST(Viewer, DistanceSweepCaptureTrianglesFall) {
     std::string f;
     std::vector<double> v;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
-    ASSERT_EQ(v.size(), 11u);
+    ASSERT_EQ(v.size(), 12u);
+    EXPECT_EQ(v[11], double(std::filesystem::file_size(hand_container())));  // not streaming: the whole file
     dist.push_back(v[3]);
     tris.push_back(v[5]);
     EXPECT_NEAR(v[3], v[2] * radius, 1e-3 * v[3]);  // world = radii x the radius
@@ -861,7 +862,7 @@ TEST(Crowd, HeadlessCrowdCapture) {
     std::stringstream ss(line);
     std::string f;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
-    ASSERT_EQ(v.size(), 11u);
+    ASSERT_EQ(v.size(), 12u);
     const pm::ProgressiveMesh& pm = *full->domains()[0].pm;
     EXPECT_GE(v[5], 16.0 * double(pm.base_face_count()));  // the total over the crowd
     EXPECT_LT(v[5], 16.0 * 0.5 * double(pm.face_count()));  // seen from 1.5 crowd radii, all are coarse
@@ -1233,7 +1234,7 @@ TEST(Capture, MorphingSaysWhenTrianglesLagTheLevel) {
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
     int morphing = 0, lagging_unflagged = 0;
     for (const auto& v : read_capture(csv)) {
-      ASSERT_EQ(v.size(), 11u);
+      ASSERT_EQ(v.size(), 12u);
       const bool lags = std::size_t(v[5]) != m->order().triangles(std::size_t(v[4]));
       morphing += v[10] > 0;
       lagging_unflagged += lags && v[10] == 0;

@@ -183,7 +183,28 @@ uint64_t meshopt_min_length(const std::string& mode, uint64_t count, uint64_t st
 
 class Decoder {
  public:
-  Decoder(tinygltf::Model& model, uint64_t& budget) : m_(model), budget_(budget) {}
+  Decoder(tinygltf::Model& model, uint64_t& budget, const std::set<std::pair<int, int>>* metadata_only)
+      : m_(model), budget_(budget), metadata_only_(metadata_only) {
+    if (!metadata_only_) return;
+    // The views of the metadata-only primitives' accessors (range-checked names only: a bad
+    // index is left for the importer to name).
+    auto add = [&](int accessor) {
+      if (accessor >= 0 && std::size_t(accessor) < m_.accessors.size()) {
+        skip_views_.insert(m_.accessors[std::size_t(accessor)].bufferView);
+        const auto& sp = m_.accessors[std::size_t(accessor)].sparse;
+        if (sp.isSparse) skip_views_.insert({sp.indices.bufferView, sp.values.bufferView});
+      }
+    };
+    for (const auto& [mi, pi] : *metadata_only_) {
+      if (mi < 0 || std::size_t(mi) >= m_.meshes.size() || pi < 0 || std::size_t(pi) >= m_.meshes[std::size_t(mi)].primitives.size())
+        continue;
+      const tinygltf::Primitive& p = m_.meshes[std::size_t(mi)].primitives[std::size_t(pi)];
+      for (const auto& [name, a] : p.attributes) add(a);
+      add(p.indices);
+      for (const auto& target : p.targets)
+        for (const auto& [name, a] : target) add(a);
+    }
+  }
 
   std::vector<int> stream_views() const { return {stream_views_.begin(), stream_views_.end()}; }
 
@@ -258,6 +279,7 @@ class Decoder {
   }
 
   void decode_view(std::size_t v) {
+    if (skip_views_.count(int(v))) return;
     tinygltf::BufferView& view = m_.bufferViews[v];
     const auto it = view.extensions.find(kMeshopt);
     if (it == view.extensions.end()) return;
@@ -376,6 +398,7 @@ class Decoder {
   }
 
   void decode_primitive(std::size_t mi, std::size_t pi) {
+    if (metadata_only_ && metadata_only_->count({int(mi), int(pi)})) return;
     tinygltf::Primitive& prim = m_.meshes[mi].primitives[pi];
     const auto it = prim.extensions.find(kDraco);
     if (it == prim.extensions.end()) return;
@@ -494,6 +517,8 @@ class Decoder {
   tinygltf::Model& m_;
   std::set<int> stream_views_;
   uint64_t& budget_;
+  const std::set<std::pair<int, int>>* metadata_only_;
+  std::set<int> skip_views_;
   int out_buffer_ = -1;
 };
 
@@ -567,8 +592,9 @@ std::vector<unsigned char> prepare_compressed(const unsigned char* data, std::si
   return out;
 }
 
-std::vector<int> decode_compressed(tinygltf::Model& model, uint64_t& budget_left) {
-  Decoder decoder(model, budget_left);
+std::vector<int> decode_compressed(tinygltf::Model& model, uint64_t& budget_left,
+                                   const std::set<std::pair<int, int>>* metadata_only) {
+  Decoder decoder(model, budget_left, metadata_only);
   decoder.run();
   return decoder.stream_views();
 }

@@ -3,6 +3,8 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <set>
+#include <utility>
 #include <vector>
 
 #include <tiny_gltf.h>
@@ -21,7 +23,10 @@ std::vector<unsigned char> prepare_compressed(const unsigned char* data, std::si
 // is renumbered: a decoded bufferView keeps its index (now pointing at the decoded bytes), a Draco
 // primitive's accessors keep theirs (each gets an appended bufferView). The decoded bytes are
 // charged against `budget_left`; a malformed stream throws Failure naming the object. Returns the
-// bufferViews that held the Draco streams (unused now).
-std::vector<int> decode_compressed(tinygltf::Model& model, uint64_t& budget_left);
+// bufferViews that held the Draco streams (unused now). `metadata_only` (load_scene_head; null
+// otherwise): those (mesh, primitive) pairs are not decoded, nor the meshopt bufferViews their
+// accessors use (their bytes have not arrived; nothing reads them).
+std::vector<int> decode_compressed(tinygltf::Model& model, uint64_t& budget_left,
+                                   const std::set<std::pair<int, int>>* metadata_only = nullptr);
 
 }  // namespace pm

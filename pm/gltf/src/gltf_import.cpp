@@ -64,8 +64,8 @@ void check_json_start(const unsigned char* data, std::size_t size) {
 
 // The importer's stages in order (extensionsRequired: checked by DocumentGate before tinygltf
 // parsed the file).
-Scene import_model(const tinygltf::Model& model, uint64_t budget) {
-  importer::ImportContext ctx{model, budget};
+Scene import_model(const tinygltf::Model& model, uint64_t budget, const std::set<std::pair<int, int>>* metadata_only) {
+  importer::ImportContext ctx{model, budget, metadata_only};
   importer::check_references(model);
   Scene scene;
   importer::import_nodes(model, scene);
@@ -142,8 +142,11 @@ ParsedDocument parse(const unsigned char* data, std::size_t size, const std::str
   return out;
 }
 
-Expected<Scene> load(const unsigned char* data, std::size_t size, const std::string& name,
-                     const std::string& base_dir, const LoadOptions& options) {
+}  // namespace
+
+Expected<Scene> importer::load_document(const unsigned char* data, std::size_t size, const std::string& name,
+                                        const std::string& base_dir, const LoadOptions& options,
+                                        const std::set<std::pair<int, int>>* metadata_only) {
   try {
     if (size == 0) fail("empty file");
     if (size > options.memory_budget) fail("file size " + std::to_string(size) + " is over the memory budget");
@@ -155,8 +158,8 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
     for (const tinygltf::Buffer& b : doc.model.buffers) held += b.data.size();
     if (held > options.memory_budget) fail("buffers are over the memory budget");
     uint64_t budget_left = options.memory_budget - held;
-    doc.decoded_views = decode_compressed(doc.model, budget_left);
-    Scene scene = import_model(doc.model, budget_left);
+    doc.decoded_views = decode_compressed(doc.model, budget_left, metadata_only);
+    Scene scene = import_model(doc.model, budget_left, metadata_only);
     for (std::string& line : lines(parsed.warn)) scene.warnings.push_back(std::move(line));
     for (std::string& line : lines(parsed.err)) scene.warnings.push_back(std::move(line));
     scene.source = std::move(parsed.doc);
@@ -168,18 +171,16 @@ Expected<Scene> load(const unsigned char* data, std::size_t size, const std::str
   }
 }
 
-}  // namespace
-
 Expected<Scene> load_scene(const std::string& path, const LoadOptions& options) {
   auto bytes = read_input_file(path, options.memory_budget);
   if (!bytes) return bytes.error();
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return load(bytes->data(), bytes->size(), path, dir.empty() ? "." : dir, options);
+  return importer::load_document(bytes->data(), bytes->size(), path, dir.empty() ? "." : dir, options, nullptr);
 }
 
 Expected<Scene> load_scene_from_memory(const void* data, std::size_t size, const std::string& name,
                                        const LoadOptions& options) {
-  return load(static_cast<const unsigned char*>(data), size, name, "", options);
+  return importer::load_document(static_cast<const unsigned char*>(data), size, name, "", options, nullptr);
 }
 
 }  // namespace pm

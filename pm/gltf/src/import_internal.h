@@ -13,12 +13,14 @@
 #include <cstdint>
 #include <initializer_list>
 #include <set>
+#include <utility>
 #include <string>
 #include <vector>
 
 #include <tiny_gltf.h>
 
 #include "pm/error.h"
+#include "pm/gltf_import.h"
 #include "pm/scene.h"
 
 namespace pm::importer {
@@ -32,7 +34,19 @@ std::string num(double v);
 struct ImportContext {
   const tinygltf::Model& model;
   uint64_t budget_left;
+  // load_scene_head (scene_head.cpp): the (mesh, primitive) pairs taken as metadata only (mesh,
+  // index, material, skin, node; no vertices, no faces): their accessors are not read, their data
+  // having not arrived. Null for load_scene.
+  const std::set<std::pair<int, int>>* metadata_only = nullptr;
 };
+
+// A GLB or glTF in memory, framing checked, parsed and imported (gltf_import.cpp: load_scene's
+// path). `metadata_only` as in ImportContext (null: everything imported); the compressed
+// bufferViews those primitives' accessors use are then not decoded.
+Expected<Scene> load_document(const unsigned char* data, std::size_t size, const std::string& name,
+                              const std::string& base_dir, const LoadOptions& options,
+                              const std::set<std::pair<int, int>>* metadata_only);
+
 
 // Takes `bytes` off the budget, or fails naming `what`.
 void charge(ImportContext& ctx, uint64_t bytes, const std::string& what);

@@ -138,6 +138,11 @@ void import_primitive(ImportContext& ctx, Scene& scene, int mesh, int index, int
   prim.material = src.material;
   prim.skin = skin;
   prim.node = node;
+  if (ctx.metadata_only && ctx.metadata_only->count({mesh, index})) {
+    // load_scene_head: its vertices and faces come later (the stream); nothing of it is read.
+    scene.primitives.push_back(std::move(prim));
+    return;
+  }
   read_base_vertices(ctx, src, label, prim);
   std::set<std::string> carried = {"POSITION", "NORMAL", "TEXCOORD_0"};
   if (skin >= 0) {

@@ -2,6 +2,7 @@
 #pragma once
 #include <cstddef>
 #include <string>
+#include <string_view>
 
 #include "pm/error.h"
 #include "pm/scene.h"
@@ -22,5 +23,16 @@ Expected<Scene> load_scene(const std::string& path, const LoadOptions& options =
 // Same, from a file already in memory (used by fuzzers and tests).
 Expected<Scene> load_scene_from_memory(const void* data, std::size_t size, const std::string& name,
                                        const LoadOptions& options = {});
+
+// The Scene of a streamable container (format 3.x, docs/format.md) from the first bytes of the
+// file: `json` the GLB's JSON chunk, `head` the first `head_size` bytes of its BIN chunk's data
+// (up to StreamReader::stream_begin(): every bufferView but the stream, the PM primitives'
+// full-detail accessors and the images). The PM primitives (the extension's
+// domains[*].primitives[*]) come back as Primitive entries holding their metadata only (mesh,
+// index, material, skin, node; no vertices, no indices): their accessors are not read, nor are
+// images. Everything else is imported and range-checked as load_scene does (a view of the head
+// that reaches past `head_size` is an error). The Scene's document keeps the head as buffer 0.
+Expected<Scene> load_scene_head(std::string_view json, const void* head, std::size_t head_size, const std::string& name,
+                                const LoadOptions& options = {});
 
 }  // namespace pm

@@ -1,0 +1,153 @@
+#include "stream_model.h"
+
+#include <cstring>
+
+#include <nlohmann/json.hpp>
+
+#include "pm/container.h"
+
+namespace pm {  // TEMP until branch stream has it (pm/gltf/include/pm/container.h)
+Expected<Container> stream_container(const Scene& head, const StreamReader& reader);
+}
+
+namespace pmview {
+namespace {
+
+enum class Streamable { kUnknown, kYes, kNo };
+
+// Whether the JSON chunk at the start of `b` (once it is all there) declares a stream section
+// (format 3.x): a format 2.x container or a plain glTF is shown once it arrived whole.
+Streamable declares_stream(const std::vector<uint8_t>& b) {
+  if (b.size() < 20) return Streamable::kUnknown;
+  if (std::memcmp(b.data(), "glTF", 4) != 0) return Streamable::kNo;
+  uint32_t length;
+  std::memcpy(&length, b.data() + 12, 4);
+  if (b.size() - 20 < length) return Streamable::kUnknown;
+  const auto doc = nlohmann::json::parse(b.begin() + 20, b.begin() + 20 + std::ptrdiff_t(length), nullptr, false);
+  if (doc.is_discarded() || !doc.is_object()) return Streamable::kNo;
+  const auto ext = doc.find("extensions");
+  if (ext == doc.end() || !ext->is_object()) return Streamable::kNo;
+  const auto pm = ext->find(pm::kExtensionName);
+  return pm != ext->end() && pm->is_object() && pm->contains("stream") ? Streamable::kYes : Streamable::kNo;
+}
+
+}  // namespace
+
+StreamModel::StreamModel(std::unique_ptr<ByteSource> source, std::string name, float geomorph_seconds,
+                         const pm::LoadOptions& options)
+    : source_(std::move(source)), name_(std::move(name)), geomorph_seconds_(geomorph_seconds), options_(options) {}
+
+uint64_t StreamModel::total() const {
+  if (reader_.declared_size() > 0) return reader_.declared_size();
+  return source_->size();
+}
+
+std::size_t StreamModel::level() const { return level_; }
+
+std::size_t StreamModel::max_level() const {
+  if (whole_) return max_level_;
+  return reader_.has_header() ? reader_.max_level() : 0;
+}
+
+void StreamModel::say(const std::string& m) {
+  if (m.empty() || message_.find(m) != std::string::npos) return;
+  message_ += (message_.empty() ? "" : "; ") + m;
+}
+
+bool StreamModel::update(double t) {
+  if (ended_) return pending_ != nullptr;
+  std::vector<uint8_t> chunk;
+  const ByteSource::State state = source_->read(t, &chunk);
+  if (!chunk.empty()) {
+    bytes_.insert(bytes_.end(), chunk.begin(), chunk.end());
+    if (!reader_.failed()) reader_.feed(chunk.data(), chunk.size());
+  }
+  if (!head_ && !head_failed_) take_head();
+  if (state != ByteSource::State::kOpen && !source_ended_) {
+    source_ended_ = true;
+    if (state == ByteSource::State::kFailed) say(source_->error());
+    if (!reader_.failed()) reader_.finish();  // short of complete: an error naming where it stopped
+  }
+  if (reader_.failed() && !whole_) {
+    // A file without a stream section is no error: it shows once it is whole.
+    const Streamable s = declares_stream(bytes_);
+    if (s == Streamable::kNo) note_ = name_ + " is not a streamable container (pmbuild --streamable makes one): shown once it arrived whole";
+    else if (s == Streamable::kYes || source_ended_) say(reader_.error());
+  }
+  if (head_ && reader_.drawable() && reader_.version() != built_version_ &&
+      (built_ == 0 || t - last_build_ >= kRebuildSeconds || source_ended_))
+    build(t);
+  if (source_ended_) {
+    if (state == ByteSource::State::kDone) open_whole(t);
+    ended_ = true;
+  }
+  return pending_ != nullptr;
+}
+
+void StreamModel::take_head() {
+  if (reader_.json().empty() || reader_.stream_begin() == 0 || bytes_.size() < reader_.stream_begin()) return;
+  if (reader_.bin_begin() > reader_.stream_begin()) {
+    head_failed_ = true;
+    say("the stream section starts before the BIN chunk");
+    return;
+  }
+  auto s = pm::load_scene_head(reader_.json(), bytes_.data() + reader_.bin_begin(),
+                               std::size_t(reader_.stream_begin() - reader_.bin_begin()), name_, options_);
+  if (!s) {
+    head_failed_ = true;
+    say(s.error().message);
+    return;
+  }
+  head_ = std::move(*s);
+}
+
+void StreamModel::build(double t) {
+  last_build_ = t;
+  built_version_ = reader_.version();
+  auto c = pm::stream_container(*head_, reader_);
+  if (!c) {
+    say(c.error().message);
+    return;
+  }
+  pending_ = std::make_unique<ViewModel>(std::move(*c), geomorph_seconds_);
+  if (built_ == 0) first_time_ = t, first_bytes_ = bytes();
+  ++built_;
+  level_ = reader_.level();
+}
+
+void StreamModel::open_whole(double t) {
+  const uint64_t size = total();
+  if (size == 0 || bytes_.size() != size) {
+    if (size != 0) say("the source ended after " + std::to_string(bytes_.size()) + " of " + std::to_string(size) + " bytes");
+    return;
+  }
+  std::unique_ptr<ViewModel> m;
+  auto c = pm::load_container_from_memory(bytes_.data(), bytes_.size(), name_, options_);
+  std::string error;
+  if (c) {
+    m = std::make_unique<ViewModel>(std::move(*c), geomorph_seconds_);
+  } else {
+    error = c.error().message;
+    auto s = pm::load_scene_from_memory(bytes_.data(), bytes_.size(), name_, options_);
+    if (s && !pm::has_container_extension(*s)) m = std::make_unique<ViewModel>(std::move(*s));
+  }
+  if (!m) {
+    say(built_ ? "the whole file does not open (" + error + "): the streamed level stays" : error);
+    return;
+  }
+  if (built_ == 0) first_time_ = t, first_bytes_ = bytes();
+  pending_ = std::move(m);
+  ++built_;
+  whole_ = true;
+  max_level_ = level_ = pending_->max_level();
+}
+
+std::unique_ptr<ByteSource> open_source(const std::string& file, double bytes_per_s, double stall_timeout_s, std::string* error) {
+  if (is_url(file)) {
+    std::unique_ptr<ByteSource> s = http_source(file, stall_timeout_s);
+    return bytes_per_s > 0 ? rate_capped(std::move(s), bytes_per_s) : std::move(s);
+  }
+  return file_source(file, bytes_per_s, error);
+}
+
+}  // namespace pmview

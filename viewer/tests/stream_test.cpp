@@ -1,0 +1,328 @@
+// pmview streaming (issue 18 item 3): --stream BYTES_PER_S headless on a streamable container,
+// the same from a URL served by python3 -m http.server on loopback, and a server that sends a
+// part of the file and then nothing (--stream-timeout).
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+std::string tmp(const std::string& name) {
+  std::filesystem::create_directories(PM_TEST_TMP);
+  return std::string(PM_TEST_TMP) + "/" + name;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// `input` built streamable into tmp(`name`) (pmbuild writes it whole or not at all).
+std::string streamable(const std::string& input, const std::string& name) {
+  const std::string out = tmp(name);
+  const std::string cmd = std::string(PMBUILD) + " -q -i " + input + " -o " + out + " --streamable > /dev/null";
+  if (std::system(cmd.c_str()) != 0) throw std::runtime_error("pmbuild failed: " + cmd);
+  return out;
+}
+
+const std::string& fox() {
+  static const std::string path = streamable(std::string(PM_TEST_MODELS) + "/Fox.glb", "stream_fox.glb");
+  return path;
+}
+
+// pmview with `args`, stdout + stderr into *out; its exit status, and the seconds it took. `timeout`
+// (coreutils) bounds it: a hang fails the test instead of stalling ctest.
+int pmview(const std::string& args, std::string* out, double* seconds = nullptr, int limit_s = 120) {
+  const std::string file = tmp("stream_out_" + std::to_string(::getpid()) + ".txt");
+  const auto t0 = std::chrono::steady_clock::now();
+  const int status = std::system(("timeout " + std::to_string(limit_s) + " " + PMVIEW + " " + args + " > " + file + " 2>&1").c_str());
+  if (seconds) *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  *out = slurp(file);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+struct Row {
+  double time, level, triangles, bytes;
+};
+
+std::vector<Row> read_capture(const std::string& csv) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "frame,time,distance_radii,distance_world,level,triangles,vsplits,lod_ms,draw_ms,draw_wall_ms,morphing,bytes");
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string f;
+    std::vector<double> v;
+    while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
+    EXPECT_EQ(v.size(), 12u) << line;
+    if (v.size() == 12) rows.push_back({v[1], v[4], v[5], v[11]});
+  }
+  return rows;
+}
+
+// Triangles a full load draws at the finest level (the reference for the stream's last frame).
+double full_triangles(const std::string& file) {
+  const std::string csv = tmp("stream_full_" + std::to_string(::getpid()) + ".csv");
+  std::string out;
+  EXPECT_EQ(pmview("--headless --size 160x120 --frames 1 --lod full --clip none --capture " + csv + " " + file, &out), 0) << out;
+  const std::vector<Row> rows = read_capture(csv);
+  return rows.empty() ? -1 : rows.back().triangles;
+}
+
+// What a stream's capture must show: bytes and level never fall, the first drawn frame early,
+// the last one the full model. Returns the first drawn frame's bytes.
+double expect_stream_capture(const std::vector<Row>& rows, double size, double full, double first_fraction) {
+  EXPECT_FALSE(rows.empty());
+  if (rows.empty()) return -1;
+  double first = -1;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (i) {
+      EXPECT_GE(rows[i].bytes, rows[i - 1].bytes) << "frame " << i;
+      EXPECT_GE(rows[i].level, rows[i - 1].level) << "frame " << i;
+    }
+    if (first < 0 && rows[i].triangles > 0) first = rows[i].bytes;
+  }
+  EXPECT_GT(first, 0);
+  EXPECT_LT(first, first_fraction * size) << "first drawn frame after " << first << " of " << size << " bytes";
+  EXPECT_EQ(rows.back().bytes, size);
+  EXPECT_EQ(rows.back().triangles, full);
+  return first;
+}
+
+// --stream at 100 kB/s (30 frames per second of stream time): the first frame from the head and
+// the base meshes, then refinement, the last frame the full load's.
+TEST(Stream, HeadlessFileAtARate) {
+  const std::string& file = fox();
+  const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
+  const std::string csv = tmp("stream_rate.csv");
+  std::string out;
+  ASSERT_EQ(pmview("--headless --size 160x120 --lod full --clip none --stream 100000 --capture " + csv + " " + file, &out), 0) << out;
+  const std::vector<Row> rows = read_capture(csv);
+  const double first = expect_stream_capture(rows, size, full, 0.05);
+  // Several levels in between (the stream refines, not one jump from nothing to everything).
+  std::size_t levels = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) levels += rows[i].level != rows[i - 1].level;
+  EXPECT_GE(levels, 3u);
+  std::printf("Fox streamable: %.0f bytes, first frame after %.0f bytes (%.2f%%), %zu frames, %zu level changes\n%s", size, first,
+              100.0 * first / size, rows.size(), levels, out.c_str());
+  EXPECT_NE(out.find("pmview: stream: first frame at"), std::string::npos) << out;
+}
+
+// A loopback port nothing listens on now.
+int free_port() {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t n = sizeof a;
+  if (::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &n) != 0) {
+    ::close(s);
+    return -1;
+  }
+  ::close(s);
+  return ntohs(a.sin_port);
+}
+
+bool accepts(int port) {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = htons(uint16_t(port));
+  const bool ok = ::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+  ::close(s);
+  return ok;
+}
+
+// A server process the test started (by its pid), stopped when it goes out of scope.
+class Server {
+ public:
+  explicit Server(std::vector<std::string> argv, const std::string& log) {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      std::freopen(log.c_str(), "w", stdout);
+      std::freopen(log.c_str(), "a", stderr);
+      std::vector<char*> args;
+      for (std::string& a : argv) args.push_back(a.data());
+      args.push_back(nullptr);
+      ::execvp(args[0], args.data());
+      std::_Exit(127);
+    }
+  }
+  ~Server() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  bool wait_listening(int port) const {
+    for (int i = 0; i < 200; ++i) {
+      if (accepts(port)) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+// The file from python3 -m http.server on loopback: read as it arrives; with --stream the rate is
+// capped. Both end at the full model; the capped one draws its first frame early.
+TEST(Stream, HeadlessFromHttp) {
+  const std::string& file = fox();
+  const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
+  const std::string dir = tmp("http_root");
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(file, dir + "/x.pm.glb", std::filesystem::copy_options::overwrite_existing);
+  const int port = free_port();
+  ASSERT_GT(port, 0);
+  Server server({"python3", "-m", "http.server", std::to_string(port), "--bind", "127.0.0.1", "--directory", dir},
+                tmp("http_server.log"));
+  ASSERT_TRUE(server.wait_listening(port)) << slurp(tmp("http_server.log"));
+  const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/x.pm.glb";
+  {  // as fast as it comes
+    const std::string csv = tmp("stream_http.csv");
+    std::string out;
+    ASSERT_EQ(pmview("--headless --size 160x120 --lod full --clip none --capture " + csv + " " + url, &out), 0) << out;
+    const std::vector<Row> rows = read_capture(csv);
+    ASSERT_FALSE(rows.empty());
+    EXPECT_EQ(rows.back().bytes, size);
+    EXPECT_EQ(rows.back().triangles, full);
+    for (std::size_t i = 1; i < rows.size(); ++i) EXPECT_GE(rows[i].level, rows[i - 1].level);
+  }
+  {  // capped at 200 kB/s: by the wall clock, so a few seconds
+    const std::string csv = tmp("stream_http_rate.csv");
+    std::string out;
+    double seconds = 0;
+    ASSERT_EQ(pmview("--headless --size 160x120 --lod full --clip none --stream 200000 --capture " + csv + " " + url, &out, &seconds), 0)
+        << out;
+    const double first = expect_stream_capture(read_capture(csv), size, full, 0.05);
+    std::printf("HTTP at 200 kB/s: %.1f s, first frame after %.0f bytes\n%s", seconds, first, out.c_str());
+    EXPECT_GT(seconds, 0.8 * size / 200000.0);
+  }
+  {  // a file that is not there: the HTTP error, exit 1, no hang
+    std::string out;
+    EXPECT_EQ(pmview("--headless --size 160x120 http://127.0.0.1:" + std::to_string(port) + "/missing.glb", &out), 1) << out;
+    EXPECT_NE(out.find("404"), std::string::npos) << out;
+  }
+}
+
+// A server that sends the headers and the first N bytes, then nothing, forever.
+const char* kTrickle = R"(import socket, sys, time
+data = open(sys.argv[1], 'rb').read()
+n = int(sys.argv[2])
+s = socket.socket()
+s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+s.bind(('127.0.0.1', int(sys.argv[3])))
+s.listen(4)
+while True:
+    c, _ = s.accept()
+    req = b''
+    while b'\r\n\r\n' not in req:
+        chunk = c.recv(4096)
+        if not chunk:
+            break
+        req += chunk
+    c.sendall(b'HTTP/1.1 200 OK\r\nContent-Type: model/gltf-binary\r\nContent-Length: %d\r\n\r\n' % len(data))
+    c.sendall(data[:n])
+    time.sleep(3600)
+)";
+
+// With --stream-timeout 2 pmview ends soon after the bytes stopped, having drawn a level, and
+// says the stream stopped; the level it drew is kept (exit 0: something drawable arrived).
+TEST(Stream, StalledServerTimesOutWithTheLastLevel) {
+  const std::string& file = fox();
+  const double size = double(std::filesystem::file_size(file));
+  // Where the first level is complete (the file at a rate says), then a quarter of the rest.
+  std::string out;
+  const std::string csv0 = tmp("stream_probe.csv");
+  ASSERT_EQ(pmview("--headless --size 160x120 --clip none --stream 100000 --capture " + csv0 + " " + file, &out), 0) << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("after (\\d+) bytes"))) << out;
+  const double first = std::stod(m[1]);
+  const long n = long(first + (size - first) / 4);
+  const std::string script = tmp("trickle.py");
+  std::ofstream(script) << kTrickle;
+  const int port = free_port();
+  ASSERT_GT(port, 0);
+  Server server({"python3", script, file, std::to_string(n), std::to_string(port)}, tmp("trickle.log"));
+  ASSERT_TRUE(server.wait_listening(port)) << slurp(tmp("trickle.log"));
+  const std::string csv = tmp("stream_stall.csv");
+  double seconds = 0;
+  const int rc = pmview("--headless --size 160x120 --clip none --lod full --stream-timeout 2 --capture " + csv + " http://127.0.0.1:" +
+                            std::to_string(port) + "/x.pm.glb",
+                        &out, &seconds, 60);
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_LT(seconds, 20.0) << out;
+  EXPECT_NE(out.find("the stream stopped: no byte for 2 s"), std::string::npos) << out;
+  const std::vector<Row> rows = read_capture(csv);
+  ASSERT_FALSE(rows.empty());
+  EXPECT_EQ(rows.back().bytes, double(n));
+  EXPECT_GT(rows.back().triangles, 0);
+  EXPECT_GT(rows.back().level, 0);
+  std::printf("stalled after %ld of %.0f bytes: ended in %.1f s at level %.0f, %.0f triangles\n%s", n, size, seconds, rows.back().level,
+              rows.back().triangles, out.c_str());
+}
+
+// A stream cut short (a file truncated at 60%): the reader's error printed, the last level drawn,
+// exit 0; cut before anything drawable: exit 1 with the error.
+TEST(Stream, TruncatedFileKeepsTheLastLevel) {
+  const std::string& file = fox();
+  const auto size = std::filesystem::file_size(file);
+  std::ifstream in(file, std::ios::binary);
+  std::vector<char> bytes(size);
+  in.read(bytes.data(), std::streamsize(size));
+  for (const auto& [fraction, drawable] : {std::pair{0.6, true}, std::pair{0.002, false}}) {
+    const std::string cut = tmp("stream_cut_" + std::to_string(int(fraction * 1000)) + ".glb");
+    std::ofstream(cut, std::ios::binary).write(bytes.data(), std::streamsize(double(size) * fraction));
+    std::string out;
+    const std::string csv = tmp("stream_cut.csv");
+    const int rc = pmview("--headless --size 160x120 --clip none --stream 1000000 --capture " + csv + " " + cut, &out);
+    EXPECT_EQ(rc, drawable ? 0 : 1) << out;
+    EXPECT_NE(out.find("pmview: stream"), std::string::npos) << out;
+    if (drawable) {
+      const std::vector<Row> rows = read_capture(csv);
+      ASSERT_FALSE(rows.empty());
+      EXPECT_GT(rows.back().triangles, 0);
+      EXPECT_NE(out.find("the last level stays"), std::string::npos) << out;
+    }
+  }
+}
+
+// Options: --stream needs a rate; a file that is not streamable shows once whole.
+TEST(Stream, OptionsAndAPlainFile) {
+  std::string out;
+  EXPECT_EQ(pmview("--headless --stream 0 " + fox(), &out), 1);
+  EXPECT_NE(out.find("--stream needs bytes per second"), std::string::npos) << out;
+  EXPECT_EQ(pmview("--headless --stream-timeout -1 " + fox(), &out), 1);
+  const std::string plain = std::string(PM_SOURCE_DIR) + "/assets/hand.glb";
+  const std::string csv = tmp("stream_plain.csv");
+  ASSERT_EQ(pmview("--headless --size 160x120 --clip none --stream 1000000 --capture " + csv + " " + plain, &out), 0) << out;
+  EXPECT_NE(out.find("not a streamable container"), std::string::npos) << out;
+  const std::vector<Row> rows = read_capture(csv);
+  ASSERT_FALSE(rows.empty());
+  // Nothing drawn before the whole file arrived.
+  for (const Row& r : rows)
+    if (r.triangles > 0) EXPECT_EQ(r.bytes, double(std::filesystem::file_size(plain)));
+  EXPECT_GT(rows.back().triangles, 0);
+}
+
+}  // namespace
