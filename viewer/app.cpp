@@ -57,7 +57,7 @@ Usage: pmview [options] FILE.glb
   --stream BYTES_PER_S  read FILE as if it arrived at that rate and draw from the first complete
                         level on, refining as the rest arrives (a streamable container, pmbuild
                         --streamable; any other file shows once it arrived whole); with a URL:
-                        a cap on its rate. Headless: the stream runs by the frame clock (1/fps per
+                        a cap on its rate. Headless: the stream runs by the frame clock (1/30 s per
                         frame) and, without --frames, until the stream ended; the capture's bytes
                         column is what had arrived by each frame
   --stream-timeout S    a URL: no byte for S seconds ends the stream, the last level stays
@@ -439,6 +439,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
       crowd.center = center, crowd.radius = radius, crowd.floor = floor;
     }
     if (o.grid) draw.grid = ground_grid(crowd);
+    r.images_pending = stream && !stream->whole();  // a stream's images come last
     r.upload(crowd.list());
     return true;
   };

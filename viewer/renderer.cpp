@@ -316,7 +316,7 @@ void Renderer::free_all() {
 
 void Renderer::upload_materials(const pm::Scene& scene) {
   pm::SceneMaterials sm = pm::scene_materials(scene);
-  TextureSet images(sm.images);  // each image decoded once, within the texture budget (textures.h)
+  TextureSet images(sm.images, 0, kTextureBudgetBytes, images_pending);  // each image decoded once, within the texture budget (textures.h)
   for (pm::Material& m : sm.materials) {
     GpuMaterial g;
     const pm::TextureRef* refs[5] = {&m.base_color_texture, &m.metallic_roughness_texture, &m.normal_texture, &m.occlusion_texture,

@@ -76,6 +76,9 @@ class Renderer {
 
   // Loads GL through `context` (current) and compiles the shaders; false with *error on failure.
   bool init(const GlContext& context, std::string* error);
+  // Streaming: the images have not arrived yet, so one without bytes is drawn without it silently
+  // (not said on stderr at every rebuild).
+  bool images_pending = false;
   // Creates the buffers of every mesh of the models and the textures of their materials (models
   // must outlive the next upload(); all share the first one's container).
   void upload(const std::vector<ViewModel*>& models);

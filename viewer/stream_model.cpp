@@ -13,7 +13,7 @@ Expected<Container> stream_container(const Scene& head, const StreamReader& read
 namespace pmview {
 namespace {
 
-enum class Streamable { kUnknown, kYes, kNo };
+enum class Streamable { kUnknown = 0, kYes = 1, kNo = 2 };
 
 // Whether the JSON chunk at the start of `b` (once it is all there) declares a stream section
 // (format 3.x): a format 2.x container or a plain glTF is shown once it arrived whole.
@@ -70,9 +70,11 @@ bool StreamModel::update(double t) {
   }
   if (reader_.failed() && !whole_) {
     // A file without a stream section is no error: it shows once it is whole.
-    const Streamable s = declares_stream(bytes_);
+    if (streamable_ == 0) streamable_ = int(declares_stream(bytes_));  // parsed once, when the JSON is all there
+    const Streamable s = Streamable(streamable_);
+    if (s == Streamable::kUnknown) streamable_ = 0;
     if (s == Streamable::kNo) note_ = name_ + " is not a streamable container (pmbuild --streamable makes one): shown once it arrived whole";
-    else if (s == Streamable::kYes || source_ended_) say(reader_.error());
+    else if ((s == Streamable::kYes || source_ended_) && !bytes_.empty()) say(reader_.error());  // nothing came: the source says why
   }
   if (head_ && reader_.drawable() && reader_.version() != built_version_ &&
       (built_ == 0 || t - last_build_ >= kRebuildSeconds || source_ended_))
@@ -85,14 +87,18 @@ bool StreamModel::update(double t) {
 }
 
 void StreamModel::take_head() {
-  if (reader_.json().empty() || reader_.stream_begin() == 0 || bytes_.size() < reader_.stream_begin()) return;
-  if (reader_.bin_begin() > reader_.stream_begin()) {
-    head_failed_ = true;
-    say("the stream section starts before the BIN chunk");
-    return;
+  if (reader_.json().empty() || reader_.bin_begin() == 0) return;
+  if (head_size_ < 0) {  // what of the BIN chunk the head scene reads, from the JSON
+    auto n = pm::scene_head_size(reader_.json());
+    if (!n) {
+      head_failed_ = true;
+      say(name_ + ": " + n.error().message);
+      return;
+    }
+    head_size_ = int64_t(*n);
   }
-  auto s = pm::load_scene_head(reader_.json(), bytes_.data() + reader_.bin_begin(),
-                               std::size_t(reader_.stream_begin() - reader_.bin_begin()), name_, options_);
+  if (bytes_.size() < reader_.bin_begin() + uint64_t(head_size_)) return;
+  auto s = pm::load_scene_head(reader_.json(), bytes_.data() + reader_.bin_begin(), std::size_t(head_size_), name_, options_);
   if (!s) {
     head_failed_ = true;
     say(s.error().message);

@@ -1,11 +1,12 @@
 // A model as its bytes arrive (pmview --stream, pmview http://...): a ByteSource read by stream
-// time, fed to pm::StreamReader; once the head (the JSON and the BIN chunk up to the stream) is in,
-// the scene comes from pm::load_scene_head; from the first drawable level on, a ViewModel is built
-// from pm::stream_container (the head scene + the reader's snapshots) whenever the reader's
-// version changed, at most every kRebuildSeconds of stream time and always when the stream ends.
-// Once every byte of the file arrived, the file is opened whole (as `pmview FILE` does: images
-// and all), so the last model is exactly what a full load gives. A damaged or truncated stream
-// keeps its last valid level and says why in message().
+// time, fed to pm::StreamReader. Once the head is in (the JSON and every bufferView of the BIN
+// chunk but the stream's, the PM primitives' and the images': pm::scene_head_size), the scene
+// comes from pm::load_scene_head; from the first drawable level on, a ViewModel is built from
+// pm::stream_container (the head scene + the reader's snapshots) whenever the reader's version
+// changed, at most every kRebuildSeconds of stream time and always when the stream ends. Once
+// every byte of the file arrived, the file is opened whole (as `pmview FILE` does: images and
+// all), so the last model is exactly what a full load gives. A damaged or truncated stream keeps
+// its last valid level and says why in message().
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -69,6 +70,8 @@ class StreamModel {
   std::size_t built_ = 0, level_ = 0, max_level_ = 0;
   double last_build_ = -1e9, first_time_ = -1;
   uint64_t first_bytes_ = 0;
+  int64_t head_size_ = -1;  // the BIN bytes the head scene needs (pm::scene_head_size), -1 before the JSON
+  int streamable_ = 0;  // whether the JSON declares a stream section: 0 not known yet, 1 yes, 2 no
   std::string message_, note_;
 };
 

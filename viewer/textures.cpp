@@ -97,8 +97,8 @@ DecodedImage decode_image(const pm::EncodedImage& image, int max_size, uint64_t&
   return out;
 }
 
-TextureSet::TextureSet(const std::vector<pm::EncodedImage>& images, int max_size, uint64_t budget)
-    : images_(images), max_size_(max_size), budget_(budget), budget_left_(budget) {
+TextureSet::TextureSet(const std::vector<pm::EncodedImage>& images, int max_size, uint64_t budget, bool quiet_empty)
+    : images_(images), max_size_(max_size), budget_(budget), budget_left_(budget), quiet_empty_(quiet_empty) {
   if (max_size_ <= 0) {
     GLint size = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &size);
@@ -115,7 +115,9 @@ unsigned TextureSet::get(int image, const pm::TextureRef& ref, bool srgb, std::v
     d = decoded_.emplace(image, decode_image(images_[std::size_t(image)], max_size_, budget_left_, message)).first;
     const std::string& given = images_[std::size_t(image)].name;
     const std::string name = "image " + std::to_string(image) + (given.empty() ? "" : " '" + given + "'");
-    if (d->second.rgba.empty())
+    if (d->second.rgba.empty() && quiet_empty_ && images_[std::size_t(image)].bytes.empty()) {
+      // not arrived yet (streaming)
+    } else if (d->second.rgba.empty())
       std::fprintf(stderr, "pmview: %s: %s; drawn without it\n", name.c_str(), message.c_str());
     else if (!message.empty())
       std::fprintf(stderr, "pmview: %s: %s\n", name.c_str(), message.c_str());

@@ -38,8 +38,9 @@ DecodedImage decode_image(const pm::EncodedImage& image, int max_size, uint64_t&
 class TextureSet {
  public:
   // `max_size`: GL_MAX_TEXTURE_SIZE (0: ask GL).
+  // `quiet_empty`: an image without bytes (not arrived yet) is not said on stderr.
   explicit TextureSet(const std::vector<pm::EncodedImage>& images, int max_size = 0,
-                      uint64_t budget = kTextureBudgetBytes);
+                      uint64_t budget = kTextureBudgetBytes, bool quiet_empty = false);
   // The texture of image `image` for a slot with `ref`'s sampler, or 0 (drawn without it; said
   // once per image on stderr). Textures made are appended to `made` (the caller deletes them).
   unsigned get(int image, const pm::TextureRef& ref, bool srgb, std::vector<unsigned>& made);
@@ -50,6 +51,7 @@ class TextureSet {
   const std::vector<pm::EncodedImage>& images_;
   int max_size_;
   uint64_t budget_, budget_left_;
+  bool quiet_empty_;
   int decodes_ = 0;
   std::map<int, DecodedImage> decoded_;  // by image; an empty one: refused
   std::map<std::tuple<int, bool, int, int, int, int>, unsigned> textures_;

@@ -375,6 +375,7 @@ int run_window(const Options& opt) {
   }
   std::string notice;
   auto after_open = [&]() {
+    r.images_pending = ref_renderer.images_pending = stream && !stream->whole();  // a stream's images come last
     r.upload(session.crowd.list());
     ref_renderer.upload(*session.reference);
     if (session.plain) {

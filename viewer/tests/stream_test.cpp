@@ -39,6 +39,13 @@ std::string streamable(const std::string& input, const std::string& name) {
   return out;
 }
 
+// The hand: a skin, three clips, one PM domain; its head (JSON, skin, clips) is a few percent of the file.
+const std::string& hand() {
+  static const std::string path = streamable(std::string(PM_SOURCE_DIR) + "/assets/hand.glb", "stream_hand.glb");
+  return path;
+}
+
+// Fox: a texture (after the stream) and a long clip (in the head, before the stream).
 const std::string& fox() {
   static const std::string path = streamable(std::string(PM_TEST_MODELS) + "/Fox.glb", "stream_fox.glb");
   return path;
@@ -106,22 +113,35 @@ double expect_stream_capture(const std::vector<Row>& rows, double size, double f
 }
 
 // --stream at 100 kB/s (30 frames per second of stream time): the first frame from the head and
-// the base meshes, then refinement, the last frame the full load's.
+// the base mesh, within 5% of the file, then refinement, the last frame the full load's.
 TEST(Stream, HeadlessFileAtARate) {
-  const std::string& file = fox();
+  const std::string& file = hand();
   const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
   const std::string csv = tmp("stream_rate.csv");
   std::string out;
   ASSERT_EQ(pmview("--headless --size 160x120 --lod full --clip none --stream 100000 --capture " + csv + " " + file, &out), 0) << out;
   const std::vector<Row> rows = read_capture(csv);
   const double first = expect_stream_capture(rows, size, full, 0.05);
-  // Several levels in between (the stream refines, not one jump from nothing to everything).
+  // Many levels in between (the stream refines, not one jump from nothing to everything).
   std::size_t levels = 0;
   for (std::size_t i = 1; i < rows.size(); ++i) levels += rows[i].level != rows[i - 1].level;
-  EXPECT_GE(levels, 3u);
-  std::printf("Fox streamable: %.0f bytes, first frame after %.0f bytes (%.2f%%), %zu frames, %zu level changes\n%s", size, first,
+  EXPECT_GE(levels, 10u);
+  std::printf("hand streamable: %.0f bytes, first frame after %.0f bytes (%.2f%%), %zu frames, %zu level changes\n%s", size, first,
               100.0 * first / size, rows.size(), levels, out.c_str());
   EXPECT_NE(out.find("pmview: stream: first frame at"), std::string::npos) << out;
+}
+
+// Fox: its clip's keys are in the head, so the first frame comes later in the file (what the
+// layout gives: after the head, over half of this file); its texture comes last, and the last
+// frame, the whole file opened, is the full load's.
+TEST(Stream, HeadlessTexturedModel) {
+  const std::string& file = fox();
+  const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
+  const std::string csv = tmp("stream_fox.csv");
+  std::string out;
+  ASSERT_EQ(pmview("--headless --size 160x120 --lod full --stream 200000 --capture " + csv + " " + file, &out), 0) << out;
+  const double first = expect_stream_capture(read_capture(csv), size, full, 0.7);
+  std::printf("Fox streamable: %.0f bytes, first frame after %.0f bytes (%.2f%%)\n%s", size, first, 100.0 * first / size, out.c_str());
 }
 
 // A loopback port nothing listens on now.
@@ -187,7 +207,7 @@ class Server {
 // The file from python3 -m http.server on loopback: read as it arrives; with --stream the rate is
 // capped. Both end at the full model; the capped one draws its first frame early.
 TEST(Stream, HeadlessFromHttp) {
-  const std::string& file = fox();
+  const std::string& file = hand();
   const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
   const std::string dir = tmp("http_root");
   std::filesystem::create_directories(dir);
@@ -214,7 +234,8 @@ TEST(Stream, HeadlessFromHttp) {
     double seconds = 0;
     ASSERT_EQ(pmview("--headless --size 160x120 --lod full --clip none --stream 200000 --capture " + csv + " " + url, &out, &seconds), 0)
         << out;
-    const double first = expect_stream_capture(read_capture(csv), size, full, 0.05);
+    // The first frame after the bytes of the first level: within 5% of the file and a frame's bytes.
+    const double first = expect_stream_capture(read_capture(csv), size, full, 0.05 + 200000.0 / 30.0 / size);
     std::printf("HTTP at 200 kB/s: %.1f s, first frame after %.0f bytes\n%s", seconds, first, out.c_str());
     EXPECT_GT(seconds, 0.8 * size / 200000.0);
   }
@@ -249,7 +270,7 @@ while True:
 // With --stream-timeout 2 pmview ends soon after the bytes stopped, having drawn a level, and
 // says the stream stopped; the level it drew is kept (exit 0: something drawable arrived).
 TEST(Stream, StalledServerTimesOutWithTheLastLevel) {
-  const std::string& file = fox();
+  const std::string& file = hand();
   const double size = double(std::filesystem::file_size(file));
   // Where the first level is complete (the file at a rate says), then a quarter of the rest.
   std::string out;
@@ -285,7 +306,7 @@ TEST(Stream, StalledServerTimesOutWithTheLastLevel) {
 // A stream cut short (a file truncated at 60%): the reader's error printed, the last level drawn,
 // exit 0; cut before anything drawable: exit 1 with the error.
 TEST(Stream, TruncatedFileKeepsTheLastLevel) {
-  const std::string& file = fox();
+  const std::string& file = hand();
   const auto size = std::filesystem::file_size(file);
   std::ifstream in(file, std::ios::binary);
   std::vector<char> bytes(size);
@@ -297,7 +318,7 @@ TEST(Stream, TruncatedFileKeepsTheLastLevel) {
     const std::string csv = tmp("stream_cut.csv");
     const int rc = pmview("--headless --size 160x120 --clip none --stream 1000000 --capture " + csv + " " + cut, &out);
     EXPECT_EQ(rc, drawable ? 0 : 1) << out;
-    EXPECT_NE(out.find("pmview: stream"), std::string::npos) << out;
+    EXPECT_NE(out.find("pmview: stream: "), std::string::npos) << out;
     if (drawable) {
       const std::vector<Row> rows = read_capture(csv);
       ASSERT_FALSE(rows.empty());
@@ -310,9 +331,9 @@ TEST(Stream, TruncatedFileKeepsTheLastLevel) {
 // Options: --stream needs a rate; a file that is not streamable shows once whole.
 TEST(Stream, OptionsAndAPlainFile) {
   std::string out;
-  EXPECT_EQ(pmview("--headless --stream 0 " + fox(), &out), 1);
+  EXPECT_EQ(pmview("--headless --stream 0 " + hand(), &out), 1);
   EXPECT_NE(out.find("--stream needs bytes per second"), std::string::npos) << out;
-  EXPECT_EQ(pmview("--headless --stream-timeout -1 " + fox(), &out), 1);
+  EXPECT_EQ(pmview("--headless --stream-timeout -1 " + hand(), &out), 1);
   const std::string plain = std::string(PM_SOURCE_DIR) + "/assets/hand.glb";
   const std::string csv = tmp("stream_plain.csv");
   ASSERT_EQ(pmview("--headless --size 160x120 --clip none --stream 1000000 --capture " + csv + " " + plain, &out), 0) << out;

@@ -5,6 +5,7 @@
 // extension's domains[*].primitives[*]) taken as metadata only: every other object is read and
 // range-checked as load_scene does, so a view of the head that points past it is an error.
 #include <cstdint>
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <new>
@@ -74,7 +75,94 @@ std::set<std::pair<int, int>> pm_primitives(const nlohmann::json& doc) {
   return out;
 }
 
+// The bufferViews accessor `a` reads (its own and a sparse accessor's two).
+void accessor_views(const nlohmann::json& accessors, const nlohmann::json& index, std::set<int64_t>* out) {
+  if (!index.is_number_integer() || !accessors.is_array() || index.get<int64_t>() < 0 ||
+      uint64_t(index.get<int64_t>()) >= accessors.size())
+    return;
+  const nlohmann::json& a = accessors[std::size_t(index.get<int64_t>())];
+  if (!a.is_object()) return;
+  if (a.contains("bufferView") && a["bufferView"].is_number_integer()) out->insert(a["bufferView"].get<int64_t>());
+  const auto sparse = a.find("sparse");
+  if (sparse != a.end() && sparse->is_object())
+    for (const char* part : {"indices", "values"})
+      if (sparse->contains(part) && (*sparse)[part].is_object() && (*sparse)[part].contains("bufferView") &&
+          (*sparse)[part]["bufferView"].is_number_integer())
+        out->insert((*sparse)[part]["bufferView"].get<int64_t>());
+}
+
 }  // namespace
+
+Expected<uint64_t> scene_head_size(std::string_view json) {
+  try {
+    const nlohmann::json doc = nlohmann::json::parse(json.begin(), json.end(), nullptr, false);
+    if (doc.is_discarded() || !doc.is_object()) fail("the JSON chunk is not a JSON object");
+    const std::set<std::pair<int, int>> pm = pm_primitives(doc);
+    const nlohmann::json none = nlohmann::json::array();
+    const nlohmann::json& accessors = doc.contains("accessors") ? doc["accessors"] : none;
+    // Views only the PM primitives' accessors read, the images' and the stream's are not needed.
+    std::set<int64_t> pm_accessors, pm_views, other_views, skipped;
+    const nlohmann::json& meshes = doc.contains("meshes") ? doc["meshes"] : none;
+    auto take = [&](const nlohmann::json& a) {
+      if (a.is_number_integer()) pm_accessors.insert(a.get<int64_t>());
+    };
+    for (const auto& [mi, pi] : pm) {  // pm_primitives() checked that they exist
+      const nlohmann::json& p = meshes[std::size_t(mi)]["primitives"][std::size_t(pi)];
+      if (!p.is_object()) continue;
+      if (p.contains("attributes") && p["attributes"].is_object())
+        for (const auto& [name, a] : p["attributes"].items()) take(a);
+      if (p.contains("indices")) take(p["indices"]);
+      if (p.contains("targets") && p["targets"].is_array())
+        for (const nlohmann::json& t : p["targets"])
+          if (t.is_object())
+            for (const auto& [name, a] : t.items()) take(a);
+    }
+    // Every other accessor (skins, clips, the other meshes, instancing, ...) is read.
+    for (std::size_t i = 0; accessors.is_array() && i < accessors.size(); ++i)
+      accessor_views(accessors, nlohmann::json(int64_t(i)), pm_accessors.count(int64_t(i)) ? &pm_views : &other_views);
+    for (int64_t v : pm_views)
+      if (!other_views.count(v)) skipped.insert(v);
+    if (doc.contains("images") && doc["images"].is_array())
+      for (const nlohmann::json& im : doc["images"])
+        if (im.is_object() && im.contains("bufferView") && im["bufferView"].is_number_integer())
+          skipped.insert(im["bufferView"].get<int64_t>());
+    const auto exts = doc.find("extensions");
+    if (exts != doc.end() && exts->is_object() && exts->contains(kExtensionName) && (*exts)[kExtensionName].is_object()) {
+      const nlohmann::json& ext = (*exts)[kExtensionName];
+      if (ext.contains("stream")) {
+        const nlohmann::json& st = ext["stream"];
+        if (st.is_number_integer()) skipped.insert(st.get<int64_t>());
+        if (st.is_array())
+          for (const nlohmann::json& v : st)
+            if (v.is_number_integer()) skipped.insert(v.get<int64_t>());
+      }
+    }
+    // The end of the last other view of buffer 0 (a meshopt view: of its compressed bytes too).
+    uint64_t end = 0;
+    const nlohmann::json& views = doc.contains("bufferViews") ? doc["bufferViews"] : none;
+    auto field = [](const nlohmann::json& o, const char* key) -> uint64_t {
+      return o.contains(key) && o[key].is_number_unsigned() ? o[key].get<uint64_t>() : 0;
+    };
+    auto reach = [&](const nlohmann::json& o) {
+      const uint64_t offset = field(o, "byteOffset"), length = field(o, "byteLength");
+      if (!o.contains("buffer") || !o["buffer"].is_number_integer() || o["buffer"].get<int64_t>() != 0) return;
+      if (offset > UINT64_MAX - length) fail("a bufferView's byteOffset + byteLength overflows");
+      end = std::max(end, offset + length);
+    };
+    for (std::size_t v = 0; views.is_array() && v < views.size(); ++v) {
+      if (skipped.count(int64_t(v)) || !views[v].is_object()) continue;
+      reach(views[v]);
+      if (views[v].contains("extensions") && views[v]["extensions"].is_object() &&
+          views[v]["extensions"].contains("EXT_meshopt_compression") && views[v]["extensions"]["EXT_meshopt_compression"].is_object())
+        reach(views[v]["extensions"]["EXT_meshopt_compression"]);
+    }
+    return end;
+  } catch (const std::bad_alloc&) {
+    return Error{"out of memory"};
+  } catch (const std::exception& e) {
+    return Error{e.what()};
+  }
+}
 
 Expected<Scene> load_scene_head(std::string_view json, const void* head, std::size_t head_size, const std::string& name,
                                 const LoadOptions& options) {
