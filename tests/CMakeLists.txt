@@ -25,6 +25,7 @@ add_executable(pm_tests
   parts_test.cpp
   references_test.cpp
   scenes_test.cpp
+  stream_test.cpp
   scene_head_test.cpp
 )
 find_package(nlohmann_json REQUIRED)

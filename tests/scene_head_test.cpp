@@ -32,14 +32,15 @@ std::string streamable(const std::string& input, const std::string& name) {
   return out;
 }
 
-// The file as the viewer sees it: the JSON and the head located by the stream reader.
+// The file as the viewer sees it: the JSON and the BIN chunk located by the stream reader, the
+// head's size from the JSON (scene_head_size).
 struct Head {
   std::vector<uint8_t> file;
   std::string json;
-  uint64_t bin_begin = 0, stream_begin = 0;
+  uint64_t bin_begin = 0, head = 0, splits_begin = 0;
   // The head alone, in a buffer of its own size (a read past it is a sanitizer error).
   std::unique_ptr<uint8_t[]> bytes;
-  std::size_t size() const { return std::size_t(stream_begin - bin_begin); }
+  std::size_t size() const { return std::size_t(head); }
 };
 
 Head head_of(const std::string& path) {
@@ -50,9 +51,13 @@ Head head_of(const std::string& path) {
   EXPECT_FALSE(reader.failed()) << reader.error();
   h.json = std::string(reader.json());
   h.bin_begin = reader.bin_begin();
-  h.stream_begin = reader.stream_begin();
-  EXPECT_GT(h.stream_begin, h.bin_begin);
-  EXPECT_LT(h.stream_begin, h.file.size());
+  h.splits_begin = reader.splits_begin();
+  auto n = scene_head_size(h.json);
+  EXPECT_TRUE(n) << n.error().message;
+  h.head = n ? *n : 0;
+  EXPECT_GT(h.head, 0u);
+  // The layout: everything the head scene needs comes before the first split.
+  EXPECT_LE(h.bin_begin + h.head, h.splits_begin);
   h.bytes = std::make_unique<uint8_t[]>(std::max<std::size_t>(h.size(), 1));
   std::memcpy(h.bytes.get(), h.file.data() + h.bin_begin, h.size());
   return h;
@@ -127,6 +132,10 @@ TEST(SceneHead, ACutHeadIsAnErrorNeverACrash) {
   // naming what runs past the buffer.
   auto none = load_scene_head(h.json, h.bytes.get(), 0, path);
   EXPECT_FALSE(none);
+  // One byte short of what scene_head_size says: the last view it reads runs past the head.
+  auto short_one = load_scene_head(h.json, h.bytes.get(), h.size() - 1, path);
+  ASSERT_FALSE(short_one);
+  EXPECT_NE(short_one.error().message.find("runs past buffer 0"), std::string::npos) << short_one.error().message;
   std::size_t errors = 0;
   for (std::size_t cut = 0; cut < h.size(); cut += std::max<std::size_t>(1, h.size() / 97)) {
     auto copy = std::make_unique<uint8_t[]>(std::max<std::size_t>(cut, 1));

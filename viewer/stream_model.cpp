@@ -6,10 +6,6 @@
 
 #include "pm/container.h"
 
-namespace pm {  // TEMP until branch stream has it (pm/gltf/include/pm/container.h)
-Expected<Container> stream_container(const Scene& head, const StreamReader& reader);
-}
-
 namespace pmview {
 namespace {
 

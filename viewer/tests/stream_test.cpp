@@ -114,7 +114,7 @@ double expect_stream_capture(const std::vector<Row>& rows, double size, double f
 
 // --stream at 100 kB/s (30 frames per second of stream time): the first frame from the head and
 // the base mesh, within 5% of the file, then refinement, the last frame the full load's.
-TEST(Stream, HeadlessFileAtARate) {
+TEST(ViewerStream, HeadlessFileAtARate) {
   const std::string& file = hand();
   const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
   const std::string csv = tmp("stream_rate.csv");
@@ -134,7 +134,7 @@ TEST(Stream, HeadlessFileAtARate) {
 // Fox: its clip's keys are in the head, so the first frame comes later in the file (what the
 // layout gives: after the head, over half of this file); its texture comes last, and the last
 // frame, the whole file opened, is the full load's.
-TEST(Stream, HeadlessTexturedModel) {
+TEST(ViewerStream, HeadlessTexturedModel) {
   const std::string& file = fox();
   const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
   const std::string csv = tmp("stream_fox.csv");
@@ -206,7 +206,7 @@ class Server {
 
 // The file from python3 -m http.server on loopback: read as it arrives; with --stream the rate is
 // capped. Both end at the full model; the capped one draws its first frame early.
-TEST(Stream, HeadlessFromHttp) {
+TEST(ViewerStream, HeadlessFromHttp) {
   const std::string& file = hand();
   const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
   const std::string dir = tmp("http_root");
@@ -269,7 +269,7 @@ while True:
 
 // With --stream-timeout 2 pmview ends soon after the bytes stopped, having drawn a level, and
 // says the stream stopped; the level it drew is kept (exit 0: something drawable arrived).
-TEST(Stream, StalledServerTimesOutWithTheLastLevel) {
+TEST(ViewerStream, StalledServerTimesOutWithTheLastLevel) {
   const std::string& file = hand();
   const double size = double(std::filesystem::file_size(file));
   // Where the first level is complete (the file at a rate says), then a quarter of the rest.
@@ -305,7 +305,7 @@ TEST(Stream, StalledServerTimesOutWithTheLastLevel) {
 
 // A stream cut short (a file truncated at 60%): the reader's error printed, the last level drawn,
 // exit 0; cut before anything drawable: exit 1 with the error.
-TEST(Stream, TruncatedFileKeepsTheLastLevel) {
+TEST(ViewerStream, TruncatedFileKeepsTheLastLevel) {
   const std::string& file = hand();
   const auto size = std::filesystem::file_size(file);
   std::ifstream in(file, std::ios::binary);
@@ -329,7 +329,7 @@ TEST(Stream, TruncatedFileKeepsTheLastLevel) {
 }
 
 // Options: --stream needs a rate; a file that is not streamable shows once whole.
-TEST(Stream, OptionsAndAPlainFile) {
+TEST(ViewerStream, OptionsAndAPlainFile) {
   std::string out;
   EXPECT_EQ(pmview("--headless --stream 0 " + hand(), &out), 1);
   EXPECT_NE(out.find("--stream needs bytes per second"), std::string::npos) << out;
