@@ -12,6 +12,7 @@
 
 #include "pm/container.h"
 #include "pm/gltf_import.h"
+#include "pm/materials.h"
 #include "pm/stream_reader.h"
 #include "test_data.h"
 
@@ -94,7 +95,14 @@ void expect_head_matches_full(const std::string& input, const std::string& name)
     EXPECT_EQ(head->clips[i].channels.size(), s.clips[i].channels.size());
     EXPECT_EQ(head->clips[i].end, s.clips[i].end);
   }
-  EXPECT_EQ(head->materials.size(), s.materials.size());
+  // Materials as the full load has them; the images (after the stream) not read.
+  const SceneMaterials hm = scene_materials(*head), fm = scene_materials(s);
+  EXPECT_EQ(hm.materials.size(), fm.materials.size());
+  ASSERT_EQ(hm.images.size(), fm.images.size());
+  for (std::size_t i = 0; i < fm.images.size(); ++i) {
+    EXPECT_TRUE(hm.images[i].bytes.empty()) << "image " << i;
+    EXPECT_FALSE(fm.images[i].bytes.empty()) << "image " << i;
+  }
   ASSERT_EQ(head->primitives.size(), s.primitives.size());
   std::size_t pm_prims = 0;
   for (std::size_t i = 0; i < s.primitives.size(); ++i) {
@@ -142,7 +150,9 @@ TEST(SceneHead, ACutHeadIsAnErrorNeverACrash) {
     std::memcpy(copy.get(), h.bytes.get(), cut);
     auto s = load_scene_head(h.json, copy.get(), cut, path);
     errors += !s;
-    if (!s) EXPECT_NE(s.error().message.find(path), std::string::npos) << s.error().message;
+    if (!s) {
+      EXPECT_NE(s.error().message.find(path), std::string::npos) << s.error().message;
+    }
   }
   EXPECT_GT(errors, 0u);
 }

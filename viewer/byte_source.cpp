@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -111,13 +112,22 @@ class HttpSource final : public ByteSource {
       if (curl_easy_getinfo(self->curl_, CURLINFO_CONTENT_LENGTH_DOWNLOAD_T, &length) == CURLE_OK && length > 0)
         self->length_ = uint64_t(length);
     }
+    if (size * n != 0) self->last_byte_ = std::chrono::steady_clock::now();
     std::lock_guard<std::mutex> lock(self->m_);
     self->buffer_.insert(self->buffer_.end(), data, data + size * n);
     self->received_ += size * n;
     return size * n;
   }
+  // Called at least once a second while the transfer idles: no byte for the timeout ends it.
   static int on_progress(void* user, curl_off_t, curl_off_t, curl_off_t, curl_off_t) {
-    return static_cast<HttpSource*>(user)->stop_ ? 1 : 0;
+    auto* self = static_cast<HttpSource*>(user);
+    if (self->stop_) return 1;
+    const double idle = std::chrono::duration<double>(std::chrono::steady_clock::now() - self->last_byte_).count();
+    if (idle >= self->timeout_s_) {
+      self->stalled_ = true;
+      return 1;
+    }
+    return 0;
   }
 
   void run() {
@@ -135,9 +145,10 @@ class HttpSource final : public ByteSource {
     curl_easy_setopt(curl_, CURLOPT_ERRORBUFFER, message);
     curl_easy_setopt(curl_, CURLOPT_NOSIGNAL, 1L);
     curl_easy_setopt(curl_, CURLOPT_CONNECTTIMEOUT, stall);
-    // A server that stops sending: under 1 byte/s for `stall` seconds ends the transfer.
-    curl_easy_setopt(curl_, CURLOPT_LOW_SPEED_LIMIT, 1L);
-    curl_easy_setopt(curl_, CURLOPT_LOW_SPEED_TIME, stall);
+    // A server that stops sending: no byte for the timeout ends the transfer (on_progress; curl's
+    // LOW_SPEED_TIME averages over seconds of what came before, so a burst then silence would
+    // take several seconds more to notice).
+    last_byte_ = std::chrono::steady_clock::now();
     curl_easy_setopt(curl_, CURLOPT_WRITEFUNCTION, &HttpSource::on_write);
     curl_easy_setopt(curl_, CURLOPT_WRITEDATA, this);
     curl_easy_setopt(curl_, CURLOPT_NOPROGRESS, 0L);
@@ -146,9 +157,9 @@ class HttpSource final : public ByteSource {
     curl_easy_setopt(curl_, CURLOPT_USERAGENT, "pmview");
     const CURLcode rc = curl_easy_perform(curl_);
     std::string error;
-    if (rc == CURLE_OPERATION_TIMEDOUT) {
+    if (stalled_ || rc == CURLE_OPERATION_TIMEDOUT) {
       char buf[160];
-      std::snprintf(buf, sizeof buf, "the stream stopped: no byte for %ld s (after %llu bytes)", stall,
+      std::snprintf(buf, sizeof buf, "the stream stopped: no byte for %g s (after %llu bytes)", timeout_s_,
                     static_cast<unsigned long long>(received_));
       error = buf;
     } else if (rc != CURLE_OK) {
@@ -169,6 +180,8 @@ class HttpSource final : public ByteSource {
   double timeout_s_;
   CURL* curl_ = nullptr;  // the thread's
   std::atomic<bool> stop_{false};
+  bool stalled_ = false;                               // the thread's
+  std::chrono::steady_clock::time_point last_byte_;  // the thread's
   std::atomic<uint64_t> length_{0};
   uint64_t received_ = 0;  // under m_
   mutable std::mutex m_;

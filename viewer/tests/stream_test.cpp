@@ -247,24 +247,29 @@ TEST(ViewerStream, HeadlessFromHttp) {
 }
 
 // A server that sends the headers and the first N bytes, then nothing, forever.
-const char* kTrickle = R"(import socket, sys, time
+const char* kTrickle = R"(import socket, sys, threading, time
 data = open(sys.argv[1], 'rb').read()
 n = int(sys.argv[2])
 s = socket.socket()
 s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
 s.bind(('127.0.0.1', int(sys.argv[3])))
 s.listen(4)
+def serve(c):
+    try:
+        req = b''
+        while b'\r\n\r\n' not in req:
+            chunk = c.recv(4096)
+            if not chunk:
+                return  # a probe that only connected
+            req += chunk
+        c.sendall(b'HTTP/1.1 200 OK\r\nContent-Type: model/gltf-binary\r\nContent-Length: %d\r\n\r\n' % len(data))
+        c.sendall(data[:n])
+        time.sleep(3600)
+    except OSError:
+        pass
 while True:
     c, _ = s.accept()
-    req = b''
-    while b'\r\n\r\n' not in req:
-        chunk = c.recv(4096)
-        if not chunk:
-            break
-        req += chunk
-    c.sendall(b'HTTP/1.1 200 OK\r\nContent-Type: model/gltf-binary\r\nContent-Length: %d\r\n\r\n' % len(data))
-    c.sendall(data[:n])
-    time.sleep(3600)
+    threading.Thread(target=serve, args=(c,), daemon=True).start()
 )";
 
 // With --stream-timeout 2 pmview ends soon after the bytes stopped, having drawn a level, and
@@ -292,7 +297,7 @@ TEST(ViewerStream, StalledServerTimesOutWithTheLastLevel) {
                             std::to_string(port) + "/x.pm.glb",
                         &out, &seconds, 60);
   EXPECT_EQ(rc, 0) << out;
-  EXPECT_LT(seconds, 20.0) << out;
+  EXPECT_LT(seconds, 10.0) << out;  // 2 s after the last byte, plus the start
   EXPECT_NE(out.find("the stream stopped: no byte for 2 s"), std::string::npos) << out;
   const std::vector<Row> rows = read_capture(csv);
   ASSERT_FALSE(rows.empty());
@@ -341,8 +346,11 @@ TEST(ViewerStream, OptionsAndAPlainFile) {
   const std::vector<Row> rows = read_capture(csv);
   ASSERT_FALSE(rows.empty());
   // Nothing drawn before the whole file arrived.
-  for (const Row& r : rows)
-    if (r.triangles > 0) EXPECT_EQ(r.bytes, double(std::filesystem::file_size(plain)));
+  for (const Row& r : rows) {
+    if (r.triangles > 0) {
+      EXPECT_EQ(r.bytes, double(std::filesystem::file_size(plain)));
+    }
+  }
   EXPECT_GT(rows.back().triangles, 0);
 }
 
