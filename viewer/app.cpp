@@ -415,16 +415,19 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
   draw.wireframe = o.wireframe;
   draw.exposure = o.exposure;
   draw.tone_map = o.tone_map;
-  bool framed = false;
+  bool framed = false, clip_known = false;
   glm::vec3 center{0};
   float radius = 1, floor = -1;
   auto show = [&](std::unique_ptr<ViewModel> m) {
-    if (!framed) {
+    if (!clip_known && (!stream || stream->clips_arrived())) {  // a stream's first levels may come before its clips
       clip = find_clip(m->scene(), o.clip);
       if (clip == -2) {
         *error = unknown_clip(m->scene(), o.clip);
         return false;
       }
+      clip_known = true;
+    }
+    if (!framed) {
       if (o.lod.mode == LodMode::kLevel && o.lod.value > m->max_level() && !stream)
         std::fprintf(stderr, "pmview: note: --lod level:%zu is past the finest level, %zu: showing that\n", o.lod.value,
                      m->max_level());

@@ -58,7 +58,7 @@ bool StreamModel::update(double t) {
     bytes_.insert(bytes_.end(), chunk.begin(), chunk.end());
     if (!reader_.failed()) reader_.feed(chunk.data(), chunk.size());
   }
-  if (!head_ && !head_failed_) take_head();
+  if (!head_complete_ && !head_failed_) take_head();
   if (state != ByteSource::State::kOpen && !source_ended_) {
     source_ended_ = true;
     if (state == ByteSource::State::kFailed) say(source_->error());
@@ -72,8 +72,8 @@ bool StreamModel::update(double t) {
     if (s == Streamable::kNo) note_ = name_ + " is not a streamable container (pmbuild --streamable makes one): shown once it arrived whole";
     else if ((s == Streamable::kYes || source_ended_) && !bytes_.empty()) say(reader_.error());  // nothing came: the source says why
   }
-  if (head_ && reader_.drawable() && reader_.version() != built_version_ &&
-      (built_ == 0 || t - last_build_ >= kRebuildSeconds || source_ended_))
+  if (head_ && reader_.drawable() && (reader_.version() != built_version_ || head_changed_) &&
+      (built_ == 0 || t - last_build_ >= kRebuildSeconds || source_ended_ || head_changed_))
     build(t);
   if (source_ended_) {
     if (state == ByteSource::State::kDone) open_whole(t);
@@ -84,28 +84,47 @@ bool StreamModel::update(double t) {
 
 void StreamModel::take_head() {
   if (reader_.json().empty() || reader_.bin_begin() == 0) return;
-  if (head_size_ < 0) {  // what of the BIN chunk the head scene reads, from the JSON
+  if (head_size_ < 0) {
+    // What of the BIN chunk the head scene reads, from the JSON: with the clips, and without them
+    // (the JSON less its animations and the training poses that name them), which the 3.0 layout
+    // lets come before the clips' keys: the model is drawn in its rest pose until they arrive.
     auto n = pm::scene_head_size(reader_.json());
-    if (!n) {
+    const auto doc = nlohmann::json::parse(reader_.json().begin(), reader_.json().end(), nullptr, false);
+    if (!n || doc.is_discarded() || !doc.is_object()) {
       head_failed_ = true;
-      say(name_ + ": " + n.error().message);
+      say(name_ + ": " + (n ? "the JSON chunk is not a JSON object" : n.error().message));
       return;
     }
     head_size_ = int64_t(*n);
+    if (doc.contains("animations")) {
+      nlohmann::json rest = doc;
+      rest.erase("animations");
+      if (rest.contains("extensions") && rest["extensions"].is_object() && rest["extensions"].contains(pm::kExtensionName) &&
+          rest["extensions"][pm::kExtensionName].is_object())
+        rest["extensions"][pm::kExtensionName].erase("poses");
+      auto r = pm::scene_head_size(rest.dump());
+      if (r && *r < *n) rest_json_ = rest.dump(), rest_size_ = int64_t(*r);
+    }
   }
-  if (bytes_.size() < reader_.bin_begin() + uint64_t(head_size_)) return;
-  auto s = pm::load_scene_head(reader_.json(), bytes_.data() + reader_.bin_begin(), std::size_t(head_size_), name_, options_);
+  const uint64_t have = bytes_.size() - std::min<uint64_t>(bytes_.size(), reader_.bin_begin());
+  const bool full = have >= uint64_t(head_size_);
+  if (!full && (head_ || rest_json_.empty() || have < uint64_t(rest_size_))) return;
+  const std::string_view json = full ? reader_.json() : std::string_view(rest_json_);
+  auto s = pm::load_scene_head(json, bytes_.data() + reader_.bin_begin(), std::size_t(full ? head_size_ : rest_size_), name_, options_);
   if (!s) {
     head_failed_ = true;
     say(s.error().message);
     return;
   }
   head_ = std::move(*s);
+  head_complete_ = full;
+  head_changed_ = true;
 }
 
 void StreamModel::build(double t) {
   last_build_ = t;
   built_version_ = reader_.version();
+  head_changed_ = false;
   auto c = pm::stream_container(*head_, reader_);
   if (!c) {
     say(c.error().message);

@@ -1,12 +1,13 @@
 // A model as its bytes arrive (pmview --stream, pmview http://...): a ByteSource read by stream
 // time, fed to pm::StreamReader. Once the head is in (the JSON and every bufferView of the BIN
 // chunk but the stream's, the PM primitives' and the images': pm::scene_head_size), the scene
-// comes from pm::load_scene_head; from the first drawable level on, a ViewModel is built from
-// pm::stream_container (the head scene + the reader's snapshots) whenever the reader's version
-// changed, at most every kRebuildSeconds of stream time and always when the stream ends. Once
-// every byte of the file arrived, the file is opened whole (as `pmview FILE` does: images and
-// all), so the last model is exactly what a full load gives. A damaged or truncated stream keeps
-// its last valid level and says why in message().
+// comes from pm::load_scene_head: first without its clips when their keys come later (as in the
+// 3.0 layout; the rest pose is drawn until they arrive), then with them. From the first drawable
+// level on, a ViewModel is built from pm::stream_container (the head scene + the reader's
+// snapshots) whenever the reader's version or the head changed, at most every kRebuildSeconds of
+// stream time and always when the stream ends. Once every byte of the file arrived, the file is
+// opened whole (as `pmview FILE` does: images and all), so the last model is exactly what a full
+// load gives. A damaged or truncated stream keeps its last valid level and says why in message().
 #pragma once
 #include <cstdint>
 #include <memory>
@@ -49,7 +50,10 @@ class StreamModel {
   const std::string& message() const { return message_; }
   const std::string& note() const { return note_; }
   const pm::StreamReader& reader() const { return reader_; }
-  bool real_time() const { return source_->real_time(); }  // HTTP: bytes arrive by the wall clock
+  bool real_time() const { return source_->real_time(); }
+  // The models built so far have their clips (false while the rest pose is drawn before the
+  // clips' keys arrived).
+  bool clips_arrived() const { return whole_ || head_complete_; }  // HTTP: bytes arrive by the wall clock
 
  private:
   void take_head();
@@ -71,6 +75,9 @@ class StreamModel {
   double last_build_ = -1e9, first_time_ = -1;
   uint64_t first_bytes_ = 0;
   int64_t head_size_ = -1;  // the BIN bytes the head scene needs (pm::scene_head_size), -1 before the JSON
+  std::string rest_json_;   // the JSON without its animations (empty: no such step), and what it needs
+  int64_t rest_size_ = -1;
+  bool head_complete_ = false, head_changed_ = false;
   int streamable_ = 0;  // whether the JSON declares a stream section: 0 not known yet, 1 yes, 2 no
   std::string message_, note_;
 };

@@ -439,9 +439,14 @@ int run_window(const Options& opt) {
       const bool plain = m->domains().empty();
       if (plain) plain_scene = m->scene();
       if (!builder.running()) {
+        const bool had_clips = !session.crowd.models[0]->scene().clips.empty();
         session = make_session(session.path, std::move(m), plain, o);
         session.crowd.center = center, session.crowd.radius = radius, session.crowd.floor = floor;
         after_open();
+        if (!had_clips && !session.crowd.models[0]->scene().clips.empty()) {  // the clips arrived after the first levels
+          ui.clip = find_clip(session.crowd.models[0]->scene(), o.clip);
+          if (ui.clip == -2) ui.clip = 0;
+        }
       }
     }
     if (stream) stream_status(), ui.stream = stream_panel;

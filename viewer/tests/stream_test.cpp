@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,12 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "pm/container.h"
+#include "pm/gltf_import.h"
+#include "pm/stream_reader.h"
 
 namespace {
 
@@ -92,9 +99,27 @@ double full_triangles(const std::string& file) {
   return rows.empty() ? -1 : rows.back().triangles;
 }
 
-// What a stream's capture must show: bytes and level never fall, the first drawn frame early,
-// the last one the full model. Returns the first drawn frame's bytes.
-double expect_stream_capture(const std::vector<Row>& rows, double size, double full, double first_fraction) {
+// The bytes the first drawable level needs, as the layout places them: every domain's base mesh
+// and the head scene without its clips (the JSON and every view pm::load_scene_head reads then;
+// the viewer draws the rest pose until the clips' keys arrived).
+double first_level_bytes(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  pm::StreamReader reader;
+  reader.feed(bytes.data(), bytes.size());
+  EXPECT_FALSE(reader.failed()) << reader.error();
+  nlohmann::json doc = nlohmann::json::parse(reader.json());
+  doc.erase("animations");
+  doc["extensions"][pm::kExtensionName].erase("poses");
+  auto head = pm::scene_head_size(doc.dump());
+  EXPECT_TRUE(head) << head.error().message;
+  return double(std::max<uint64_t>(reader.bin_begin() + (head ? *head : 0), reader.bases_end()));
+}
+
+// What a stream's capture must show: bytes and level never fall, the first drawn frame as soon as
+// the first level's bytes are in (`least` of them, and at most `frame_bytes` more: the frame that
+// took them), the last one the full model. Returns the first drawn frame's bytes.
+double expect_stream_capture(const std::vector<Row>& rows, double size, double full, double least, double frame_bytes) {
   EXPECT_FALSE(rows.empty());
   if (rows.empty()) return -1;
   double first = -1;
@@ -105,15 +130,15 @@ double expect_stream_capture(const std::vector<Row>& rows, double size, double f
     }
     if (first < 0 && rows[i].triangles > 0) first = rows[i].bytes;
   }
-  EXPECT_GT(first, 0);
-  EXPECT_LT(first, first_fraction * size) << "first drawn frame after " << first << " of " << size << " bytes";
+  EXPECT_GE(first, least) << "first drawn frame after " << first << " of " << size << " bytes";
+  EXPECT_LE(first, least + frame_bytes + 1) << "first drawn frame after " << first << " of " << size << " bytes";
   EXPECT_EQ(rows.back().bytes, size);
   EXPECT_EQ(rows.back().triangles, full);
   return first;
 }
 
-// --stream at 100 kB/s (30 frames per second of stream time): the first frame from the head and
-// the base mesh, within 5% of the file, then refinement, the last frame the full load's.
+// --stream at 100 kB/s (30 frames per second of stream time): the first frame as soon as the head
+// and the base mesh are in, then refinement, the last frame the full load's.
 TEST(ViewerStream, HeadlessFileAtARate) {
   const std::string& file = hand();
   const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
@@ -121,27 +146,37 @@ TEST(ViewerStream, HeadlessFileAtARate) {
   std::string out;
   ASSERT_EQ(pmview("--headless --size 160x120 --lod full --clip none --stream 100000 --capture " + csv + " " + file, &out), 0) << out;
   const std::vector<Row> rows = read_capture(csv);
-  const double first = expect_stream_capture(rows, size, full, 0.05);
+  const double least = first_level_bytes(file);
+  const double first = expect_stream_capture(rows, size, full, least, 100000.0 / 30.0);
+  // The target, 5% of the file: the hand's JSON, skin and base mesh are 2.9% of it.
+  EXPECT_LT(first, 0.05 * size);
   // Many levels in between (the stream refines, not one jump from nothing to everything).
   std::size_t levels = 0;
   for (std::size_t i = 1; i < rows.size(); ++i) levels += rows[i].level != rows[i - 1].level;
   EXPECT_GE(levels, 10u);
-  std::printf("hand streamable: %.0f bytes, first frame after %.0f bytes (%.2f%%), %zu frames, %zu level changes\n%s", size, first,
-              100.0 * first / size, rows.size(), levels, out.c_str());
+  std::printf("hand streamable: %.0f bytes, first level complete at %.0f, first frame after %.0f bytes (%.2f%%), %zu frames, %zu level "
+              "changes\n%s",
+              size, least, first, 100.0 * first / size, rows.size(), levels, out.c_str());
   EXPECT_NE(out.find("pmview: stream: first frame at"), std::string::npos) << out;
 }
 
-// Fox: its clip's keys are in the head, so the first frame comes later in the file (what the
-// layout gives: after the head, over half of this file); its texture comes last, and the last
-// frame, the whole file opened, is the full load's.
+// Fox: its base mesh comes first (drawn in the rest pose), then its long clip's keys (over half of
+// the file) before the splits, its texture last; the last frame, the whole file opened, is the
+// full load's, textured.
 TEST(ViewerStream, HeadlessTexturedModel) {
   const std::string& file = fox();
   const double size = double(std::filesystem::file_size(file)), full = full_triangles(file);
   const std::string csv = tmp("stream_fox.csv");
   std::string out;
   ASSERT_EQ(pmview("--headless --size 160x120 --lod full --stream 200000 --capture " + csv + " " + file, &out), 0) << out;
-  const double first = expect_stream_capture(read_capture(csv), size, full, 0.7);
-  std::printf("Fox streamable: %.0f bytes, first frame after %.0f bytes (%.2f%%)\n%s", size, first, 100.0 * first / size, out.c_str());
+  const std::vector<Row> rows = read_capture(csv);
+  const double first = expect_stream_capture(rows, size, full, first_level_bytes(file), 200000.0 / 30.0);
+  // The rest pose until the clip's keys are in, then the splits: several levels before the end.
+  std::size_t levels = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) levels += rows[i].level != rows[i - 1].level;
+  EXPECT_GE(levels, 3u);
+  std::printf("Fox streamable: %.0f bytes, first frame after %.0f bytes (%.2f%%), %zu level changes\n%s", size, first,
+              100.0 * first / size, levels, out.c_str());
 }
 
 // A loopback port nothing listens on now.
@@ -234,8 +269,9 @@ TEST(ViewerStream, HeadlessFromHttp) {
     double seconds = 0;
     ASSERT_EQ(pmview("--headless --size 160x120 --lod full --clip none --stream 200000 --capture " + csv + " " + url, &out, &seconds), 0)
         << out;
-    // The first frame after the bytes of the first level: within 5% of the file and a frame's bytes.
-    const double first = expect_stream_capture(read_capture(csv), size, full, 0.05 + 200000.0 / 30.0 / size);
+    // HTTP frames keep pace with the wall clock; the cap hands out by stream time, so a frame
+    // late on the clock may take two frames' bytes at once.
+    const double first = expect_stream_capture(read_capture(csv), size, full, first_level_bytes(file), 2 * 200000.0 / 30.0);
     std::printf("HTTP at 200 kB/s: %.1f s, first frame after %.0f bytes\n%s", seconds, first, out.c_str());
     EXPECT_GT(seconds, 0.8 * size / 200000.0);
   }

@@ -100,44 +100,46 @@ Expected<uint64_t> scene_head_size(std::string_view json) {
     const std::set<std::pair<int, int>> pm = pm_primitives(doc);
     const nlohmann::json none = nlohmann::json::array();
     const nlohmann::json& accessors = doc.contains("accessors") ? doc["accessors"] : none;
-    // Views only the PM primitives' accessors read, the images' and the stream's are not needed.
-    std::set<int64_t> pm_accessors, pm_views, other_views, skipped;
+    // What the importer reads: the skins' inverse bind matrices, the clips' keys, the other
+    // primitives' accessors (and their Draco streams), and every meshopt view it decodes (all but
+    // the PM primitives'). An accessor nothing names is only checked against its view's length.
+    std::set<int64_t> needed, pm_views;
     const nlohmann::json& meshes = doc.contains("meshes") ? doc["meshes"] : none;
-    auto take = [&](const nlohmann::json& a) {
-      if (a.is_number_integer()) pm_accessors.insert(a.get<int64_t>());
-    };
-    for (const auto& [mi, pi] : pm) {  // pm_primitives() checked that they exist
-      const nlohmann::json& p = meshes[std::size_t(mi)]["primitives"][std::size_t(pi)];
-      if (!p.is_object()) continue;
+    auto primitive_accessors = [&](const nlohmann::json& p, std::set<int64_t>* views) {
       if (p.contains("attributes") && p["attributes"].is_object())
-        for (const auto& [name, a] : p["attributes"].items()) take(a);
-      if (p.contains("indices")) take(p["indices"]);
+        for (const auto& [name, a] : p["attributes"].items()) accessor_views(accessors, a, views);
+      if (p.contains("indices")) accessor_views(accessors, p["indices"], views);
       if (p.contains("targets") && p["targets"].is_array())
         for (const nlohmann::json& t : p["targets"])
           if (t.is_object())
-            for (const auto& [name, a] : t.items()) take(a);
-    }
-    // Every other accessor (skins, clips, the other meshes, instancing, ...) is read.
-    for (std::size_t i = 0; accessors.is_array() && i < accessors.size(); ++i)
-      accessor_views(accessors, nlohmann::json(int64_t(i)), pm_accessors.count(int64_t(i)) ? &pm_views : &other_views);
-    for (int64_t v : pm_views)
-      if (!other_views.count(v)) skipped.insert(v);
-    if (doc.contains("images") && doc["images"].is_array())
-      for (const nlohmann::json& im : doc["images"])
-        if (im.is_object() && im.contains("bufferView") && im["bufferView"].is_number_integer())
-          skipped.insert(im["bufferView"].get<int64_t>());
-    const auto exts = doc.find("extensions");
-    if (exts != doc.end() && exts->is_object() && exts->contains(kExtensionName) && (*exts)[kExtensionName].is_object()) {
-      const nlohmann::json& ext = (*exts)[kExtensionName];
-      if (ext.contains("stream")) {
-        const nlohmann::json& st = ext["stream"];
-        if (st.is_number_integer()) skipped.insert(st.get<int64_t>());
-        if (st.is_array())
-          for (const nlohmann::json& v : st)
-            if (v.is_number_integer()) skipped.insert(v.get<int64_t>());
+            for (const auto& [name, a] : t.items()) accessor_views(accessors, a, views);
+    };
+    for (std::size_t mi = 0; meshes.is_array() && mi < meshes.size(); ++mi) {
+      const nlohmann::json& m = meshes[mi];
+      if (!m.is_object() || !m.contains("primitives") || !m["primitives"].is_array()) continue;
+      for (std::size_t pi = 0; pi < m["primitives"].size(); ++pi) {
+        const nlohmann::json& p = m["primitives"][pi];
+        if (!p.is_object()) continue;
+        const bool is_pm = pm.count({int(mi), int(pi)}) > 0;
+        primitive_accessors(p, is_pm ? &pm_views : &needed);
+        if (!is_pm && p.contains("extensions") && p["extensions"].is_object() &&
+            p["extensions"].contains("KHR_draco_mesh_compression") && p["extensions"]["KHR_draco_mesh_compression"].is_object()) {
+          const nlohmann::json& d = p["extensions"]["KHR_draco_mesh_compression"];
+          if (d.contains("bufferView") && d["bufferView"].is_number_integer()) needed.insert(d["bufferView"].get<int64_t>());
+        }
       }
     }
-    // The end of the last other view of buffer 0 (a meshopt view: of its compressed bytes too).
+    if (doc.contains("skins") && doc["skins"].is_array())
+      for (const nlohmann::json& skin : doc["skins"])
+        if (skin.is_object() && skin.contains("inverseBindMatrices")) accessor_views(accessors, skin["inverseBindMatrices"], &needed);
+    if (doc.contains("animations") && doc["animations"].is_array())
+      for (const nlohmann::json& anim : doc["animations"])
+        if (anim.is_object() && anim.contains("samplers") && anim["samplers"].is_array())
+          for (const nlohmann::json& sampler : anim["samplers"])
+            if (sampler.is_object())
+              for (const char* key : {"input", "output"})
+                if (sampler.contains(key)) accessor_views(accessors, sampler[key], &needed);
+    // The end of the last needed view of buffer 0 (a meshopt view: of its compressed bytes too).
     uint64_t end = 0;
     const nlohmann::json& views = doc.contains("bufferViews") ? doc["bufferViews"] : none;
     auto field = [](const nlohmann::json& o, const char* key) -> uint64_t {
@@ -150,11 +152,12 @@ Expected<uint64_t> scene_head_size(std::string_view json) {
       end = std::max(end, offset + length);
     };
     for (std::size_t v = 0; views.is_array() && v < views.size(); ++v) {
-      if (skipped.count(int64_t(v)) || !views[v].is_object()) continue;
-      reach(views[v]);
-      if (views[v].contains("extensions") && views[v]["extensions"].is_object() &&
-          views[v]["extensions"].contains("EXT_meshopt_compression") && views[v]["extensions"]["EXT_meshopt_compression"].is_object())
-        reach(views[v]["extensions"]["EXT_meshopt_compression"]);
+      if (!views[v].is_object()) continue;
+      const bool meshopt = views[v].contains("extensions") && views[v]["extensions"].is_object() &&
+                           views[v]["extensions"].contains("EXT_meshopt_compression") &&
+                           views[v]["extensions"]["EXT_meshopt_compression"].is_object();
+      if (meshopt && !pm_views.count(int64_t(v))) reach(views[v]["extensions"]["EXT_meshopt_compression"]);  // decoded
+      if (needed.count(int64_t(v))) reach(views[v]);
     }
     return end;
   } catch (const std::bad_alloc&) {

@@ -36,8 +36,9 @@ Expected<Scene> load_scene_head(std::string_view json, const void* head, std::si
                                 const LoadOptions& options = {});
 
 // How many bytes of the BIN chunk load_scene_head needs, from the JSON alone: the end of the last
-// bufferView of buffer 0 that it reads (every view but the stream's, the images' and those only
-// the PM primitives' accessors use). A streaming viewer loads the head once that much arrived,
+// bufferView of buffer 0 whose bytes it reads (the skins' inverse bind matrices, the clips' keys,
+// the other primitives' accessors, the meshopt views it decodes; not the stream, the images or
+// the PM primitives' accessors). A streaming viewer loads the head once that much arrived,
 // wherever the layout puts the stream (a part of it may come before the clips, say).
 Expected<uint64_t> scene_head_size(std::string_view json);
 
