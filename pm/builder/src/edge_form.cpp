@@ -27,57 +27,76 @@ namespace {
 // would, in the same order, so the sums are the same to the last bit.
 typedef double Lanes2 __attribute__((vector_size(16)));
 
-// out[j] = column i of X dotted with column j of G, for j = 0..3 (X, G 3x4 row-major).
-inline void product_row(const double* X, int i, const double* G, double out[4]) {
-  for (int h = 0; h < 4; h += 2) {
-    Lanes2 g0, g1, g2;
-    std::memcpy(&g0, G + h, sizeof g0);
-    std::memcpy(&g1, G + 4 + h, sizeof g1);
-    std::memcpy(&g2, G + 8 + h, sizeof g2);
-    const Lanes2 r = X[i] * g0 + X[4 + i] * g1 + X[8 + i] * g2;
-    std::memcpy(out + h, &r, sizeof r);
+// G = M T and u = T^T m (T 3x4 row-major; M, m of q), two columns of T at a time: G's row r,
+// columns 2h and 2h + 1, in g[r][h]; u's entries 2h and 2h + 1 in u[h].
+inline void pull_back(const Quadric& q, const double* T, Lanes2 g[3][2], Lanes2 u[2]) {
+#pragma GCC unroll 2
+  for (int h = 0; h < 2; ++h) {
+    Lanes2 t0, t1, t2;
+    std::memcpy(&t0, T + 2 * h, sizeof t0);
+    std::memcpy(&t1, T + 4 + 2 * h, sizeof t1);
+    std::memcpy(&t2, T + 8 + 2 * h, sizeof t2);
+    g[0][h] = q.a00 * t0 + q.a01 * t1 + q.a02 * t2;
+    g[1][h] = q.a01 * t0 + q.a11 * t1 + q.a12 * t2;
+    g[2][h] = q.a02 * t0 + q.a12 * t1 + q.a22 * t2;
+    u[h] = q.b0 * t0 + q.b1 * t1 + q.b2 * t2;
   }
+}
+
+// Entries (i, 2h) and (i, 2h + 1) of X^T G: column i of X dotted with those columns of G.
+inline Lanes2 row_pair(const double* X, int i, const Lanes2 g[3][2], int h) {
+  return X[i] * g[0][h] + X[4 + i] * g[1][h] + X[8 + i] * g[2][h];
+}
+
+// Entries (2h, i) and (2h + 1, i) of X^T G: columns 2h and 2h + 1 of X dotted with column i of G.
+inline Lanes2 column_pair(const double* X, int i, const Lanes2 g[3][2], int h) {
+  Lanes2 x0, x1, x2;
+  std::memcpy(&x0, X + 2 * h, sizeof x0);
+  std::memcpy(&x1, X + 4 + 2 * h, sizeof x1);
+  std::memcpy(&x2, X + 8 + 2 * h, sizeof x2);
+  return x0 * g[0][i / 2][i % 2] + x1 * g[1][i / 2][i % 2] + x2 * g[2][i / 2][i % 2];
 }
 
 }  // namespace
 
-// Adds pose p's forms: aa += T_a^T Q T_a, bb += T_b^T Q T_b, ab += sym(T_a^T Q T_b).
-void add_pose_forms(const Quadric& q, const double* A, const double* B, double aa[10], double ab[10], double bb[10]) {
-  double ga[12], gb[12], ua[4], ub[4];  // G = M T (3x4, row r, column c at 4r + c), u = T^T m
-  for (int c = 0; c < 4; ++c) {
-    ga[c] = q.a00 * A[c] + q.a01 * A[4 + c] + q.a02 * A[8 + c];
-    ga[4 + c] = q.a01 * A[c] + q.a11 * A[4 + c] + q.a12 * A[8 + c];
-    ga[8 + c] = q.a02 * A[c] + q.a12 * A[4 + c] + q.a22 * A[8 + c];
-    gb[c] = q.a00 * B[c] + q.a01 * B[4 + c] + q.a02 * B[8 + c];
-    gb[4 + c] = q.a01 * B[c] + q.a11 * B[4 + c] + q.a12 * B[8 + c];
-    gb[8 + c] = q.a02 * B[c] + q.a12 * B[4 + c] + q.a22 * B[8 + c];
-    ua[c] = q.b0 * A[c] + q.b1 * A[4 + c] + q.b2 * A[8 + c];
-    ub[c] = q.b0 * B[c] + q.b1 * B[4 + c] + q.b2 * B[8 + c];
-  }
-  // Full 4x4 products X^T G (column i of X dotted with column j of G), two j at a time; the
-  // upper triangles are then added.
-  double maa[4][4], mbb[4][4], mab[4][4];
-  for (int i = 0; i < 4; ++i) {
-    product_row(A, i, ga, maa[i]);
-    product_row(B, i, gb, mbb[i]);
-    product_row(A, i, gb, mab[i]);
+// The sums are kept as 4x4 matrices in lane pairs (s[i][h]: entries (i, 2h) and (i, 2h + 1)), of
+// which only the upper triangles are made: rows 2 and 3 skip columns 0 and 1. Per entry and pose
+// the terms are added in the order of the plain per-entry loop (x^T G, then the linear term).
+void edge_forms(int P, const Quadric* q, const Affine* A, const Affine* B, double aa[10], double ab[10], double bb[10]) {
+  Lanes2 saa[4][2] = {}, sbb[4][2] = {}, sab[4][2] = {};
+  for (int p = 0; p < P; ++p) {
+    const double* a = A[p].m;
+    const double* b = B[p].m;
+    Lanes2 ga[3][2], gb[3][2], ua[2], ub[2];
+    pull_back(q[p], a, ga, ua);
+    pull_back(q[p], b, gb, ub);
+#pragma GCC unroll 4
+    for (int i = 0; i < 4; ++i)
+#pragma GCC unroll 2
+      for (int h = i / 2; h < 2; ++h) {
+        saa[i][h] += row_pair(a, i, ga, h);
+        sbb[i][h] += row_pair(b, i, gb, h);
+        sab[i][h] += 0.5 * (row_pair(a, i, gb, h) + column_pair(a, i, gb, h));
+      }
+    // The linear terms: column 3 of rows 0-2, and the constant at (3, 3).
+#pragma GCC unroll 3
+    for (int i = 0; i < 3; ++i) {
+      const double uai = ua[i / 2][i % 2], ubi = ub[i / 2][i % 2];
+      saa[i][1][1] += uai;
+      sbb[i][1][1] += ubi;
+      sab[i][1][1] += 0.5 * (uai + ubi);
+    }
+    saa[3][1][1] += 2.0 * ua[1][1] + q[p].c;
+    sbb[3][1][1] += 2.0 * ub[1][1] + q[p].c;
+    sab[3][1][1] += ua[1][1] + ub[1][1] + q[p].c;
   }
   int e = 0;
   for (int i = 0; i < 4; ++i)
     for (int j = i; j < 4; ++j, ++e) {
-      aa[e] += maa[i][j];
-      bb[e] += mbb[i][j];
-      ab[e] += 0.5 * (mab[i][j] + mab[j][i]);
+      aa[e] = saa[i][j / 2][j % 2];
+      bb[e] = sbb[i][j / 2][j % 2];
+      ab[e] = sab[i][j / 2][j % 2];
     }
-  static const int kLinear[3] = {3, 6, 8};
-  for (int i = 0; i < 3; ++i) {
-    aa[kLinear[i]] += ua[i];
-    bb[kLinear[i]] += ub[i];
-    ab[kLinear[i]] += 0.5 * (ua[i] + ub[i]);
-  }
-  aa[9] += 2.0 * ua[3] + q.c;
-  bb[9] += 2.0 * ub[3] + q.c;
-  ab[9] += ua[3] + ub[3] + q.c;
 }
 
 // k += T^T Q T for one pose (aa of add_pose_forms with T_a = T_b, a third of the work).

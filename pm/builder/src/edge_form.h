@@ -42,7 +42,7 @@ inline double quality2(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dv
   return 12.0 * glm::dot(n, n) / (edges * edges);  // (2 sqrt(3) |n| / edges)^2
 }
 
-// K0 + t K1 + t^2 K2: an edge's form at weight t (see add_pose_forms).
+// K0 + t K1 + t^2 K2: an edge's form at weight t (see edge_forms).
 inline void form_at(const double k0[10], const double k1[10], const double k2[10], double t, double k[10]) {
   for (int i = 0; i < 10; ++i) k[i] = k0[i] + t * (k1[i] + t * k2[i]);
 }
@@ -51,14 +51,14 @@ inline void form_at(const double k0[10], const double k1[10], const double k2[10
 // for the answer to mean anything.
 bool solve3(const double h[6], const glm::dvec3& g, glm::dvec3* x);
 
-// One pose's share of an edge's forms. A and B are the endpoints' 3x4 skinning matrices (row r,
-// column c at 4r + c), q the pair's summed quadric in that pose. Adds aa += T_a^T Q T_a,
-// bb += T_b^T Q T_b, ab += sym(T_a^T Q T_b), each a symmetric 4x4 form in [x;1] stored as
-// 00 01 02 03 11 12 13 22 23 33, so that the pose's error at bind position x and weights
-// (1-t) w_a + t w_b is (1-t)^2 aa + 2t(1-t) ab + t^2 bb evaluated at [x;1].
-void add_pose_forms(const Quadric& q, const double* A, const double* B, double aa[10], double ab[10], double bb[10]);
+// An edge's forms over all P poses. A[p] and B[p] are the endpoints' 3x4 skinning matrices in
+// pose p (row r, column c at 4r + c), q[p] the pair's summed quadric there. Sets
+// aa = sum_p T_a^T Q T_a, bb = sum_p T_b^T Q T_b, ab = sum_p sym(T_a^T Q T_b), each a symmetric
+// 4x4 form in [x;1] stored as 00 01 02 03 11 12 13 22 23 33, so that the error at bind position
+// x and weights (1-t) w_a + t w_b is (1-t)^2 aa + 2t(1-t) ab + t^2 bb evaluated at [x;1].
+void edge_forms(int P, const Quadric* q, const Affine* A, const Affine* B, double aa[10], double ab[10], double bb[10]);
 
-// k += T^T Q T for one pose: the aa of add_pose_forms alone (a vertex's own form).
+// k += T^T Q T for one pose: the aa of edge_forms for one pose alone (a vertex's own form).
 void add_own_pose_form(const Quadric& q, const double* A, double k[10]);
 
 }  // namespace pm::detail

@@ -179,8 +179,8 @@ void build_form(const Costing& c, uint32_t a, uint32_t b) {
     return;
   }
   pair_skins(c, a, b);
-  double aa[10] = {}, ab[10] = {}, bb[10] = {};
-  for (int p = 0; p < c.pq.P; ++p) add_pose_forms(sc.qsum[p], sc.skin_a[p].m, sc.skin_b[p].m, aa, ab, bb);
+  double aa[10], ab[10], bb[10];
+  edge_forms(c.pq.P, sc.qsum.data(), sc.skin_a.data(), sc.skin_b.data(), aa, ab, bb);
   // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
   for (int i = 0; i < 10; ++i) {
     sc.k0[i] = aa[i];
