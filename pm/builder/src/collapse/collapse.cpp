@@ -32,11 +32,11 @@ void record_error(const PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uin
   const int P = pq.P;
   double worst = 0.0, added = 0.0;
   for (int p = 0; p < P; ++p) {
-    Quadric q = pq.q[a * P + p];
-    q.add(pq.q[b * P + p]);
+    Quadric q = world_quadric(pq, a, p);
+    q.add(world_quadric(pq, b, p));
     const double e = q.eval(yc[p]);
     if (q.area > 0.0) worst = std::max(worst, std::max(0.0, e) / q.area);
-    added += e - pq.q[a * P + p].eval(pq.y[a * P + p]) - pq.q[b * P + p].eval(pq.y[b * P + p]);
+    added += e - pq.q[a * P + p].e - pq.q[b * P + p].e;  // each vertex's error at its own place
   }
   ecol->error = float(std::sqrt(worst));
   ecol->cost = added / P;
@@ -177,14 +177,16 @@ void find_parents(const CollapseMesh& m, const CollapseScratch& s, uint32_t a, u
 void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uint32_t a, uint32_t b,
                  const NewVertex& c) {
   const int P = pq.P;
-  for (int p = 0; p < P; ++p) pq.q[b * P + p].add(pq.q[a * P + p]);
   m.x[b] = glm::dvec3(c.x);
   m.joints[b] = c.joints;
   m.weights[b] = c.weights;
   for (int p = 0; p < P; ++p) {
     std::vector<glm::dvec3>& morph = pq.morph;
     if (!morph.empty()) morph[b * P + p] = (1.0 - c.t_attr) * morph[a * P + p] + c.t_attr * morph[b * P + p];
-    pq.y[b * P + p] = yc[p];
+    Quadric q = world_quadric(pq, b, p);
+    q.add(world_quadric(pq, a, p));
+    pq.y[b * P + p] = glm::vec3(yc[p]);
+    pq.q[b * P + p] = centred(q, pq.y[b * P + p]);
   }
   pq.own_form_ready[b] = 0;
   m.alive[a] = 0;

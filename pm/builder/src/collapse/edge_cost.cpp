@@ -90,7 +90,7 @@ void pair_skins(const Costing& c, uint32_t a, uint32_t b) {
 }  // namespace
 
 // Starts costing the pair (a, b): whether its influences fit the output and whether its ends
-// share one skin, and its summed quadric in every pose (its skins: pair_skins).
+// share one skin (its summed quadrics: pair_quadrics; its skins: pair_skins).
 void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
   const CollapseMesh& m = c.m;
   EdgeScratch& sc = c.sc;
@@ -110,11 +110,27 @@ void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
   sc.same_skin = m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
                  (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
   sc.form_ready = false;  // built by the first placement that needs it
+  sc.qsum_ready = false;  // made by the first step that needs it (pair_quadrics)
+}
+
+// The pair's summed quadric in every pose, in world coordinates. Edges whose ends share one skin
+// take their form from the ends' own forms and mostly never need it.
+void pair_quadrics(const Costing& c, uint32_t a, uint32_t b) {
+  EdgeScratch& sc = c.sc;
+  if (sc.qsum_ready) return;
+  const int P = c.pq.P;
+  if (sc.qa_of != a || sc.qa_version != c.m.version[a]) {
+    sc.qa.resize(P);
+    for (int p = 0; p < P; ++p) sc.qa[p] = world_quadric(c.pq, a, p);
+    sc.qa_of = a;
+    sc.qa_version = c.m.version[a];
+  }
   sc.qsum.resize(P);
   for (int p = 0; p < P; ++p) {
-    sc.qsum[p] = c.pq.q[a * P + p];
-    sc.qsum[p].add(c.pq.q[b * P + p]);
+    sc.qsum[p] = sc.qa[p];
+    sc.qsum[p].add(world_quadric(c.pq, b, p));
   }
+  sc.qsum_ready = true;
 }
 
 // A collapse that breaks a uv seam pays as if it moved the surface around it by sqrt of this
@@ -122,8 +138,8 @@ void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
 // every seam at that scale of error.
 constexpr double kSeamPenalty = 0.001;
 
-// Needs sc.qsum of the pair.
 double seam_penalty(const Costing& c, uint32_t a, uint32_t b) {
+  pair_quadrics(c, a, b);
   double area = 0.0;
   for (int p = 0; p < c.pq.P; ++p) area += c.sc.qsum[p].area;
   glm::dvec3 e = c.m.x[b] - c.m.x[a];
@@ -145,6 +161,7 @@ void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x_in,
   exact = exact && !morphs;
   if (exact) pair_skins(c, a, b);
   const double tm = morphs ? attr_t(c.m, a, b, x) : tw;
+  pair_quadrics(c, a, b);
   double total = 0.0;
   for (int p = 0; p < c.pq.P; ++p) {
     Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw)
@@ -179,6 +196,7 @@ void build_form(const Costing& c, uint32_t a, uint32_t b) {
     return;
   }
   pair_skins(c, a, b);
+  pair_quadrics(c, a, b);
   double aa[10], ab[10], bb[10];
   edge_forms(c.pq.P, sc.qsum.data(), sc.skin_a.data(), sc.skin_b.data(), aa, ab, bb);
   // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
@@ -223,6 +241,7 @@ bool solve_joint(const Costing& c, uint32_t a, uint32_t b, double t, glm::dvec3*
     return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
   }
   pair_skins(c, a, b);
+  pair_quadrics(c, a, b);
   double h[6] = {0, 0, 0, 0, 0, 0};
   glm::dvec3 g(0.0);
   static const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
@@ -274,6 +293,7 @@ void search_segment(const Costing& c, uint32_t a, uint32_t b, Place* best) {
 // least error wins and its point, mapped back to bind space, is used in every pose.
 void solve_per_pose(const Costing& c, uint32_t a, uint32_t b, Place* best) {
   const EdgeScratch& sc = c.sc;
+  pair_quadrics(c, a, b);
   int best_pose = -1;
   double best_e = std::numeric_limits<double>::infinity();
   glm::dvec3 best_y(0.0);

@@ -59,7 +59,7 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
       if (std::find(s.faces.begin(), s.faces.end(), f) != s.faces.end()) continue;
       // One corner moves (a face with both a and b is on the edge); its poses come from yc.
       const int moving = m.fv[f][0] == v ? 0 : m.fv[f][1] == v ? 1 : 2;
-      const glm::dvec3* corner[3] = {&pq.y[m.fv[f][0] * P], &pq.y[m.fv[f][1] * P], &pq.y[m.fv[f][2] * P]};
+      const glm::vec3* corner[3] = {&pq.y[m.fv[f][0] * P], &pq.y[m.fv[f][1] * P], &pq.y[m.fv[f][2] * P]};
       for (int p = 0; p < P; ++p) {
         const glm::dvec3 before[3] = {corner[0][p], corner[1][p], corner[2][p]};
         glm::dvec3 after[3] = {before[0], before[1], before[2]};

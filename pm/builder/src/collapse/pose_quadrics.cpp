@@ -67,6 +67,16 @@ std::vector<std::array<bool, 3>> constrained_edges(const CollapseMesh& m) {
   return constrained;
 }
 
+// Adds weight * (n.y + d)^2 about the centre c: with y = c + u the plane is n.u + r, r = n.c + d
+// (zero for the planes of the vertex's own faces, which pass through it).
+void add_plane(CentredQuadric& s, const glm::vec3& centre, const glm::dvec3& n, double d, double weight) {
+  const double r = glm::dot(n, glm::dvec3(centre)) + d;
+  s.a00 += float(weight * n.x * n.x); s.a01 += float(weight * n.x * n.y); s.a02 += float(weight * n.x * n.z);
+  s.a11 += float(weight * n.y * n.y); s.a12 += float(weight * n.y * n.z); s.a22 += float(weight * n.z * n.z);
+  s.g0 += float(weight * n.x * r); s.g1 += float(weight * n.y * r); s.g2 += float(weight * n.z * r);
+  s.e += float(weight * r * r);
+}
+
 }  // namespace
 
 constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
@@ -78,26 +88,27 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
   const int P = pq.P = int(poses.size());
   pq.morph = morph;
   const std::size_t V = m.x.size();
-  pq.q.assign(V * P, Quadric{});
+  pq.q.resize(V * P);
   pq.y.resize(V * P);
   parallel_for(V, threads, [&](std::size_t v, int) {
-    for (int p = 0; p < P; ++p) pq.y[v * P + p] = apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]);
+    for (int p = 0; p < P; ++p) pq.y[v * P + p] = glm::vec3(apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]));
   });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   const std::vector<std::array<bool, 3>> constrained = constrained_edges(m);
   // One pose per item: each thread adds to its own poses' quadrics, faces in order.
   parallel_for(std::size_t(P), threads, [&](std::size_t pose, int) {
     const int p = int(pose);
+    auto add = [&](uint32_t v, const glm::dvec3& n, double d, double weight, double area) {
+      add_plane(pq.q[v * P + p], pq.y[v * P + p], n, d, weight);
+      pq.q[v * P + p].area += float(area);
+    };
     for (uint32_t f = 0; f < m.fv.size(); ++f) {
       glm::dvec3 y0 = pq.y[m.fv[f][0] * P + p], y1 = pq.y[m.fv[f][1] * P + p], y2 = pq.y[m.fv[f][2] * P + p];
       glm::dvec3 n = glm::cross(y1 - y0, y2 - y0);
       double len = glm::length(n);
       if (!(len > 0.0)) continue;
       n /= len;
-      Quadric q;
-      q.add_plane(n, -glm::dot(n, y0), 0.5 * len);
-      q.area = 0.5 * len;
-      for (int k = 0; k < 3; ++k) pq.q[m.fv[f][k] * P + p].add(q);
+      for (int k = 0; k < 3; ++k) add(m.fv[f][k], n, -glm::dot(n, y0), 0.5 * len, 0.5 * len);
       const glm::dvec3 ys[3] = {y0, y1, y2};
       for (int k = 0; k < 3; ++k) {
         if (!constrained[f][k]) continue;
@@ -106,10 +117,9 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
         double ml = glm::length(mn);
         if (!(ml > 0.0)) continue;
         mn /= ml;
-        Quadric c;
-        c.add_plane(mn, -glm::dot(mn, ys[k]), kBoundaryWeight * glm::dot(e, e));
-        pq.q[m.fv[f][k] * P + p].add(c);
-        pq.q[m.fv[f][(k + 1) % 3] * P + p].add(c);
+        const double d = -glm::dot(mn, ys[k]), weight = kBoundaryWeight * glm::dot(e, e);
+        add(m.fv[f][k], mn, d, weight, 0.0);
+        add(m.fv[f][(k + 1) % 3], mn, d, weight, 0.0);
       }
     }
   });
@@ -118,11 +128,25 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
   return pq;
 }
 
+// g = A c + b (half the gradient at c), e = Q(c).
+CentredQuadric centred(const Quadric& q, const glm::vec3& centre) {
+  const glm::dvec3 c = centre;
+  CentredQuadric s;
+  s.a00 = float(q.a00); s.a01 = float(q.a01); s.a02 = float(q.a02);
+  s.a11 = float(q.a11); s.a12 = float(q.a12); s.a22 = float(q.a22);
+  s.g0 = float(q.a00 * c.x + q.a01 * c.y + q.a02 * c.z + q.b0);
+  s.g1 = float(q.a01 * c.x + q.a11 * c.y + q.a12 * c.z + q.b1);
+  s.g2 = float(q.a02 * c.x + q.a12 * c.y + q.a22 * c.z + q.b2);
+  s.e = float(q.eval(c));
+  s.area = float(q.area);
+  return s;
+}
+
 // sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v) {
   if (pq.own_form_ready[v]) return pq.own_form[v];
   double k[10] = {};
-  for (int p = 0; p < pq.P; ++p) add_own_pose_form(pq.q[v * pq.P + p], vertex_skin(m, pq, v, p).m, k);
+  for (int p = 0; p < pq.P; ++p) add_own_pose_form(world_quadric(pq, v, p), vertex_skin(m, pq, v, p).m, k);
   std::copy(k, k + 10, pq.own_form[v].begin());
   pq.own_form_ready[v] = 1;
   return pq.own_form[v];

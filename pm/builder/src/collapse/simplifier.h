@@ -63,13 +63,25 @@ struct CollapseMesh {
   std::size_t non_manifold_faces = 0;
 };
 
+// A vertex's quadric in one pose, in float about the vertex's posed position y (its centre):
+// Q(y + d) = d^T A d + 2 g.d + e. About the centre each term is as small as the error it measures
+// (g and e are zero until the vertex moves off its planes), so float keeps the relative precision
+// of the costs where world coordinates in float would not (posed positions reach metres while
+// collapses move micrometres). Half the bytes of a Quadric; costs are summed in double
+// (world_quadric).
+struct CentredQuadric {
+  float a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0;
+  float g0 = 0, g1 = 0, g2 = 0, e = 0;
+  float area = 0;
+};
+
 // The training poses and every vertex in each of them (make_pose_quadrics), vertex * P + p.
 struct PoseQuadrics {
   const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices
   int P = 0;
   std::vector<glm::dvec3> morph;  // morph displacement, see simplify(); empty without morph targets
-  std::vector<Quadric> q;
-  std::vector<glm::dvec3> y;  // posed position
+  std::vector<CentredQuadric> q;  // about y
+  std::vector<glm::vec3> y;       // posed position, as float: the quadrics' centres
   std::vector<std::array<double, 10>> own_form;  // per vertex, see own_form()
   std::vector<uint8_t> own_form_ready;
 };
@@ -87,7 +99,11 @@ struct Place {
 // What costing one edge needs besides the mesh and its quadrics: one per thread, so edges are
 // costed in parallel.
 struct EdgeScratch {
-  std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
+  std::vector<Quadric> qsum;  // per pose, the pair's summed quadric (pair_quadrics)
+  bool qsum_ready = false;
+  // Per pose, the first end's quadric in world coordinates, kept like the skins below.
+  std::vector<Quadric> qa;
+  uint32_t qa_of = ~0u, qa_version = 0;
   // Per pose, the endpoints' skinning matrices, made from the joints when first needed (kept per
   // vertex and pose they would be the build's largest array) and kept while the same vertex, at
   // the same version, comes again (the edges around one vertex are costed one after another).
@@ -198,6 +214,22 @@ inline Affine vertex_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_
 }
 // sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v);
+// Vertex v's quadric in pose p in world coordinates, in double. With y = c + d: A as stored,
+// b = g - A c, and the constant e - 2 g.c + c^T A c = e - c.(g + b).
+inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
+  const CentredQuadric& s = pq.q[v * pq.P + p];
+  const glm::dvec3 c = pq.y[v * pq.P + p];
+  Quadric q;
+  q.a00 = s.a00, q.a01 = s.a01, q.a02 = s.a02, q.a11 = s.a11, q.a12 = s.a12, q.a22 = s.a22;
+  q.b0 = s.g0 - (q.a00 * c.x + q.a01 * c.y + q.a02 * c.z);
+  q.b1 = s.g1 - (q.a01 * c.x + q.a11 * c.y + q.a12 * c.z);
+  q.b2 = s.g2 - (q.a02 * c.x + q.a12 * c.y + q.a22 * c.z);
+  q.c = s.e - (c.x * (s.g0 + q.b0) + c.y * (s.g1 + q.b1) + c.z * (s.g2 + q.b2));
+  q.area = s.area;
+  return q;
+}
+// q stored about `centre` (see CentredQuadric).
+CentredQuadric centred(const Quadric& q, const glm::vec3& centre);
 
 // edge_cost.cpp
 void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact);
@@ -205,8 +237,10 @@ void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, Join
 double attr_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x);
 // The best placement of collapsing (a, b), false when no collapse of it is allowed.
 bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best);
-// Starts costing (a, b): its influence flags and summed quadrics in the scratch.
+// Starts costing (a, b): its influence flags in the scratch.
 void begin_pair(const Costing& c, uint32_t a, uint32_t b);
+// The pair's summed quadric in every pose into the scratch, if not there yet; needs begin_pair.
+void pair_quadrics(const Costing& c, uint32_t a, uint32_t b);
 double seam_penalty(const Costing& c, uint32_t a, uint32_t b);
 // The exact cost of the new vertex at x, into *best if lower; needs begin_pair.
 void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
