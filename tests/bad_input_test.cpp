@@ -790,7 +790,7 @@ TEST(Outputs, TrainingPosesAreCappedAndTheSummarySaysSo) {
 TEST(ResourceLimits, TheBuildIsEstimatedBeforeItAllocates) {
   const std::string dir = fresh_dir("build_budget");
   write_grid(dir + "/grid.gltf", 60);  // 3721 vertices
-  // 3721 vertices x 13 poses x 112 B plus 10921 vertices and faces x 600 B is about 11 MB:
+  // 3721 vertices x 13 poses x 56 B plus 10921 vertices and faces x 700 B is about 10 MB:
   // refused under a 4 MB budget, before building.
   Spawned run = spawn({PM_PMBUILD, "-q", "--memory-budget", "4", "-i", dir + "/grid.gltf", "-o", dir + "/out.glb",
                        "--extremes", "per-joint"});

@@ -84,7 +84,7 @@ int run(int argc, char** argv) {
   auto* ratio_opt = app.add_option("--ratio", o.ratio, "Write a plain skinned glTF at this fraction of the triangles instead (one budget over every domain)")->check(CLI::Range(0.0, 1.0));
   app.add_option("--target-tris", o.target_tris, "Write a plain skinned glTF with about N triangles instead")->check(CLI::NonNegativeNumber)->excludes(ratio_opt);
   app.add_option("--report", report, "Write triangles and error per level as JSON");
-  app.add_option("--memory-budget", o.budget_mb, "Memory budget, MB: the input file, its external files, every array the file's counts size and the build's estimated peak (112 B per vertex and training pose, 600 B per vertex and face) must fit, or pmbuild refuses before allocating")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
+  app.add_option("--memory-budget", o.budget_mb, "Memory budget, MB: the input file, its external files, every array the file's counts size and the build's estimated peak (56 B per vertex and training pose, 700 B per vertex and face) must fit, or pmbuild refuses before allocating")->capture_default_str()->check(CLI::Range(std::size_t(1), std::size_t(1) << 24));
   app.add_option("--threads", o.threads, "Threads for the build, 0 = every core (the output is the same for any count)")->capture_default_str()->check(CLI::Range(0, 1024));
   app.add_flag("-q,--quiet", quiet, "Print nothing but errors");
   try {

@@ -148,15 +148,16 @@ void check_pose(const Scene& scene, int skin, std::size_t index, const PoseSpec&
 }  // namespace
 
 std::size_t build_memory_estimate(std::size_t vertices, std::size_t faces, std::size_t poses, std::size_t joints) {
-  // Per vertex and pose: the quadric (88 B) and the posed position (24 B); per pose and joint: the
-  // affine matrix (96 B) and its float source (64 B); per vertex and face: the input, the
-  // connectivity, queue and stream. Fitted to the whole-process peak (`/usr/bin/time -v pmbuild
-  // -q --threads 1 -i w.glb -o o.glb` at --max-poses 12 and the default 24 poses, w.glb made by
-  // `pm_subdivide Testwuson 2` and 3): the peak grows 112 B per vertex and pose; what is left is
-  // 570-630 B per vertex and face. Measured 133, 94, 503, 348 MiB where this gives 130, 91, 516,
-  // 361. Writing a full container peaks at about 900 B per vertex and face (the output
-  // serialised and read back), over this at a few poses; that phase is not counted here.
-  return add(add(mul(mul(vertices, poses), 112), mul(mul(poses, joints), 160)), mul(add(vertices, faces), 600));
+  // Per vertex and pose: the quadric (44 B, float about the vertex) and the posed position (12 B);
+  // per pose and joint: the affine matrix (96 B) and its float source (64 B); per vertex and face:
+  // the input, the connectivity, queue and stream. Fitted to the whole-process peak
+  // (`/usr/bin/time -v pmbuild -q --threads 1 -i w.glb -o o.glb` at --max-poses 12 and the
+  // default 24 poses, w.glb made by `pm_subdivide Testwuson 2` and 3): what is left besides the
+  // quadrics and positions is 650-750 B per vertex and face. Measured 87, 103, 335, 382 MiB where
+  // this gives 80, 100, 316, 392. Writing a full container peaks at about 900 B per vertex and
+  // face (the output serialised and read back), over this at a few poses; that phase is not
+  // counted here.
+  return add(add(mul(mul(vertices, poses), 56), mul(mul(poses, joints), 160)), mul(add(vertices, faces), 700));
 }
 
 Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOptions& options) {

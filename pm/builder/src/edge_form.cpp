@@ -23,10 +23,6 @@ bool solve3(const double h[6], const glm::dvec3& g, glm::dvec3* x) {
 
 namespace {
 
-// Two doubles in one register (GCC/Clang vector extension): each lane does what the scalar code
-// would, in the same order, so the sums are the same to the last bit.
-typedef double Lanes2 __attribute__((vector_size(16)));
-
 // G = M T and u = T^T m (T 3x4 row-major; M, m of q), two columns of T at a time: G's row r,
 // columns 2h and 2h + 1, in g[r][h]; u's entries 2h and 2h + 1 in u[h].
 inline void pull_back(const Quadric& q, const double* T, Lanes2 g[3][2], Lanes2 u[2]) {
@@ -55,6 +51,13 @@ inline Lanes2 column_pair(const double* X, int i, const Lanes2 g[3][2], int h) {
   std::memcpy(&x1, X + 4 + 2 * h, sizeof x1);
   std::memcpy(&x2, X + 8 + 2 * h, sizeof x2);
   return x0 * g[0][i / 2][i % 2] + x1 * g[1][i / 2][i % 2] + x2 * g[2][i / 2][i % 2];
+}
+
+// Upper triangle of the entries (i, j) in lane pairs, into 00 01 02 03 11 12 13 22 23 33.
+void entries(const Lanes2 rows[4][2], double k[10]) {
+  int e = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i; j < 4; ++j, ++e) k[e] = rows[i][j / 2][j % 2];
 }
 
 }  // namespace
@@ -90,31 +93,24 @@ void edge_forms(int P, const Quadric* q, const Affine* A, const Affine* B, doubl
     sbb[3][1][1] += 2.0 * ub[1][1] + q[p].c;
     sab[3][1][1] += ua[1][1] + ub[1][1] + q[p].c;
   }
-  int e = 0;
-  for (int i = 0; i < 4; ++i)
-    for (int j = i; j < 4; ++j, ++e) {
-      aa[e] = saa[i][j / 2][j % 2];
-      bb[e] = sbb[i][j / 2][j % 2];
-      ab[e] = sab[i][j / 2][j % 2];
-    }
+  entries(saa, aa);
+  entries(sab, ab);
+  entries(sbb, bb);
 }
 
-// k += T^T Q T for one pose (aa of add_pose_forms with T_a = T_b, a third of the work).
-void add_own_pose_form(const Quadric& q, const double* A, double k[10]) {
-  double g[12], u[4];
-  for (int c = 0; c < 4; ++c) {
-    g[c] = q.a00 * A[c] + q.a01 * A[4 + c] + q.a02 * A[8 + c];
-    g[4 + c] = q.a01 * A[c] + q.a11 * A[4 + c] + q.a12 * A[8 + c];
-    g[8 + c] = q.a02 * A[c] + q.a12 * A[4 + c] + q.a22 * A[8 + c];
-    u[c] = q.b0 * A[c] + q.b1 * A[4 + c] + q.b2 * A[8 + c];
-  }
-  int e = 0;
+void add_own_pose_form(const Quadric& q, const double* T, OwnFormSum* sum) {
+  Lanes2 g[3][2], u[2];
+  pull_back(q, T, g, u);
+#pragma GCC unroll 4
   for (int i = 0; i < 4; ++i)
-    for (int j = i; j < 4; ++j, ++e) k[e] += A[i] * g[j] + A[4 + i] * g[4 + j] + A[8 + i] * g[8 + j];
-  k[3] += u[0];
-  k[6] += u[1];
-  k[8] += u[2];
-  k[9] += 2.0 * u[3] + q.c;
+#pragma GCC unroll 2
+    for (int h = i / 2; h < 2; ++h) sum->rows[i][h] += row_pair(T, i, g, h);
+  sum->rows[0][1][1] += u[0][0];
+  sum->rows[1][1][1] += u[0][1];
+  sum->rows[2][1][1] += u[1][0];
+  sum->rows[3][1][1] += 2.0 * u[1][1] + q.c;
 }
+
+void own_form_entries(const OwnFormSum& sum, double k[10]) { entries(sum.rows, k); }
 
 }  // namespace pm::detail

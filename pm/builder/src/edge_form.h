@@ -58,7 +58,16 @@ bool solve3(const double h[6], const glm::dvec3& g, glm::dvec3* x);
 // x and weights (1-t) w_a + t w_b is (1-t)^2 aa + 2t(1-t) ab + t^2 bb evaluated at [x;1].
 void edge_forms(int P, const Quadric* q, const Affine* A, const Affine* B, double aa[10], double ab[10], double bb[10]);
 
-// k += T^T Q T for one pose: the aa of edge_forms for one pose alone (a vertex's own form).
-void add_own_pose_form(const Quadric& q, const double* A, double k[10]);
+// Two doubles in one register (GCC/Clang vector extension): each lane does what the scalar code
+// would, in the same order, so the sums are the same to the last bit.
+typedef double Lanes2 __attribute__((vector_size(16)));
+
+// A vertex's own form sum_p T_p^T Q_p T_p (the aa of edge_forms with T_a = T_b), summed one pose
+// at a time: rows[i][h] holds entries (i, 2h) and (i, 2h + 1) of the upper triangle.
+struct OwnFormSum {
+  Lanes2 rows[4][2] = {};
+};
+void add_own_pose_form(const Quadric& q, const double* T, OwnFormSum* sum);
+void own_form_entries(const OwnFormSum& sum, double k[10]);  // 00 01 02 03 11 12 13 22 23 33
 
 }  // namespace pm::detail

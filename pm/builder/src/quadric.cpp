@@ -1,5 +1,6 @@
-// Plane quadrics (Garland-Heckbert), kept in double: posed coordinates of real rigs reach
-// metres while collapses move micrometres.
+// Plane quadrics (Garland-Heckbert), in double: posed coordinates of real rigs reach metres while
+// collapses move micrometres (the simplifier stores them in float about each vertex instead:
+// CentredQuadric in collapse/simplifier.h).
 #include "build_internal.h"
 
 namespace pm::detail {

@@ -36,7 +36,7 @@ struct BuildOptions {
   // Stop after this many collapses per domain (tests compare the builder's own mesh at that
   // point with the stream's level); the stream then starts from that mesh.
   std::size_t max_collapses = std::numeric_limits<std::size_t>::max();
-  // Refuse a build whose estimated peak memory (112 bytes per vertex and training pose plus 600
+  // Refuse a build whose estimated peak memory (56 bytes per vertex and training pose plus 700
   // per vertex and face, build_memory_estimate()) is over this many bytes, before allocating it.
   std::size_t memory_budget = std::size_t(4) << 30;
   // Threads for the build (0 = every hardware thread). The output is the same for any count.

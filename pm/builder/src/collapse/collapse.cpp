@@ -28,11 +28,15 @@ void replace(WedgeMap& map, uint32_t from, uint32_t to) {
 // Recorded error: the worst pose's mean squared distance to the planes, as a distance.
 // Recorded cost: how much the collapse adds to the mesh's squared error, the new vertex's
 // quadrics at its poses less the endpoints' at theirs, mean over the poses.
-void record_error(const PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uint32_t a, uint32_t b, Ecol* ecol) {
+// Leaves the pair's summed quadrics in `sum`, the new vertex's (move_vertex).
+void record_error(const PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uint32_t a, uint32_t b, Ecol* ecol,
+                  std::vector<Quadric>* sum) {
   const int P = pq.P;
   double worst = 0.0, added = 0.0;
+  sum->resize(P);
   for (int p = 0; p < P; ++p) {
-    Quadric q = world_quadric(pq, a, p);
+    Quadric& q = (*sum)[p];
+    q = world_quadric(pq, a, p);
     q.add(world_quadric(pq, b, p));
     const double e = q.eval(yc[p]);
     if (q.area > 0.0) worst = std::max(worst, std::max(0.0, e) / q.area);
@@ -173,9 +177,9 @@ void find_parents(const CollapseMesh& m, const CollapseScratch& s, uint32_t a, u
   parents->erase(std::unique(parents->begin(), parents->end()), parents->end());
 }
 
-// b becomes the new vertex (its poses from legal(), in yc); a dies.
-void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uint32_t a, uint32_t b,
-                 const NewVertex& c) {
+// b becomes the new vertex (its poses from legal(), in yc; its quadrics the pair's, in sum); a dies.
+void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, const std::vector<Quadric>& sum,
+                 uint32_t a, uint32_t b, const NewVertex& c) {
   const int P = pq.P;
   m.x[b] = glm::dvec3(c.x);
   m.joints[b] = c.joints;
@@ -183,10 +187,8 @@ void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3
   for (int p = 0; p < P; ++p) {
     std::vector<glm::dvec3>& morph = pq.morph;
     if (!morph.empty()) morph[b * P + p] = (1.0 - c.t_attr) * morph[a * P + p] + c.t_attr * morph[b * P + p];
-    Quadric q = world_quadric(pq, b, p);
-    q.add(world_quadric(pq, a, p));
     pq.y[b * P + p] = glm::vec3(yc[p]);
-    pq.q[b * P + p] = centred(q, pq.y[b * P + p]);
+    pq.q[b * P + p] = centred(sum[p], pq.y[b * P + p]);
   }
   pq.own_form_ready[b] = 0;
   m.alive[a] = 0;
@@ -201,13 +203,13 @@ void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3
 Ecol collapse(CollapseMesh& m, PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b, const Place& place,
               const JointSet& j, const WeightSet& w) {
   Ecol ecol;
-  record_error(pq, s.yc, a, b, &ecol);
+  record_error(pq, s.yc, a, b, &ecol, &s.qsum);
   ecol.removed_faces = s.faces;
   const NewVertex c{glm::vec3(place.x), j, w, place.t_attr};
   replace_wedges(m, s, a, b, c);
   rewire_faces(m, s, a, b, &ecol.edits);
   find_parents(m, s, a, b, &ecol.parents);
-  move_vertex(m, pq, s.yc, a, b, c);
+  move_vertex(m, pq, s.yc, s.qsum, a, b, c);
   return ecol;
 }
 

@@ -74,17 +74,42 @@ void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, Join
 
 namespace {
 
+// The scratch's slot for vertex v (the pair's other end, if any, in slot `taken`), emptied if
+// it held another vertex or an older version (a collapse into v bumps its version).
+EdgeScratch::VertexSlot& slot_of(const Costing& c, uint32_t v, uint32_t* index, uint32_t taken = ~0u) {
+  const uint32_t n = EdgeScratch::kSlots;
+  *index = v % n != taken ? v % n : n;
+  EdgeScratch::VertexSlot& s = c.sc.slots[*index];
+  if (s.vertex != v || s.version != c.m.version[v]) {
+    s.vertex = v;
+    s.version = c.m.version[v];
+    s.has_skins = s.has_quadrics = false;
+  }
+  return s;
+}
+
+const Affine* skins_in(const Costing& c, uint32_t v, EdgeScratch::VertexSlot& s) {
+  if (!s.has_skins) {
+    s.skins.resize(c.pq.P);
+    for (int p = 0; p < c.pq.P; ++p) s.skins[p] = vertex_skin(c.m, c.pq, v, p);
+    s.has_skins = true;
+  }
+  return s.skins.data();
+}
+
+const Quadric* quadrics_in(const Costing& c, uint32_t v, EdgeScratch::VertexSlot& s) {
+  if (!s.has_quadrics) {
+    s.quadrics.resize(c.pq.P);
+    for (int p = 0; p < c.pq.P; ++p) s.quadrics[p] = world_quadric(c.pq, v, p);
+    s.has_quadrics = true;
+  }
+  return s.quadrics.data();
+}
+
 void pair_skins(const Costing& c, uint32_t a, uint32_t b) {
-  EdgeScratch& sc = c.sc;
-  auto make = [&](uint32_t v, std::vector<Affine>& skins, uint32_t& of, uint32_t& version) {
-    if (of == v && version == c.m.version[v]) return;  // a collapse into v bumps its version
-    skins.resize(c.pq.P);
-    for (int p = 0; p < c.pq.P; ++p) skins[p] = vertex_skin(c.m, c.pq, v, p);
-    of = v;
-    version = c.m.version[v];
-  };
-  make(a, sc.skin_a, sc.skin_a_of, sc.skin_a_version);
-  make(b, sc.skin_b, sc.skin_b_of, sc.skin_b_version);
+  uint32_t ia, ib;
+  c.sc.skin_a = skins_in(c, a, slot_of(c, a, &ia));
+  c.sc.skin_b = skins_in(c, b, slot_of(c, b, &ib, ia));
 }
 
 }  // namespace
@@ -94,7 +119,6 @@ void pair_skins(const Costing& c, uint32_t a, uint32_t b) {
 void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
   const CollapseMesh& m = c.m;
   EdgeScratch& sc = c.sc;
-  const int P = c.pq.P;
   int n = 0;
   std::array<uint16_t, 2 * kMaxInfluences> u{};
   for (uint32_t v : {a, b})
@@ -105,10 +129,7 @@ void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
       if (i == n) u[n++] = m.joints[v][k];
     }
   sc.pair_exact = n <= m.domain->influence_limit;
-  // With morph targets the skinning matrices also carry each vertex's morph offset.
-  const std::vector<glm::dvec3>& morph = c.pq.morph;
-  sc.same_skin = m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
-                 (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
+  sc.same_skin = same_skin(m, c.pq, a, b);
   sc.form_ready = false;  // built by the first placement that needs it
   sc.qsum_ready = false;  // made by the first step that needs it (pair_quadrics)
 }
@@ -118,17 +139,13 @@ void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
 void pair_quadrics(const Costing& c, uint32_t a, uint32_t b) {
   EdgeScratch& sc = c.sc;
   if (sc.qsum_ready) return;
-  const int P = c.pq.P;
-  if (sc.qa_of != a || sc.qa_version != c.m.version[a]) {
-    sc.qa.resize(P);
-    for (int p = 0; p < P; ++p) sc.qa[p] = world_quadric(c.pq, a, p);
-    sc.qa_of = a;
-    sc.qa_version = c.m.version[a];
-  }
-  sc.qsum.resize(P);
-  for (int p = 0; p < P; ++p) {
-    sc.qsum[p] = sc.qa[p];
-    sc.qsum[p].add(world_quadric(c.pq, b, p));
+  uint32_t ia, ib;
+  const Quadric* qa = quadrics_in(c, a, slot_of(c, a, &ia));
+  const Quadric* qb = quadrics_in(c, b, slot_of(c, b, &ib, ia));
+  sc.qsum.resize(c.pq.P);
+  for (int p = 0; p < c.pq.P; ++p) {
+    sc.qsum[p] = qa[p];
+    sc.qsum[p].add(qb[p]);
   }
   sc.qsum_ready = true;
 }
@@ -198,7 +215,7 @@ void build_form(const Costing& c, uint32_t a, uint32_t b) {
   pair_skins(c, a, b);
   pair_quadrics(c, a, b);
   double aa[10], ab[10], bb[10];
-  edge_forms(c.pq.P, sc.qsum.data(), sc.skin_a.data(), sc.skin_b.data(), aa, ab, bb);
+  edge_forms(c.pq.P, sc.qsum.data(), sc.skin_a, sc.skin_b, aa, ab, bb);
   // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
   for (int i = 0; i < 10; ++i) {
     sc.k0[i] = aa[i];

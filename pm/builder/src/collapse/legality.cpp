@@ -12,6 +12,72 @@ namespace pm::detail {
 constexpr double kMinNormalCos = 0.05;    // a face may turn by up to ~87 degrees in one collapse
 constexpr double kMinQuality = 0.02;      // 4 sqrt(3) area / sum of squared edges (1 = equilateral)
 
+namespace {
+
+// The face test below runs on one pose (T = double) or two poses at once, one in each lane of a
+// vector register (T = Lanes2, edge_form.h): each lane does the scalar operations in glm's order,
+// so both give the same answer.
+
+template <class T>
+struct V3 {
+  T x, y, z;
+};
+template <class T>
+V3<T> operator-(const V3<T>& a, const V3<T>& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+template <class T>
+V3<T> cross(const V3<T>& x, const V3<T>& y) {
+  return {x.y * y.z - y.y * x.z, x.z * y.x - y.z * x.x, x.x * y.y - y.x * x.y};
+}
+template <class T>
+T dot(const V3<T>& a, const V3<T>& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+typedef decltype(Lanes2{} > Lanes2{}) Mask2;  // a lane comparison's result: all bits set where true
+inline bool all_of(int b) { return b; }
+inline bool any_of(int b) { return b; }
+inline bool all_of(const Mask2& m) { return m[0] && m[1]; }
+inline bool any_of(const Mask2& m) { return m[0] || m[1]; }
+inline double zero_unless(bool keep, double v) { return keep ? v : 0.0; }
+inline Lanes2 zero_unless(const Mask2& keep, const Lanes2& v) { return Lanes2(Mask2(v) & keep); }
+
+// quality2 of edge_form.h, term for term.
+template <class T>
+T quality2(const V3<T>& p0, const V3<T>& p1, const V3<T>& p2, V3<T>* normal) {
+  const V3<T> n = cross(p1 - p0, p2 - p0);
+  *normal = n;
+  const T edges = dot(p1 - p0, p1 - p0) + dot(p2 - p1, p2 - p1) + dot(p0 - p2, p0 - p2);
+  return zero_unless(edges > 0.0, 12.0 * dot(n, n) / (edges * edges));
+}
+
+// Whether a face keeps its side and its shape (in every lane) when its corner `moving` goes to y.
+template <class T>
+bool face_sound(const V3<T> before[3], int moving, const V3<T>& y) {
+  V3<T> after[3] = {before[0], before[1], before[2]};
+  after[moving] = y;
+  const V3<T> n0 = cross(before[1] - before[0], before[2] - before[0]);
+  V3<T> n1;
+  const T q1 = quality2(after[0], after[1], after[2], &n1);
+  const T d = dot(n0, n1);
+  if (!all_of((d > 0.0) & (d * d > kMinNormalCos * kMinNormalCos * dot(n0, n0) * dot(n1, n1)))) return false;
+  // A needle is refused unless the face was already one and gets no worse.
+  const auto needle = q1 < kMinQuality * kMinQuality;
+  if (!any_of(needle)) return true;
+  V3<T> n;
+  return !any_of(needle & (q1 < quality2(before[0], before[1], before[2], &n)));
+}
+
+V3<double> at(const glm::vec3* y, int p) { return {y[p].x, y[p].y, y[p].z}; }
+V3<double> at(const glm::dvec3* y, int p) { return {y[p].x, y[p].y, y[p].z}; }
+template <class Y>
+V3<Lanes2> pair_at(const Y* y, int p) {
+  return {Lanes2{double(y[p].x), double(y[p + 1].x)}, Lanes2{double(y[p].y), double(y[p + 1].y)},
+          Lanes2{double(y[p].z), double(y[p + 1].z)}};
+}
+
+}  // namespace
+
 bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b,
            const Place& place, const JointSet& j, const WeightSet& w) {
   const int P = pq.P;
@@ -60,17 +126,14 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
       // One corner moves (a face with both a and b is on the edge); its poses come from yc.
       const int moving = m.fv[f][0] == v ? 0 : m.fv[f][1] == v ? 1 : 2;
       const glm::vec3* corner[3] = {&pq.y[m.fv[f][0] * P], &pq.y[m.fv[f][1] * P], &pq.y[m.fv[f][2] * P]};
-      for (int p = 0; p < P; ++p) {
-        const glm::dvec3 before[3] = {corner[0][p], corner[1][p], corner[2][p]};
-        glm::dvec3 after[3] = {before[0], before[1], before[2]};
-        after[moving] = yc[p];
-        const glm::dvec3 n0 = glm::cross(before[1] - before[0], before[2] - before[0]);
-        glm::dvec3 n1;
-        const double q1 = quality2(after[0], after[1], after[2], &n1);
-        const double d = glm::dot(n0, n1);
-        if (!(d > 0.0 && d * d > kMinNormalCos * kMinNormalCos * glm::dot(n0, n0) * glm::dot(n1, n1))) return false;
-        // A needle is refused unless the face was already one and gets no worse.
-        if (q1 < kMinQuality * kMinQuality && q1 < quality2(before[0], before[1], before[2], &n1)) return false;
+      int p = 0;
+      for (; p + 1 < P; p += 2) {  // two poses at a time
+        const V3<Lanes2> before[3] = {pair_at(corner[0], p), pair_at(corner[1], p), pair_at(corner[2], p)};
+        if (!face_sound(before, moving, pair_at(yc.data(), p))) return false;
+      }
+      if (p < P) {
+        const V3<double> before[3] = {at(corner[0], p), at(corner[1], p), at(corner[2], p)};
+        if (!face_sound(before, moving, at(yc.data(), p))) return false;
       }
     }
   return true;

@@ -145,8 +145,10 @@ CentredQuadric centred(const Quadric& q, const glm::vec3& centre) {
 // sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v) {
   if (pq.own_form_ready[v]) return pq.own_form[v];
-  double k[10] = {};
-  for (int p = 0; p < pq.P; ++p) add_own_pose_form(world_quadric(pq, v, p), vertex_skin(m, pq, v, p).m, k);
+  OwnFormSum sum;
+  for (int p = 0; p < pq.P; ++p) add_own_pose_form(world_quadric(pq, v, p), vertex_skin(m, pq, v, p).m, &sum);
+  double k[10];
+  own_form_entries(sum, k);
   std::copy(k, k + 10, pq.own_form[v].begin());
   pq.own_form_ready[v] = 1;
   return pq.own_form[v];

@@ -81,9 +81,13 @@ void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m,
     for (uint32_t n : ns)
       if (n > v) edges.emplace_back(v, n);
   }
-  // Own forms are made lazily; made here first so the threads only read them.
+  // Own forms are made lazily; made here first, for the ends of the edges that use them (those
+  // whose ends share one skin), so the threads only read them.
+  std::vector<uint8_t> wants_own(V);
+  for (const auto& [a, b] : edges)
+    if (same_skin(m, pq, a, b)) wants_own[a] = wants_own[b] = 1;
   parallel_for(V, threads, [&](std::size_t v, int) {
-    if (m.alive[v] && !m.vf[v].empty()) own_form(m, pq, uint32_t(v));
+    if (wants_own[v]) own_form(m, pq, uint32_t(v));
   });
   std::vector<Place> places(edges.size());
   std::vector<uint8_t> ok(edges.size());

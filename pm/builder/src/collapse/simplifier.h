@@ -23,6 +23,7 @@
 // surviving face that flips or becomes a needle in any training pose. Borders and material boundaries only slide along themselves; uv
 // seams may be crossed at a penalty (kSeamPenalty).
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -101,14 +102,20 @@ struct Place {
 struct EdgeScratch {
   std::vector<Quadric> qsum;  // per pose, the pair's summed quadric (pair_quadrics)
   bool qsum_ready = false;
-  // Per pose, the first end's quadric in world coordinates, kept like the skins below.
-  std::vector<Quadric> qa;
-  uint32_t qa_of = ~0u, qa_version = 0;
-  // Per pose, the endpoints' skinning matrices, made from the joints when first needed (kept per
-  // vertex and pose they would be the build's largest array) and kept while the same vertex, at
-  // the same version, comes again (the edges around one vertex are costed one after another).
-  std::vector<Affine> skin_a, skin_b;
-  uint32_t skin_a_of = ~0u, skin_b_of = ~0u, skin_a_version = 0, skin_b_version = 0;
+  // Per vertex and pose, its skinning matrices and its quadric in world coordinates, made when
+  // first needed (kept for every vertex they would be the build's largest arrays) and kept for
+  // the last vertex of each of kSlots slots (by index; at its version): the edges around one
+  // vertex are costed one after another, and a collapse's neighbours come again and again.
+  static constexpr uint32_t kSlots = 64;
+  struct VertexSlot {
+    uint32_t vertex = ~0u, version = 0;
+    bool has_skins = false, has_quadrics = false;
+    std::vector<Affine> skins;
+    std::vector<Quadric> quadrics;
+  };
+  std::array<VertexSlot, kSlots + 1> slots;  // the last: b's when it shares a's slot
+  const Affine* skin_a = nullptr;
+  const Affine* skin_b = nullptr;
   bool pair_exact = true;     // the pair's union of influences fits the output limit
   bool same_skin = false;     // the endpoints have the same joints and weights
   // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
@@ -170,6 +177,7 @@ using WedgeMap = std::vector<std::pair<uint32_t, uint32_t>>;
 struct CollapseScratch {
   std::vector<uint32_t> faces, na, nb, ring;  // ring: the kept vertex's neighbours after a collapse
   std::vector<glm::dvec3> yc;  // the new vertex in every pose, from legal() for collapse()
+  std::vector<Quadric> qsum;   // the new vertex's quadric in every pose (collapse.cpp)
   WedgeMap replaced;
 };
 
@@ -211,6 +219,15 @@ Affine morphed(const PoseQuadrics& pq, Affine s, uint32_t a, uint32_t b, double 
 inline Affine vertex_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t v, int p) {
   return pq.morph.empty() ? skin_matrix(m, pq, p, m.joints[v], m.weights[v])
                           : morphed(pq, skin_matrix(m, pq, p, m.joints[v], m.weights[v]), v, v, 0.0, p);
+}
+// Whether a and b have the same skinning matrix in every pose: the same joints and weights and,
+// with morph targets (which the matrices also carry), the same offsets. Such a pair's form is
+// the sum of its ends' own forms.
+inline bool same_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t a, uint32_t b) {
+  const std::vector<glm::dvec3>& morph = pq.morph;
+  const std::size_t P = std::size_t(pq.P);
+  return m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
+         (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
 }
 // sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v);
