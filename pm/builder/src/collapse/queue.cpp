@@ -44,12 +44,17 @@ void push_edges(const Costing& c, CollapseQueue& q, uint32_t v) {
   for (uint32_t n : q.ring) evaluate_and_push(c, q, v, n);
 }
 
-// The edges around b after `gone` collapsed into it. One whose kinds stayed and that was queued
-// before (as (b, n) or (gone, n)) waits at the lower of its old costs, marked dirty (the higher
-// is not a safe bound: it delays collapses that got cheaper, 8% worse on Fox at 10%); the others (new kinds can
-// lower a cost: a seam broken frees a vertex) are costed now.
+// The edges around b after `gone` collapsed into it at cost `carried`. One whose kinds stayed and
+// that was queued before (as (b, n) or (gone, n)) waits, marked dirty, at the lower of its old
+// costs plus `carried`: b now brings the error that collapse added into every later collapse of
+// its edges, and at the old cost alone the edge came back to be re-costed too early (on
+// BCN_Epileptic each of 7.6k such re-costings came out costlier than its old cost; with `carried`
+// the build makes 16.0k costings instead of 18.1k). Waiting longer delays collapses that got
+// cheaper: at the higher old cost Fox's 10% figures are 8% worse, and twice `carried` fails the
+// corpus gate (robot, holy_grailref). The others (new kinds can lower a cost: a seam broken
+// frees a vertex) are costed now.
 void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone, const std::vector<uint32_t>& ring,
-                           const std::vector<uint32_t>& rekinded, bool b_rekinded) {
+                           const std::vector<uint32_t>& rekinded, bool b_rekinded, double carried) {
   for (uint32_t n : ring) {
     double bound = -1.0;
     for (uint64_t key : {edge_key(b, n), edge_key(gone, n)}) {
@@ -61,7 +66,7 @@ void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint3
     if (b_rekinded) bound = -1.0;
     if (bound >= 0.0) {
       Place p;
-      p.cost = bound;
+      p.cost = bound + carried;
       push(q, c.m, p, b, n, true);
     } else {
       evaluate_and_push(c, q, b, n);

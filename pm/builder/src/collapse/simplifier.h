@@ -280,9 +280,9 @@ void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t 
 void evaluate_and_push(const Costing& c, CollapseQueue& q, uint32_t a, uint32_t b);
 void push_edges(const Costing& c, CollapseQueue& q, uint32_t v);  // the edges around v, costed now
 void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m, PoseQuadrics& pq, CollapseQueue& q);
-// The edges from b to its neighbours `ring` after `gone` collapsed into b.
+// The edges from b to its neighbours `ring` after `gone` collapsed into b at cost `carried`.
 void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone, const std::vector<uint32_t>& ring,
-                           const std::vector<uint32_t>& rekinded, bool b_rekinded);
+                           const std::vector<uint32_t>& rekinded, bool b_rekinded, double carried);
 // The top candidate whose endpoints are as they were when it was queued; false when none is left.
 bool pop(CollapseQueue& q, const CollapseMesh& m, Candidate* out);
 

@@ -1,5 +1,6 @@
 // The simplifier from top to bottom: the mesh and its kinds, the quadrics in every pose, then
 // collapses cheapest first in passes until none is left (see simplifier.h).
+#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -74,7 +75,7 @@ Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOp
       if (options.progress && done % 1024 == 0) options.progress(done, possible);
       neighbours(mesh, b, &scratch.ring);
       const bool b_rekinded = reclassify_around(mesh, b, scratch.ring, &rekinded);
-      recost_after_collapse(costing, queue, b, a, scratch.ring, rekinded, b_rekinded);
+      recost_after_collapse(costing, queue, b, a, scratch.ring, rekinded, b_rekinded, std::max(0.0, place.cost));
       for (uint32_t v : rekinded) push_edges(costing, queue, v);
     }
     if (done == before) break;
