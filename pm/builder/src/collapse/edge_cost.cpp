@@ -74,27 +74,51 @@ void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, Join
 
 namespace {
 
+// The scratch's slot for vertex v (the pair's other end, if any, in slot `taken`), emptied if
+// it held another vertex or an older version (a collapse into v bumps its version).
+EdgeScratch::VertexSlot& slot_of(const Costing& c, uint32_t v, uint32_t* index, uint32_t taken = ~0u) {
+  const uint32_t n = EdgeScratch::kSlots;
+  *index = v % n != taken ? v % n : n;
+  EdgeScratch::VertexSlot& s = c.sc.slots[*index];
+  if (s.vertex != v || s.version != c.m.version[v]) {
+    s.vertex = v;
+    s.version = c.m.version[v];
+    s.has_skins = s.has_quadrics = false;
+  }
+  return s;
+}
+
+const Affine* skins_in(const Costing& c, uint32_t v, EdgeScratch::VertexSlot& s) {
+  if (!s.has_skins) {
+    s.skins.resize(c.pq.P);
+    for (int p = 0; p < c.pq.P; ++p) s.skins[p] = vertex_skin(c.m, c.pq, v, p);
+    s.has_skins = true;
+  }
+  return s.skins.data();
+}
+
+const Quadric* quadrics_in(const Costing& c, uint32_t v, EdgeScratch::VertexSlot& s) {
+  if (!s.has_quadrics) {
+    s.quadrics.resize(c.pq.P);
+    for (int p = 0; p < c.pq.P; ++p) s.quadrics[p] = world_quadric(c.pq, v, p);
+    s.has_quadrics = true;
+  }
+  return s.quadrics.data();
+}
+
 void pair_skins(const Costing& c, uint32_t a, uint32_t b) {
-  EdgeScratch& sc = c.sc;
-  auto make = [&](uint32_t v, std::vector<Affine>& skins, uint32_t& of, uint32_t& version) {
-    if (of == v && version == c.m.version[v]) return;  // a collapse into v bumps its version
-    skins.resize(c.pq.P);
-    for (int p = 0; p < c.pq.P; ++p) skins[p] = vertex_skin(c.m, c.pq, v, p);
-    of = v;
-    version = c.m.version[v];
-  };
-  make(a, sc.skin_a, sc.skin_a_of, sc.skin_a_version);
-  make(b, sc.skin_b, sc.skin_b_of, sc.skin_b_version);
+  uint32_t ia, ib;
+  c.sc.skin_a = skins_in(c, a, slot_of(c, a, &ia));
+  c.sc.skin_b = skins_in(c, b, slot_of(c, b, &ib, ia));
 }
 
 }  // namespace
 
 // Starts costing the pair (a, b): whether its influences fit the output and whether its ends
-// share one skin, and its summed quadric in every pose (its skins: pair_skins).
+// share one skin (its summed quadrics: pair_quadrics; its skins: pair_skins).
 void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
   const CollapseMesh& m = c.m;
   EdgeScratch& sc = c.sc;
-  const int P = c.pq.P;
   int n = 0;
   std::array<uint16_t, 2 * kMaxInfluences> u{};
   for (uint32_t v : {a, b})
@@ -105,16 +129,25 @@ void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
       if (i == n) u[n++] = m.joints[v][k];
     }
   sc.pair_exact = n <= m.domain->influence_limit;
-  // With morph targets the skinning matrices also carry each vertex's morph offset.
-  const std::vector<glm::dvec3>& morph = c.pq.morph;
-  sc.same_skin = m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
-                 (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
+  sc.same_skin = same_skin(m, c.pq, a, b);
   sc.form_ready = false;  // built by the first placement that needs it
-  sc.qsum.resize(P);
-  for (int p = 0; p < P; ++p) {
-    sc.qsum[p] = c.pq.q[a * P + p];
-    sc.qsum[p].add(c.pq.q[b * P + p]);
+  sc.qsum_ready = false;  // made by the first step that needs it (pair_quadrics)
+}
+
+// The pair's summed quadric in every pose, in world coordinates. Edges whose ends share one skin
+// take their form from the ends' own forms and mostly never need it.
+void pair_quadrics(const Costing& c, uint32_t a, uint32_t b) {
+  EdgeScratch& sc = c.sc;
+  if (sc.qsum_ready) return;
+  uint32_t ia, ib;
+  const Quadric* qa = quadrics_in(c, a, slot_of(c, a, &ia));
+  const Quadric* qb = quadrics_in(c, b, slot_of(c, b, &ib, ia));
+  sc.qsum.resize(c.pq.P);
+  for (int p = 0; p < c.pq.P; ++p) {
+    sc.qsum[p] = qa[p];
+    sc.qsum[p].add(qb[p]);
   }
+  sc.qsum_ready = true;
 }
 
 // A collapse that breaks a uv seam pays as if it moved the surface around it by sqrt of this
@@ -122,8 +155,8 @@ void begin_pair(const Costing& c, uint32_t a, uint32_t b) {
 // every seam at that scale of error.
 constexpr double kSeamPenalty = 0.001;
 
-// Needs sc.qsum of the pair.
 double seam_penalty(const Costing& c, uint32_t a, uint32_t b) {
+  pair_quadrics(c, a, b);
   double area = 0.0;
   for (int p = 0; p < c.pq.P; ++p) area += c.sc.qsum[p].area;
   glm::dvec3 e = c.m.x[b] - c.m.x[a];
@@ -145,6 +178,7 @@ void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x_in,
   exact = exact && !morphs;
   if (exact) pair_skins(c, a, b);
   const double tm = morphs ? attr_t(c.m, a, b, x) : tw;
+  pair_quadrics(c, a, b);
   double total = 0.0;
   for (int p = 0; p < c.pq.P; ++p) {
     Affine s = exact ? blend(sc.skin_a[p], sc.skin_b[p], tw)
@@ -179,8 +213,9 @@ void build_form(const Costing& c, uint32_t a, uint32_t b) {
     return;
   }
   pair_skins(c, a, b);
-  double aa[10] = {}, ab[10] = {}, bb[10] = {};
-  for (int p = 0; p < c.pq.P; ++p) add_pose_forms(sc.qsum[p], sc.skin_a[p].m, sc.skin_b[p].m, aa, ab, bb);
+  pair_quadrics(c, a, b);
+  double aa[10], ab[10], bb[10];
+  edge_forms(c.pq.P, sc.qsum.data(), sc.skin_a, sc.skin_b, aa, ab, bb);
   // (1-t)^2 aa + 2t(1-t) ab + t^2 bb
   for (int i = 0; i < 10; ++i) {
     sc.k0[i] = aa[i];
@@ -223,6 +258,7 @@ bool solve_joint(const Costing& c, uint32_t a, uint32_t b, double t, glm::dvec3*
     return solve3(h, glm::dvec3(k[3], k[6], k[8]), x);
   }
   pair_skins(c, a, b);
+  pair_quadrics(c, a, b);
   double h[6] = {0, 0, 0, 0, 0, 0};
   glm::dvec3 g(0.0);
   static const int idx[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
@@ -274,6 +310,7 @@ void search_segment(const Costing& c, uint32_t a, uint32_t b, Place* best) {
 // least error wins and its point, mapped back to bind space, is used in every pose.
 void solve_per_pose(const Costing& c, uint32_t a, uint32_t b, Place* best) {
   const EdgeScratch& sc = c.sc;
+  pair_quadrics(c, a, b);
   int best_pose = -1;
   double best_e = std::numeric_limits<double>::infinity();
   glm::dvec3 best_y(0.0);

@@ -23,6 +23,7 @@
 // surviving face that flips or becomes a needle in any training pose. Borders and material boundaries only slide along themselves; uv
 // seams may be crossed at a penalty (kSeamPenalty).
 #pragma once
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -63,13 +64,25 @@ struct CollapseMesh {
   std::size_t non_manifold_faces = 0;
 };
 
+// A vertex's quadric in one pose, in float about the vertex's posed position y (its centre):
+// Q(y + d) = d^T A d + 2 g.d + e. About the centre each term is as small as the error it measures
+// (g and e are zero until the vertex moves off its planes), so float keeps the relative precision
+// of the costs where world coordinates in float would not (posed positions reach metres while
+// collapses move micrometres). Half the bytes of a Quadric; costs are summed in double
+// (world_quadric).
+struct CentredQuadric {
+  float a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0;
+  float g0 = 0, g1 = 0, g2 = 0, e = 0;
+  float area = 0;
+};
+
 // The training poses and every vertex in each of them (make_pose_quadrics), vertex * P + p.
 struct PoseQuadrics {
   const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices
   int P = 0;
   std::vector<glm::dvec3> morph;  // morph displacement, see simplify(); empty without morph targets
-  std::vector<Quadric> q;
-  std::vector<glm::dvec3> y;  // posed position
+  std::vector<CentredQuadric> q;  // about y
+  std::vector<glm::vec3> y;       // posed position, as float: the quadrics' centres
   std::vector<std::array<double, 10>> own_form;  // per vertex, see own_form()
   std::vector<uint8_t> own_form_ready;
 };
@@ -87,12 +100,22 @@ struct Place {
 // What costing one edge needs besides the mesh and its quadrics: one per thread, so edges are
 // costed in parallel.
 struct EdgeScratch {
-  std::vector<Quadric> qsum;  // per pose, the pair's summed quadric
-  // Per pose, the endpoints' skinning matrices, made from the joints when first needed (kept per
-  // vertex and pose they would be the build's largest array) and kept while the same vertex, at
-  // the same version, comes again (the edges around one vertex are costed one after another).
-  std::vector<Affine> skin_a, skin_b;
-  uint32_t skin_a_of = ~0u, skin_b_of = ~0u, skin_a_version = 0, skin_b_version = 0;
+  std::vector<Quadric> qsum;  // per pose, the pair's summed quadric (pair_quadrics)
+  bool qsum_ready = false;
+  // Per vertex and pose, its skinning matrices and its quadric in world coordinates, made when
+  // first needed (kept for every vertex they would be the build's largest arrays) and kept for
+  // the last vertex of each of kSlots slots (by index; at its version): the edges around one
+  // vertex are costed one after another, and a collapse's neighbours come again and again.
+  static constexpr uint32_t kSlots = 64;
+  struct VertexSlot {
+    uint32_t vertex = ~0u, version = 0;
+    bool has_skins = false, has_quadrics = false;
+    std::vector<Affine> skins;
+    std::vector<Quadric> quadrics;
+  };
+  std::array<VertexSlot, kSlots + 1> slots;  // the last: b's when it shares a's slot
+  const Affine* skin_a = nullptr;
+  const Affine* skin_b = nullptr;
   bool pair_exact = true;     // the pair's union of influences fits the output limit
   bool same_skin = false;     // the endpoints have the same joints and weights
   // The pair's error over all poses as one quadric form in [x;1] for each t (sum combine):
@@ -154,6 +177,7 @@ using WedgeMap = std::vector<std::pair<uint32_t, uint32_t>>;
 struct CollapseScratch {
   std::vector<uint32_t> faces, na, nb, ring;  // ring: the kept vertex's neighbours after a collapse
   std::vector<glm::dvec3> yc;  // the new vertex in every pose, from legal() for collapse()
+  std::vector<Quadric> qsum;   // the new vertex's quadric in every pose (collapse.cpp)
   WedgeMap replaced;
 };
 
@@ -196,8 +220,33 @@ inline Affine vertex_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_
   return pq.morph.empty() ? skin_matrix(m, pq, p, m.joints[v], m.weights[v])
                           : morphed(pq, skin_matrix(m, pq, p, m.joints[v], m.weights[v]), v, v, 0.0, p);
 }
+// Whether a and b have the same skinning matrix in every pose: the same joints and weights and,
+// with morph targets (which the matrices also carry), the same offsets. Such a pair's form is
+// the sum of its ends' own forms.
+inline bool same_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t a, uint32_t b) {
+  const std::vector<glm::dvec3>& morph = pq.morph;
+  const std::size_t P = std::size_t(pq.P);
+  return m.joints[a] == m.joints[b] && m.weights[a] == m.weights[b] &&
+         (morph.empty() || std::equal(morph.begin() + a * P, morph.begin() + (a + 1) * P, morph.begin() + b * P));
+}
 // sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v);
+// Vertex v's quadric in pose p in world coordinates, in double. With y = c + d: A as stored,
+// b = g - A c, and the constant e - 2 g.c + c^T A c = e - c.(g + b).
+inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
+  const CentredQuadric& s = pq.q[v * pq.P + p];
+  const glm::dvec3 c = pq.y[v * pq.P + p];
+  Quadric q;
+  q.a00 = s.a00, q.a01 = s.a01, q.a02 = s.a02, q.a11 = s.a11, q.a12 = s.a12, q.a22 = s.a22;
+  q.b0 = s.g0 - (q.a00 * c.x + q.a01 * c.y + q.a02 * c.z);
+  q.b1 = s.g1 - (q.a01 * c.x + q.a11 * c.y + q.a12 * c.z);
+  q.b2 = s.g2 - (q.a02 * c.x + q.a12 * c.y + q.a22 * c.z);
+  q.c = s.e - (c.x * (s.g0 + q.b0) + c.y * (s.g1 + q.b1) + c.z * (s.g2 + q.b2));
+  q.area = s.area;
+  return q;
+}
+// q stored about `centre` (see CentredQuadric).
+CentredQuadric centred(const Quadric& q, const glm::vec3& centre);
 
 // edge_cost.cpp
 void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, JointSet* j, WeightSet* w, bool* exact);
@@ -205,8 +254,10 @@ void blend_weights(const CollapseMesh& m, uint32_t a, uint32_t b, double t, Join
 double attr_t(const CollapseMesh& m, uint32_t a, uint32_t b, const glm::dvec3& x);
 // The best placement of collapsing (a, b), false when no collapse of it is allowed.
 bool evaluate(const Costing& c, uint32_t a, uint32_t b, Place* best);
-// Starts costing (a, b): its influence flags and summed quadrics in the scratch.
+// Starts costing (a, b): its influence flags in the scratch.
 void begin_pair(const Costing& c, uint32_t a, uint32_t b);
+// The pair's summed quadric in every pose into the scratch, if not there yet; needs begin_pair.
+void pair_quadrics(const Costing& c, uint32_t a, uint32_t b);
 double seam_penalty(const Costing& c, uint32_t a, uint32_t b);
 // The exact cost of the new vertex at x, into *best if lower; needs begin_pair.
 void try_point(const Costing& c, uint32_t a, uint32_t b, const glm::dvec3& x, Place* best, double tw = kRuleT);
@@ -229,9 +280,9 @@ void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t 
 void evaluate_and_push(const Costing& c, CollapseQueue& q, uint32_t a, uint32_t b);
 void push_edges(const Costing& c, CollapseQueue& q, uint32_t v);  // the edges around v, costed now
 void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m, PoseQuadrics& pq, CollapseQueue& q);
-// The edges from b to its neighbours `ring` after `gone` collapsed into b.
+// The edges from b to its neighbours `ring` after `gone` collapsed into b at cost `carried`.
 void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint32_t gone, const std::vector<uint32_t>& ring,
-                           const std::vector<uint32_t>& rekinded, bool b_rekinded);
+                           const std::vector<uint32_t>& rekinded, bool b_rekinded, double carried);
 // The top candidate whose endpoints are as they were when it was queued; false when none is left.
 bool pop(CollapseQueue& q, const CollapseMesh& m, Candidate* out);
 
