@@ -300,6 +300,13 @@ int run_window(const Options& opt) {
   ImGui::GetStyle().Colors[ImGuiCol_SliderGrab].w = 0.6f;
   ImGui_ImplGlfw_InitForOpenGL(win, true);
   ImGui_ImplOpenGL3_Init("#version 330 core");
+  auto close_window = [&] {
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    glfwDestroyWindow(win);
+    glfwTerminate();
+  };
   if (opened && stream) {
     // Until the first level arrived: the stream's lines alone (by the wall clock).
     const auto clear = reinterpret_cast<void (*)(unsigned)>(glfwGetProcAddress("glClear"));
@@ -337,11 +344,7 @@ int run_window(const Options& opt) {
     }
   }
   if (!opened && error.empty()) {  // the window closed while the stream had nothing to show
-    ImGui_ImplOpenGL3_Shutdown();
-    ImGui_ImplGlfw_Shutdown();
-    ImGui::DestroyContext();
-    glfwDestroyWindow(win);
-    glfwTerminate();
+    close_window();
     return 0;
   }
   if (!opened) {
@@ -366,11 +369,7 @@ int run_window(const Options& opt) {
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
       ctx.present();
     }
-    ImGui_ImplOpenGL3_Shutdown();
-    ImGui_ImplGlfw_Shutdown();
-    ImGui::DestroyContext();
-    glfwDestroyWindow(win);
-    glfwTerminate();
+    close_window();
     return 1;
   }
   std::string notice;
@@ -685,11 +684,7 @@ int run_window(const Options& opt) {
     ctx.present();
   }
   if (diff_texture) glDeleteTextures(1, &diff_texture);
-  ImGui_ImplOpenGL3_Shutdown();
-  ImGui_ImplGlfw_Shutdown();
-  ImGui::DestroyContext();
-  glfwDestroyWindow(win);
-  glfwTerminate();
+  close_window();
   return 0;
 }
 
