@@ -56,6 +56,9 @@ if(PM_BUILD_TESTS)
   add_executable(pmview_tests tests/viewer_test.cpp tests/textures_test.cpp tests/stream_test.cpp)
   target_link_libraries(pmview_tests PRIVATE pmview_core pm_eval GTest::gtest_main PkgConfig::STB)
   target_compile_options(pmview_tests PRIVATE -Wall -Wextra)
+  if(PM_SANITIZE)
+    target_compile_definitions(pmview_tests PRIVATE PM_SANITIZED)  # memory bounds allow for ASan's overhead
+  endif()
   target_include_directories(pmview_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # gltf_text.h
   target_compile_definitions(pmview_tests PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${_models}"
     PM_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp" PMVIEW="$<TARGET_FILE:pmview>" PMBUILD="$<TARGET_FILE:pmbuild>")

@@ -97,7 +97,13 @@ TEST(Textures, PmviewHeadlessDecodesEachImageOnceWithinBoundedMemory) {
   EXPECT_NE(output.find("20000x20000 is over pmview's limit"), std::string::npos) << output;
   EXPECT_NE(output.find("16384x16384 is over pmview's limit"), std::string::npos) << output;
   EXPECT_NE(output.find("not PNG or JPEG, the formats glTF allows"), std::string::npos) << output;
-  EXPECT_LT(usage.ru_maxrss, 400L * 1024) << "peak " << usage.ru_maxrss / 1024 << " MB\n" << output;
+  // 190 MB here; ASan's shadow memory and quarantine double a sanitized build's resident size.
+#ifdef PM_SANITIZED
+  const long limit_mb = 600;
+#else
+  const long limit_mb = 400;
+#endif
+  EXPECT_LT(usage.ru_maxrss, limit_mb * 1024) << "peak " << usage.ru_maxrss / 1024 << " MB\n" << output;
 }
 
 }  // namespace
