@@ -95,31 +95,40 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
   });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   const std::vector<std::array<bool, 3>> constrained = constrained_edges(m);
-  // One pose per item: each thread adds to its own poses' quadrics, faces in order.
-  parallel_for(std::size_t(P), threads, [&](std::size_t pose, int) {
-    const int p = int(pose);
-    auto add = [&](uint32_t v, const glm::dvec3& n, double d, double weight, double area) {
-      add_plane(pq.q[v * P + p], pq.y[v * P + p], n, d, weight);
-      pq.q[v * P + p].area += float(area);
-    };
-    for (uint32_t f = 0; f < m.fv.size(); ++f) {
-      glm::dvec3 y0 = pq.y[m.fv[f][0] * P + p], y1 = pq.y[m.fv[f][1] * P + p], y2 = pq.y[m.fv[f][2] * P + p];
-      glm::dvec3 n = glm::cross(y1 - y0, y2 - y0);
-      double len = glm::length(n);
-      if (!(len > 0.0)) continue;
-      n /= len;
-      for (int k = 0; k < 3; ++k) add(m.fv[f][k], n, -glm::dot(n, y0), 0.5 * len, 0.5 * len);
-      const glm::dvec3 ys[3] = {y0, y1, y2};
-      for (int k = 0; k < 3; ++k) {
-        if (!constrained[f][k]) continue;
-        glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
-        glm::dvec3 mn = glm::cross(e, n);
-        double ml = glm::length(mn);
-        if (!(ml > 0.0)) continue;
-        mn /= ml;
-        const double d = -glm::dot(mn, ys[k]), weight = kBoundaryWeight * glm::dot(e, e);
-        add(m.fv[f][k], mn, d, weight, 0.0);
-        add(m.fv[f][(k + 1) % 3], mn, d, weight, 0.0);
+  // One vertex per item: it sums its faces' planes in every pose, faces in order, so its P
+  // quadrics are written in one place (a face's plane is made once per corner: cheaper than
+  // sweeping every vertex's quadrics once per pose).
+  parallel_for(V, threads, [&](std::size_t vertex, int) {
+    const uint32_t v = uint32_t(vertex);
+    CentredQuadric* q = &pq.q[v * P];
+    const glm::vec3* yv = &pq.y[v * P];
+    const std::vector<uint32_t>& faces = m.vf[v];
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      const uint32_t f = faces[i];
+      if (i > 0 && faces[i - 1] == f) continue;  // a corner repeated in a degenerate face
+      const std::array<uint32_t, 3>& fv = m.fv[f];
+      for (int p = 0; p < P; ++p) {
+        const glm::dvec3 ys[3] = {pq.y[fv[0] * P + p], pq.y[fv[1] * P + p], pq.y[fv[2] * P + p]};
+        glm::dvec3 n = glm::cross(ys[1] - ys[0], ys[2] - ys[0]);
+        const double len = glm::length(n);
+        if (!(len > 0.0)) continue;
+        n /= len;
+        for (int k = 0; k < 3; ++k)
+          if (fv[k] == v) {
+            add_plane(q[p], yv[p], n, -glm::dot(n, ys[0]), 0.5 * len);
+            q[p].area += float(0.5 * len);
+          }
+        for (int k = 0; k < 3; ++k) {
+          if (!constrained[f][k] || (fv[k] != v && fv[(k + 1) % 3] != v)) continue;
+          const glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
+          glm::dvec3 mn = glm::cross(e, n);
+          const double ml = glm::length(mn);
+          if (!(ml > 0.0)) continue;
+          mn /= ml;
+          const double d = -glm::dot(mn, ys[k]), weight = kBoundaryWeight * glm::dot(e, e);
+          if (fv[k] == v) add_plane(q[p], yv[p], mn, d, weight);
+          if (fv[(k + 1) % 3] == v) add_plane(q[p], yv[p], mn, d, weight);
+        }
       }
     }
   });

@@ -10,7 +10,7 @@ namespace pm::detail {
 
 // Empties the queue for a pass, its arrays' memory kept.
 void clear(CollapseQueue& q) {
-  q.heap = {};
+  q.heap.clear();
   q.candidates.clear();
   q.free_slots.clear();
   q.pushes = 0;
@@ -30,7 +30,7 @@ void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t 
   }
   const glm::dvec3 e = m.x[b] - m.x[a];
   q.heap.push({place.cost, float(glm::dot(e, e)), slot, q.pushes++});
-  q.last_cost[edge_key(a, b)] = place.cost;
+  q.last_cost.set(edge_key(a, b), place.cost);
 }
 
 void evaluate_and_push(const Costing& c, CollapseQueue& q, uint32_t a, uint32_t b) {
@@ -58,8 +58,7 @@ void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint3
   for (uint32_t n : ring) {
     double bound = -1.0;
     for (uint64_t key : {edge_key(b, n), edge_key(gone, n)}) {
-      auto it = q.last_cost.find(key);
-      if (it != q.last_cost.end()) bound = bound < 0.0 ? it->second : std::min(bound, it->second);
+      if (const double* cost = q.last_cost.find(key)) bound = bound < 0.0 ? *cost : std::min(bound, *cost);
     }
     q.last_cost.erase(edge_key(gone, n));
     if (std::find(rekinded.begin(), rekinded.end(), n) != rekinded.end()) continue;  // push_edges(n)

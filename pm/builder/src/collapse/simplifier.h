@@ -9,6 +9,7 @@
 //   legality.cpp       the link condition and no face flipping or turning into a needle in any pose
 //   collapse.cpp       one collapse: the recorded error, the wedges, the connectivity update
 //   queue.cpp          CollapseQueue: the heap of candidates and lazy re-costing
+//   queue_structures.h its containers: a 4-ary heap and an open-addressing map of edge costs
 // simplify() owns one of each; a Costing names what costing an edge reads, with the EdgeScratch
 // it costs in (one per thread for the first costing of every edge).
 //
@@ -27,12 +28,11 @@
 #include <array>
 #include <cstdint>
 #include <limits>
-#include <queue>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
 #include "../build_internal.h"
+#include "queue_structures.h"
 
 namespace pm::detail {
 
@@ -158,14 +158,14 @@ struct HeapEntry {
 };
 
 struct CollapseQueue {
-  std::priority_queue<HeapEntry> heap;
+  QuadHeap<HeapEntry> heap;
   std::vector<Candidate> candidates;
   std::vector<uint32_t> free_slots;  // popped candidates' slots: the array stays the heap's size
   uint64_t pushes = 0;
   // Per edge, the cost it was last queued at: after a collapse next to it, the edge waits in the
   // queue at that cost (about a lower bound: quadrics only grow) and is costed again only if it
   // gets to the top, instead of at once (many are touched again before they get there).
-  std::unordered_map<uint64_t, double> last_cost;
+  EdgeCosts last_cost;
   std::vector<uint32_t> ring;  // scratch: the neighbours push_edges and recost_after_collapse go through
 };
 

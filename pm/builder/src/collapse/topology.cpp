@@ -64,7 +64,8 @@ std::pair<Kind, Kind> classify_vertex(const CollapseMesh& m, uint32_t v) {
       edges[n++] = {m.fv[f][o], f, m.fw[f][k], m.fw[f][o]};
     }
   }
-  std::sort(edges.begin(), edges.begin() + n);
+  for (std::size_t i = 1; i < n; ++i)  // insertion sort: a dozen entries, mostly in order
+    for (std::size_t k = i; k > 0 && edges[k] < edges[k - 1]; --k) std::swap(edges[k], edges[k - 1]);
   int border = 0, seam_uv = 0, seam_geom = 0;
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i;
