@@ -18,7 +18,7 @@ void clear(CollapseQueue& q) {
 }
 
 void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t a, uint32_t b, bool dirty) {
-  const Candidate c{place, a, b, m.version[a], m.version[b], dirty};
+  const QueuedCandidate c{glm::vec3(place.x), a, place.t_weight, b, m.version[a], m.version[b], place.breaks_seam, dirty};
   uint32_t slot;
   if (q.free_slots.empty()) {
     slot = uint32_t(q.candidates.size());
@@ -105,11 +105,20 @@ void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m,
 
 bool pop(CollapseQueue& q, const CollapseMesh& m, Candidate* out) {
   while (!q.heap.empty()) {
-    const Candidate e = q.candidates[q.heap.top().candidate];
-    q.free_slots.push_back(q.heap.top().candidate);
+    const HeapEntry top = q.heap.top();
+    const QueuedCandidate e = q.candidates[top.candidate];
+    q.free_slots.push_back(top.candidate);
     q.heap.pop();
     if (!m.alive[e.a] || !m.alive[e.b] || m.version[e.a] != e.va || m.version[e.b] != e.vb) continue;
-    *out = e;
+    out->a = e.a;
+    out->b = e.b;
+    out->dirty = e.dirty;
+    Place& p = out->place;
+    p.cost = top.cost;
+    p.x = glm::dvec3(e.x);
+    p.t_weight = e.t_weight;
+    p.t_attr = attr_t(m, e.a, e.b, p.x);
+    p.breaks_seam = e.breaks_seam;
     return true;
   }
   return false;

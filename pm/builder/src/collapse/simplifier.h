@@ -134,11 +134,22 @@ struct Costing {
   EdgeScratch& sc;
 };
 
-// Candidates live in a side array so the heap moves 24-byte entries only.
+// A queued collapse of (a, b) as pop() gives it back.
 struct Candidate {
   Place place;  // kept so the winner is not evaluated twice
-  uint32_t a, b, va, vb;
+  uint32_t a, b;
   bool dirty;  // costed before a neighbouring collapse: evaluate again when it reaches the top
+};
+
+// What the queue keeps of a Candidate, in a side array so the heap moves 24-byte entries only.
+// 40 bytes (the array is the queue's size, ~10^5): the cost is the heap entry's, x is a float
+// already (to_stored), and t_attr follows from x while a and b are unchanged (va, vb).
+struct QueuedCandidate {
+  glm::vec3 x;
+  uint32_t a;
+  double t_weight;
+  uint32_t b, va, vb;
+  bool breaks_seam, dirty;
 };
 
 // Min-heap on cost. Equal costs (flat regions, where every cost is zero) go shortest edge first,
@@ -159,7 +170,7 @@ struct HeapEntry {
 
 struct CollapseQueue {
   QuadHeap<HeapEntry> heap;
-  std::vector<Candidate> candidates;
+  std::vector<QueuedCandidate> candidates;
   std::vector<uint32_t> free_slots;  // popped candidates' slots: the array stays the heap's size
   uint64_t pushes = 0;
   // Per edge, the cost it was last queued at: after a collapse next to it, the edge waits in the
