@@ -1,8 +1,10 @@
-// The collapse queue's containers against the standard library's: the same pops and look-ups
-// over long random sequences of operations (the builder's output depends on both being exact).
+// The collapse queue's containers against the standard library's over long random sequences of
+// operations: the same least entry and the same look-ups (the builder's output depends on both).
 #include <gtest/gtest.h>
 
-#include <queue>
+#include <iterator>
+#include <set>
+#include <vector>
 #include <random>
 #include <unordered_map>
 
@@ -12,38 +14,66 @@ namespace {
 
 struct Entry {
   double cost;
-  uint64_t order;  // unique: the order is total
+  uint32_t candidate;  // the heap's index: one entry per slot
+  uint64_t order;      // unique: the order is total
   bool operator<(const Entry& o) const { return cost != o.cost ? cost > o.cost : order < o.order; }
 };
 
-TEST(QueueStructures, QuadHeapPopsWhatPriorityQueuePops) {
+// Against a std::set of the live entries: pushes, in-place updates (up and down) and removals
+// anywhere, with few distinct costs so that ties go to the order field.
+TEST(QueueStructures, QuadHeapKeepsTheLeastEntryThroughUpdatesAndRemovals) {
   std::mt19937 rng(7);
   pm::detail::QuadHeap<Entry> heap;
-  std::priority_queue<Entry> reference;
+  auto pops_first = [](const Entry& x, const Entry& y) { return y < x; };
+  std::set<Entry, decltype(pops_first)> live(pops_first);
+  std::vector<Entry> by_slot(2000);
+  std::vector<uint32_t> free_slots;
+  for (uint32_t s = 0; s < by_slot.size(); ++s) free_slots.push_back(s);
   uint64_t order = 0;
-  std::size_t pops = 0;
-  for (int step = 0; step < 200000; ++step) {
-    if (rng() % 3 != 0 || reference.empty()) {
-      // Few distinct costs, so ties are decided by the order field.
-      const Entry e{double(rng() % 50), order++};
-      heap.push(e);
-      reference.push(e);
-    } else {
-      ASSERT_EQ(heap.top().order, reference.top().order) << "step " << step;
+  std::size_t pops = 0, updates = 0, removals = 0;
+  for (int step = 0; step < 300000; ++step) {
+    const unsigned op = rng() % 8;
+    if (op < 3 && !free_slots.empty()) {  // push into a free slot
+      const uint32_t s = free_slots.back();
+      free_slots.pop_back();
+      by_slot[s] = {double(rng() % 50), s, order++};
+      heap.push(by_slot[s]);
+      live.insert(by_slot[s]);
+    } else if (op < 5 && !live.empty()) {  // update a random live slot
+      const uint32_t s = std::next(live.begin(), rng() % live.size())->candidate;
+      live.erase(by_slot[s]);
+      by_slot[s] = {double(rng() % 50), s, order++};
+      heap.update(by_slot[s]);
+      live.insert(by_slot[s]);
+      ++updates;
+    } else if (op < 6 && !live.empty()) {  // remove a random live slot
+      const uint32_t s = std::next(live.begin(), rng() % live.size())->candidate;
+      live.erase(by_slot[s]);
+      heap.remove(s);
+      free_slots.push_back(s);
+      ASSERT_FALSE(heap.contains(s));
+      ++removals;
+    } else if (!live.empty()) {  // pop
+      ASSERT_EQ(heap.top().order, live.begin()->order) << "step " << step;
+      const uint32_t s = heap.top().candidate;
       heap.pop();
-      reference.pop();
+      live.erase(live.begin());
+      free_slots.push_back(s);
       ++pops;
     }
-    ASSERT_EQ(heap.size(), reference.size());
+    ASSERT_EQ(heap.size(), live.size());
+    if (!live.empty()) {
+      ASSERT_EQ(heap.top().order, live.begin()->order) << "step " << step;
+    }
   }
-  for (; !reference.empty(); reference.pop(), heap.pop()) ASSERT_EQ(heap.top().order, reference.top().order);
-  EXPECT_TRUE(heap.empty());
-  EXPECT_GT(pops, 50000u);
+  EXPECT_GT(pops, 20000u);
+  EXPECT_GT(updates, 20000u);
+  EXPECT_GT(removals, 20000u);
 }
 
-TEST(QueueStructures, EdgeCostsMatchUnorderedMap) {
+TEST(QueueStructures, EdgeMapMatchesUnorderedMap) {
   std::mt19937_64 rng(11);
-  pm::detail::EdgeCosts costs;
+  pm::detail::EdgeMap<double> costs;
   std::unordered_map<uint64_t, double> reference;
   // Keys from a small range so that sets, overwrites and erases hit the same runs again and again.
   auto key = [&] { return 1 + rng() % 5000; };
@@ -63,7 +93,7 @@ TEST(QueueStructures, EdgeCostsMatchUnorderedMap) {
         break;
       default: {
         const double* c = costs.find(k);
-        auto it = reference.find(k);
+        const auto it = reference.find(k);
         ASSERT_EQ(c != nullptr, it != reference.end()) << "step " << step << " key " << k;
         if (c) {
           ASSERT_EQ(*c, it->second);

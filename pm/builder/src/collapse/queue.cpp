@@ -14,29 +14,52 @@ void clear(CollapseQueue& q) {
   q.candidates.clear();
   q.free_slots.clear();
   q.pushes = 0;
-  q.last_cost.clear();
+  q.edges.clear();
 }
 
 void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t a, uint32_t b, bool dirty) {
   const QueuedCandidate c{glm::vec3(place.x), a, place.t_weight, b, m.version[a], m.version[b], place.breaks_seam, dirty};
+  const uint64_t key = edge_key(a, b);
+  EdgeState* known = q.edges.find(key);
+  const bool queued = known && known->slot != QuadHeap<HeapEntry>::kAbsent;
   uint32_t slot;
-  if (q.free_slots.empty()) {
+  if (queued) {
+    slot = known->slot;
+  } else if (q.free_slots.empty()) {
     slot = uint32_t(q.candidates.size());
-    q.candidates.push_back(c);
+    q.candidates.emplace_back();
   } else {
     slot = q.free_slots.back();
     q.free_slots.pop_back();
-    q.candidates[slot] = c;
   }
+  q.candidates[slot] = c;
   const glm::dvec3 e = m.x[b] - m.x[a];
-  q.heap.push({place.cost, float(glm::dot(e, e)), slot, q.pushes++});
-  q.last_cost.set(edge_key(a, b), place.cost);
+  const HeapEntry entry{place.cost, float(glm::dot(e, e)), slot, q.pushes++};
+  if (queued) q.heap.update(entry);
+  else q.heap.push(entry);
+  q.edges.set(key, {place.cost, slot});
 }
+
+namespace {
+
+// The edge out of the queue and its last cost forgotten: it cannot collapse as it is, or one
+// end is gone.
+void forget(CollapseQueue& q, uint64_t key) {
+  EdgeState* known = q.edges.find(key);
+  if (!known) return;
+  if (known->slot != QuadHeap<HeapEntry>::kAbsent) {
+    q.heap.remove(known->slot);
+    q.free_slots.push_back(known->slot);
+  }
+  q.edges.erase(key);
+}
+
+}  // namespace
 
 void evaluate_and_push(const Costing& c, CollapseQueue& q, uint32_t a, uint32_t b) {
   Place place;
   if (evaluate(c, a, b, &place)) push(q, c.m, place, a, b);
-  else q.last_cost.erase(edge_key(a, b));
+  else forget(q, edge_key(a, b));
 }
 
 void push_edges(const Costing& c, CollapseQueue& q, uint32_t v) {
@@ -58,9 +81,10 @@ void recost_after_collapse(const Costing& c, CollapseQueue& q, uint32_t b, uint3
   for (uint32_t n : ring) {
     double bound = -1.0;
     for (uint64_t key : {edge_key(b, n), edge_key(gone, n)}) {
-      if (const double* cost = q.last_cost.find(key)) bound = bound < 0.0 ? *cost : std::min(bound, *cost);
+      if (const EdgeState* known = q.edges.find(key))
+        bound = bound < 0.0 ? known->last_cost : std::min(bound, known->last_cost);
     }
-    q.last_cost.erase(edge_key(gone, n));
+    forget(q, edge_key(gone, n));
     if (std::find(rekinded.begin(), rekinded.end(), n) != rekinded.end()) continue;  // push_edges(n)
     if (b_rekinded) bound = -1.0;
     if (bound >= 0.0) {
@@ -107,8 +131,11 @@ bool pop(CollapseQueue& q, const CollapseMesh& m, Candidate* out) {
   while (!q.heap.empty()) {
     const HeapEntry top = q.heap.top();
     const QueuedCandidate e = q.candidates[top.candidate];
-    q.free_slots.push_back(top.candidate);
     q.heap.pop();
+    q.free_slots.push_back(top.candidate);
+    q.edges.find(edge_key(e.a, e.b))->slot = QuadHeap<HeapEntry>::kAbsent;  // its last cost stays
+    // A collapse re-queues or forgets the edges around it, but an edge it takes away (the other
+    // sides of a border triangle) stays queued until it gets here.
     if (!m.alive[e.a] || !m.alive[e.b] || m.version[e.a] != e.va || m.version[e.b] != e.vb) continue;
     out->a = e.a;
     out->b = e.b;

@@ -1,5 +1,5 @@
 // The collapse queue's two containers (CollapseQueue in simplifier.h): its heap and its per-edge
-// costs. With ~10^5 entries, std::priority_queue's binary levels and std::unordered_map's
+// table. With ~10^5 entries, std::priority_queue's binary levels and std::unordered_map's
 // node per entry cost the collapse loop more than the work between them (docs/performance.md).
 #pragma once
 #include <algorithm>
@@ -10,72 +10,101 @@
 
 namespace pm::detail {
 
-// A 4-ary min-heap on T's operator< read as "pops later" (std::priority_queue's convention): half
-// the levels of a binary heap, and a node's four children share cache lines. With a total order
-// it pops exactly what any heap pops.
+// A 4-ary min-heap on T's operator< read as "pops later" (std::priority_queue's convention),
+// indexed by each entry's slot (T::candidate, below slots()): an entry can be changed or taken
+// out where it is, so a re-costed edge replaces its old entry instead of leaving it to be popped
+// as garbage. Four children share cache lines and there are half the levels of a binary heap.
+// With a total order it pops exactly what any heap pops.
 template <class T>
 class QuadHeap {
  public:
+  static constexpr uint32_t kAbsent = ~0u;
   bool empty() const { return v_.empty(); }
   std::size_t size() const { return v_.size(); }
   const T& top() const { return v_.front(); }
-  void clear() { v_.clear(); }
+  bool contains(uint32_t slot) const { return slot < at_.size() && at_[slot] != kAbsent; }
+  void clear() {
+    v_.clear();
+    at_.clear();
+  }
 
-  void push(const T& e) {
-    std::size_t i = v_.size();
+  void push(const T& e) {  // e.candidate must not be in the heap
+    if (e.candidate >= at_.size()) at_.resize(e.candidate + 1, kAbsent);
     v_.push_back(e);
+    up(v_.size() - 1, e);
+  }
+
+  void update(const T& e) {  // e.candidate's entry becomes e
+    const std::size_t i = at_[e.candidate];
+    if (i > 0 && first(e, v_[(i - 1) / 4])) up(i, e);
+    else down(i, e);
+  }
+
+  void remove(uint32_t slot) {
+    const std::size_t i = at_[slot];
+    at_[slot] = kAbsent;
+    const T last = v_.back();
+    v_.pop_back();
+    if (i == v_.size()) return;
+    if (i > 0 && first(last, v_[(i - 1) / 4])) up(i, last);
+    else down(i, last);
+  }
+
+  void pop() { remove(v_.front().candidate); }
+
+ private:
+  static bool first(const T& x, const T& y) { return y < x; }  // x pops before y
+  void put(std::size_t i, const T& e) {
+    v_[i] = e;
+    at_[e.candidate] = uint32_t(i);
+  }
+  void up(std::size_t i, const T& e) {  // e into hole i, moved towards the root
     while (i > 0) {
       const std::size_t parent = (i - 1) / 4;
       if (!first(e, v_[parent])) break;
-      v_[i] = v_[parent];
+      put(i, v_[parent]);
       i = parent;
     }
-    v_[i] = e;
+    put(i, e);
   }
-
-  void pop() {
-    const T last = v_.back();
-    v_.pop_back();
+  void down(std::size_t i, const T& e) {  // e into hole i, moved towards the leaves
     const std::size_t n = v_.size();
-    if (n == 0) return;
-    std::size_t i = 0;
     for (;;) {
       const std::size_t c = 4 * i + 1;
       if (c >= n) break;
       std::size_t best = c;
       for (std::size_t k = c + 1; k < std::min(c + 4, n); ++k)
         if (first(v_[k], v_[best])) best = k;
-      if (!first(v_[best], last)) break;
-      v_[i] = v_[best];
+      if (!first(v_[best], e)) break;
+      put(i, v_[best]);
       i = best;
     }
-    v_[i] = last;
+    put(i, e);
   }
-
- private:
-  static bool first(const T& x, const T& y) { return y < x; }  // x pops before y
   std::vector<T> v_;
+  std::vector<uint32_t> at_;  // per slot, its index in v_
 };
 
-// Per edge key (never 0), a cost: open addressing with linear probing, at most half full; an
+// Per edge key (never 0), a value: open addressing with linear probing, at most half full; an
 // erase shifts the rest of its run back, so no tombstones pile up over a build.
-class EdgeCosts {
+template <class V>
+class EdgeMap {
  public:
-  const double* find(uint64_t key) const {
+  V* find(uint64_t key) {
     if (keys_.empty()) return nullptr;
     for (std::size_t i = home(key);; i = (i + 1) & mask()) {
-      if (keys_[i] == key) return &costs_[i];
+      if (keys_[i] == key) return &values_[i];
       if (keys_[i] == 0) return nullptr;
     }
   }
 
-  void set(uint64_t key, double cost) {
+  void set(uint64_t key, const V& value) {
     if (2 * (count_ + 1) > keys_.size()) grow();
     std::size_t i = home(key);
     while (keys_[i] != 0 && keys_[i] != key) i = (i + 1) & mask();
     count_ += keys_[i] == 0;
     keys_[i] = key;
-    costs_[i] = cost;
+    values_[i] = value;
   }
 
   void erase(uint64_t key) {
@@ -90,7 +119,7 @@ class EdgeCosts {
     for (std::size_t j = (i + 1) & mask(); keys_[j] != 0; j = (j + 1) & mask()) {
       if (((j - home(keys_[j])) & mask()) >= ((j - i) & mask())) {
         keys_[i] = keys_[j];
-        costs_[i] = costs_[j];
+        values_[i] = values_[j];
         i = j;
       }
     }
@@ -111,18 +140,18 @@ class EdgeCosts {
 
   void grow() {  // twice the slots, every entry placed again
     std::vector<uint64_t> keys = std::move(keys_);
-    std::vector<double> costs = std::move(costs_);
+    std::vector<V> values = std::move(values_);
     const std::size_t n = std::max<std::size_t>(64, 2 * keys.size());
     keys_.assign(n, 0);
-    costs_.assign(n, 0.0);
+    values_.assign(n, V{});
     shift_ = 64 - std::countr_zero(n);
     count_ = 0;
     for (std::size_t i = 0; i < keys.size(); ++i)
-      if (keys[i] != 0) set(keys[i], costs[i]);
+      if (keys[i] != 0) set(keys[i], values[i]);
   }
 
   std::vector<uint64_t> keys_;  // 0: empty
-  std::vector<double> costs_;
+  std::vector<V> values_;
   std::size_t count_ = 0;
   int shift_ = 64;
 };

@@ -159,7 +159,7 @@ struct QueuedCandidate {
 struct HeapEntry {
   double cost;
   float length2;       // squared bind length: among equal costs the shortest edge goes first
-  uint32_t candidate;  // slot in the side array (slots are reused once popped)
+  uint32_t candidate;  // slot in the side array (slots are reused once out of the heap)
   uint64_t order;      // push count: among equal costs and lengths the latest goes first
   bool operator<(const HeapEntry& o) const {
     if (cost != o.cost) return cost > o.cost;
@@ -168,15 +168,22 @@ struct HeapEntry {
   }
 };
 
+// Per queued or once queued edge: the cost it was last queued at, and its slot while queued.
+// After a collapse next to it, the edge waits in the queue at that cost (about a lower bound:
+// quadrics only grow) and is costed again only if it gets to the top, instead of at once (many
+// are touched again before they get there).
+struct EdgeState {
+  double last_cost = 0.0;
+  uint32_t slot = QuadHeap<HeapEntry>::kAbsent;
+};
+
+// One entry per edge: re-queueing an edge replaces its entry, so the heap holds no stale ones.
 struct CollapseQueue {
   QuadHeap<HeapEntry> heap;
   std::vector<QueuedCandidate> candidates;
-  std::vector<uint32_t> free_slots;  // popped candidates' slots: the array stays the heap's size
+  std::vector<uint32_t> free_slots;  // slots of entries no longer queued
   uint64_t pushes = 0;
-  // Per edge, the cost it was last queued at: after a collapse next to it, the edge waits in the
-  // queue at that cost (about a lower bound: quadrics only grow) and is costed again only if it
-  // gets to the top, instead of at once (many are touched again before they get there).
-  EdgeCosts last_cost;
+  EdgeMap<EdgeState> edges;
   std::vector<uint32_t> ring;  // scratch: the neighbours push_edges and recost_after_collapse go through
 };
 
