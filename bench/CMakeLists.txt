@@ -11,3 +11,8 @@ target_link_libraries(pm_subdivide PRIVATE gltf)
 target_compile_definitions(pm_subdivide PRIVATE PM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PM_TEST_MODELS="${PM_TEST_MODELS}")
 add_executable(pm_stream_bench stream_bench.cpp)
 target_link_libraries(pm_stream_bench PRIVATE gltf pm_eval)  # pm_eval brings nlohmann_json
+if(TARGET pmbuild)  # whole-process pmbuild against gltfpack
+  add_executable(pm_process_bench process_bench.cpp)
+  target_compile_definitions(pm_process_bench PRIVATE PM_PMBUILD="$<TARGET_FILE:pmbuild>")
+  add_dependencies(pm_process_bench pmbuild)
+endif()

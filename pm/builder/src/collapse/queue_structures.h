@@ -85,7 +85,7 @@ class QuadHeap {
   std::vector<uint32_t> at_;  // per slot, its index in v_
 };
 
-// Per edge key (never 0), a value: open addressing with linear probing, at most half full; an
+// Per edge key (never 0), a value: open addressing with linear probing, at most 3/4 full; an
 // erase shifts the rest of its run back, so no tombstones pile up over a build.
 template <class V>
 class EdgeMap {
@@ -99,7 +99,7 @@ class EdgeMap {
   }
 
   void set(uint64_t key, const V& value) {
-    if (2 * (count_ + 1) > keys_.size()) grow();
+    if (4 * (count_ + 1) > 3 * keys_.size()) grow();
     std::size_t i = home(key);
     while (keys_[i] != 0 && keys_[i] != key) i = (i + 1) & mask();
     count_ += keys_[i] == 0;
