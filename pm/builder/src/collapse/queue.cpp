@@ -123,6 +123,10 @@ void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m,
   parallel_for(edges.size(), threads, [&](std::size_t i, int worker) {
     ok[i] = evaluate(Costing{opt, m, pq, scratch[worker]}, edges[i].first, edges[i].second, &places[i]);
   });
+  // The queue never holds more than one entry per edge: sized once, not doubled as it fills.
+  q.candidates.reserve(edges.size());
+  q.heap.reserve(edges.size());
+  q.edges.reserve(edges.size());
   for (std::size_t i = 0; i < edges.size(); ++i)
     if (ok[i]) push(q, m, places[i], edges[i].first, edges[i].second);
 }

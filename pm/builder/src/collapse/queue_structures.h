@@ -23,6 +23,10 @@ class QuadHeap {
   std::size_t size() const { return v_.size(); }
   const T& top() const { return v_.front(); }
   bool contains(uint32_t slot) const { return slot < at_.size() && at_[slot] != kAbsent; }
+  void reserve(std::size_t n) {
+    v_.reserve(n);
+    at_.reserve(n);
+  }
   void clear() {
     v_.clear();
     at_.clear();
@@ -130,6 +134,10 @@ class EdgeMap {
   void clear() {
     std::fill(keys_.begin(), keys_.end(), 0);
     count_ = 0;
+  }
+
+  void reserve(std::size_t n) {  // room for n keys without growing
+    while (4 * n > 3 * keys_.size()) grow();
   }
 
   std::size_t size() const { return count_; }
