@@ -1,7 +1,6 @@
 // PoseQuadrics: every vertex posed and its quadric in every training pose, the skinning
 // matrices they come from, and each vertex's own error form in bind space (see simplifier.h).
 #include <algorithm>
-#include <unordered_map>
 
 #include "../edge_form.h"
 #include "../parallel.h"
@@ -37,33 +36,36 @@ Affine morphed(const PoseQuadrics& pq, Affine s, uint32_t a, uint32_t b, double 
 namespace {
 
 // Per face and corner k, whether the edge from corner k to k + 1 is a border or a material
-// boundary (seam_between with uv = false).
-std::vector<std::array<bool, 3>> constrained_edges(const CollapseMesh& m) {
-  std::unordered_map<uint64_t, uint32_t> edge_count;
-  for (uint32_t f = 0; f < m.fv.size(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      uint32_t u = m.fv[f][k], v = m.fv[f][(k + 1) % 3];
-      ++edge_count[edge_key(u, v)];
-    }
+// boundary (seam_between with uv = false): the faces around corner k's vertex tell, so faces are
+// independent and run on every thread.
+std::vector<std::array<bool, 3>> constrained_edges(const CollapseMesh& m, int threads) {
   auto is_constrained = [&](uint32_t f, int k) {
-    uint32_t u = m.fv[f][k], v = m.fv[f][(k + 1) % 3];
-    if (edge_count[edge_key(u, v)] != 2) return true;
-    // Seam: the neighbouring face uses other wedges on this edge.
-    for (uint32_t g : m.vf[u]) {
-      if (g == f) continue;
+    const uint32_t u = m.fv[f][k], v = m.fv[f][(k + 1) % 3];
+    const uint64_t key = edge_key(u, v);
+    // How many face edges are (u, v), as a count over every face's edges would have it (a
+    // degenerate face can hold it twice), and whether another face's wedges differ across it.
+    int count = 0;
+    bool seam = false;
+    const std::vector<uint32_t>& faces = m.vf[u];
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      const uint32_t g = faces[i];
+      if (i > 0 && faces[i - 1] == g) continue;  // u at two corners of a degenerate face
+      for (int c = 0; c < 3; ++c) count += edge_key(m.fv[g][c], m.fv[g][(c + 1) % 3]) == key;
+      if (g == f || seam) continue;
       bool has_v = false;
       for (int c = 0; c < 3; ++c) has_v = has_v || m.fv[g][c] == v;
       if (!has_v) continue;
       for (int c = 0; c < 3; ++c) {
-        if (m.fv[g][c] == u && seam_between(m, m.fw[g][c], m.fw[f][k], false)) return true;
-        if (m.fv[g][c] == v && seam_between(m, m.fw[g][c], m.fw[f][(k + 1) % 3], false)) return true;
+        if (m.fv[g][c] == u && seam_between(m, m.fw[g][c], m.fw[f][k], false)) seam = true;
+        if (m.fv[g][c] == v && seam_between(m, m.fw[g][c], m.fw[f][(k + 1) % 3], false)) seam = true;
       }
     }
-    return false;
+    return count != 2 || seam;
   };
   std::vector<std::array<bool, 3>> constrained(m.fv.size());
-  for (uint32_t f = 0; f < m.fv.size(); ++f)
-    for (int k = 0; k < 3; ++k) constrained[f][k] = is_constrained(f, k);
+  parallel_for(m.fv.size(), threads, [&](std::size_t f, int) {
+    for (int k = 0; k < 3; ++k) constrained[f][k] = is_constrained(uint32_t(f), k);
+  });
   return constrained;
 }
 
@@ -94,40 +96,36 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
     for (int p = 0; p < P; ++p) pq.y[v * P + p] = glm::vec3(apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]));
   });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
-  const std::vector<std::array<bool, 3>> constrained = constrained_edges(m);
-  // One vertex per item: it sums its faces' planes in every pose, faces in order, so its P
-  // quadrics are written in one place (a face's plane is made once per corner: cheaper than
-  // sweeping every vertex's quadrics once per pose).
-  parallel_for(V, threads, [&](std::size_t vertex, int) {
-    const uint32_t v = uint32_t(vertex);
-    CentredQuadric* q = &pq.q[v * P];
-    const glm::vec3* yv = &pq.y[v * P];
-    const std::vector<uint32_t>& faces = m.vf[v];
-    for (std::size_t i = 0; i < faces.size(); ++i) {
-      const uint32_t f = faces[i];
-      if (i > 0 && faces[i - 1] == f) continue;  // a corner repeated in a degenerate face
+  const std::vector<std::array<bool, 3>> constrained = constrained_edges(m, threads);
+  // Faces in order, each adding its planes to its corners in a block of consecutive poses: a
+  // vertex's quadrics in those poses are adjacent in memory (vertex * P + p), so the faces around
+  // it hit the same cache lines, and each face's plane is made once per pose. One block per
+  // thread; within a block every quadric gets its planes in face order whatever the count.
+  const int blocks = std::clamp(threads, 1, P);
+  parallel_for(std::size_t(blocks), threads, [&](std::size_t block, int) {
+    const int p0 = int(block) * P / blocks, p1 = int(block + 1) * P / blocks;
+    for (uint32_t f = 0; f < m.fv.size(); ++f) {
       const std::array<uint32_t, 3>& fv = m.fv[f];
-      for (int p = 0; p < P; ++p) {
+      for (int p = p0; p < p1; ++p) {
         const glm::dvec3 ys[3] = {pq.y[fv[0] * P + p], pq.y[fv[1] * P + p], pq.y[fv[2] * P + p]};
         glm::dvec3 n = glm::cross(ys[1] - ys[0], ys[2] - ys[0]);
         const double len = glm::length(n);
         if (!(len > 0.0)) continue;
         n /= len;
-        for (int k = 0; k < 3; ++k)
-          if (fv[k] == v) {
-            add_plane(q[p], yv[p], n, -glm::dot(n, ys[0]), 0.5 * len);
-            q[p].area += float(0.5 * len);
-          }
         for (int k = 0; k < 3; ++k) {
-          if (!constrained[f][k] || (fv[k] != v && fv[(k + 1) % 3] != v)) continue;
+          CentredQuadric& q = pq.q[fv[k] * P + p];
+          add_plane(q, pq.y[fv[k] * P + p], n, -glm::dot(n, ys[0]), 0.5 * len);
+          q.area += float(0.5 * len);
+        }
+        for (int k = 0; k < 3; ++k) {
+          if (!constrained[f][k]) continue;
           const glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
           glm::dvec3 mn = glm::cross(e, n);
           const double ml = glm::length(mn);
           if (!(ml > 0.0)) continue;
           mn /= ml;
           const double d = -glm::dot(mn, ys[k]), weight = kBoundaryWeight * glm::dot(e, e);
-          if (fv[k] == v) add_plane(q[p], yv[p], mn, d, weight);
-          if (fv[(k + 1) % 3] == v) add_plane(q[p], yv[p], mn, d, weight);
+          for (uint32_t v : {fv[k], fv[(k + 1) % 3]}) add_plane(pq.q[v * P + p], pq.y[v * P + p], mn, d, weight);
         }
       }
     }
