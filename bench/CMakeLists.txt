@@ -15,4 +15,9 @@ if(TARGET pmbuild)  # whole-process pmbuild against gltfpack
   add_executable(pm_process_bench process_bench.cpp)
   target_compile_definitions(pm_process_bench PRIVATE PM_PMBUILD="$<TARGET_FILE:pmbuild>")
   add_dependencies(pm_process_bench pmbuild)
+  if(PM_BUILD_TESTS)  # that the bench runs and reports (no time is asserted: benches measure)
+    add_test(NAME Bench.ProcessBenchReportsBothTools COMMAND pm_process_bench --runs 1 ${PM_TEST_MODELS}/BCN_Epileptic.glb)
+    set_tests_properties(Bench.ProcessBenchReportsBothTools PROPERTIES
+      PASS_REGULAR_EXPRESSION "BCN_Epileptic.glb +pmbuild .*gltfpack .*/gltfpack +[0-9.]+x")
+  endif()
 endif()
