@@ -32,16 +32,6 @@ inline Affine blend(const Affine& a, const Affine& b, double t) {
   return r;
 }
 
-// Squared shape quality of a triangle, (4 sqrt(3) area / sum of squared edges)^2 (1 for
-// equilateral, 0 for degenerate); `normal` gets the unnormalised cross product (p1-p0) x (p2-p0).
-inline double quality2(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2, glm::dvec3* normal) {
-  glm::dvec3 n = glm::cross(p1 - p0, p2 - p0);
-  *normal = n;
-  double edges = glm::dot(p1 - p0, p1 - p0) + glm::dot(p2 - p1, p2 - p1) + glm::dot(p0 - p2, p0 - p2);
-  if (!(edges > 0.0)) return 0.0;
-  return 12.0 * glm::dot(n, n) / (edges * edges);  // (2 sqrt(3) |n| / edges)^2
-}
-
 // K0 + t K1 + t^2 K2: an edge's form at weight t (see edge_forms).
 inline void form_at(const double k0[10], const double k1[10], const double k2[10], double t, double k[10]) {
   for (int i = 0; i < 10; ++i) k[i] = k0[i] + t * (k1[i] + t * k2[i]);

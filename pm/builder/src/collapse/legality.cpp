@@ -42,7 +42,8 @@ inline bool any_of(const Mask2& m) { return m[0] || m[1]; }
 inline double zero_unless(bool keep, double v) { return keep ? v : 0.0; }
 inline Lanes2 zero_unless(const Mask2& keep, const Lanes2& v) { return Lanes2(Mask2(v) & keep); }
 
-// quality2 of edge_form.h, term for term.
+// Squared shape quality of a triangle, (4 sqrt(3) area / sum of squared edges)^2 (1 for
+// equilateral, 0 for degenerate); `normal` gets the unnormalised cross product (p1-p0) x (p2-p0).
 template <class T>
 T quality2(const V3<T>& p0, const V3<T>& p1, const V3<T>& p2, V3<T>* normal) {
   const V3<T> n = cross(p1 - p0, p2 - p0);

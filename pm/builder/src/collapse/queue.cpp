@@ -37,7 +37,8 @@ void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t 
   const HeapEntry entry{place.cost, float(glm::dot(e, e)), slot, q.pushes++};
   if (queued) q.heap.update(entry);
   else q.heap.push(entry);
-  q.edges.set(key, {place.cost, slot});
+  if (known) *known = {place.cost, slot};  // nothing was added to the table since the look-up
+  else q.edges.set(key, {place.cost, slot});
 }
 
 namespace {
@@ -145,11 +146,14 @@ bool pop(CollapseQueue& q, const CollapseMesh& m, Candidate* out) {
     out->b = e.b;
     out->dirty = e.dirty;
     Place& p = out->place;
+    p = Place{};
     p.cost = top.cost;
-    p.x = glm::dvec3(e.x);
-    p.t_weight = e.t_weight;
-    p.t_attr = attr_t(m, e.a, e.b, p.x);
-    p.breaks_seam = e.breaks_seam;
+    if (!e.dirty) {  // a dirty one is costed again: its cost was only a bound
+      p.x = glm::dvec3(e.x);
+      p.t_weight = e.t_weight;
+      p.t_attr = attr_t(m, e.a, e.b, p.x);
+      p.breaks_seam = e.breaks_seam;
+    }
     return true;
   }
   return false;

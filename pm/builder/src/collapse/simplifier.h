@@ -9,7 +9,7 @@
 //   legality.cpp       the link condition and no face flipping or turning into a needle in any pose
 //   collapse.cpp       one collapse: the recorded error, the wedges, the connectivity update
 //   queue.cpp          CollapseQueue: the heap of candidates and lazy re-costing
-//   queue_structures.h its containers: a 4-ary heap and an open-addressing map of edge costs
+//   queue_structures.h its containers: an indexed 4-ary heap and an open-addressing edge table
 // simplify() owns one of each; a Costing names what costing an edge reads, with the EdgeScratch
 // it costs in (one per thread for the first costing of every edge).
 //
@@ -151,6 +151,7 @@ struct QueuedCandidate {
   uint32_t b, va, vb;
   bool breaks_seam, dirty;
 };
+static_assert(sizeof(QueuedCandidate) == 40);
 
 // Min-heap on cost. Equal costs (flat regions, where every cost is zero) go shortest edge first,
 // then the latest first: collapses then spread over the region instead of one vertex eating its
