@@ -153,7 +153,7 @@ std::size_t build_memory_estimate(std::size_t vertices, std::size_t faces, std::
   // the input, the connectivity, queue and stream. Fitted to the whole-process peak
   // (`/usr/bin/time -v pmbuild -q --threads 1 -i w.glb -o o.glb` at --max-poses 12 and the
   // default 24 poses, w.glb made by `pm_subdivide Testwuson 2` and 3): what is left besides the
-  // quadrics and positions is 650-750 B per vertex and face. Measured 87, 103, 335, 382 MiB where
+  // quadrics and positions is 650-750 B per vertex and face. Measured 86, 99, 324, 363 MiB where
   // this gives 80, 100, 316, 392. Writing a full container peaks at about 900 B per vertex and
   // face (the output serialised and read back), over this at a few poses; that phase is not
   // counted here.
