@@ -40,7 +40,7 @@ void record_error(const PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uin
     q.add(world_quadric(pq, b, p));
     const double e = q.eval(yc[p]);
     if (q.area > 0.0) worst = std::max(worst, std::max(0.0, e) / q.area);
-    added += e - pq.q[a * P + p].e - pq.q[b * P + p].e;  // each vertex's error at its own place
+    added += e - pq.q(a)[p].e - pq.q(b)[p].e;  // each vertex's error at its own place
   }
   ecol->error = float(std::sqrt(worst));
   ecol->cost = added / P;
@@ -187,11 +187,12 @@ void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3
   for (int p = 0; p < P; ++p) {
     std::vector<glm::dvec3>& morph = pq.morph;
     if (!morph.empty()) morph[b * P + p] = (1.0 - c.t_attr) * morph[a * P + p] + c.t_attr * morph[b * P + p];
-    pq.y[b * P + p] = glm::vec3(yc[p]);
-    pq.q[b * P + p] = centred(sum[p], pq.y[b * P + p]);
+    pq.y(b)[p] = glm::vec3(yc[p]);
+    pq.q(b)[p] = centred(sum[p], pq.y(b)[p]);
   }
   pq.own_form_ready[b] = 0;
   m.alive[a] = 0;
+  pq.release(a);
   ++m.version[b];
   ++m.version[a];
 }

@@ -126,7 +126,7 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
       if (std::find(s.faces.begin(), s.faces.end(), f) != s.faces.end()) continue;
       // One corner moves (a face with both a and b is on the edge); its poses come from yc.
       const int moving = m.fv[f][0] == v ? 0 : m.fv[f][1] == v ? 1 : 2;
-      const glm::vec3* corner[3] = {&pq.y[m.fv[f][0] * P], &pq.y[m.fv[f][1] * P], &pq.y[m.fv[f][2] * P]};
+      const glm::vec3* corner[3] = {pq.y(m.fv[f][0]), pq.y(m.fv[f][1]), pq.y(m.fv[f][2])};
       int p = 0;
       for (; p + 1 < P; p += 2) {  // two poses at a time
         const V3<Lanes2> before[3] = {pair_at(corner[0], p), pair_at(corner[1], p), pair_at(corner[2], p)};

@@ -90,15 +90,15 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
   const int P = pq.P = int(poses.size());
   pq.morph = morph;
   const std::size_t V = m.x.size();
-  pq.q.resize(V * P);
-  pq.y.resize(V * P);
+  pq.allocate(V, P);
   parallel_for(V, threads, [&](std::size_t v, int) {
-    for (int p = 0; p < P; ++p) pq.y[v * P + p] = glm::vec3(apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]));
+    glm::vec3* y = pq.y(uint32_t(v));
+    for (int p = 0; p < P; ++p) y[p] = glm::vec3(apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]));
   });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   const std::vector<std::array<bool, 3>> constrained = constrained_edges(m, threads);
   // Faces in order, each adding its planes to its corners in a block of consecutive poses: a
-  // vertex's quadrics in those poses are adjacent in memory (vertex * P + p), so the faces around
+  // vertex's quadrics in those poses are adjacent in memory (q(v)[p]), so the faces around
   // it hit the same cache lines, and each face's plane is made once per pose. One block per
   // thread; within a block every quadric gets its planes in face order whatever the count.
   const int blocks = std::clamp(threads, 1, P);
@@ -107,14 +107,14 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
     for (uint32_t f = 0; f < m.fv.size(); ++f) {
       const std::array<uint32_t, 3>& fv = m.fv[f];
       for (int p = p0; p < p1; ++p) {
-        const glm::dvec3 ys[3] = {pq.y[fv[0] * P + p], pq.y[fv[1] * P + p], pq.y[fv[2] * P + p]};
+        const glm::dvec3 ys[3] = {pq.y(fv[0])[p], pq.y(fv[1])[p], pq.y(fv[2])[p]};
         glm::dvec3 n = glm::cross(ys[1] - ys[0], ys[2] - ys[0]);
         const double len = glm::length(n);
         if (!(len > 0.0)) continue;
         n /= len;
         for (int k = 0; k < 3; ++k) {
-          CentredQuadric& q = pq.q[fv[k] * P + p];
-          add_plane(q, pq.y[fv[k] * P + p], n, -glm::dot(n, ys[0]), 0.5 * len);
+          CentredQuadric& q = pq.q(fv[k])[p];
+          add_plane(q, pq.y(fv[k])[p], n, -glm::dot(n, ys[0]), 0.5 * len);
           q.area += float(0.5 * len);
         }
         for (int k = 0; k < 3; ++k) {
@@ -125,7 +125,7 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
           if (!(ml > 0.0)) continue;
           mn /= ml;
           const double d = -glm::dot(mn, ys[k]), weight = kBoundaryWeight * glm::dot(e, e);
-          for (uint32_t v : {fv[k], fv[(k + 1) % 3]}) add_plane(pq.q[v * P + p], pq.y[v * P + p], mn, d, weight);
+          for (uint32_t v : {fv[k], fv[(k + 1) % 3]}) add_plane(pq.q(v)[p], pq.y(v)[p], mn, d, weight);
         }
       }
     }

@@ -118,18 +118,24 @@ void push_all_edges(const BuildOptions& opt, int threads, const CollapseMesh& m,
   parallel_for(V, threads, [&](std::size_t v, int) {
     if (wants_own[v]) own_form(m, pq, uint32_t(v));
   });
-  std::vector<Place> places(edges.size());
-  std::vector<uint8_t> ok(edges.size());
-  std::vector<EdgeScratch> scratch(threads);
-  parallel_for(edges.size(), threads, [&](std::size_t i, int worker) {
-    ok[i] = evaluate(Costing{opt, m, pq, scratch[worker]}, edges[i].first, edges[i].second, &places[i]);
-  });
   // The queue never holds more than one entry per edge: sized once, not doubled as it fills.
   q.candidates.reserve(edges.size());
   q.heap.reserve(edges.size());
   q.edges.reserve(edges.size());
-  for (std::size_t i = 0; i < edges.size(); ++i)
-    if (ok[i]) push(q, m, places[i], edges[i].first, edges[i].second);
+  // In blocks, so that the places wait for the queue in a block's worth of memory, not the mesh's.
+  constexpr std::size_t kBlock = 8192;
+  std::vector<Place> places(std::min(edges.size(), kBlock));
+  std::vector<uint8_t> ok(places.size());
+  std::vector<EdgeScratch> scratch(threads);
+  for (std::size_t first = 0; first < edges.size(); first += kBlock) {
+    const std::size_t n = std::min(kBlock, edges.size() - first);
+    parallel_for(n, threads, [&](std::size_t i, int worker) {
+      const auto [a, b] = edges[first + i];
+      ok[i] = evaluate(Costing{opt, m, pq, scratch[worker]}, a, b, &places[i]);
+    });
+    for (std::size_t i = 0; i < n; ++i)
+      if (ok[i]) push(q, m, places[i], edges[first + i].first, edges[first + i].second);
+  }
 }
 
 bool pop(CollapseQueue& q, const CollapseMesh& m, Candidate* out) {

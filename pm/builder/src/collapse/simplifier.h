@@ -10,6 +10,7 @@
 //   collapse.cpp       one collapse: the recorded error, the wedges, the connectivity update
 //   queue.cpp          CollapseQueue: the heap of candidates and lazy re-costing
 //   queue_structures.h its containers: an indexed 4-ary heap and an open-addressing edge table
+//   pose_store.h       PoseQuadrics' per-vertex, per-pose arrays, which shrink with the mesh
 // simplify() owns one of each; a Costing names what costing an edge reads, with the EdgeScratch
 // it costs in (one per thread for the first costing of every edge).
 //
@@ -32,6 +33,7 @@
 #include <vector>
 
 #include "../build_internal.h"
+#include "pose_store.h"
 #include "queue_structures.h"
 
 namespace pm::detail {
@@ -76,13 +78,12 @@ struct CentredQuadric {
   float area = 0;
 };
 
-// The training poses and every vertex in each of them (make_pose_quadrics), vertex * P + p.
-struct PoseQuadrics {
+// The training poses and every live vertex in each of them (make_pose_quadrics): q(v)[p], its
+// quadric in pose p about y(v)[p], its posed position as float. A collapsed vertex is released.
+struct PoseQuadrics : PoseStore<CentredQuadric, glm::vec3> {
   const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices
   int P = 0;
   std::vector<glm::dvec3> morph;  // morph displacement, see simplify(); empty without morph targets
-  std::vector<CentredQuadric> q;  // about y
-  std::vector<glm::vec3> y;       // posed position, as float: the quadrics' centres
   std::vector<std::array<double, 10>> own_form;  // per vertex, see own_form()
   std::vector<uint8_t> own_form_ready;
 };
@@ -253,8 +254,8 @@ const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, 
 // Vertex v's quadric in pose p in world coordinates, in double. With y = c + d: A as stored,
 // b = g - A c, and the constant e - 2 g.c + c^T A c = e - c.(g + b).
 inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
-  const CentredQuadric& s = pq.q[v * pq.P + p];
-  const glm::dvec3 c = pq.y[v * pq.P + p];
+  const CentredQuadric& s = pq.q(v)[p];
+  const glm::dvec3 c = pq.y(v)[p];
   Quadric q;
   q.a00 = s.a00, q.a01 = s.a01, q.a02 = s.a02, q.a11 = s.a11, q.a12 = s.a12, q.a22 = s.a22;
   q.b0 = s.g0 - (q.a00 * c.x + q.a01 * c.y + q.a02 * c.z);

@@ -44,6 +44,7 @@ Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOp
   std::vector<uint32_t> rekinded;  // neighbours whose kind the last collapse changed
   std::vector<Ecol> ecols;
   const std::size_t V = mesh.x.size();
+  ecols.reserve(V);  // at most one collapse per vertex
   std::size_t done = 0, limit = options.max_collapses;
   std::size_t possible = V;
   // Passes: an edge refused for legality may become legal once its neighbourhood changes, so
