@@ -56,36 +56,29 @@ namespace {
 // Both kinds at once: with uv seams (strict) and without (geometric).
 std::pair<Kind, Kind> classify_vertex(const CollapseMesh& m, uint32_t v) {
   if (m.topo_locked[v] || m.vf[v].empty()) return {Kind::kLocked, Kind::kLocked};
-  // For both edges of each face at v: (neighbour << 32 | face) and (wedge at v, wedge at the
-  // neighbour). A face meets a neighbour once, so the key alone orders the edges.
-  struct Edge {
-    uint64_t key;
-    uint32_t wv, wn;
-  };
-  std::array<Edge, 64> edges;
+  // (neighbour, face, wedge at v, wedge at the neighbour) for both edges of each face at v
+  std::array<std::array<uint32_t, 4>, 64> edges;
   std::size_t n = 0;
   for (uint32_t f : m.vf[v]) {
-    const std::array<uint32_t, 3>& fv = m.fv[f];
-    const std::array<uint32_t, 3>& fw = m.fw[f];
-    int k = fv[0] == v ? 0 : fv[1] == v ? 1 : 2;
+    int k = m.fv[f][0] == v ? 0 : m.fv[f][1] == v ? 1 : 2;
     for (int d : {1, 2}) {
       if (n == edges.size()) return {Kind::kLocked, Kind::kLocked};  // a vertex of degree > 32 stays as it is
       int o = (k + d) % 3;
-      edges[n++] = {uint64_t(fv[o]) << 32 | f, fw[k], fw[o]};
+      edges[n++] = {m.fv[f][o], f, m.fw[f][k], m.fw[f][o]};
     }
   }
   for (std::size_t i = 1; i < n; ++i)  // insertion sort: a dozen entries, mostly in order
-    for (std::size_t k = i; k > 0 && edges[k].key < edges[k - 1].key; --k) std::swap(edges[k], edges[k - 1]);
+    for (std::size_t k = i; k > 0 && edges[k] < edges[k - 1]; --k) std::swap(edges[k], edges[k - 1]);
   int border = 0, seam_uv = 0, seam_geom = 0;
   for (std::size_t i = 0; i < n;) {
     std::size_t j = i;
-    while (j < n && edges[j].key >> 32 == edges[i].key >> 32) ++j;
+    while (j < n && edges[j][0] == edges[i][0]) ++j;
     if (j - i == 1) {
       ++border;
     } else if (j - i == 2) {
       for (bool uv : {true, false})
-        (uv ? seam_uv : seam_geom) += seam_between(m, edges[i].wv, edges[i + 1].wv, uv) ||
-                                      seam_between(m, edges[i].wn, edges[i + 1].wn, uv);
+        (uv ? seam_uv : seam_geom) += seam_between(m, edges[i][2], edges[i + 1][2], uv) ||
+                                      seam_between(m, edges[i][3], edges[i + 1][3], uv);
     } else {
       return {Kind::kLocked, Kind::kLocked};
     }
