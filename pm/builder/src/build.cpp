@@ -198,7 +198,7 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
     result.stats.resize(domains.size());
     std::vector<std::vector<PoseSpec>> static_shapes(domains.size());  // per domain: its own slot
     detail::parallel_for(domains.size(), domain_threads, [&](std::size_t i, int) {
-      const detail::Domain& d = domains[i];
+      detail::Domain& d = domains[i];
       detail::PoseJoints poses;
       std::vector<glm::dvec3> morph;
       if (d.skin < 0) {
@@ -230,15 +230,15 @@ Expected<BuildResult> build_progressive_meshes(const Scene& input, const BuildOp
         }
         morph = morph_offsets(scene, d, result.poses);
       }
-      detail::Simplified s = detail::simplify(d, poses, inner, morph);
       DomainStats& st = result.stats[i];
       st.triangles_in = d.face_wedges.size();
       st.degenerate_dropped = d.degenerate_dropped;
+      // Errors in world units, so one pixel budget and one split order serve every domain.
+      st.world_scale = detail::world_scale(scene, d, scale_poses);
+      detail::Simplified s = detail::simplify(d, poses, inner, morph);  // takes d's vertices and faces
       st.locked_vertices = s.locked_vertices;
       st.non_manifold_faces = s.non_manifold_faces;
       result.domains[i] = detail::make_stream(scene, d, s);
-      // Errors in world units, so one pixel budget and one split order serve every domain.
-      st.world_scale = detail::world_scale(scene, d, scale_poses);
       for (float& e : result.domains[i].errors) e *= float(st.world_scale);
       const double scale4 = std::pow(st.world_scale, 4.0);  // area x squared distance
       for (float& c : result.domains[i].costs)

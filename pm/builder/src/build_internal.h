@@ -99,8 +99,10 @@ struct Simplified {
 using PoseJoints = std::vector<std::vector<Affine>>;
 
 // `morph`: each vertex's morph displacement in each pose (vertex * poses + pose, bind space, added
-// before skinning), empty for none.
-Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options,
+// before skinning), empty for none. The domain's vertex, wedge and face arrays move into the
+// simplifier's mesh (they would be a second copy of it to the end); what describes the domain
+// (skin, primitives, attribute layout, influence limit) stays for make_stream.
+Simplified simplify(Domain& domain, const PoseJoints& poses, const BuildOptions& options,
                     const std::vector<glm::dvec3>& morph = {});
 
 // Node world matrices of the poses that can stretch a domain: the rest pose and the training

@@ -205,7 +205,8 @@ inline uint64_t edge_key(uint32_t a, uint32_t b) { return (uint64_t(std::min(a, 
 
 // topology.cpp
 // The domain's mesh, every vertex alive; Failure when a weight names a joint the skin lacks.
-CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses);
+// Takes the domain's positions, influences, wedges and faces (see simplify()).
+CollapseMesh make_mesh(Domain& d, const PoseJoints& poses);
 // Every vertex's kinds; non-manifold, inconsistently oriented and bow-tie vertices locked for good.
 void classify(CollapseMesh& m);
 // How (a, b) may collapse under the strict (uv) or geometric kinds; kFixed: into *fixed.

@@ -26,7 +26,7 @@ void orient(const CollapseMesh& m, const Candidate& e, uint32_t* a, uint32_t* b,
 
 }  // namespace
 
-Simplified simplify(const Domain& domain, const PoseJoints& poses, const BuildOptions& options,
+Simplified simplify(Domain& domain, const PoseJoints& poses, const BuildOptions& options,
                     const std::vector<glm::dvec3>& morph) {
   if (poses.empty()) throw Failure("no training poses");
   if (!morph.empty() && morph.size() != domain.positions.size() * poses.size())

@@ -7,34 +7,31 @@
 
 namespace pm::detail {
 
-CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses) {
+CollapseMesh make_mesh(Domain& d, const PoseJoints& poses) {
   CollapseMesh m;
   const std::size_t V = d.positions.size(), F = d.face_wedges.size();
   m.domain = &d;
-  m.x = d.positions;
-  m.joints = d.joints;
-  m.weights = d.weights;
   for (std::size_t v = 0; v < V; ++v)
     for (int k = 0; k < kMaxInfluences; ++k)
-      if (m.weights[v][k] > 0.0f && m.joints[v][k] >= poses[0].size())
-        throw Failure("vertex " + std::to_string(v) + " uses joint " + std::to_string(m.joints[v][k]) +
+      if (d.weights[v][k] > 0.0f && d.joints[v][k] >= poses[0].size())
+        throw Failure("vertex " + std::to_string(v) + " uses joint " + std::to_string(d.joints[v][k]) +
                       " but the skin has " + std::to_string(poses[0].size()) + " joints");
   // About one new wedge per wedge collapsed away: room for that up front, so the array does not
   // double (old and new copies at once) early in the build, while every per-pose array is live.
   m.wedges.reserve(2 * d.wedges.size() + 64);
   m.wedges.resize(d.wedges.size());
   for (std::size_t i = 0; i < d.wedges.size(); ++i) {
-    const DomainWedge& w = d.wedges[i];
+    DomainWedge& w = d.wedges[i];
     FullWedge& o = m.wedges[i];
     o.position = glm::vec3(d.positions[w.vertex]);
     o.normal = w.normal;
     o.uv = w.uv;
-    o.attrs = w.attrs;
+    o.attrs = std::move(w.attrs);
     o.joints = d.joints[w.vertex];
     o.weights = d.weights[w.vertex];
     o.primitive = w.primitive;
   }
-  m.fw = d.face_wedges;
+  m.fw = std::move(d.face_wedges);
   m.fv.resize(F);
   m.face_alive.assign(F, 1);
   m.primitive_faces.assign(d.primitives.size(), 0);
@@ -45,6 +42,11 @@ CollapseMesh make_mesh(const Domain& d, const PoseJoints& poses) {
       m.fv[f][k] = d.wedges[m.fw[f][k]].vertex;
       m.vf[m.fv[f][k]].push_back(uint32_t(f));
     }
+  std::vector<DomainWedge>().swap(d.wedges);
+  std::vector<std::array<uint32_t, 3>>().swap(d.face_wedges);
+  m.x = std::move(d.positions);
+  m.joints = std::move(d.joints);
+  m.weights = std::move(d.weights);
   m.alive.assign(V, 1);
   m.version.assign(V, 0);
   return m;
