@@ -87,17 +87,19 @@ void check_reads_back(const std::string& bytes, bool container) {
   }
 }
 
-// Serialises, checks the bytes read back, writes them to a temporary file beside `path`, then
-// renames it over `path`.
-void write_atomically(const tinygltf::Model& model, const std::string& path, bool container) {
-  const bool binary = ends_with_glb(path);
+// The document as the file's bytes. The caller lets the model go before the bytes are read
+// back, so that one copy of the output's buffers is held beside them, not two.
+std::string serialise(tinygltf::Model model, bool binary) {
   std::ostringstream serialised;
-  {
-    tinygltf::TinyGLTF gltf;
-    gltf.SetImageWriter(keep_image_uri, nullptr);
-    if (!gltf.WriteGltfSceneToStream(&model, serialised, !binary, binary)) fail("tinygltf could not serialise");
-  }
-  const std::string bytes = serialised.str();
+  tinygltf::TinyGLTF gltf;
+  gltf.SetImageWriter(keep_image_uri, nullptr);
+  if (!gltf.WriteGltfSceneToStream(&model, serialised, !binary, binary)) fail("tinygltf could not serialise");
+  return std::move(serialised).str();
+}
+
+// Checks the bytes read back, writes them to a temporary file beside `path`, then renames it
+// over `path`.
+void write_atomically(const std::string& bytes, const std::string& path, bool container) {
   check_reads_back(bytes, container);
   std::string tmp = path + ".tmp-XXXXXX";
   int fd = mkstemp(tmp.data());
@@ -136,7 +138,9 @@ Expected<bool> write_document(const Scene& scene, const BuildResult& result, Mod
                               const std::vector<std::size_t>& levels, const WriteOptions& options,
                               const std::string& path) {
   try {
-    write_atomically(build_document({scene, result, mode, levels, options, path}), path, mode == Mode::kContainer);
+    // Two statements: the model (a by-value argument) is gone at the end of the first.
+    const std::string bytes = serialise(build_document({scene, result, mode, levels, options, path}), ends_with_glb(path));
+    write_atomically(bytes, path, mode == Mode::kContainer);
   } catch (const Failure& f) {
     return Error{path + ": " + f.what()};
   } catch (const std::exception& e) {
