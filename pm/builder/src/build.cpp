@@ -153,10 +153,10 @@ std::size_t build_memory_estimate(std::size_t vertices, std::size_t faces, std::
   // the input, the connectivity, queue and stream. Fitted to the whole-process peak
   // (`/usr/bin/time -v pmbuild -q --threads 1 -i w.glb -o o.glb` at --max-poses 12 and the
   // default 24 poses, w.glb made by `pm_subdivide Testwuson 2` and 3): what is left besides the
-  // quadrics and positions is 650-750 B per vertex and face. Measured 86, 99, 324, 363 MiB where
-  // this gives 80, 100, 316, 392. Writing a full container peaks at about 900 B per vertex and
-  // face (the output serialised and read back), over this at a few poses; that phase is not
-  // counted here.
+  // quadrics and positions is 400-600 B per vertex and face, so 700 leaves a margin. Measured 71,
+  // 83, 261, 296 MiB where this gives 80, 100, 316, 392; at 12 poses the peak is already the
+  // writing of the container (the output serialised and read back), which this does not count
+  // apart.
   return add(add(mul(mul(vertices, poses), 56), mul(mul(poses, joints), 160)), mul(add(vertices, faces), 700));
 }
 
