@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,16 @@ namespace {
 struct Run {
   double cpu_s = 0, wall_s = 0, peak_mb = 0;
 };
+
+std::string g_dir;  // the outputs' folder, removed on every way out
+
+[[noreturn]] void fail_and_clean(int code) {
+  if (!g_dir.empty()) {
+    std::error_code ignored;
+    std::filesystem::remove_all(g_dir, ignored);
+  }
+  std::exit(code);
+}
 
 // Runs argv to completion with stdout and stderr discarded; its rusage gives CPU and peak RSS.
 Run run(const std::vector<std::string>& args) {
@@ -34,7 +45,7 @@ Run run(const std::vector<std::string>& args) {
   const pid_t pid = fork();
   if (pid < 0) {
     std::perror("fork");
-    std::exit(1);
+    fail_and_clean(1);
   }
   if (pid == 0) {
     std::freopen("/dev/null", "w", stdout);
@@ -46,11 +57,11 @@ Run run(const std::vector<std::string>& args) {
   rusage usage{};
   if (wait4(pid, &status, 0, &usage) != pid) {
     std::perror("wait4");
-    std::exit(1);
+    fail_and_clean(1);
   }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::fprintf(stderr, "pm_process_bench: %s failed (status %d)\n", args[0].c_str(), status);
-    std::exit(1);
+    fail_and_clean(1);
   }
   Run r;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -113,6 +124,7 @@ int main(int argc, char** argv) {
     std::perror("mkdtemp");
     return 1;
   }
+  g_dir = dir;
   const std::string out_pm = std::string(dir) + "/pm.glb", out_gp = std::string(dir) + "/gltfpack.glb";
   std::printf("%-28s %-9s %9s %9s %9s   (medians of %d alternating runs)\n", "input", "tool", "CPU s", "wall s", "peak MB", runs);
   for (const std::string& in : inputs) {
@@ -138,8 +150,7 @@ int main(int argc, char** argv) {
     }
     std::fflush(stdout);
   }
-  std::remove(out_pm.c_str());
-  std::remove(out_gp.c_str());
-  rmdir(dir);
+  std::error_code ignored;
+  std::filesystem::remove_all(g_dir, ignored);
   return 0;
 }
