@@ -180,6 +180,10 @@ def run(inputs: Sequence[str], out_dir: str, client: Any, options: Optional[Dict
                 bar.clear()
                 stderr.write(messages if messages.endswith("\n") else messages + "\n")
             bar.draw(done, total, failed)
+            # Let go of the result now: a future still held whose result lived on a worker that
+            # dies later is computed again by the scheduler, and that build would rewrite its
+            # output after the batch has recorded it (or after it has returned).
+            del futures[future]
             del future
         _signals["armed"] = False
     except (KeyboardInterrupt, Interrupted) as e:
