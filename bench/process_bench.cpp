@@ -27,11 +27,13 @@ struct Run {
 
 std::string g_dir;  // the outputs' folder, removed on every way out
 
+void remove_outputs() {
+  std::error_code ignored;
+  if (!g_dir.empty()) std::filesystem::remove_all(g_dir, ignored);
+}
+
 [[noreturn]] void fail_and_clean(int code) {
-  if (!g_dir.empty()) {
-    std::error_code ignored;
-    std::filesystem::remove_all(g_dir, ignored);
-  }
+  remove_outputs();
   std::exit(code);
 }
 
@@ -150,7 +152,6 @@ int main(int argc, char** argv) {
     }
     std::fflush(stdout);
   }
-  std::error_code ignored;
-  std::filesystem::remove_all(g_dir, ignored);
+  remove_outputs();
   return 0;
 }

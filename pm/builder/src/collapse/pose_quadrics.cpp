@@ -87,10 +87,10 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
                                 int threads) {
   PoseQuadrics pq;
   pq.joints = &poses;
-  const int P = pq.P = int(poses.size());
+  const int P = int(poses.size());
   pq.morph = morph;
   const std::size_t V = m.x.size();
-  pq.allocate(V, P);
+  pq.allocate(V, P);  // sets pq.P
   parallel_for(V, threads, [&](std::size_t v, int) {
     glm::vec3* y = pq.y(uint32_t(v));
     for (int p = 0; p < P; ++p) y[p] = glm::vec3(apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]));

@@ -24,9 +24,11 @@ class PoseStore {
   static constexpr uint32_t kReleased = ~0u;
   static_assert(std::is_trivially_copyable_v<Q> && std::is_trivially_copyable_v<Y>);
 
+  int P = 0;  // entries per vertex (the training poses), set by allocate
+
   // Zeroed entries for every vertex, slot v for vertex v.
   void allocate(std::size_t vertices, int poses) {
-    P_ = std::size_t(poses);
+    P = poses;
     slot_.resize(vertices);
     owner_.resize(vertices);
     for (std::size_t v = 0; v < vertices; ++v) slot_[v] = owner_[v] = uint32_t(v);
@@ -35,8 +37,8 @@ class PoseStore {
     qs_.clear();
     ys_.clear();
     for (std::size_t c = 0; c < chunks; ++c) {
-      qs_.push_back(std::make_unique<Q[]>(kChunkVertices * P_));
-      ys_.push_back(std::make_unique<Y[]>(kChunkVertices * P_));
+      qs_.push_back(std::make_unique<Q[]>(kChunkVertices * std::size_t(P)));
+      ys_.push_back(std::make_unique<Y[]>(kChunkVertices * std::size_t(P)));
     }
   }
 
@@ -50,8 +52,8 @@ class PoseStore {
   void release(uint32_t v) {
     const uint32_t s = slot_[v], last = used_ - 1, moved = owner_[last];
     if (s != last) {
-      std::memcpy(in(qs_, s), in(qs_, last), P_ * sizeof(Q));
-      std::memcpy(in(ys_, s), in(ys_, last), P_ * sizeof(Y));
+      std::memcpy(in(qs_, s), in(qs_, last), std::size_t(P) * sizeof(Q));
+      std::memcpy(in(ys_, s), in(ys_, last), std::size_t(P) * sizeof(Y));
       slot_[moved] = s;
       owner_[s] = moved;
     }
@@ -72,10 +74,9 @@ class PoseStore {
  private:
   template <class T>
   T* in(const std::vector<std::unique_ptr<T[]>>& chunks, uint32_t slot) const {
-    return chunks[slot >> kChunkShift].get() + (slot & (kChunkVertices - 1)) * P_;
+    return chunks[slot >> kChunkShift].get() + (slot & (kChunkVertices - 1)) * std::size_t(P);
   }
 
-  std::size_t P_ = 0;
   std::vector<uint32_t> slot_;   // per vertex, its slot (kReleased once gone)
   std::vector<uint32_t> owner_;  // per slot, its vertex
   uint32_t used_ = 0;            // slots [0, used_) hold live vertices

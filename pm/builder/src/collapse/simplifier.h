@@ -81,8 +81,7 @@ struct CentredQuadric {
 // The training poses and every live vertex in each of them (make_pose_quadrics): q(v)[p], its
 // quadric in pose p about y(v)[p], its posed position as float. A collapsed vertex is released.
 struct PoseQuadrics : PoseStore<CentredQuadric, glm::vec3> {
-  const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices
-  int P = 0;
+  const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices (P of them)
   std::vector<glm::dvec3> morph;  // morph displacement, see simplify(); empty without morph targets
   std::vector<std::array<double, 10>> own_form;  // per vertex, see own_form()
   std::vector<uint8_t> own_form_ready;

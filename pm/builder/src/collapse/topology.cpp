@@ -31,7 +31,7 @@ CollapseMesh make_mesh(Domain& d, const PoseJoints& poses) {
     o.weights = d.weights[w.vertex];
     o.primitive = w.primitive;
   }
-  m.fw = std::move(d.face_wedges);
+  m.fw.swap(d.face_wedges);
   m.fv.resize(F);
   m.face_alive.assign(F, 1);
   m.primitive_faces.assign(d.primitives.size(), 0);
@@ -42,11 +42,10 @@ CollapseMesh make_mesh(Domain& d, const PoseJoints& poses) {
       m.fv[f][k] = d.wedges[m.fw[f][k]].vertex;
       m.vf[m.fv[f][k]].push_back(uint32_t(f));
     }
-  std::vector<DomainWedge>().swap(d.wedges);
-  std::vector<std::array<uint32_t, 3>>().swap(d.face_wedges);
-  m.x = std::move(d.positions);
-  m.joints = std::move(d.joints);
-  m.weights = std::move(d.weights);
+  std::vector<DomainWedge>().swap(d.wedges);  // its attributes are the mesh's now
+  m.x.swap(d.positions);
+  m.joints.swap(d.joints);
+  m.weights.swap(d.weights);
   m.alive.assign(V, 1);
   m.version.assign(V, 0);
   return m;
