@@ -11,6 +11,7 @@
 
 #include "pm/container.h"
 #include "pm/gltf_import.h"
+#include "import_internal.h"
 #include "source_document.h"
 #include "pm/stream_reader.h"
 #include "pm/wedge_attributes.h"
@@ -440,6 +441,13 @@ Expected<Container> open_model(const std::string& path, const LoadOptions& optio
 Expected<Container> load_container_from_memory(const void* data, std::size_t size, const std::string& name,
                                                const LoadOptions& options) {
   auto scene = load_scene_from_memory(data, size, name, options);
+  if (!scene) return scene.error();
+  return parse_container(std::move(*scene), name);
+}
+
+Expected<Container> importer::load_owned_container(std::vector<unsigned char> bytes, const std::string& name,
+                                                  const LoadOptions& options) {
+  auto scene = load_owned_scene(std::move(bytes), name, options);
   if (!scene) return scene.error();
   return parse_container(std::move(*scene), name);
 }

@@ -1,6 +1,6 @@
 // Writing the .glb/.gltf container (docs/format.md) and plain single-level glTFs: the writer's
-// stages (write_internal.h) in order, then the document serialised, read back and written
-// atomically.
+// stages (write_internal.h) in order, then the document serialised into a temporary file, read
+// back and renamed into place.
 #include <bit>
 #include <cerrno>
 #include <cstdlib>
@@ -10,10 +10,13 @@
 #include <limits>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "pm/container.h"
+#include "pm/file_access.h"
+#include "import_internal.h"
 #include "write_internal.h"
 
 namespace pm {
@@ -73,46 +76,85 @@ tinygltf::Model build_document(const writer::WriteInputs& in) {
   return std::move(doc.model);
 }
 
-// What was serialised must load again with the reader the tools use, or it is not written: a
+// What was written must load again with the reader the tools use, or it is not put in place: a
 // file we cannot read back would fail every later step.
-void check_reads_back(const std::string& bytes, bool container) {
+void check_reads_back(const std::string& file, bool container) {
   LoadOptions generous;
   generous.memory_budget = std::numeric_limits<std::size_t>::max() / 4;
+  auto bytes = read_input_file(file, generous.memory_budget);
+  if (!bytes) fail("cannot read the written file back (", bytes.error().message, ")");
   if (container) {
-    auto back = load_container_from_memory(bytes.data(), bytes.size(), "the output", generous);
+    auto back = importer::load_owned_container(std::move(*bytes), "the output", generous);
     if (!back) fail("the written container does not read back (", back.error().message, "); nothing written");
   } else {
-    auto back = load_scene_from_memory(bytes.data(), bytes.size(), "the output", generous);
+    auto back = importer::load_owned_scene(std::move(*bytes), "the output", generous);
     if (!back) fail("the written file does not read back (", back.error().message, "); nothing written");
   }
 }
 
-// The document as the file's bytes. The caller lets the model go before the bytes are read
-// back, so that one copy of the output's buffers is held beside them, not two.
-std::string serialise(tinygltf::Model model, bool binary) {
-  std::ostringstream serialised;
-  tinygltf::TinyGLTF gltf;
-  gltf.SetImageWriter(keep_image_uri, nullptr);
-  if (!gltf.WriteGltfSceneToStream(&model, serialised, !binary, binary)) fail("tinygltf could not serialise");
-  return std::move(serialised).str();
+// A .glb's bytes as tinygltf's writer lays them out (header, JSON chunk padded with spaces, BIN
+// chunk padded with zeros), from the document's JSON and its one binary buffer.
+void write_glb(std::ostream& out, const std::string& json, const std::vector<unsigned char>& bin) {
+  auto word = [&](uint32_t v) { out.write(reinterpret_cast<const char*>(&v), 4); };
+  const uint32_t json_pad = (4 - json.size() % 4) % 4, bin_pad = (4 - bin.size() % 4) % 4;
+  const uint64_t length = 12 + 8 + json.size() + json_pad + (bin.empty() ? 0 : 8 + bin.size() + bin_pad);
+  if (length > std::numeric_limits<uint32_t>::max()) fail("the output would be 4 GiB or more, over what a .glb holds");
+  out.write("glTF", 4);
+  word(2);
+  word(uint32_t(length));
+  word(uint32_t(json.size() + json_pad));
+  word(0x4E4F534A);  // JSON
+  out.write(json.data(), std::streamsize(json.size()));
+  out.write("   ", json_pad);
+  if (bin.empty()) return;
+  word(uint32_t(bin.size() + bin_pad));
+  word(0x004E4942);  // BIN
+  out.write(reinterpret_cast<const char*>(bin.data()), std::streamsize(bin.size()));
+  out.write("\0\0\0", bin_pad);
 }
 
-// Checks the bytes read back, writes them to a temporary file beside `path`, then renames it
-// over `path`.
-void write_atomically(const std::string& bytes, const std::string& path, bool container) {
-  check_reads_back(bytes, container);
+// The document serialised straight into `file`, and let go: no copy of the output is held beside
+// it, and it is gone before the file is read back. A .glb's BIN chunk is written from the
+// document's buffer itself (tinygltf's binary writer copies it first: the output's size again).
+void serialise_to(tinygltf::Model model, const std::string& file, bool binary) {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  if (!out) fail(file, ": cannot open for writing");
+  tinygltf::TinyGLTF gltf;
+  gltf.SetImageWriter(keep_image_uri, nullptr);
+  if (!binary) {
+    if (!gltf.WriteGltfSceneToStream(&model, out, true, false)) fail("tinygltf could not serialise");
+  } else {
+    // The JSON with the first buffer empty, then its entry as the BIN chunk's: byteLength, no uri.
+    std::vector<unsigned char> bin;
+    const bool chunk = !model.buffers.empty() && model.buffers[0].uri.empty();
+    if (chunk) bin.swap(model.buffers[0].data);
+    std::ostringstream text;
+    if (!gltf.WriteGltfSceneToStream(&model, text, false, false)) fail("tinygltf could not serialise");
+    std::string json = std::move(text).str();
+    if (chunk) {
+      nlohmann::json doc = nlohmann::json::parse(json);
+      nlohmann::json& entry = doc.at("buffers").at(0);
+      entry.erase("uri");
+      entry["byteLength"] = bin.size();
+      json = doc.dump();
+    }
+    model = tinygltf::Model();
+    write_glb(out, json, bin);
+  }
+  out.flush();
+  if (!out) fail(file, ": write failed (disk full?)");
+}
+
+// The document written to a temporary file beside `path`, read back, then renamed over `path`:
+// a failure at any step leaves `path` as it was.
+void write_atomically(const writer::WriteInputs& in, const std::string& path, bool binary, bool container) {
   std::string tmp = path + ".tmp-XXXXXX";
   int fd = mkstemp(tmp.data());
   if (fd < 0) fail("cannot create a temporary file beside it: ", std::strerror(errno));
   close(fd);
   try {
-    {
-      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) fail(tmp, ": cannot open for writing");
-      out.write(bytes.data(), std::streamsize(bytes.size()));
-      out.flush();
-      if (!out) fail(tmp, ": write failed (disk full?)");
-    }
+    serialise_to(build_document(in), tmp, binary);
+    check_reads_back(tmp, container);
     // mkstemp makes the file private; give it the permissions a plain create would (or keep
     // those of the file it replaces).
     std::error_code ec;
@@ -138,9 +180,7 @@ Expected<bool> write_document(const Scene& scene, const BuildResult& result, Mod
                               const std::vector<std::size_t>& levels, const WriteOptions& options,
                               const std::string& path) {
   try {
-    // Two statements: the model (a by-value argument) is gone at the end of the first.
-    const std::string bytes = serialise(build_document({scene, result, mode, levels, options, path}), ends_with_glb(path));
-    write_atomically(bytes, path, mode == Mode::kContainer);
+    write_atomically({scene, result, mode, levels, options, path}, path, ends_with_glb(path), mode == Mode::kContainer);
   } catch (const Failure& f) {
     return Error{path + ": " + f.what()};
   } catch (const std::exception& e) {

@@ -146,12 +146,14 @@ ParsedDocument parse(const unsigned char* data, std::size_t size, const std::str
 
 Expected<Scene> importer::load_document(const unsigned char* data, std::size_t size, const std::string& name,
                                         const std::string& base_dir, const LoadOptions& options,
-                                        const std::set<std::pair<int, int>>* metadata_only) {
+                                        const std::set<std::pair<int, int>>* metadata_only,
+                                        const std::function<void()>& release) {
   try {
     if (size == 0) fail("empty file");
     if (size > options.memory_budget) fail("file size " + std::to_string(size) + " is over the memory budget");
     if (size > std::numeric_limits<uint32_t>::max()) fail("files of 4 GiB or more are not supported");
     ParsedDocument parsed = parse(data, size, name, base_dir, options);
+    if (release) release();  // data is not read past here
     SourceDocument& doc = *parsed.doc;
     // The document is held whole (the container writer copies it): charge its buffers.
     uint64_t held = parsed.size;
@@ -175,12 +177,19 @@ Expected<Scene> load_scene(const std::string& path, const LoadOptions& options) 
   auto bytes = read_input_file(path, options.memory_budget);
   if (!bytes) return bytes.error();
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return importer::load_document(bytes->data(), bytes->size(), path, dir.empty() ? "." : dir, options, nullptr);
+  return importer::load_document(bytes->data(), bytes->size(), path, dir.empty() ? "." : dir, options, nullptr,
+                                 [&] { std::vector<unsigned char>().swap(*bytes); });
 }
 
 Expected<Scene> load_scene_from_memory(const void* data, std::size_t size, const std::string& name,
                                        const LoadOptions& options) {
   return importer::load_document(static_cast<const unsigned char*>(data), size, name, "", options, nullptr);
+}
+
+Expected<Scene> importer::load_owned_scene(std::vector<unsigned char> bytes, const std::string& name,
+                                           const LoadOptions& options) {
+  return load_document(bytes.data(), bytes.size(), name, "", options, nullptr,
+                       [&] { std::vector<unsigned char>().swap(bytes); });
 }
 
 }  // namespace pm

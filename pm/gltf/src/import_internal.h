@@ -11,6 +11,7 @@
 // against the memory budget in the ImportContext.
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 #include <set>
 #include <utility>
@@ -19,6 +20,7 @@
 
 #include <tiny_gltf.h>
 
+#include "pm/container.h"
 #include "pm/error.h"
 #include "pm/gltf_import.h"
 #include "pm/scene.h"
@@ -43,9 +45,18 @@ struct ImportContext {
 // A GLB or glTF in memory, framing checked, parsed and imported (gltf_import.cpp: load_scene's
 // path). `metadata_only` as in ImportContext (null: everything imported); the compressed
 // bufferViews those primitives' accessors use are then not decoded.
+// `parsed`, if given, is called once tinygltf has parsed the bytes (its buffers are copies, and
+// the bytes are not read again): their owner may free them there, so that a large document is
+// not held twice while it is imported.
 Expected<Scene> load_document(const unsigned char* data, std::size_t size, const std::string& name,
                               const std::string& base_dir, const LoadOptions& options,
-                              const std::set<std::pair<int, int>>* metadata_only);
+                              const std::set<std::pair<int, int>>* metadata_only,
+                              const std::function<void()>& parsed = {});
+// The writer's read-back (container_write.cpp): bytes that the call owns and frees once parsed,
+// read as load_scene_from_memory and load_container_from_memory read theirs.
+Expected<Scene> load_owned_scene(std::vector<unsigned char> bytes, const std::string& name, const LoadOptions& options);
+Expected<Container> load_owned_container(std::vector<unsigned char> bytes, const std::string& name,
+                                         const LoadOptions& options);
 
 
 // Takes `bytes` off the budget, or fails naming `what`.
