@@ -324,6 +324,10 @@ glm::vec4 ground_grid(const Crowd& crowd) {
   return glm::vec4(crowd.center.x, crowd.floor, crowd.center.z, step);
 }
 
+bool takes_new_framing(const glm::vec3& center, float radius, const Crowd& now, bool whole) {
+  return whole || std::abs(now.radius - radius) > 0.05f * radius || glm::length(now.center - center) > 0.05f * radius;
+}
+
 Camera home_camera(const Crowd& crowd, float radii) {
   Camera c;
   c.target = crowd.center;
@@ -406,8 +410,9 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
   Renderer r;
   if (!r.init(*ctx, error)) return false;
 
-  // What is drawn: the crowd of the model now. A stream replaces it as levels arrive; the framing
-  // (and so the camera), the clip and the LOD settings are those of the first model throughout.
+  // What is drawn: the crowd of the model now. A stream replaces it as levels arrive; the clip and
+  // the LOD settings are those of the first model throughout, the framing (and so the camera)
+  // follows the model as it grows (takes_new_framing).
   Crowd crowd;
   int clip = -1;
   DrawOptions draw;
@@ -415,7 +420,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
   draw.wireframe = o.wireframe;
   draw.exposure = o.exposure;
   draw.tone_map = o.tone_map;
-  bool framed = false, clip_known = false;
+  bool framed = false, reframed = false, clip_known = false;
   glm::vec3 center{0};
   float radius = 1, floor = -1;
   auto show = [&](std::unique_ptr<ViewModel> m) {
@@ -433,10 +438,11 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
                      m->max_level());
     }
     crowd = make_crowd(std::move(m), o.instances);
-    if (!framed) {
-      crowd.frame_clip(clip);
+    crowd.frame_clip(clip);
+    if (!framed) draw.heat_joint = heaviest_joint(*crowd.models[0]);
+    if (!framed || takes_new_framing(center, radius, crowd, stream && stream->whole())) {
       center = crowd.center, radius = crowd.radius, floor = crowd.floor;
-      draw.heat_joint = heaviest_joint(*crowd.models[0]);
+      reframed = framed;
       framed = true;
     } else {
       crowd.center = center, crowd.radius = radius, crowd.floor = floor;
@@ -483,7 +489,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
       if (last) break;
       continue;
     }
-    if (!cam_set) cam = home_camera(crowd, o.distance_a), cam_set = true;
+    if (!cam_set || reframed) cam = home_camera(crowd, o.distance_a), cam_set = true, reframed = false;
     cam.distance = crowd.radius * (o.distance_a + (o.distance_b - o.distance_a) * s);
     cam.yaw = o.orbit ? 6.2831853f * float(f) / float(frames) : 0.0f;
     crowd.set_pose(clip, st.time);

@@ -89,6 +89,13 @@ struct Crowd {
   std::size_t morphing() const;  // instances with a geomorph in flight
 };
 
+// Whether a stream's new model (framed by frame_clip) takes its own framing instead of keeping
+// the one the last model had (center, radius): a stream's first levels can be a fraction of the
+// model's size (Fox's first is 4 triangles), so the framing follows the model while it moves by
+// more than 5% of the radius, and the whole file, once it has arrived, is framed as an opened
+// file is.
+bool takes_new_framing(const glm::vec3& center, float radius, const Crowd& now, bool whole);
+
 // The default view of a crowd at `radii` of its framing sphere: the front, slightly above for one
 // model; a crowd from above at 33 degrees, so the figures behind show.
 Camera home_camera(const Crowd& crowd, float radii);

@@ -429,23 +429,29 @@ int run_window(const Options& opt) {
     last = now;
     ui.frame_ms = ui.frame_ms > 0 ? 0.9 * ui.frame_ms + 0.1 * dt * 1000.0 : dt * 1000.0;
 
-    // A stream: the model rebuilt from what arrived (the camera, clip time, LOD settings and the
-    // framing stay; the renderer uploads it anew).
+    // A stream: the model rebuilt from what arrived (the clip time and the LOD settings stay; the
+    // renderer uploads it anew). The framing follows the model as it grows (takes_new_framing),
+    // and so does the camera unless it was moved off the home view.
     if (stream && !stream->ended() && stream->update(now - stream_t0)) {
       std::unique_ptr<ViewModel> m = stream->take_model();
       const glm::vec3 center = session.crowd.center;
       const float radius = session.crowd.radius, floor = session.crowd.floor;
+      const bool at_home = same_view(cam, home_camera(session.crowd, o.distance_a));
       const bool plain = m->domains().empty();
       if (plain) plain_scene = m->scene();
       if (!builder.running()) {
         const bool had_clips = !session.crowd.models[0]->scene().clips.empty();
         session = make_session(session.path, std::move(m), plain, o);
-        session.crowd.center = center, session.crowd.radius = radius, session.crowd.floor = floor;
-        after_open();
         if (!had_clips && !session.crowd.models[0]->scene().clips.empty()) {  // the clips arrived after the first levels
           ui.clip = find_clip(session.crowd.models[0]->scene(), o.clip);
           if (ui.clip == -2) ui.clip = 0;
         }
+        session.crowd.frame_clip(ui.clip);
+        if (!takes_new_framing(center, radius, session.crowd, stream->whole()))
+          session.crowd.center = center, session.crowd.radius = radius, session.crowd.floor = floor;
+        else if (at_home)
+          cam = home_camera(session.crowd, o.distance_a);
+        after_open();
       }
     }
     if (stream) stream_status(), ui.stream = stream_panel;

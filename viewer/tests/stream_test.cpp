@@ -70,7 +70,7 @@ int pmview(const std::string& args, std::string* out, double* seconds = nullptr,
 }
 
 struct Row {
-  double time, level, triangles, bytes;
+  double time, distance_world, level, triangles, bytes;
 };
 
 std::vector<Row> read_capture(const std::string& csv) {
@@ -85,7 +85,7 @@ std::vector<Row> read_capture(const std::string& csv) {
     std::vector<double> v;
     while (std::getline(ss, f, ',')) v.push_back(std::stod(f));
     EXPECT_EQ(v.size(), 12u) << line;
-    if (v.size() == 12) rows.push_back({v[1], v[4], v[5], v[11]});
+    if (v.size() == 12) rows.push_back({v[1], v[3], v[4], v[5], v[11]});
   }
   return rows;
 }
@@ -177,6 +177,35 @@ TEST(ViewerStream, HeadlessTexturedModel) {
   EXPECT_GE(levels, 3u);
   std::printf("Fox streamable: %.0f bytes, first frame after %.0f bytes (%.2f%%), %zu level changes\n%s", size, first,
               100.0 * first / size, levels, out.c_str());
+}
+
+// The camera frames the model as it grows: Fox's first level (4 of its 576 triangles) is a
+// fraction of its size, and the stream ends framed as the whole file opened is (the camera at the
+// same distance, --distance being in radii of the framing sphere), in the rest pose and over its clip.
+TEST(ViewerStream, FramingFollowsTheModelToTheWholeFilesFraming) {
+  const std::string& file = fox();
+  for (const std::string clip : {"--clip none", ""}) {
+    SCOPED_TRACE(clip.empty() ? "its clip" : clip);
+    const std::string whole_csv = tmp("stream_frame_whole.csv"), stream_csv = tmp("stream_frame_stream.csv");
+    std::string out;
+    ASSERT_EQ(pmview("--headless --size 160x120 --frames 1 " + clip + " --capture " + whole_csv + " " + file, &out), 0) << out;
+    ASSERT_EQ(pmview("--headless --size 160x120 --stream 200000 " + clip + " --capture " + stream_csv + " " + file, &out), 0) << out;
+    const std::vector<Row> whole = read_capture(whole_csv), rows = read_capture(stream_csv);
+    ASSERT_FALSE(whole.empty());
+    ASSERT_FALSE(rows.empty());
+    const double framed = whole[0].distance_world;
+    ASSERT_GT(framed, 0.0);
+    EXPECT_NEAR(rows.back().distance_world, framed, 1e-4 * framed);
+    // Drawn frames before the end: never framed on a model that is not the one drawn (the first
+    // level's sphere is far smaller), and once refined, within 5% of the whole file's framing.
+    double first = -1;
+    for (const Row& r : rows)
+      if (r.triangles > 0 && first < 0) first = r.distance_world;
+    EXPECT_GT(first, 0.0);
+    EXPECT_LT(first, 0.9 * framed) << "the first level is framed as it is, not at the full model's size";
+    std::printf("Fox framing %s: whole file %.4f, first drawn frame %.4f, last %.4f (distance_world)\n",
+                clip.c_str(), framed, first, rows.back().distance_world);
+  }
 }
 
 // A loopback port nothing listens on now.
