@@ -324,8 +324,15 @@ glm::vec4 ground_grid(const Crowd& crowd) {
   return glm::vec4(crowd.center.x, crowd.floor, crowd.center.z, step);
 }
 
-bool takes_new_framing(const glm::vec3& center, float radius, const Crowd& now, bool whole) {
-  return whole || std::abs(now.radius - radius) > 0.05f * radius || glm::length(now.center - center) > 0.05f * radius;
+bool StreamFraming::frame(Crowd& crowd, const Sphere& kept, int clip, bool whole) {
+  const float r = rest.radius;
+  if (r > 0 && !whole && std::abs(crowd.radius - r) <= 0.05f * r && glm::length(crowd.center - rest.center) <= 0.05f * r) {
+    crowd.center = kept.center, crowd.radius = kept.radius, crowd.floor = kept.floor;
+    return false;
+  }
+  rest = Sphere{crowd.center, crowd.radius, crowd.floor};
+  crowd.frame_clip(clip);
+  return true;
 }
 
 Camera home_camera(const Crowd& crowd, float radii) {
@@ -412,7 +419,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
 
   // What is drawn: the crowd of the model now. A stream replaces it as levels arrive; the clip and
   // the LOD settings are those of the first model throughout, the framing (and so the camera)
-  // follows the model as it grows (takes_new_framing).
+  // follows the model as it grows (StreamFraming).
   Crowd crowd;
   int clip = -1;
   DrawOptions draw;
@@ -421,8 +428,7 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
   draw.exposure = o.exposure;
   draw.tone_map = o.tone_map;
   bool framed = false, reframed = false, clip_known = false;
-  glm::vec3 center{0};
-  float radius = 1, floor = -1;
+  StreamFraming framing;
   auto show = [&](std::unique_ptr<ViewModel> m) {
     if (!clip_known && (!stream || stream->clips_arrived())) {  // a stream's first levels may come before its clips
       clip = find_clip(m->scene(), o.clip);
@@ -437,16 +443,11 @@ bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string*
         std::fprintf(stderr, "pmview: note: --lod level:%zu is past the finest level, %zu: showing that\n", o.lod.value,
                      m->max_level());
     }
+    const Sphere kept{crowd.center, crowd.radius, crowd.floor};
     crowd = make_crowd(std::move(m), o.instances);
-    crowd.frame_clip(clip);
     if (!framed) draw.heat_joint = heaviest_joint(*crowd.models[0]);
-    if (!framed || takes_new_framing(center, radius, crowd, stream && stream->whole())) {
-      center = crowd.center, radius = crowd.radius, floor = crowd.floor;
-      reframed = framed;
-      framed = true;
-    } else {
-      crowd.center = center, crowd.radius = radius, crowd.floor = floor;
-    }
+    reframed = framing.frame(crowd, kept, clip, stream && stream->whole()) && framed;
+    framed = true;
     if (o.grid) draw.grid = ground_grid(crowd);
     r.images_pending = stream && !stream->whole();  // a stream's images come last
     r.upload(crowd.list());

@@ -89,12 +89,17 @@ struct Crowd {
   std::size_t morphing() const;  // instances with a geomorph in flight
 };
 
-// Whether a stream's new model (framed by frame_clip) takes its own framing instead of keeping
-// the one the last model had (center, radius): a stream's first levels can be a fraction of the
-// model's size (Fox's first is 4 triangles), so the framing follows the model while it moves by
-// more than 5% of the radius, and the whole file, once it has arrived, is framed as an opened
-// file is.
-bool takes_new_framing(const glm::vec3& center, float radius, const Crowd& now, bool whole);
+// A stream's framing as the model grows: its first levels can be a fraction of the model (Fox's
+// first is 4 of its 576 triangles). A rebuilt model, fresh from make_crowd (framed in its rest
+// pose), is framed anew (frame_clip) when its rest-pose sphere moved by more than 5% of the
+// radius from that of the model last framed, and once the whole file has arrived, so that the
+// stream ends framed as the opened file starts; else it takes `kept`, the framing shown so far.
+// The rest-pose test costs one pass over the vertices; frame_clip samples the clip 24 times.
+// Returns whether the model was framed anew.
+struct StreamFraming {
+  Sphere rest;  // of the model last framed; radius 0 before the first
+  bool frame(Crowd& crowd, const Sphere& kept, int clip, bool whole);
+};
 
 // The default view of a crowd at `radii` of its framing sphere: the front, slightly above for one
 // model; a crowd from above at 33 degrees, so the figures behind show.

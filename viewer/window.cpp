@@ -414,7 +414,8 @@ int run_window(const Options& opt) {
     std::fprintf(stderr, "pmview: %s: showing the rest pose\n", unknown_clip(session.crowd.models[0]->scene(), o.clip).c_str());
     ui.clip = -1;
   }
-  session.crowd.frame_clip(ui.clip);
+  StreamFraming framing;  // a stream's: the framing follows the model as it grows
+  framing.frame(session.crowd, {}, ui.clip, !stream || stream->whole());
   Camera cam = home_camera(session.crowd, o.distance_a);
   Camera last_f;  // the view the last F gave (F again with nothing moved since: the home view)
   bool have_last_f = false;
@@ -434,8 +435,7 @@ int run_window(const Options& opt) {
     // and so does the camera unless it was moved off the home view.
     if (stream && !stream->ended() && stream->update(now - stream_t0)) {
       std::unique_ptr<ViewModel> m = stream->take_model();
-      const glm::vec3 center = session.crowd.center;
-      const float radius = session.crowd.radius, floor = session.crowd.floor;
+      const Sphere kept{session.crowd.center, session.crowd.radius, session.crowd.floor};
       const bool at_home = same_view(cam, home_camera(session.crowd, o.distance_a));
       const bool plain = m->domains().empty();
       if (plain) plain_scene = m->scene();
@@ -446,11 +446,7 @@ int run_window(const Options& opt) {
           ui.clip = find_clip(session.crowd.models[0]->scene(), o.clip);
           if (ui.clip == -2) ui.clip = 0;
         }
-        session.crowd.frame_clip(ui.clip);
-        if (!takes_new_framing(center, radius, session.crowd, stream->whole()))
-          session.crowd.center = center, session.crowd.radius = radius, session.crowd.floor = floor;
-        else if (at_home)
-          cam = home_camera(session.crowd, o.distance_a);
+        if (framing.frame(session.crowd, kept, ui.clip, stream->whole()) && at_home) cam = home_camera(session.crowd, o.distance_a);
         after_open();
       }
     }
