@@ -37,7 +37,7 @@ Usage: pmview [options] FILE.glb
   --instances N         a crowd: N animated copies on a grid 2.5 radii apart, each its own LOD,
                         seen from above at 33 degrees; --distance is then in radii of the crowd
   --clip NAME           animation clip, any case (default the first; "none" = rest pose)
-  --list-clips          print the file's clips and quit
+  --list-clips          print the file's clips and quit (a URL: read until its clips are in)
   --capture FILE.csv    headless: per frame time, distance_radii (as --distance), distance_world,
                         level (the target level), triangles (drawn), vsplits, lod_ms, draw_ms (GL
                         timer query), draw_wall_ms (submit to glFinish), morphing (1 while a
@@ -394,6 +394,34 @@ std::string numbered_path(const std::string& pattern, int frame) {
 
 bool write_png(const std::string& path, int width, int height, const std::vector<uint8_t>& rgba) {
   return stbi_write_png(path.c_str(), width, height, 4, rgba.data(), width * 4) != 0;
+}
+
+bool read_clips(const Options& o, pm::Scene* scene, std::string* error) {
+  if (!is_url(o.file)) {
+    std::unique_ptr<ViewModel> m = load_model(o.file, 0.0f, error);
+    if (m) *scene = m->scene();
+    return m != nullptr;
+  }
+  std::unique_ptr<ByteSource> source = open_source(o.file, o.stream_rate, o.stream_timeout, error);
+  if (!source) return false;
+  StreamModel stream(std::move(source), o.file, 0.0f);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    const bool built = stream.update(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (const pm::Scene* head = stream.complete_head()) {
+      *scene = *head;
+      return true;
+    }
+    if (built && stream.whole()) {  // not streamable: its clips come with the whole file
+      *scene = stream.take_model()->scene();
+      return true;
+    }
+    if (stream.ended()) {
+      *error = stream.message().empty() ? o.file + ": the stream ended before its clips arrived" : stream.message();
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
 }
 
 bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error, HeadlessSummary* summary) {

@@ -132,6 +132,9 @@ struct HeadlessSummary {
   std::string message, note;
 };
 bool run_headless(const Options& o, std::vector<FrameStats>* stats, std::string* error, HeadlessSummary* summary = nullptr);
+// --list-clips: the scene with o.file's clips. A URL is read only until its clips are in (the head
+// of a streamable container, --stream-timeout bounding a stall), any other file loaded whole.
+bool read_clips(const Options& o, pm::Scene* scene, std::string* error);
 
 bool write_png(const std::string& path, int width, int height, const std::vector<uint8_t>& rgba);
 

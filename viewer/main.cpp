@@ -25,17 +25,16 @@ int run(int argc, char** argv) {
     return 0;
   }
   if (o.list_clips) {
-    std::string note;
-    std::unique_ptr<pmview::ViewModel> m = pmview::load_model(o.file, 0.0f, &error, &note);
-    if (!m) {
+    pm::Scene scene;
+    if (!pmview::read_clips(o, &scene, &error)) {
       std::fprintf(stderr, "pmview: %s\n", error.c_str());
       return 1;
     }
-    for (std::size_t i = 0; i < m->scene().clips.size(); ++i) {
-      const pm::Clip& c = m->scene().clips[i];
+    for (std::size_t i = 0; i < scene.clips.size(); ++i) {
+      const pm::Clip& c = scene.clips[i];
       std::printf("%zu\t%s\t%.3f s\n", i, c.name.c_str(), double(c.end - c.start));
     }
-    if (m->scene().clips.empty()) std::printf("pmview: %s has no clips\n", o.file.c_str());
+    if (scene.clips.empty()) std::printf("pmview: %s has no clips\n", o.file.c_str());
     return 0;
   }
   if (!o.headless) return pmview::run_window(o);

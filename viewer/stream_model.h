@@ -54,6 +54,8 @@ class StreamModel {
   // The models built so far have their clips (false while the rest pose is drawn before the
   // clips' keys arrived).
   bool clips_arrived() const { return whole_ || head_complete_; }  // HTTP: bytes arrive by the wall clock
+  // The head scene with its clips once it is all in (a streamable container), else null.
+  const pm::Scene* complete_head() const { return head_complete_ && head_ ? &*head_ : nullptr; }
 
  private:
   void take_head();

@@ -18,6 +18,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -338,6 +339,41 @@ while True:
 )";
 
 // With --stream-timeout 2 pmview ends soon after the bytes stopped, having drawn a level, and
+
+// --list-clips with a URL: a streamable container's clips come from its head, so the listing
+// needs a fraction of the file (the hand's at 100 kB/s: well under half the time the whole file
+// takes); a plain glTF's come with the whole file. Each lists what the file itself lists.
+TEST(ViewerStream, ListClipsOfAUrl) {
+  const std::string dir = tmp("http_clips");
+  std::filesystem::create_directories(dir);
+  const std::string plain = std::string(PM_TEST_MODELS) + "/Fox.glb";
+  std::filesystem::copy_file(hand(), dir + "/hand.pm.glb", std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(plain, dir + "/fox.glb", std::filesystem::copy_options::overwrite_existing);
+  const int port = free_port();
+  ASSERT_GT(port, 0);
+  Server server({"python3", "-m", "http.server", std::to_string(port), "--bind", "127.0.0.1", "--directory", dir},
+                tmp("http_clips_server.log"));
+  ASSERT_TRUE(server.wait_listening(port)) << slurp(tmp("http_clips_server.log"));
+  const std::string base = "http://127.0.0.1:" + std::to_string(port) + "/";
+  for (const auto& [file, name, rate] : {std::tuple{hand(), "hand.pm.glb", 100000.0}, std::tuple{plain, "fox.glb", 0.0}}) {
+    SCOPED_TRACE(name);
+    std::string local, remote;
+    ASSERT_EQ(pmview("--list-clips " + file, &local), 0) << local;
+    double seconds = 0;
+    const std::string cap = rate > 0 ? "--stream " + std::to_string(int(rate)) + " " : "";
+    ASSERT_EQ(pmview("--list-clips " + cap + base + name, &remote, &seconds), 0) << remote;
+    EXPECT_EQ(remote, local);
+    EXPECT_NE(local.find("\t"), std::string::npos) << local;  // at least one clip listed
+    if (rate > 0) {
+      const double whole = double(std::filesystem::file_size(file)) / rate;
+      EXPECT_LT(seconds, 0.5 * whole) << "listed in " << seconds << " s; the whole file takes " << whole << " s";
+      std::printf("--list-clips of the hand's URL at %.0f B/s: %.2f s (the whole file: %.2f s)\n", rate, seconds, whole);
+    }
+  }
+  std::string out;
+  EXPECT_EQ(pmview("--list-clips " + base + "missing.glb", &out), 1) << out;
+  EXPECT_NE(out.find("404"), std::string::npos) << out;
+}
 // says the stream stopped; the level it drew is kept (exit 0: something drawable arrived).
 TEST(ViewerStream, StalledServerTimesOutWithTheLastLevel) {
   const std::string& file = hand();
