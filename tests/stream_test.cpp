@@ -240,6 +240,36 @@ TEST(Stream, TruncatedAtEveryByteStopsAtItsLastLevel) {
   EXPECT_GT(last_level, 0u);
 }
 
+// A GLB cut short says what it was cut inside and how much of that had arrived: the header (of 20
+// bytes), the JSON chunk (of its length), or where the stream stopped (with the file's size and,
+// once the stream's header is in, the level reached), never a parse offset that reads as the cut.
+TEST(Stream, TruncatedGlbNamesWhatWasCutShort) {
+  const Streamed& s = streamed(test::asset("robot.glb"));
+  uint32_t json = 0, size = 0;
+  std::memcpy(&size, s.bytes.data() + 8, 4);
+  std::memcpy(&json, s.bytes.data() + 12, 4);
+  ASSERT_EQ(size, s.bytes.size());
+  const std::string file = "; the file is " + std::to_string(size) + " bytes";
+  // A cut among the splits: past the stream's header, short of its last level.
+  std::size_t late = 0;
+  for (std::size_t cut = s.bytes.size() / 8; cut < s.bytes.size() && !late; cut += 997) {
+    StreamReader r;
+    r.feed(s.bytes.data(), cut);
+    if (r.has_header() && r.level() > 0 && r.level() < r.max_level()) late = cut;
+  }
+  ASSERT_GT(late, 0u);
+  for (const auto& [cut, want] : {std::pair<std::size_t, std::string>{12, "truncated inside the GLB header (12 of its 20 bytes arrived)"},
+                                  {20 + json / 2, "truncated inside the JSON chunk (" + std::to_string(json / 2) + " of its " +
+                                                      std::to_string(json) + " bytes arrived)" + file},
+                                  {late, "truncated after " + std::to_string(late) + " bytes" + file + "; level "}}) {
+    StreamReader r;
+    ASSERT_TRUE(r.feed(s.bytes.data(), cut)) << r.error();
+    EXPECT_FALSE(r.finish());
+    EXPECT_EQ(r.error().rfind("stream: " + want, 0), 0u) << r.error();
+    EXPECT_EQ(r.error().find("at byte"), std::string::npos) << r.error();
+  }
+}
+
 // Feeds `bytes`; the reader must end failed or complete, never crash or accept a changed finest level.
 void expect_contained(const std::vector<uint8_t>& bytes, const Streamed& s, const std::string& what) {
   StreamReader r;

@@ -70,7 +70,8 @@ bool StreamModel::update(double t) {
     const Streamable s = Streamable(streamable_);
     if (s == Streamable::kUnknown) streamable_ = 0;
     if (s == Streamable::kNo) note_ = name_ + " is not a streamable container (pmbuild --streamable makes one): shown once it arrived whole";
-    else if ((s == Streamable::kYes || source_ended_) && !bytes_.empty()) say(reader_.error());  // nothing came: the source says why
+    else if ((s == Streamable::kYes || source_ended_) && !bytes_.empty())  // nothing came: the source says why
+      say(reader_.error().substr(reader_.error().rfind("stream: ", 0) == 0 ? 8 : 0));  // pmview says "stream:" itself
   }
   if (head_ && reader_.drawable() && (reader_.version() != built_version_ || head_changed_) &&
       (built_ == 0 || t - last_build_ >= kRebuildSeconds || source_ended_ || head_changed_))

@@ -196,11 +196,16 @@ StreamReader::StreamReader(Input input, StreamLimits limits) : input_(input), li
 }
 
 bool StreamReader::fail(const std::string& message) {
-  if (error_.empty()) {
-    std::ostringstream s;
-    s << "stream: " << message << " (at byte " << consumed_ << "; level " << level_ << " of " << max_level_ << " reached)";
-    error_ = s.str();
-  }
+  // Where the reader stood: the levels only once the stream's header told how many there are.
+  std::ostringstream s;
+  s << "stream: " << message << " (at byte " << consumed_;
+  if (header_done_) s << "; level " << level_ << " of " << max_level_ << " reached";
+  s << ")";
+  return stop(s.str());
+}
+
+bool StreamReader::stop(const std::string& error) {
+  if (error_.empty()) error_ = error;
   pending_.clear();
   pending_pos_ = 0;
   return false;
@@ -232,15 +237,19 @@ bool StreamReader::feed(const void* data, std::size_t size) {
 bool StreamReader::finish() {
   if (failed()) return false;
   if (!complete()) {
+    // What was cut off, and how much of it had arrived (the reader has consumed only whole parts).
     std::ostringstream s;
-    if (!json_done_ && input_ == Input::kGlb)
-      s << "truncated before the JSON chunk ended (" << received_ << " bytes arrived)";
+    if (input_ == Input::kGlb && glb_stage_ == 0)
+      s << "truncated inside the GLB header (" << received_ << " of its 20 bytes arrived)";
+    else if (!json_done_ && input_ == Input::kGlb)
+      s << "truncated inside the JSON chunk (" << received_ - consumed_ << " of its " << json_length_ << " bytes arrived)";
     else if (!header_done_)
       s << "truncated before the stream header (" << received_ << " bytes arrived)";
     else
       s << "truncated after " << received_ << " bytes";
-    fail(s.str());
-    return false;
+    if (declared_size_ > 0) s << "; the file is " << declared_size_ << " bytes";
+    if (header_done_) s << "; level " << level_ << " of " << max_level_ << " reached";
+    return stop("stream: " + s.str());
   }
   return true;
 }

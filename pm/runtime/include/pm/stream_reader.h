@@ -128,7 +128,8 @@ class StreamReader {
   uint32_t container_wedge(std::size_t d, uint32_t arrival) const;
 
  private:
-  bool fail(const std::string& message);
+  bool fail(const std::string& message);  // stop() with where the reader stood
+  bool stop(const std::string& error);     // the first error stays; false
   void consume();
   bool take_glb_frame();
   bool take_record(std::size_t* length);
