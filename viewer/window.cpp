@@ -431,7 +431,7 @@ int run_window(const Options& opt) {
     ui.frame_ms = ui.frame_ms > 0 ? 0.9 * ui.frame_ms + 0.1 * dt * 1000.0 : dt * 1000.0;
 
     // A stream: the model rebuilt from what arrived (the clip time and the LOD settings stay; the
-    // renderer uploads it anew). The framing follows the model as it grows (takes_new_framing),
+    // renderer uploads it anew). The framing follows the model as it grows (StreamFraming),
     // and so does the camera unless it was moved off the home view.
     if (stream && !stream->ended() && stream->update(now - stream_t0)) {
       std::unique_ptr<ViewModel> m = stream->take_model();
