@@ -2,6 +2,7 @@
 // every prefix of the file is the level a fully loaded LodState gives, and damaged, truncated,
 // reordered or lying streams stop at their last valid level with an error.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstring>
@@ -42,7 +43,10 @@ const Streamed& streamed(const std::string& model) {
   o.poses.extremes = 0;
   auto built = build_progressive_meshes(*scene, o);
   if (!built) throw std::runtime_error(built.error().message);
-  const std::string path = test::temp_path("stream.glb");
+  // Under a name of this test process's own: ctest runs these tests in parallel processes, and
+  // temp_path() removes what it names, so a shared file could vanish under another process that
+  // is reading it (seen under the sanitizer pass).
+  const std::string path = test::temp_path("stream." + std::to_string(::getpid()) + ".glb");
   WriteOptions wo;
   wo.streamable = true;
   auto written = write_container(*scene, *built, path, wo);
