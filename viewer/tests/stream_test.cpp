@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -269,6 +270,20 @@ class Server {
   pid_t pid_ = -1;
 };
 
+// python3 -m http.server serving `dir` on a free loopback port (log in tmp(`log`)), and its base URL.
+struct FileServer {
+  std::unique_ptr<Server> server;
+  std::string base;  // "http://127.0.0.1:PORT/"
+};
+FileServer serve(const std::string& dir, const std::string& log) {
+  const int port = free_port();
+  if (port <= 0) return {};
+  auto server = std::make_unique<Server>(
+      std::vector<std::string>{"python3", "-m", "http.server", std::to_string(port), "--bind", "127.0.0.1", "--directory", dir}, tmp(log));
+  if (!server->wait_listening(port)) return {};
+  return {std::move(server), "http://127.0.0.1:" + std::to_string(port) + "/"};
+}
+
 // The file from python3 -m http.server on loopback: read as it arrives; with --stream the rate is
 // capped. Both end at the full model; the capped one draws its first frame early.
 TEST(ViewerStream, HeadlessFromHttp) {
@@ -277,12 +292,9 @@ TEST(ViewerStream, HeadlessFromHttp) {
   const std::string dir = tmp("http_root");
   std::filesystem::create_directories(dir);
   std::filesystem::copy_file(file, dir + "/x.pm.glb", std::filesystem::copy_options::overwrite_existing);
-  const int port = free_port();
-  ASSERT_GT(port, 0);
-  Server server({"python3", "-m", "http.server", std::to_string(port), "--bind", "127.0.0.1", "--directory", dir},
-                tmp("http_server.log"));
-  ASSERT_TRUE(server.wait_listening(port)) << slurp(tmp("http_server.log"));
-  const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/x.pm.glb";
+  const FileServer server = serve(dir, "http_server.log");
+  ASSERT_TRUE(server.server) << slurp(tmp("http_server.log"));
+  const std::string url = server.base + "x.pm.glb";
   {  // as fast as it comes
     const std::string csv = tmp("stream_http.csv");
     std::string out;
@@ -307,7 +319,7 @@ TEST(ViewerStream, HeadlessFromHttp) {
   }
   {  // a file that is not there: the HTTP error, exit 1, no hang
     std::string out;
-    EXPECT_EQ(pmview("--headless --size 160x120 http://127.0.0.1:" + std::to_string(port) + "/missing.glb", &out), 1) << out;
+    EXPECT_EQ(pmview("--headless --size 160x120 " + server.base + "missing.glb", &out), 1) << out;
     EXPECT_NE(out.find("404"), std::string::npos) << out;
   }
 }
@@ -349,12 +361,9 @@ TEST(ViewerStream, ListClipsOfAUrl) {
   const std::string plain = std::string(PM_TEST_MODELS) + "/Fox.glb";
   std::filesystem::copy_file(hand(), dir + "/hand.pm.glb", std::filesystem::copy_options::overwrite_existing);
   std::filesystem::copy_file(plain, dir + "/fox.glb", std::filesystem::copy_options::overwrite_existing);
-  const int port = free_port();
-  ASSERT_GT(port, 0);
-  Server server({"python3", "-m", "http.server", std::to_string(port), "--bind", "127.0.0.1", "--directory", dir},
-                tmp("http_clips_server.log"));
-  ASSERT_TRUE(server.wait_listening(port)) << slurp(tmp("http_clips_server.log"));
-  const std::string base = "http://127.0.0.1:" + std::to_string(port) + "/";
+  const FileServer server = serve(dir, "http_clips_server.log");
+  ASSERT_TRUE(server.server) << slurp(tmp("http_clips_server.log"));
+  const std::string& base = server.base;
   for (const auto& [file, name, rate] : {std::tuple{hand(), "hand.pm.glb", 100000.0}, std::tuple{plain, "fox.glb", 0.0}}) {
     SCOPED_TRACE(name);
     std::string local, remote;
