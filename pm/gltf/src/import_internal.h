@@ -45,13 +45,13 @@ struct ImportContext {
 // A GLB or glTF in memory, framing checked, parsed and imported (gltf_import.cpp: load_scene's
 // path). `metadata_only` as in ImportContext (null: everything imported); the compressed
 // bufferViews those primitives' accessors use are then not decoded.
-// `parsed`, if given, is called once tinygltf has parsed the bytes (its buffers are copies, and
+// `release`, if given, is called once tinygltf has parsed the bytes (its buffers are copies, and
 // the bytes are not read again): their owner may free them there, so that a large document is
 // not held twice while it is imported.
 Expected<Scene> load_document(const unsigned char* data, std::size_t size, const std::string& name,
                               const std::string& base_dir, const LoadOptions& options,
                               const std::set<std::pair<int, int>>* metadata_only,
-                              const std::function<void()>& parsed = {});
+                              const std::function<void()>& release = {});
 // The writer's read-back (container_write.cpp): bytes that the call owns and frees once parsed,
 // read as load_scene_from_memory and load_container_from_memory read theirs.
 Expected<Scene> load_owned_scene(std::vector<unsigned char> bytes, const std::string& name, const LoadOptions& options);
