@@ -344,10 +344,13 @@ void solve_per_pose(const Costing& c, uint32_t a, uint32_t b, Place* best) {
   }
 }
 
-constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal
+constexpr int kWeightSteps = 8;  // grid of t for WeightRule::kOptimal, refined by a parabola
 
-// The joint placement of a free collapse: the optimum x(t) over all poses, t from the weight rule;
-// then the segment's best point too, when nothing solved or the form makes it cheap.
+// The joint placement of a free collapse: the optimum x(t) over all poses, t free (kOptimal) or
+// from a distance rule; the segment's best point when nothing solved. With t free, refining t
+// by a parabola replaces the distance rules' fixed points as candidates (6 solves fewer, and the
+// corpus gate's mean 0.9858 instead of 0.9967), and points on the segment are not tried: they
+// almost never beat x(t) (BCN_Epileptic's output is the same bytes without them).
 void search_joint(const Costing& c, uint32_t a, uint32_t b, Place* best) {
   const EdgeScratch& sc = c.sc;
   glm::dvec3 x;
@@ -362,23 +365,30 @@ void search_joint(const Costing& c, uint32_t a, uint32_t b, Place* best) {
     }
   };
   if (c.opt.weights == WeightRule::kOptimal && sc.use_form) {
-    // t is free: the optimum x(t) on a grid of t, and both distance rules' fixed points.
-    // With the same weights at both ends t changes nothing: one solve gives the answer.
+    // t is free: the optimum x(t) on a grid of t, then at the vertex of the parabola through the
+    // grid's best cost and its neighbours (the cost of x(t) is smooth in t). With the same weights
+    // at both ends t changes nothing: one solve gives the answer.
+    double costs[kWeightSteps + 1];
     for (int i = 0; i <= (sc.same_skin ? 0 : kWeightSteps); ++i) {
-      double t = double(i) / kWeightSteps;
+      const double t = double(i) / kWeightSteps;
+      Place p;
       if (solve_joint(c, a, b, t, &x)) {
         solved = true;
-        probe(c, a, b, x, best, t);
+        probe(c, a, b, x, &p, t);
       }
+      costs[i] = p.cost;
+      if (p.cost < best->cost) *best = p;
     }
-    if (!sc.same_skin) {
-      fixed_points(WeightRule::kBarycentric);
-      fixed_points(WeightRule::kPrinted);
+    const int i = sc.same_skin ? 0 : int(std::min_element(costs, costs + kWeightSteps + 1) - costs);
+    if (i > 0 && i < kWeightSteps) {
+      const double c0 = costs[i - 1], c1 = costs[i], c2 = costs[i + 1], denom = c0 - 2.0 * c1 + c2;
+      const double t = (i + 0.5 * (c0 - c2) / denom) / kWeightSteps;
+      if (denom > 0.0 && std::isfinite(denom) && solve_joint(c, a, b, t, &x)) probe(c, a, b, x, best, t);
     }
   } else {
     fixed_points(c.opt.weights);
   }
-  if (!solved || sc.use_form) search_segment(c, a, b, best);
+  if (!solved) search_segment(c, a, b, best);
 }
 
 // The best placement in one mode (`fixed`: the end a kFixed collapse keeps).
