@@ -29,6 +29,7 @@ add_executable(pm_tests
   scene_head_test.cpp
   queue_structures_test.cpp
   pose_store_test.cpp
+  rigid_quadrics_test.cpp
 )
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(pm_tests PRIVATE gltf pm_eval GTest::gtest nlohmann_json::nlohmann_json)

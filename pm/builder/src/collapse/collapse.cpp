@@ -40,7 +40,7 @@ void record_error(const PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, uin
     q.add(world_quadric(pq, b, p));
     const double e = q.eval(yc[p]);
     if (q.area > 0.0) worst = std::max(worst, std::max(0.0, e) / q.area);
-    added += e - pq.q(a)[p].e - pq.q(b)[p].e;  // each vertex's error at its own place
+    added += e - own_error(pq, a, p) - own_error(pq, b, p);  // each vertex's error at its own place
   }
   ecol->error = float(std::sqrt(worst));
   ecol->cost = added / P;
@@ -181,10 +181,22 @@ void find_parents(const CollapseMesh& m, const CollapseScratch& s, uint32_t a, u
 void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3>& yc, const std::vector<Quadric>& sum,
                  uint32_t a, uint32_t b, const NewVertex& c) {
   const int P = pq.P;
+  // Two rigid vertices of one joint make a rigid one (its weights are that joint's alone again):
+  // its bind quadric is theirs summed. Otherwise it is stored in every pose.
+  const bool rigid = !pq.stored(a) && !pq.stored(b) && pq.rigid_joint[a] == pq.rigid_joint[b] &&
+                     c.weights[0] == 1.0f && c.weights[1] == 0.0f && c.joints[0] == pq.rigid_joint[b];
+  if (rigid) {
+    Quadric q = uncentred(pq.rigid_q[a], m.x[a]);
+    q.add(uncentred(pq.rigid_q[b], m.x[b]));
+    pq.rigid_q[b] = centred(q, c.x);
+  } else if (!pq.stored(b)) {
+    pq.acquire(b);
+    pq.rigid_joint[b] = PoseQuadrics::kNotRigid;
+  }
   m.x[b] = glm::dvec3(c.x);
   m.joints[b] = c.joints;
   m.weights[b] = c.weights;
-  for (int p = 0; p < P; ++p) {
+  for (int p = 0; p < P && !rigid; ++p) {
     std::vector<glm::dvec3>& morph = pq.morph;
     if (!morph.empty()) morph[b * P + p] = (1.0 - c.t_attr) * morph[a * P + p] + c.t_attr * morph[b * P + p];
     pq.y(b)[p] = glm::vec3(yc[p]);

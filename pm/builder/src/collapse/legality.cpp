@@ -77,6 +77,20 @@ V3<Lanes2> pair_at(const Y* y, int p) {
           Lanes2{double(y[p].z), double(y[p + 1].z)}};
 }
 
+// Where in s.rigid_posed a rigid vertex's posed positions are (made on first use in this
+// legal() call, as float like a stored vertex's); 0 for a stored vertex.
+std::size_t rigid_poses(const PoseQuadrics& pq, CollapseScratch& s, uint32_t v) {
+  if (pq.stored(v)) return 0;
+  const std::size_t P = std::size_t(pq.P);
+  for (std::size_t i = 0; i < s.rigid_vertices.size(); ++i)
+    if (s.rigid_vertices[i] == v) return i * P;
+  const std::size_t at = s.rigid_posed.size();
+  s.rigid_vertices.push_back(v);
+  s.rigid_posed.resize(at + P);
+  for (int p = 0; p < pq.P; ++p) s.rigid_posed[at + p] = glm::vec3(posed(pq, v, p));
+  return at;
+}
+
 }  // namespace
 
 bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, uint32_t a, uint32_t b,
@@ -118,6 +132,8 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
 
   // Geometry in every pose: no surviving face flips or turns into a needle.
   std::vector<glm::dvec3>& yc = s.yc;
+  s.rigid_vertices.clear();
+  s.rigid_posed.clear();
   yc.resize(P);
   for (int p = 0; p < P; ++p) yc[p] = apply(morphed(pq, skin_matrix(m, pq, p, j, w), a, b, place.t_attr, p), place.x);
   for (uint32_t v : {a, b})
@@ -126,7 +142,11 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
       if (std::find(s.faces.begin(), s.faces.end(), f) != s.faces.end()) continue;
       // One corner moves (a face with both a and b is on the edge); its poses come from yc.
       const int moving = m.fv[f][0] == v ? 0 : m.fv[f][1] == v ? 1 : 2;
-      const glm::vec3* corner[3] = {pq.y(m.fv[f][0]), pq.y(m.fv[f][1]), pq.y(m.fv[f][2])};
+      std::size_t at_rigid[3];
+      for (int k = 0; k < 3; ++k) at_rigid[k] = rigid_poses(pq, s, m.fv[f][k]);
+      const glm::vec3* corner[3];
+      for (int k = 0; k < 3; ++k)
+        corner[k] = pq.stored(m.fv[f][k]) ? pq.y(m.fv[f][k]) : s.rigid_posed.data() + at_rigid[k];
       int p = 0;
       for (; p + 1 < P; p += 2) {  // two poses at a time
         const V3<Lanes2> before[3] = {pair_at(corner[0], p), pair_at(corner[1], p), pair_at(corner[2], p)};

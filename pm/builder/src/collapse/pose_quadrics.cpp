@@ -1,6 +1,7 @@
 // PoseQuadrics: every vertex posed and its quadric in every training pose, the skinning
 // matrices they come from, and each vertex's own error form in bind space (see simplifier.h).
 #include <algorithm>
+#include <cmath>
 
 #include "../edge_form.h"
 #include "../parallel.h"
@@ -83,50 +84,133 @@ void add_plane(CentredQuadric& s, const glm::vec3& centre, const glm::dvec3& n, 
 
 constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and material boundaries
 
+namespace {
+
+// Whether joint j moves rigidly in every pose: its matrix's 3x3 part a rotation (to 1e-6).
+bool moves_rigidly(const PoseJoints& poses, uint32_t j) {
+  for (const std::vector<Affine>& pose : poses) {
+    const double* t = pose[j].m;
+    for (int r = 0; r < 3; ++r)
+      for (int c = r; c < 3; ++c) {
+        const double d = t[r] * t[c] + t[4 + r] * t[4 + c] + t[8 + r] * t[8 + c];  // columns r and c
+        if (!(std::abs(d - (r == c ? 1.0 : 0.0)) < 1e-6)) return false;
+      }
+    const glm::dmat3 R(t[0], t[4], t[8], t[1], t[5], t[9], t[2], t[6], t[10]);
+    if (!(glm::determinant(R) > 0.0)) return false;
+  }
+  return true;
+}
+
+// Per vertex, the joint that carries it and its whole neighbourhood rigidly (PoseQuadrics), or
+// kNotRigid. Morph targets move vertices apart from their joints: none is rigid then.
+std::vector<uint16_t> rigid_joints(const CollapseMesh& m, const PoseJoints& poses, bool morphs, int threads) {
+  const std::size_t V = m.x.size();
+  std::vector<uint16_t> rigid(V, PoseQuadrics::kNotRigid);
+  if (morphs) return rigid;
+  std::vector<uint8_t> joint_rigid(poses[0].size());
+  for (uint32_t j = 0; j < joint_rigid.size(); ++j) joint_rigid[j] = moves_rigidly(poses, j);
+  std::vector<std::vector<uint32_t>> ns(threads);
+  parallel_for(V, threads, [&](std::size_t v, int worker) {
+    int count = 0, k1 = 0;
+    for (int k = 0; k < kMaxInfluences; ++k)
+      if (m.weights[v][k] > 0.0f) ++count, k1 = k;
+    const uint32_t j = m.joints[v][k1];
+    if (count != 1 || m.weights[v][k1] != 1.0f || j >= PoseQuadrics::kNotRigid || !joint_rigid[j]) return;
+    neighbours(m, uint32_t(v), &ns[worker]);
+    for (uint32_t n : ns[worker])
+      if (m.joints[n] != m.joints[v] || m.weights[n] != m.weights[v]) return;
+    rigid[v] = uint16_t(j);
+  });
+  return rigid;
+}
+
+// A face's plane and, for each corner k with constrained[k], the plane through the edge from
+// corner k to k + 1 perpendicular to the face, given the corners at y: add(k, n, d, w) adds the
+// plane n.y + d, weighted w, to corner k's quadric.
+template <class Add>
+void face_planes(const glm::dvec3 ys[3], const std::array<bool, 3>& constrained, Add add, double* area) {
+  glm::dvec3 n = glm::cross(ys[1] - ys[0], ys[2] - ys[0]);
+  const double len = glm::length(n);
+  *area = 0.0;
+  if (!(len > 0.0)) return;
+  n /= len;
+  *area = 0.5 * len;
+  for (int k = 0; k < 3; ++k) add(k, n, -glm::dot(n, ys[0]), 0.5 * len);
+  for (int k = 0; k < 3; ++k) {
+    if (!constrained[k]) continue;
+    const glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
+    glm::dvec3 mn = glm::cross(e, n);
+    const double ml = glm::length(mn);
+    if (!(ml > 0.0)) continue;
+    mn /= ml;
+    const double d = -glm::dot(mn, ys[k]), weight = kBoundaryWeight * glm::dot(e, e);
+    add(k, mn, d, weight);
+    add((k + 1) % 3, mn, d, weight);
+  }
+}
+
+}  // namespace
+
 PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, const std::vector<glm::dvec3>& morph,
                                 int threads) {
   PoseQuadrics pq;
   pq.joints = &poses;
+  pq.bind = &m.x;
   const int P = int(poses.size());
   pq.morph = morph;
   const std::size_t V = m.x.size();
-  pq.allocate(V, P);  // sets pq.P
+  pq.rigid_joint = rigid_joints(m, poses, !morph.empty(), threads);
+  std::vector<uint8_t> stored(V);
+  bool any_rigid = false;
+  for (std::size_t v = 0; v < V; ++v) {
+    stored[v] = pq.rigid_joint[v] == PoseQuadrics::kNotRigid;
+    any_rigid = any_rigid || !stored[v];
+  }
+  pq.allocate(stored, P);  // sets pq.P
+  if (any_rigid) pq.rigid_q.resize(V);
   parallel_for(V, threads, [&](std::size_t v, int) {
+    if (!stored[v]) return;
     glm::vec3* y = pq.y(uint32_t(v));
     for (int p = 0; p < P; ++p) y[p] = glm::vec3(apply(vertex_skin(m, pq, uint32_t(v), p), m.x[v]));
   });
   // Border and seam edges: each face adds a plane through the edge, perpendicular to itself.
   const std::vector<std::array<bool, 3>> constrained = constrained_edges(m, threads);
-  // Faces in order, each adding its planes to its corners in a block of consecutive poses: a
-  // vertex's quadrics in those poses are adjacent in memory (q(v)[p]), so the faces around
-  // it hit the same cache lines, and each face's plane is made once per pose. One block per
-  // thread; within a block every quadric gets its planes in face order whatever the count.
-  const int blocks = std::clamp(threads, 1, P);
+  // Faces in order, each adding its planes to its stored corners in a block of consecutive
+  // poses: a vertex's quadrics in those poses are adjacent in memory (q(v)[p]), so the faces
+  // around it hit the same cache lines, and each face's plane is made once per pose. One block
+  // per thread; within a block every quadric gets its planes in face order whatever the count.
+  // Rigid corners get theirs once, in bind space.
+  const int blocks = std::clamp(threads, 1, P) + (any_rigid ? 1 : 0);
   parallel_for(std::size_t(blocks), threads, [&](std::size_t block, int) {
-    const int p0 = int(block) * P / blocks, p1 = int(block + 1) * P / blocks;
+    if (any_rigid && block + 1 == std::size_t(blocks)) {
+      for (uint32_t f = 0; f < m.fv.size(); ++f) {
+        const std::array<uint32_t, 3>& fv = m.fv[f];
+        if (stored[fv[0]] && stored[fv[1]] && stored[fv[2]]) continue;
+        const glm::dvec3 xs[3] = {m.x[fv[0]], m.x[fv[1]], m.x[fv[2]]};
+        double area;
+        face_planes(xs, constrained[f], [&](int k, const glm::dvec3& n, double d, double w) {
+          if (!stored[fv[k]]) add_plane(pq.rigid_q[fv[k]], glm::vec3(xs[k]), n, d, w);
+        }, &area);
+        for (uint32_t v : fv)
+          if (!stored[v]) pq.rigid_q[v].area += float(area);
+      }
+      return;
+    }
+    const int per_pose = blocks - (any_rigid ? 1 : 0);
+    const int p0 = int(block) * P / per_pose, p1 = int(block + 1) * P / per_pose;
     for (uint32_t f = 0; f < m.fv.size(); ++f) {
       const std::array<uint32_t, 3>& fv = m.fv[f];
+      if (!stored[fv[0]] && !stored[fv[1]] && !stored[fv[2]]) continue;
       for (int p = p0; p < p1; ++p) {
-        const glm::dvec3 ys[3] = {pq.y(fv[0])[p], pq.y(fv[1])[p], pq.y(fv[2])[p]};
-        glm::dvec3 n = glm::cross(ys[1] - ys[0], ys[2] - ys[0]);
-        const double len = glm::length(n);
-        if (!(len > 0.0)) continue;
-        n /= len;
-        for (int k = 0; k < 3; ++k) {
-          CentredQuadric& q = pq.q(fv[k])[p];
-          add_plane(q, pq.y(fv[k])[p], n, -glm::dot(n, ys[0]), 0.5 * len);
-          q.area += float(0.5 * len);
-        }
-        for (int k = 0; k < 3; ++k) {
-          if (!constrained[f][k]) continue;
-          const glm::dvec3 e = ys[(k + 1) % 3] - ys[k];
-          glm::dvec3 mn = glm::cross(e, n);
-          const double ml = glm::length(mn);
-          if (!(ml > 0.0)) continue;
-          mn /= ml;
-          const double d = -glm::dot(mn, ys[k]), weight = kBoundaryWeight * glm::dot(e, e);
-          for (uint32_t v : {fv[k], fv[(k + 1) % 3]}) add_plane(pq.q(v)[p], pq.y(v)[p], mn, d, weight);
-        }
+        // As float, as a stored corner's is.
+        const glm::dvec3 ys[3] = {glm::vec3(posed(pq, fv[0], p)), glm::vec3(posed(pq, fv[1], p)),
+                                  glm::vec3(posed(pq, fv[2], p))};
+        double area;
+        face_planes(ys, constrained[f], [&](int k, const glm::dvec3& n, double d, double w) {
+          if (stored[fv[k]]) add_plane(pq.q(fv[k])[p], pq.y(fv[k])[p], n, d, w);
+        }, &area);
+        for (uint32_t v : fv)
+          if (stored[v]) pq.q(v)[p].area += float(area);
       }
     }
   });

@@ -27,29 +27,45 @@ class PoseStore {
   int P = 0;  // entries per vertex (the training poses), set by allocate
 
   // Zeroed entries for every vertex, slot v for vertex v.
-  void allocate(std::size_t vertices, int poses) {
+  void allocate(std::size_t vertices, int poses) { allocate(std::vector<uint8_t>(vertices, 1), poses); }
+
+  // Zeroed entries for each vertex v with stored[v], in vertex order; the others have none until
+  // acquire().
+  void allocate(const std::vector<uint8_t>& stored, int poses) {
     P = poses;
-    slot_.resize(vertices);
-    owner_.resize(vertices);
-    for (std::size_t v = 0; v < vertices; ++v) slot_[v] = owner_[v] = uint32_t(v);
-    used_ = uint32_t(vertices);
-    const std::size_t chunks = (vertices + kChunkVertices - 1) / kChunkVertices;
+    slot_.assign(stored.size(), kReleased);
+    owner_.assign(stored.size(), kReleased);
+    used_ = 0;
+    for (std::size_t v = 0; v < stored.size(); ++v)
+      if (stored[v]) {
+        slot_[v] = used_;
+        owner_[used_++] = uint32_t(v);
+      }
     qs_.clear();
     ys_.clear();
-    for (std::size_t c = 0; c < chunks; ++c) {
-      qs_.push_back(std::make_unique<Q[]>(kChunkVertices * std::size_t(P)));
-      ys_.push_back(std::make_unique<Y[]>(kChunkVertices * std::size_t(P)));
-    }
+    while (qs_.size() * kChunkVertices < used_) add_chunk();
+  }
+
+  // Zeroed entries for v, which has none: the slot after the last.
+  void acquire(uint32_t v) {
+    if (used_ == qs_.size() * kChunkVertices) add_chunk();
+    slot_[v] = used_;
+    owner_[used_] = v;
+    std::memset(static_cast<void*>(in(qs_, used_)), 0, std::size_t(P) * sizeof(Q));
+    std::memset(static_cast<void*>(in(ys_, used_)), 0, std::size_t(P) * sizeof(Y));
+    ++used_;
   }
 
   Q* q(uint32_t v) { return in(qs_, slot_[v]); }
   const Q* q(uint32_t v) const { return in(qs_, slot_[v]); }
   Y* y(uint32_t v) { return in(ys_, slot_[v]); }
   const Y* y(uint32_t v) const { return in(ys_, slot_[v]); }
-  bool live(uint32_t v) const { return slot_[v] != kReleased; }
+  bool stored(uint32_t v) const { return slot_[v] != kReleased; }
 
-  // v is gone for good: the last slot's vertex moves into v's slot, and a chunk left empty is freed.
+  // v's entries are given up (v is gone, or no longer needs them): the last slot's vertex moves
+  // into v's slot, and a chunk left empty is freed. Nothing to do for a vertex without entries.
   void release(uint32_t v) {
+    if (!stored(v)) return;
     const uint32_t s = slot_[v], last = used_ - 1, moved = owner_[last];
     if (s != last) {
       std::memcpy(in(qs_, s), in(qs_, last), std::size_t(P) * sizeof(Q));
@@ -72,12 +88,17 @@ class PoseStore {
   std::size_t chunk_count() const { return qs_.size(); }
 
  private:
+  void add_chunk() {
+    qs_.push_back(std::make_unique<Q[]>(kChunkVertices * std::size_t(P)));
+    ys_.push_back(std::make_unique<Y[]>(kChunkVertices * std::size_t(P)));
+  }
+
   template <class T>
   T* in(const std::vector<std::unique_ptr<T[]>>& chunks, uint32_t slot) const {
     return chunks[slot >> kChunkShift].get() + (slot & (kChunkVertices - 1)) * std::size_t(P);
   }
 
-  std::vector<uint32_t> slot_;   // per vertex, its slot (kReleased once gone)
+  std::vector<uint32_t> slot_;   // per vertex, its slot (kReleased: none)
   std::vector<uint32_t> owner_;  // per slot, its vertex
   uint32_t used_ = 0;            // slots [0, used_) hold live vertices
   std::vector<std::unique_ptr<Q[]>> qs_;

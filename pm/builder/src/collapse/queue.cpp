@@ -1,6 +1,8 @@
 // The collapse queue: every edge costed once (on every thread), then popped cheapest first, the
 // edges around each collapse re-costed lazily (see simplifier.h).
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <vector>
 
 #include "../parallel.h"
@@ -16,6 +18,26 @@ void clear(CollapseQueue& q) {
   q.pushes = 0;
   q.edges.clear();
 }
+
+namespace {
+
+// The cost a candidate is ordered by: its own with the last 32 of its 52 mantissa bits cleared
+// (truncation keeps the order). Costs made from float quadrics and positions differ in those bits
+// with any change of arithmetic (a sum in another order, a quadric moved instead of rebuilt in
+// each pose), and symmetric shapes (a robot's cylinders and boxes) have many collapses of one
+// cost: the bits decided which of them went first. Cleared, the tie rules of HeapEntry decide.
+// (Measured on the corpus gate: the robot's figures 1.019 of the reference before, 1.008 with
+// this, where a plain change of rounding moved them to 1.034.)
+double queue_cost(double cost) {
+  if (!std::isfinite(cost)) return cost;
+  uint64_t bits;
+  std::memcpy(&bits, &cost, sizeof bits);
+  bits &= ~((uint64_t(1) << 32) - 1);
+  std::memcpy(&cost, &bits, sizeof bits);
+  return cost;
+}
+
+}  // namespace
 
 void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t a, uint32_t b, bool dirty) {
   const QueuedCandidate c{glm::vec3(place.x), a, place.t_weight, b, m.version[a], m.version[b], place.breaks_seam, dirty};
@@ -34,7 +56,7 @@ void push(CollapseQueue& q, const CollapseMesh& m, const Place& place, uint32_t 
   }
   q.candidates[slot] = c;
   const glm::dvec3 e = m.x[b] - m.x[a];
-  const HeapEntry entry{place.cost, float(glm::dot(e, e)), slot, q.pushes++};
+  const HeapEntry entry{queue_cost(place.cost), float(glm::dot(e, e)), slot, q.pushes++};
   if (queued) q.heap.update(entry);
   else q.heap.push(entry);
   if (known) *known = {place.cost, slot};  // nothing was added to the table since the look-up

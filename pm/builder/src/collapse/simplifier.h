@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "../build_internal.h"
+#include "../edge_form.h"
 #include "pose_store.h"
 #include "queue_structures.h"
 
@@ -80,8 +81,16 @@ struct CentredQuadric {
 
 // The training poses and every live vertex in each of them (make_pose_quadrics): q(v)[p], its
 // quadric in pose p about y(v)[p], its posed position as float. A collapsed vertex is released.
+// A rigid vertex (one joint, weight 1, and so are all its neighbours; the joint's motion is
+// rigid in every pose) has no per-pose entries: its quadric in pose p is its quadric in bind
+// space carried by that motion (world_quadric), and its posed position that of its bind
+// position. About 40% of a character like Testwuson's vertices; 56 B per pose each otherwise.
 struct PoseQuadrics : PoseStore<CentredQuadric, glm::vec3> {
+  static constexpr uint16_t kNotRigid = 0xffff;
   const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices (P of them)
+  const std::vector<glm::dvec3>* bind = nullptr;  // the mesh's bind positions (CollapseMesh::x)
+  std::vector<uint16_t> rigid_joint;     // per vertex, the joint carrying it, or kNotRigid (stored)
+  std::vector<CentredQuadric> rigid_q;   // per rigid vertex, its quadric in bind space about its bind position
   std::vector<glm::dvec3> morph;  // morph displacement, see simplify(); empty without morph targets
   std::vector<std::array<double, 10>> own_form;  // per vertex, see own_form()
   std::vector<uint8_t> own_form_ready;
@@ -196,6 +205,8 @@ using WedgeMap = std::vector<std::pair<uint32_t, uint32_t>>;
 struct CollapseScratch {
   std::vector<uint32_t> faces, na, nb, ring;  // ring: the kept vertex's neighbours after a collapse
   std::vector<glm::dvec3> yc;  // the new vertex in every pose, from legal() for collapse()
+  std::vector<uint32_t> rigid_vertices;  // legal(): the rigid vertices around the pair, posed
+  std::vector<glm::vec3> rigid_posed;    // in every pose (P each, in rigid_vertices' order)
   std::vector<Quadric> qsum;   // the new vertex's quadric in every pose (collapse.cpp)
   WedgeMap replaced;
 };
@@ -251,11 +262,9 @@ inline bool same_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t a,
 }
 // sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v);
-// Vertex v's quadric in pose p in world coordinates, in double. With y = c + d: A as stored,
+// A quadric stored about c in world coordinates, in double. With y = c + d: A as stored,
 // b = g - A c, and the constant e - 2 g.c + c^T A c = e - c.(g + b).
-inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
-  const CentredQuadric& s = pq.q(v)[p];
-  const glm::dvec3 c = pq.y(v)[p];
+inline Quadric uncentred(const CentredQuadric& s, const glm::dvec3& c) {
   Quadric q;
   q.a00 = s.a00, q.a01 = s.a01, q.a02 = s.a02, q.a11 = s.a11, q.a12 = s.a12, q.a22 = s.a22;
   q.b0 = s.g0 - (q.a00 * c.x + q.a01 * c.y + q.a02 * c.z);
@@ -264,6 +273,40 @@ inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
   q.c = s.e - (c.x * (s.g0 + q.b0) + c.y * (s.g1 + q.b1) + c.z * (s.g2 + q.b2));
   q.area = s.area;
   return q;
+}
+// Vertex v's posed position in pose p.
+inline glm::dvec3 posed(const PoseQuadrics& pq, uint32_t v, int p) {
+  if (pq.stored(v)) return pq.y(v)[p];
+  return apply((*pq.joints)[p][pq.rigid_joint[v]], (*pq.bind)[v]);
+}
+// Vertex v's quadric in pose p in world coordinates, in double. A rigid vertex's is its bind
+// quadric moved by its joint: about the moved centre, A' = R A R^T and g' = R g.
+inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
+  if (pq.stored(v)) return uncentred(pq.q(v)[p], pq.y(v)[p]);
+  const Affine& t = (*pq.joints)[p][pq.rigid_joint[v]];
+  const CentredQuadric& s = pq.rigid_q[v];
+  const double R[3][3] = {{t.m[0], t.m[1], t.m[2]}, {t.m[4], t.m[5], t.m[6]}, {t.m[8], t.m[9], t.m[10]}};
+  const double A[3][3] = {{s.a00, s.a01, s.a02}, {s.a01, s.a11, s.a12}, {s.a02, s.a12, s.a22}};
+  double RA[3][3];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) RA[r][c] = R[r][0] * A[0][c] + R[r][1] * A[1][c] + R[r][2] * A[2][c];
+  auto rart = [&](int r, int c) { return RA[r][0] * R[c][0] + RA[r][1] * R[c][1] + RA[r][2] * R[c][2]; };
+  auto rg = [&](int r) { return R[r][0] * s.g0 + R[r][1] * s.g1 + R[r][2] * s.g2; };
+  const glm::dvec3 c = glm::vec3(apply(t, (*pq.bind)[v]));  // as float, like a stored vertex's centre
+  const double a00 = rart(0, 0), a01 = rart(0, 1), a02 = rart(0, 2), a11 = rart(1, 1), a12 = rart(1, 2), a22 = rart(2, 2);
+  const double g0 = rg(0), g1 = rg(1), g2 = rg(2);
+  Quadric q;
+  q.a00 = a00, q.a01 = a01, q.a02 = a02, q.a11 = a11, q.a12 = a12, q.a22 = a22;
+  q.b0 = g0 - (a00 * c.x + a01 * c.y + a02 * c.z);
+  q.b1 = g1 - (a01 * c.x + a11 * c.y + a12 * c.z);
+  q.b2 = g2 - (a02 * c.x + a12 * c.y + a22 * c.z);
+  q.c = s.e - (c.x * (g0 + q.b0) + c.y * (g1 + q.b1) + c.z * (g2 + q.b2));
+  q.area = s.area;
+  return q;
+}
+// Vertex v's error at its own place in pose p (the constant of its centred quadric).
+inline double own_error(const PoseQuadrics& pq, uint32_t v, int p) {
+  return pq.stored(v) ? pq.q(v)[p].e : pq.rigid_q[v].e;
 }
 // q stored about `centre` (see CentredQuadric).
 CentredQuadric centred(const Quadric& q, const glm::vec3& centre);
