@@ -109,16 +109,15 @@ std::vector<uint16_t> rigid_joints(const CollapseMesh& m, const PoseJoints& pose
   if (morphs) return rigid;
   std::vector<uint8_t> joint_rigid(poses[0].size());
   for (uint32_t j = 0; j < joint_rigid.size(); ++j) joint_rigid[j] = moves_rigidly(poses, j);
-  std::vector<std::vector<uint32_t>> ns(threads);
-  parallel_for(V, threads, [&](std::size_t v, int worker) {
+  parallel_for(V, threads, [&](std::size_t v, int) {
     int count = 0, k1 = 0;
     for (int k = 0; k < kMaxInfluences; ++k)
       if (m.weights[v][k] > 0.0f) ++count, k1 = k;
     const uint32_t j = m.joints[v][k1];
     if (count != 1 || m.weights[v][k1] != 1.0f || j >= PoseQuadrics::kNotRigid || !joint_rigid[j]) return;
-    neighbours(m, uint32_t(v), &ns[worker]);
-    for (uint32_t n : ns[worker])
-      if (m.joints[n] != m.joints[v] || m.weights[n] != m.weights[v]) return;
+    for (uint32_t f : m.vf[v])
+      for (uint32_t n : m.fv[f])
+        if (m.joints[n] != m.joints[v] || m.weights[n] != m.weights[v]) return;
     rigid[v] = uint16_t(j);
   });
   return rigid;
