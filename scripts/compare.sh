@@ -6,8 +6,8 @@
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
-# The quality test (tests/quality_test.cpp) holds skelpm to docs/compare.json within 1%, so the
-# figures come from the build scripts/test.sh makes (-O2): other flags move the last digits.
+# The figures come from the build scripts/test.sh makes (-O2), as the corpus gate's do:
+# other flags move the last digits.
 cmake -S . -B build-test -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" >/dev/null
 cmake --build build-test --target pmeval
 ./build-test/eval/pmeval --compare assets/hand.glb tests/data/models/Fox.glb tests/data/models/BCN_Epileptic.glb \
