@@ -54,15 +54,18 @@ Affine affine(const glm::dmat4& m) {
   return a;
 }
 
-// Bind, then two poses that turn and move joint 1; joint 0 stays or, with scale_joint0, grows.
-PoseJoints poses(bool scale_joint0) {
+enum class Joint0 { kStill, kGrows, kStretches };
+
+// Bind, then two poses that turn and move joint 1; joint 0 stays, grows (a uniform scale: still
+// a similarity) or stretches along x (not one).
+PoseJoints poses(Joint0 joint0) {
   const glm::dmat4 id(1.0);
   const glm::dmat4 turn = glm::translate(id, glm::dvec3(0.3, -0.2, 0.5)) * glm::rotate(id, 0.7, glm::dvec3(0.2, 1.0, 0.4));
   const glm::dmat4 turn2 = glm::rotate(id, -1.1, glm::dvec3(1.0, 0.0, 0.3));
-  const glm::dmat4 grow = glm::scale(id, glm::dvec3(1.1));
-  return {{affine(id), affine(id)},
-          {affine(scale_joint0 ? grow : id), affine(turn)},
-          {affine(id), affine(turn2)}};
+  const glm::dmat4 moved0 = joint0 == Joint0::kGrows       ? glm::scale(glm::rotate(id, 0.4, glm::dvec3(0, 0, 1)), glm::dvec3(1.1))
+                            : joint0 == Joint0::kStretches ? glm::scale(id, glm::dvec3(1.1, 1.0, 1.0))
+                                                           : id;
+  return {{affine(id), affine(id)}, {affine(moved0), affine(turn)}, {affine(id), affine(turn2)}};
 }
 
 // Vertex w's quadric in pose p made from its faces' planes there, from the posed corners.
@@ -84,9 +87,9 @@ Quadric posed_faces_quadric(const CollapseMesh& m, const PoseJoints& joints, uin
 }
 
 TEST(RigidQuadrics, RigidVerticesAreThoseOneRigidJointCarriesWithTheirNeighbours) {
-  for (bool scaled : {false, true}) {
+  for (Joint0 joint0 : {Joint0::kStill, Joint0::kGrows, Joint0::kStretches}) {
     Domain d = torus();
-    const PoseJoints joints = poses(scaled);
+    const PoseJoints joints = poses(joint0);
     CollapseMesh m = make_mesh(d, joints);
     classify(m);
     const PoseQuadrics pq = make_pose_quadrics(m, joints, {}, 2);
@@ -95,42 +98,81 @@ TEST(RigidQuadrics, RigidVerticesAreThoseOneRigidJointCarriesWithTheirNeighbours
       for (int v = 0; v < kV; ++v) {
         const uint32_t w = vertex_at(u, v);
         // The ring u-1..u+1 is on one joint away from the two seams between the halves; joint 0
-        // is not rigid when it grows.
+        // is not rigid when it stretches.
         const bool one_joint = joint_of((u + kU - 1) % kU) == joint_of(u) && joint_of((u + 1) % kU) == joint_of(u);
-        const bool expect = one_joint && !(scaled && joint_of(u) == 0);
-        EXPECT_EQ(!pq.stored(w), expect) << "u " << u << " v " << v << (scaled ? " (joint 0 grows)" : "");
+        const bool expect = one_joint && !(joint0 == Joint0::kStretches && joint_of(u) == 0);
+        EXPECT_EQ(!pq.stored(w), expect) << "u " << u << " v " << v << " joint 0 case " << int(joint0);
         if (expect) {
           EXPECT_EQ(pq.rigid_joint[w], joint_of(u));
         }
         rigid += !pq.stored(w);
       }
-    EXPECT_EQ(rigid, std::size_t(scaled ? 10 : 20) * kV);
+    EXPECT_EQ(rigid, std::size_t(joint0 == Joint0::kStretches ? 10 : 20) * kV);
   }
 }
 
 TEST(RigidQuadrics, EveryVertexsQuadricIsItsPosedFaces) {
-  Domain d = torus();
-  const PoseJoints joints = poses(false);
-  CollapseMesh m = make_mesh(d, joints);
-  classify(m);
-  PoseQuadrics pq = make_pose_quadrics(m, joints, {}, 1);
-  std::size_t rigid = 0, stored = 0;
-  for (uint32_t w = 0; w < m.x.size(); ++w) {
-    (pq.stored(w) ? stored : rigid) += 1;
-    for (int p = 0; p < pq.P; ++p) {
-      const glm::dvec3 y = apply(joints[p][m.joints[w][0]], m.x[w]);
-      EXPECT_NEAR(glm::length(posed(pq, w, p) - y), 0.0, 1e-6) << "vertex " << w << " pose " << p;
-      const Quadric want = posed_faces_quadric(m, joints, w, p), got = world_quadric(pq, w, p);
-      EXPECT_NEAR(got.area, want.area, 1e-6 * want.area);
-      // Compared where it matters: away from the vertex by a tenth of an edge, in every direction.
-      for (const glm::dvec3& dir : {glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0), glm::dvec3(0, 0, 1), glm::dvec3(0.6, -0.8, 0)}) {
-        const double e_want = want.eval(y + 0.05 * dir), e_got = got.eval(y + 0.05 * dir);
-        EXPECT_NEAR(e_got, e_want, 1e-4 * e_want + 1e-12) << "vertex " << w << " pose " << p;
+  for (Joint0 joint0 : {Joint0::kStill, Joint0::kGrows}) {
+    Domain d = torus();
+    const PoseJoints joints = poses(joint0);
+    CollapseMesh m = make_mesh(d, joints);
+    classify(m);
+    PoseQuadrics pq = make_pose_quadrics(m, joints, {}, 1);
+    std::size_t rigid = 0, stored = 0;
+    for (uint32_t w = 0; w < m.x.size(); ++w) {
+      (pq.stored(w) ? stored : rigid) += 1;
+      for (int p = 0; p < pq.P; ++p) {
+        const glm::dvec3 y = apply(joints[p][m.joints[w][0]], m.x[w]);
+        EXPECT_NEAR(glm::length(posed(pq, w, p) - y), 0.0, 1e-6) << "vertex " << w << " pose " << p;
+        const Quadric want = posed_faces_quadric(m, joints, w, p), got = world_quadric(pq, w, p);
+        EXPECT_NEAR(got.area, want.area, 1e-6 * want.area) << "vertex " << w << " pose " << p;
+        // Compared where it matters: away from the vertex by a tenth of an edge, in every direction,
+        // and at the vertex itself (its error there is its own, own_error).
+        for (const glm::dvec3& dir : {glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0), glm::dvec3(0, 0, 1), glm::dvec3(0.6, -0.8, 0)}) {
+          const double e_want = want.eval(y + 0.05 * dir), e_got = got.eval(y + 0.05 * dir);
+          EXPECT_NEAR(e_got, e_want, 1e-4 * e_want + 1e-12) << "vertex " << w << " pose " << p;
+        }
+        EXPECT_NEAR(own_error(pq, w, p), want.eval(posed(pq, w, p)), 1e-9) << "vertex " << w << " pose " << p;
       }
     }
+    EXPECT_EQ(rigid, 20u * kV);
+    EXPECT_EQ(stored, 4u * kV);
   }
-  EXPECT_EQ(rigid, 20u * kV);
-  EXPECT_EQ(stored, 4u * kV);
+}
+
+// Two rigid vertices of one joint collapse into a rigid one whose bind quadric is their sum
+// (collapse.cpp): about the kept vertex, where the other's planes do not pass, the sum has a
+// gradient and a constant, and they must move with the joint as the posed faces do.
+TEST(RigidQuadrics, SummedQuadricsMoveLikeTheirPosedFaces) {
+  for (Joint0 joint0 : {Joint0::kStill, Joint0::kGrows}) {
+    Domain d = torus();
+    const PoseJoints joints = poses(joint0);
+    CollapseMesh m = make_mesh(d, joints);
+    classify(m);
+    PoseQuadrics pq = make_pose_quadrics(m, joints, {}, 1);
+    std::size_t checked = 0;
+    for (int u : {3, 17}) {  // one of each joint's rigid columns, and its neighbour along the ring
+      const uint32_t w = vertex_at(u, 2), n = vertex_at(u + 1, 2);
+      ASSERT_FALSE(pq.stored(w));
+      ASSERT_FALSE(pq.stored(n));
+      Quadric sum = uncentred(pq.rigid_q[w], m.x[w]);
+      sum.add(uncentred(pq.rigid_q[n], m.x[n]));
+      pq.rigid_q[w] = centred(sum, glm::vec3(m.x[w]));
+      for (int p = 0; p < pq.P; ++p) {
+        Quadric want = posed_faces_quadric(m, joints, w, p);
+        want.add(posed_faces_quadric(m, joints, n, p));
+        const Quadric got = world_quadric(pq, w, p);
+        const glm::dvec3 y = apply(joints[p][m.joints[w][0]], m.x[w]);
+        for (const glm::dvec3& at : {y, y + glm::dvec3(0.05, 0, 0), y + glm::dvec3(0, -0.05, 0.02)}) {
+          EXPECT_NEAR(got.eval(at), want.eval(at), 1e-4 * want.eval(at)) << "vertex " << w << " pose " << p;
+          EXPECT_GT(want.eval(at), 1e-6);  // the other vertex's planes miss this one
+        }
+        EXPECT_NEAR(own_error(pq, w, p), want.eval(y), 1e-4 * want.eval(y));
+        ++checked;
+      }
+    }
+    EXPECT_EQ(checked, 6u);
+  }
 }
 
 }  // namespace

@@ -86,29 +86,35 @@ constexpr double kBoundaryWeight = 2.0;   // planes that hold borders and materi
 
 namespace {
 
-// Whether joint j moves rigidly in every pose: its matrix's 3x3 part a rotation (to 1e-6).
-bool moves_rigidly(const PoseJoints& poses, uint32_t j) {
-  for (const std::vector<Affine>& pose : poses) {
-    const double* t = pose[j].m;
-    for (int r = 0; r < 3; ++r)
-      for (int c = r; c < 3; ++c) {
-        const double d = t[r] * t[c] + t[4 + r] * t[4 + c] + t[8 + r] * t[8 + c];  // columns r and c
-        if (!(std::abs(d - (r == c ? 1.0 : 0.0)) < 1e-6)) return false;
-      }
-    const glm::dmat3 R(t[0], t[4], t[8], t[1], t[5], t[9], t[2], t[6], t[10]);
-    if (!(glm::determinant(R) > 0.0)) return false;
-  }
-  return true;
+// s^2 for a joint matrix whose 3x3 part is s times a rotation (its columns orthogonal and of one
+// length, to 1e-6 of it), exactly 1 for a rotation to 1e-6; 0 for any other.
+double similarity_scale2(const Affine& joint) {
+  const double* t = joint.m;
+  double d[3][3];  // dot products of the columns
+  for (int r = 0; r < 3; ++r)
+    for (int c = r; c < 3; ++c) d[r][c] = t[r] * t[c] + t[4 + r] * t[4 + c] + t[8 + r] * t[8 + c];
+  const double s2 = (d[0][0] + d[1][1] + d[2][2]) / 3.0;
+  if (!(s2 > 0.0) || !std::isfinite(s2)) return 0.0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = r; c < 3; ++c)
+      if (!(std::abs(d[r][c] - (r == c ? s2 : 0.0)) < 1e-6 * s2)) return 0.0;
+  const glm::dmat3 R(t[0], t[4], t[8], t[1], t[5], t[9], t[2], t[6], t[10]);
+  if (!(glm::determinant(R) > 0.0)) return 0.0;
+  return std::abs(s2 - 1.0) < 1e-6 ? 1.0 : s2;
 }
 
 // Per vertex, the joint that carries it and its whole neighbourhood rigidly (PoseQuadrics), or
-// kNotRigid. Morph targets move vertices apart from their joints: none is rigid then.
-std::vector<uint16_t> rigid_joints(const CollapseMesh& m, const PoseJoints& poses, bool morphs, int threads) {
+// kNotRigid: one whose matrix is a similarity in every pose (scale2). Morph targets move vertices
+// apart from their joints: none is rigid then.
+std::vector<uint16_t> rigid_joints(const CollapseMesh& m, const PoseJoints& poses, const std::vector<double>& scale2,
+                                   bool morphs, int threads) {
   const std::size_t V = m.x.size();
   std::vector<uint16_t> rigid(V, PoseQuadrics::kNotRigid);
   if (morphs) return rigid;
-  std::vector<uint8_t> joint_rigid(poses[0].size());
-  for (uint32_t j = 0; j < joint_rigid.size(); ++j) joint_rigid[j] = moves_rigidly(poses, j);
+  const std::size_t J = poses[0].size();
+  std::vector<uint8_t> joint_rigid(J, 1);
+  for (std::size_t p = 0; p < poses.size(); ++p)
+    for (std::size_t j = 0; j < J; ++j) joint_rigid[j] = joint_rigid[j] && scale2[p * J + j] > 0.0;
   parallel_for(V, threads, [&](std::size_t v, int) {
     int count = 0, k1 = 0;
     for (int k = 0; k < kMaxInfluences; ++k)
@@ -158,7 +164,9 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
   const int P = int(poses.size());
   pq.morph = morph;
   const std::size_t V = m.x.size();
-  pq.rigid_joint = rigid_joints(m, poses, !morph.empty(), threads);
+  for (const std::vector<Affine>& pose : poses)
+    for (const Affine& joint : pose) pq.rigid_scale2.push_back(similarity_scale2(joint));
+  pq.rigid_joint = rigid_joints(m, poses, pq.rigid_scale2, !morph.empty(), threads);
   std::vector<uint8_t> stored(V);
   bool any_rigid = false;
   for (std::size_t v = 0; v < V; ++v) {

@@ -81,15 +81,17 @@ struct CentredQuadric {
 
 // The training poses and every live vertex in each of them (make_pose_quadrics): q(v)[p], its
 // quadric in pose p about y(v)[p], its posed position as float. A collapsed vertex is released.
-// A rigid vertex (one joint, weight 1, and so are all its neighbours; the joint's motion is
-// rigid in every pose) has no per-pose entries: its quadric in pose p is its quadric in bind
-// space carried by that motion (world_quadric), and its posed position that of its bind
-// position. About 40% of a character like Testwuson's vertices; 56 B per pose each otherwise.
+// A rigid vertex (one joint, weight 1, and so are all its neighbours; the joint's motion is a
+// rotation, a translation and a uniform scale in every pose) has no per-pose entries: its
+// quadric in pose p is its quadric in bind space carried by that motion (world_quadric), and its
+// posed position that of its bind position. About 40% of a character like Testwuson's vertices;
+// 56 B per pose each otherwise.
 struct PoseQuadrics : PoseStore<CentredQuadric, glm::vec3> {
   static constexpr uint16_t kNotRigid = 0xffff;
   const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices (P of them)
   const std::vector<glm::dvec3>* bind = nullptr;  // the mesh's bind positions (CollapseMesh::x)
   std::vector<uint16_t> rigid_joint;     // per vertex, the joint carrying it, or kNotRigid (stored)
+  std::vector<double> rigid_scale2;      // at p * joints + j: s^2 of joint j's motion in pose p (0: not a similarity)
   std::vector<CentredQuadric> rigid_q;   // per rigid vertex, its quadric in bind space about its bind position
   std::vector<glm::dvec3> morph;  // morph displacement, see simplify(); empty without morph targets
   std::vector<std::array<double, 10>> own_form;  // per vertex, see own_form()
@@ -280,10 +282,13 @@ inline glm::dvec3 posed(const PoseQuadrics& pq, uint32_t v, int p) {
   return apply((*pq.joints)[p][pq.rigid_joint[v]], (*pq.bind)[v]);
 }
 // Vertex v's quadric in pose p in world coordinates, in double. A rigid vertex's is its bind
-// quadric moved by its joint: about the moved centre, A' = R A R^T and g' = R g.
+// quadric moved by its joint, T = s R: distances grow by s and areas by s^2, so about the moved
+// centre A' = T A T^T, g' = s^2 T g, e' = s^4 e and the area s^2 times.
 inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
   if (pq.stored(v)) return uncentred(pq.q(v)[p], pq.y(v)[p]);
-  const Affine& t = (*pq.joints)[p][pq.rigid_joint[v]];
+  const std::vector<Affine>& pose = (*pq.joints)[p];
+  const Affine& t = pose[pq.rigid_joint[v]];
+  const double s2 = pq.rigid_scale2[p * pose.size() + pq.rigid_joint[v]];
   const CentredQuadric& s = pq.rigid_q[v];
   const double R[3][3] = {{t.m[0], t.m[1], t.m[2]}, {t.m[4], t.m[5], t.m[6]}, {t.m[8], t.m[9], t.m[10]}};
   const double A[3][3] = {{s.a00, s.a01, s.a02}, {s.a01, s.a11, s.a12}, {s.a02, s.a12, s.a22}};
@@ -291,7 +296,7 @@ inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) RA[r][c] = R[r][0] * A[0][c] + R[r][1] * A[1][c] + R[r][2] * A[2][c];
   auto rart = [&](int r, int c) { return RA[r][0] * R[c][0] + RA[r][1] * R[c][1] + RA[r][2] * R[c][2]; };
-  auto rg = [&](int r) { return R[r][0] * s.g0 + R[r][1] * s.g1 + R[r][2] * s.g2; };
+  auto rg = [&](int r) { return s2 * (R[r][0] * s.g0 + R[r][1] * s.g1 + R[r][2] * s.g2); };
   const glm::dvec3 c = glm::vec3(apply(t, (*pq.bind)[v]));  // as float, like a stored vertex's centre
   const double a00 = rart(0, 0), a01 = rart(0, 1), a02 = rart(0, 2), a11 = rart(1, 1), a12 = rart(1, 2), a22 = rart(2, 2);
   const double g0 = rg(0), g1 = rg(1), g2 = rg(2);
@@ -300,13 +305,15 @@ inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
   q.b0 = g0 - (a00 * c.x + a01 * c.y + a02 * c.z);
   q.b1 = g1 - (a01 * c.x + a11 * c.y + a12 * c.z);
   q.b2 = g2 - (a02 * c.x + a12 * c.y + a22 * c.z);
-  q.c = s.e - (c.x * (g0 + q.b0) + c.y * (g1 + q.b1) + c.z * (g2 + q.b2));
-  q.area = s.area;
+  q.c = s2 * s2 * s.e - (c.x * (g0 + q.b0) + c.y * (g1 + q.b1) + c.z * (g2 + q.b2));
+  q.area = s2 * s.area;
   return q;
 }
 // Vertex v's error at its own place in pose p (the constant of its centred quadric).
 inline double own_error(const PoseQuadrics& pq, uint32_t v, int p) {
-  return pq.stored(v) ? pq.q(v)[p].e : pq.rigid_q[v].e;
+  if (pq.stored(v)) return pq.q(v)[p].e;
+  const double s2 = pq.rigid_scale2[p * (*pq.joints)[p].size() + pq.rigid_joint[v]];
+  return s2 * s2 * pq.rigid_q[v].e;
 }
 // q stored about `centre` (see CentredQuadric).
 CentredQuadric centred(const Quadric& q, const glm::vec3& centre);
