@@ -86,13 +86,24 @@ Quadric posed_faces_quadric(const CollapseMesh& m, const PoseJoints& joints, uin
   return q;
 }
 
+// The torus's mesh and quadrics under poses(joint0), as the simplifier makes them. Not moved
+// once made: the mesh points at the domain and the quadrics at the mesh's positions.
+struct Built {
+  Domain d = torus();
+  PoseJoints joints;
+  CollapseMesh m;
+  PoseQuadrics pq;
+  Built(Joint0 joint0, int threads) : joints(poses(joint0)), m(make_mesh(d, joints)) {
+    classify(m);
+    pq = make_pose_quadrics(m, joints, {}, threads);
+  }
+  Built(const Built&) = delete;
+};
+
 TEST(RigidQuadrics, RigidVerticesAreThoseOneRigidJointCarriesWithTheirNeighbours) {
   for (Joint0 joint0 : {Joint0::kStill, Joint0::kGrows, Joint0::kStretches}) {
-    Domain d = torus();
-    const PoseJoints joints = poses(joint0);
-    CollapseMesh m = make_mesh(d, joints);
-    classify(m);
-    const PoseQuadrics pq = make_pose_quadrics(m, joints, {}, 2);
+    const Built b(joint0, 2);
+    const PoseQuadrics& pq = b.pq;
     std::size_t rigid = 0;
     for (int u = 0; u < kU; ++u)
       for (int v = 0; v < kV; ++v) {
@@ -113,11 +124,10 @@ TEST(RigidQuadrics, RigidVerticesAreThoseOneRigidJointCarriesWithTheirNeighbours
 
 TEST(RigidQuadrics, EveryVertexsQuadricIsItsPosedFaces) {
   for (Joint0 joint0 : {Joint0::kStill, Joint0::kGrows}) {
-    Domain d = torus();
-    const PoseJoints joints = poses(joint0);
-    CollapseMesh m = make_mesh(d, joints);
-    classify(m);
-    PoseQuadrics pq = make_pose_quadrics(m, joints, {}, 1);
+    Built b(joint0, 1);
+    const PoseJoints& joints = b.joints;
+    const CollapseMesh& m = b.m;
+    PoseQuadrics& pq = b.pq;
     std::size_t rigid = 0, stored = 0;
     for (uint32_t w = 0; w < m.x.size(); ++w) {
       (pq.stored(w) ? stored : rigid) += 1;
@@ -145,29 +155,25 @@ TEST(RigidQuadrics, EveryVertexsQuadricIsItsPosedFaces) {
 // gradient and a constant, and they must move with the joint as the posed faces do.
 TEST(RigidQuadrics, SummedQuadricsMoveLikeTheirPosedFaces) {
   for (Joint0 joint0 : {Joint0::kStill, Joint0::kGrows}) {
-    Domain d = torus();
-    const PoseJoints joints = poses(joint0);
-    CollapseMesh m = make_mesh(d, joints);
-    classify(m);
-    PoseQuadrics pq = make_pose_quadrics(m, joints, {}, 1);
+    Built b(joint0, 1);
     std::size_t checked = 0;
     for (int u : {3, 17}) {  // one of each joint's rigid columns, and its neighbour along the ring
       const uint32_t w = vertex_at(u, 2), n = vertex_at(u + 1, 2);
-      ASSERT_FALSE(pq.stored(w));
-      ASSERT_FALSE(pq.stored(n));
-      Quadric sum = uncentred(pq.rigid_q[w], m.x[w]);
-      sum.add(uncentred(pq.rigid_q[n], m.x[n]));
-      pq.rigid_q[w] = centred(sum, glm::vec3(m.x[w]));
-      for (int p = 0; p < pq.P; ++p) {
-        Quadric want = posed_faces_quadric(m, joints, w, p);
-        want.add(posed_faces_quadric(m, joints, n, p));
-        const Quadric got = world_quadric(pq, w, p);
-        const glm::dvec3 y = apply(joints[p][m.joints[w][0]], m.x[w]);
+      ASSERT_FALSE(b.pq.stored(w));
+      ASSERT_FALSE(b.pq.stored(n));
+      Quadric sum = uncentred(b.pq.rigid_q[w], b.m.x[w]);
+      sum.add(uncentred(b.pq.rigid_q[n], b.m.x[n]));
+      b.pq.rigid_q[w] = centred(sum, glm::vec3(b.m.x[w]));
+      for (int p = 0; p < b.pq.P; ++p) {
+        Quadric want = posed_faces_quadric(b.m, b.joints, w, p);
+        want.add(posed_faces_quadric(b.m, b.joints, n, p));
+        const Quadric got = world_quadric(b.pq, w, p);
+        const glm::dvec3 y = apply(b.joints[p][b.m.joints[w][0]], b.m.x[w]);
         for (const glm::dvec3& at : {y, y + glm::dvec3(0.05, 0, 0), y + glm::dvec3(0, -0.05, 0.02)}) {
           EXPECT_NEAR(got.eval(at), want.eval(at), 1e-4 * want.eval(at)) << "vertex " << w << " pose " << p;
           EXPECT_GT(want.eval(at), 1e-6);  // the other vertex's planes miss this one
         }
-        EXPECT_NEAR(own_error(pq, w, p), want.eval(y), 1e-4 * want.eval(y));
+        EXPECT_NEAR(own_error(b.pq, w, p), want.eval(y), 1e-4 * want.eval(y));
         ++checked;
       }
     }

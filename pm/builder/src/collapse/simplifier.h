@@ -84,8 +84,8 @@ struct CentredQuadric {
 // A rigid vertex (one joint, weight 1, and so are all its neighbours; the joint's motion is a
 // rotation, a translation and a uniform scale in every pose) has no per-pose entries: its
 // quadric in pose p is its quadric in bind space carried by that motion (world_quadric), and its
-// posed position that of its bind position. About 40% of a character like Testwuson's vertices;
-// 56 B per pose each otherwise.
+// posed position that of its bind position. About a third of a character like Testwuson's
+// vertices; 56 B per pose each otherwise.
 struct PoseQuadrics : PoseStore<CentredQuadric, glm::vec3> {
   static constexpr uint16_t kNotRigid = 0xffff;
   const PoseJoints* joints = nullptr;  // per pose, the joints' skinning matrices (P of them)
