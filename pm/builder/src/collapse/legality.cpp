@@ -78,8 +78,8 @@ V3<Lanes2> pair_at(const Y* y, int p) {
 }
 
 // Where in s.rigid_posed a rigid vertex's posed positions are (made on first use in this
-// legal() call, as float like a stored vertex's); 0 for a stored vertex.
-std::size_t rigid_poses(const PoseQuadrics& pq, CollapseScratch& s, uint32_t v) {
+// legal() call, as float like a stored vertex's, in the first `poses` poses); 0 for a stored vertex.
+std::size_t rigid_poses(const PoseQuadrics& pq, CollapseScratch& s, uint32_t v, int poses) {
   if (pq.stored(v)) return 0;
   const std::size_t P = std::size_t(pq.P);
   for (std::size_t i = 0; i < s.rigid_vertices.size(); ++i)
@@ -87,8 +87,22 @@ std::size_t rigid_poses(const PoseQuadrics& pq, CollapseScratch& s, uint32_t v) 
   const std::size_t at = s.rigid_posed.size();
   s.rigid_vertices.push_back(v);
   s.rigid_posed.resize(at + P);
-  for (int p = 0; p < pq.P; ++p) s.rigid_posed[at + p] = glm::vec3(posed(pq, v, p));
+  for (int p = 0; p < poses; ++p) s.rigid_posed[at + p] = glm::vec3(posed(pq, v, p));
   return at;
+}
+
+// Whether every face around a and b, and the new vertex (weights j, w), move with one rigid
+// vertex's joint: one similarity with a positive determinant, which keeps every face's side and
+// shape, so one pose decides for all.
+bool one_motion(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t a, uint32_t b, const JointSet& j,
+                const WeightSet& w) {
+  if (pq.stored(a) || pq.stored(b) || pq.rigid_joint[a] != pq.rigid_joint[b]) return false;
+  if (!(w[0] == 1.0f && w[1] == 0.0f && j[0] == pq.rigid_joint[a])) return false;
+  for (uint32_t v : {a, b})
+    for (uint32_t f : m.vf[v])
+      for (uint32_t c : m.fv[f])
+        if (pq.stored(c) || pq.rigid_joint[c] != pq.rigid_joint[a]) return false;
+  return true;
 }
 
 }  // namespace
@@ -136,6 +150,7 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
   s.rigid_posed.clear();
   yc.resize(P);
   for (int p = 0; p < P; ++p) yc[p] = apply(morphed(pq, skin_matrix(m, pq, p, j, w), a, b, place.t_attr, p), place.x);
+  const int checked = one_motion(m, pq, a, b, j, w) ? 1 : P;
   for (uint32_t v : {a, b})
     for (uint32_t f : m.vf[v]) {
       // Every face with both a and b is on the edge (s.faces).
@@ -143,16 +158,16 @@ bool legal(const CollapseMesh& m, const PoseQuadrics& pq, CollapseScratch& s, ui
       // One corner moves (a face with both a and b is on the edge); its poses come from yc.
       const int moving = m.fv[f][0] == v ? 0 : m.fv[f][1] == v ? 1 : 2;
       std::size_t at_rigid[3];
-      for (int k = 0; k < 3; ++k) at_rigid[k] = rigid_poses(pq, s, m.fv[f][k]);
+      for (int k = 0; k < 3; ++k) at_rigid[k] = rigid_poses(pq, s, m.fv[f][k], checked);
       const glm::vec3* corner[3];
       for (int k = 0; k < 3; ++k)
         corner[k] = pq.stored(m.fv[f][k]) ? pq.y(m.fv[f][k]) : s.rigid_posed.data() + at_rigid[k];
       int p = 0;
-      for (; p + 1 < P; p += 2) {  // two poses at a time
+      for (; p + 1 < checked; p += 2) {  // two poses at a time
         const V3<Lanes2> before[3] = {pair_at(corner[0], p), pair_at(corner[1], p), pair_at(corner[2], p)};
         if (!face_sound(before, moving, pair_at(yc.data(), p))) return false;
       }
-      if (p < P) {
+      if (p < checked) {
         const V3<double> before[3] = {at(corner[0], p), at(corner[1], p), at(corner[2], p)};
         if (!face_sound(before, moving, at(yc.data(), p))) return false;
       }
