@@ -184,7 +184,7 @@ void move_vertex(CollapseMesh& m, PoseQuadrics& pq, const std::vector<glm::dvec3
   // Two rigid vertices of one joint make a rigid one (its weights are that joint's alone again):
   // its bind quadric is theirs summed. Otherwise it is stored in every pose.
   const bool rigid = !pq.stored(a) && !pq.stored(b) && pq.rigid_joint[a] == pq.rigid_joint[b] &&
-                     c.weights[0] == 1.0f && c.weights[1] == 0.0f && c.joints[0] == pq.rigid_joint[b];
+                     only_joint(c.joints, c.weights, pq.rigid_joint[b]);
   if (rigid) {
     Quadric q = uncentred(pq.rigid_q[a], m.x[a]);
     q.add(uncentred(pq.rigid_q[b], m.x[b]));

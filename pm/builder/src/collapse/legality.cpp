@@ -97,7 +97,7 @@ std::size_t rigid_poses(const PoseQuadrics& pq, CollapseScratch& s, uint32_t v, 
 bool one_motion(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t a, uint32_t b, const JointSet& j,
                 const WeightSet& w) {
   if (pq.stored(a) || pq.stored(b) || pq.rigid_joint[a] != pq.rigid_joint[b]) return false;
-  if (!(w[0] == 1.0f && w[1] == 0.0f && j[0] == pq.rigid_joint[a])) return false;
+  if (!only_joint(j, w, pq.rigid_joint[a])) return false;
   for (uint32_t v : {a, b})
     for (uint32_t f : m.vf[v])
       for (uint32_t c : m.fv[f])

@@ -2,6 +2,7 @@
 // matrices they come from, and each vertex's own error form in bind space (see simplifier.h).
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "../edge_form.h"
 #include "../parallel.h"
@@ -130,16 +131,18 @@ std::vector<uint16_t> rigid_joints(const CollapseMesh& m, const PoseJoints& pose
 }
 
 // A face's plane and, for each corner k with constrained[k], the plane through the edge from
-// corner k to k + 1 perpendicular to the face, given the corners at y: add(k, n, d, w) adds the
-// plane n.y + d, weighted w, to corner k's quadric.
-template <class Add>
-void face_planes(const glm::dvec3 ys[3], const std::array<bool, 3>& constrained, Add add, double* area) {
+// corner k to k + 1 perpendicular to the face, given the corners at ys, with the face's area:
+// added to corner(k), a corner's quadric and the centre it is stored about (no quadric: skipped).
+template <class Corner>
+void add_face_planes(const glm::dvec3 ys[3], const std::array<bool, 3>& constrained, Corner corner) {
   glm::dvec3 n = glm::cross(ys[1] - ys[0], ys[2] - ys[0]);
   const double len = glm::length(n);
-  *area = 0.0;
   if (!(len > 0.0)) return;
   n /= len;
-  *area = 0.5 * len;
+  const std::pair<CentredQuadric*, glm::vec3> corners[3] = {corner(0), corner(1), corner(2)};
+  auto add = [&](int k, const glm::dvec3& normal, double d, double weight) {
+    if (corners[k].first) add_plane(*corners[k].first, corners[k].second, normal, d, weight);
+  };
   for (int k = 0; k < 3; ++k) add(k, n, -glm::dot(n, ys[0]), 0.5 * len);
   for (int k = 0; k < 3; ++k) {
     if (!constrained[k]) continue;
@@ -152,6 +155,8 @@ void face_planes(const glm::dvec3 ys[3], const std::array<bool, 3>& constrained,
     add(k, mn, d, weight);
     add((k + 1) % 3, mn, d, weight);
   }
+  for (const auto& [q, centre] : corners)
+    if (q) q->area += float(0.5 * len);
 }
 
 }  // namespace
@@ -194,12 +199,9 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
         const std::array<uint32_t, 3>& fv = m.fv[f];
         if (stored[fv[0]] && stored[fv[1]] && stored[fv[2]]) continue;
         const glm::dvec3 xs[3] = {m.x[fv[0]], m.x[fv[1]], m.x[fv[2]]};
-        double area;
-        face_planes(xs, constrained[f], [&](int k, const glm::dvec3& n, double d, double w) {
-          if (!stored[fv[k]]) add_plane(pq.rigid_q[fv[k]], glm::vec3(xs[k]), n, d, w);
-        }, &area);
-        for (uint32_t v : fv)
-          if (!stored[v]) pq.rigid_q[v].area += float(area);
+        add_face_planes(xs, constrained[f], [&](int k) {
+          return stored[fv[k]] ? std::pair<CentredQuadric*, glm::vec3>() : std::pair(&pq.rigid_q[fv[k]], glm::vec3(xs[k]));
+        });
       }
       return;
     }
@@ -212,12 +214,9 @@ PoseQuadrics make_pose_quadrics(const CollapseMesh& m, const PoseJoints& poses, 
         // As float, as a stored corner's is.
         const glm::dvec3 ys[3] = {glm::vec3(posed(pq, fv[0], p)), glm::vec3(posed(pq, fv[1], p)),
                                   glm::vec3(posed(pq, fv[2], p))};
-        double area;
-        face_planes(ys, constrained[f], [&](int k, const glm::dvec3& n, double d, double w) {
-          if (stored[fv[k]]) add_plane(pq.q(fv[k])[p], pq.y(fv[k])[p], n, d, w);
-        }, &area);
-        for (uint32_t v : fv)
-          if (stored[v]) pq.q(v)[p].area += float(area);
+        add_face_planes(ys, constrained[f], [&](int k) {
+          return stored[fv[k]] ? std::pair(&pq.q(fv[k])[p], pq.y(fv[k])[p]) : std::pair<CentredQuadric*, glm::vec3>();
+        });
       }
     }
   });

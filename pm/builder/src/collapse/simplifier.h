@@ -264,9 +264,11 @@ inline bool same_skin(const CollapseMesh& m, const PoseQuadrics& pq, uint32_t a,
 }
 // sum_p T_v^T Q_v T_v: the vertex's own error in bind space, made when first asked for.
 const std::array<double, 10>& own_form(const CollapseMesh& m, PoseQuadrics& pq, uint32_t v);
-// A quadric stored about c in world coordinates, in double. With y = c + d: A as stored,
-// b = g - A c, and the constant e - 2 g.c + c^T A c = e - c.(g + b).
-inline Quadric uncentred(const CentredQuadric& s, const glm::dvec3& c) {
+// A quadric stored about c (a CentredQuadric, or its terms in double) in world coordinates, in
+// double. With y = c + d: A as stored, b = g - A c, and the constant e - 2 g.c + c^T A c = e - c.(g + b).
+// Always inlined: called with a struct of terms, world_quadric ran 12% more instructions.
+template <class Centred>
+[[gnu::always_inline]] inline Quadric uncentred(const Centred& s, const glm::dvec3& c) {
   Quadric q;
   q.a00 = s.a00, q.a01 = s.a01, q.a02 = s.a02, q.a11 = s.a11, q.a12 = s.a12, q.a22 = s.a22;
   q.b0 = s.g0 - (q.a00 * c.x + q.a01 * c.y + q.a02 * c.z);
@@ -281,14 +283,17 @@ inline glm::dvec3 posed(const PoseQuadrics& pq, uint32_t v, int p) {
   if (pq.stored(v)) return pq.y(v)[p];
   return apply((*pq.joints)[p][pq.rigid_joint[v]], (*pq.bind)[v]);
 }
+// s^2 of rigid vertex v's joint in pose p.
+inline double rigid_scale2(const PoseQuadrics& pq, uint32_t v, int p) {
+  return pq.rigid_scale2[std::size_t(p) * (*pq.joints)[p].size() + pq.rigid_joint[v]];
+}
 // Vertex v's quadric in pose p in world coordinates, in double. A rigid vertex's is its bind
 // quadric moved by its joint, T = s R: distances grow by s and areas by s^2, so about the moved
 // centre A' = T A T^T, g' = s^2 T g, e' = s^4 e and the area s^2 times.
 inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
   if (pq.stored(v)) return uncentred(pq.q(v)[p], pq.y(v)[p]);
-  const std::vector<Affine>& pose = (*pq.joints)[p];
-  const Affine& t = pose[pq.rigid_joint[v]];
-  const double s2 = pq.rigid_scale2[p * pose.size() + pq.rigid_joint[v]];
+  const Affine& t = (*pq.joints)[p][pq.rigid_joint[v]];
+  const double s2 = rigid_scale2(pq, v, p);
   const CentredQuadric& s = pq.rigid_q[v];
   const double R[3][3] = {{t.m[0], t.m[1], t.m[2]}, {t.m[4], t.m[5], t.m[6]}, {t.m[8], t.m[9], t.m[10]}};
   const double A[3][3] = {{s.a00, s.a01, s.a02}, {s.a01, s.a11, s.a12}, {s.a02, s.a12, s.a22}};
@@ -297,23 +302,20 @@ inline Quadric world_quadric(const PoseQuadrics& pq, uint32_t v, int p) {
     for (int c = 0; c < 3; ++c) RA[r][c] = R[r][0] * A[0][c] + R[r][1] * A[1][c] + R[r][2] * A[2][c];
   auto rart = [&](int r, int c) { return RA[r][0] * R[c][0] + RA[r][1] * R[c][1] + RA[r][2] * R[c][2]; };
   auto rg = [&](int r) { return s2 * (R[r][0] * s.g0 + R[r][1] * s.g1 + R[r][2] * s.g2); };
-  const glm::dvec3 c = glm::vec3(apply(t, (*pq.bind)[v]));  // as float, like a stored vertex's centre
-  const double a00 = rart(0, 0), a01 = rart(0, 1), a02 = rart(0, 2), a11 = rart(1, 1), a12 = rart(1, 2), a22 = rart(2, 2);
-  const double g0 = rg(0), g1 = rg(1), g2 = rg(2);
-  Quadric q;
-  q.a00 = a00, q.a01 = a01, q.a02 = a02, q.a11 = a11, q.a12 = a12, q.a22 = a22;
-  q.b0 = g0 - (a00 * c.x + a01 * c.y + a02 * c.z);
-  q.b1 = g1 - (a01 * c.x + a11 * c.y + a12 * c.z);
-  q.b2 = g2 - (a02 * c.x + a12 * c.y + a22 * c.z);
-  q.c = s2 * s2 * s.e - (c.x * (g0 + q.b0) + c.y * (g1 + q.b1) + c.z * (g2 + q.b2));
-  q.area = s2 * s.area;
-  return q;
+  struct {
+    double a00, a01, a02, a11, a12, a22, g0, g1, g2, e, area;
+  } moved{rart(0, 0), rart(0, 1), rart(0, 2), rart(1, 1), rart(1, 2), rart(2, 2), rg(0), rg(1), rg(2), s2 * s2 * s.e, s2 * s.area};
+  return uncentred(moved, glm::vec3(apply(t, (*pq.bind)[v])));  // the centre as float, like a stored vertex's
 }
 // Vertex v's error at its own place in pose p (the constant of its centred quadric).
 inline double own_error(const PoseQuadrics& pq, uint32_t v, int p) {
   if (pq.stored(v)) return pq.q(v)[p].e;
-  const double s2 = pq.rigid_scale2[p * (*pq.joints)[p].size() + pq.rigid_joint[v]];
+  const double s2 = rigid_scale2(pq, v, p);
   return s2 * s2 * pq.rigid_q[v].e;
+}
+// Whether weights w give joint `joint` alone (largest first, as blend_weights leaves them).
+inline bool only_joint(const JointSet& j, const WeightSet& w, uint16_t joint) {
+  return w[0] == 1.0f && w[1] == 0.0f && j[0] == joint;
 }
 // q stored about `centre` (see CentredQuadric).
 CentredQuadric centred(const Quadric& q, const glm::vec3& centre);
